@@ -1,0 +1,11 @@
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG REQUIRED)
+
+pybind11_add_module(_core MODULE
+  module.cpp
+  bind_math.cpp
+  bind_model.cpp
+  bind_bench.cpp
+)
+target_link_libraries(_core PRIVATE dshumanoid_core)
+install(TARGETS _core DESTINATION dshumanoid)

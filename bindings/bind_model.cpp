@@ -1,0 +1,192 @@
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <filesystem>
+#include <map>
+#include <string>
+
+#include "dshumanoid/model/kinematics.hpp"
+#include "dshumanoid/model/robot_model.hpp"
+#include "dshumanoid/model/urdf_loader.hpp"
+
+namespace py = pybind11;
+using namespace dshumanoid;
+
+namespace {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+const char* geometry_type_name(GeometryType t) {
+  switch (t) {
+    case GeometryType::Mesh: return "mesh";
+    case GeometryType::Box: return "box";
+    case GeometryType::Cylinder: return "cylinder";
+    case GeometryType::Sphere: return "sphere";
+  }
+  return "unknown";
+}
+
+py::list geometry_list(const RobotModel& model, const std::vector<GeometrySpec>& specs) {
+  py::list out;
+  for (const auto& g : specs) {
+    py::dict d;
+    d["link"] = g.link;
+    d["frame"] = model.frames[g.frame].name;
+    d["index"] = g.index;
+    d["type"] = geometry_type_name(g.type);
+    d["origin"] = Eigen::Matrix4d(g.frame_T_geometry.matrix());
+    if (g.type == GeometryType::Mesh) {
+      d["mesh_path"] = g.mesh_uri;
+      d["scale"] = g.mesh_scale;
+    } else {
+      d["size"] = g.size;
+    }
+    out.append(d);
+  }
+  return out;
+}
+
+int frame_of(const RobotModel& model, const py::object& frame) {
+  if (py::isinstance<py::str>(frame)) return model.frame_id(frame.cast<std::string>());
+  if (py::isinstance<py::int_>(frame)) {
+    const int id = frame.cast<int>();
+    if (id < 0 || id >= static_cast<int>(model.frames.size()))
+      throw std::invalid_argument("frame index " + std::to_string(id) + " out of range [0, " +
+                                  std::to_string(model.frames.size()) + ")");
+    return id;
+  }
+  throw py::type_error("frame must be a frame name (str) or index (int)");
+}
+
+Eigen::Matrix4d placement_matrix(const RobotModel& model, const RobotData& data, int frame) {
+  return frame_placement(model, data, frame).matrix();
+}
+
+}  // namespace
+
+void bind_model(py::module_& m) {
+  py::class_<RobotData>(m, "RobotData",
+                        "Mutable kinematic state of one robot (create with RobotModel.create_data()).")
+      .def_property_readonly("q", [](const RobotData& d) { return d.q; },
+                             "Configuration of the last forward_kinematics, (nq,).")
+      .def_property_readonly("kinematics_valid", [](const RobotData& d) { return d.kinematics_valid; })
+      .def_property_readonly(
+          "body_positions",
+          [](const RobotData& d) {
+            RowMatrix P(d.world_p_body.size(), 3);
+            for (size_t i = 0; i < d.world_p_body.size(); ++i) P.row(i) = d.world_p_body[i].transpose();
+            return P;
+          },
+          "World positions of the body origins [m], (nbodies, 3).");
+
+  py::class_<RobotModel>(m, "RobotModel",
+                         "Immutable kinematic tree of a floating-base robot loaded from URDF.\n\n"
+                         "q (nq = 7 + njoints): [base xyz [m], base quaternion (w,x,y,z), joints].\n"
+                         "v (nv = 6 + njoints): [base linear velocity [m/s], base angular velocity\n"
+                         "[rad/s], joint rates]; both base parts in WORLD axes, the linear one of the\n"
+                         "base origin.")
+      .def_static(
+          "from_urdf",
+          [](const std::filesystem::path& path, py::object locked_joints,
+             std::vector<std::string> package_dirs) {
+            UrdfOptions options;
+            options.package_dirs = std::move(package_dirs);
+            if (!locked_joints.is_none()) {
+              if (py::isinstance<py::dict>(locked_joints)) {
+                options.locked_joints = locked_joints.cast<std::map<std::string, double>>();
+              } else {
+                for (auto name : locked_joints) options.locked_joints[name.cast<std::string>()] = 0.0;
+              }
+            }
+            return load_urdf_file(path.string(), options);
+          },
+          py::arg("path"), py::kw_only(), py::arg("locked_joints") = py::none(),
+          py::arg("package_dirs") = std::vector<std::string>{},
+          "Load a URDF file. locked_joints: {name: value [rad or m]} or a list of names (locked at 0)\n"
+          "treated as fixed joints. package_dirs: folders searched for package://PKG/... meshes.")
+      .def_static(
+          "from_urdf_string",
+          [](const std::string& xml, py::object locked_joints) {
+            UrdfOptions options;
+            if (!locked_joints.is_none()) options.locked_joints = locked_joints.cast<std::map<std::string, double>>();
+            return load_urdf_string(xml, options);
+          },
+          py::arg("xml"), py::kw_only(), py::arg("locked_joints") = py::none(), "Load URDF XML from a string.")
+      .def_readonly("nq", &RobotModel::nq, "Configuration size (7 + njoints).")
+      .def_readonly("nv", &RobotModel::nv, "Velocity size (6 + njoints).")
+      .def_readonly("njoints", &RobotModel::njoints, "Number of actuated (not locked) joints.")
+      .def_readonly("nbodies", &RobotModel::nbodies, "Rigid bodies after collapsing fixed joints.")
+      .def_readonly("name", &RobotModel::name)
+      .def_readonly("urdf_path", &RobotModel::urdf_path)
+      .def_readonly("root_link", &RobotModel::root_link)
+      .def_readonly("package_dirs", &RobotModel::package_dirs)
+      .def_readonly("joint_names", &RobotModel::joint_names, "Actuated joints; joint i is q[7+i], v[6+i].")
+      .def_property_readonly("joint_types", [](const RobotModel& model) {
+        std::vector<std::string> out;
+        for (auto t : model.joint_types) out.push_back(t == JointType::Revolute ? "revolute" : "prismatic");
+        return out;
+      })
+      .def_readonly("frame_names", &RobotModel::frame_names, "Every URDF link, as a frame.")
+      .def_readonly("body_names", &RobotModel::body_names, "Root link of each body.")
+      .def_readonly("body_parents", &RobotModel::body_parent, "Parent body of each body (-1 for the base).")
+      .def_readonly("total_mass", &RobotModel::total_mass, "[kg]")
+      .def_readonly("lower_limits", &RobotModel::lower_limits, "Joint position lower limits (njoints,) [rad or m].")
+      .def_readonly("upper_limits", &RobotModel::upper_limits, "Joint position upper limits (njoints,) [rad or m].")
+      .def_readonly("velocity_limits", &RobotModel::velocity_limits, "(njoints,) [rad/s or m/s].")
+      .def_readonly("effort_limits", &RobotModel::effort_limits, "(njoints,) [N.m or N].")
+      .def_readonly("locked_joints", &RobotModel::locked_joints, "{name: value} of locked joints.")
+      .def_readonly("body_masses", &RobotModel::body_mass, "[kg] per body.")
+      .def("neutral", &RobotModel::neutral, "Base at the origin, identity orientation, joints at 0 clamped into limits, (nq,).")
+      .def("create_data", &RobotModel::create_data, "A new RobotData for this model.")
+      .def("frame_id", &RobotModel::frame_id, py::arg("name"))
+      .def("joint_id", &RobotModel::joint_id, py::arg("name"))
+      .def("frame_body", [](const RobotModel& model, const py::object& f) { return model.frames[frame_of(model, f)].body; },
+           py::arg("frame"), "Body index a frame is attached to.")
+      .def("jacobian_columns", [](const RobotModel& model, const py::object& f) { return model.jacobian_columns(frame_of(model, f)); },
+           py::arg("frame"), "Sorted columns of frame_jacobian(frame) that can be non-zero (base 0..5 and ancestor joints).")
+      .def("collision_geometry", [](const RobotModel& model) { return geometry_list(model, resolve_geometry(model, true)); },
+           "Collision elements as dicts (link, frame, type, origin 4x4 in the frame, mesh_path + scale or size);\n"
+           "mesh URIs resolved to files, ValueError naming the link when one cannot be found.")
+      .def("visual_geometry", [](const RobotModel& model) { return geometry_list(model, resolve_geometry(model, false)); },
+           "Visual elements, as collision_geometry().")
+      .def("__repr__", [](const RobotModel& model) {
+        return "<RobotModel '" + model.name + "' nq=" + std::to_string(model.nq) + " nv=" + std::to_string(model.nv) +
+               " frames=" + std::to_string(model.frames.size()) + ">";
+      });
+
+  m.def("check_configuration", &check_configuration, py::arg("model"), py::arg("q"),
+        "ValueError when q (nq,) has the wrong size, a NaN/Inf, or a non-unit base quaternion.");
+  m.def("forward_kinematics", &forward_kinematics, py::arg("model"), py::arg("data"), py::arg("q"),
+        "Placements of every body for q (nq,); stored in data.");
+  m.def("update_frame_placements", &update_frame_placements, py::arg("model"), py::arg("data"));
+  m.def("frame_placement",
+        [](const RobotModel& model, const RobotData& data, const py::object& f) {
+          return placement_matrix(model, data, frame_of(model, f));
+        },
+        py::arg("model"), py::arg("data"), py::arg("frame"), "world_T_frame, 4x4 homogeneous [m].");
+  m.def("frame_jacobian",
+        [](const RobotModel& model, RobotData& data, const py::object& f) {
+          frame_jacobian(model, data, frame_of(model, f), data.J);
+          return Eigen::MatrixXd(data.J);
+        },
+        py::arg("model"), py::arg("data"), py::arg("frame"),
+        "6 x nv world-aligned Jacobian [linear; angular] of the frame origin (base twist in world axes).");
+  m.def("center_of_mass", [](const RobotModel& model, RobotData& data) { return Eigen::Vector3d(center_of_mass(model, data)); },
+        py::arg("model"), py::arg("data"), "Whole-body centre of mass [m], (3,).");
+  m.def("com_jacobian",
+        [](const RobotModel& model, RobotData& data) {
+          com_jacobian(model, data, data.J_com);
+          return Eigen::MatrixXd(data.J_com);
+        },
+        py::arg("model"), py::arg("data"), "3 x nv Jacobian of the centre of mass.");
+  m.def("integrate",
+        [](const RobotModel& model, const Eigen::VectorXd& q, const Eigen::VectorXd& v, double dt) {
+          Eigen::VectorXd out(model.nq);
+          integrate(model, q, v, dt, out);
+          return out;
+        },
+        py::arg("model"), py::arg("q"), py::arg("v"), py::arg("dt") = 1.0,
+        "q (+) v dt, (nq,): base position += v_lin dt, quaternion = exp(w dt/2) (x) quat, joints += v dt.");
+}

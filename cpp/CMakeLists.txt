@@ -1,0 +1,28 @@
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(fcl REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(console_bridge REQUIRED)
+find_package(NLopt REQUIRED)
+# Debian's libnlopt-cxx-dev exports NLopt::nlopt_cxx, plain NLopt builds NLopt::nlopt.
+if(TARGET NLopt::nlopt_cxx)
+  set(DSH_NLOPT_TARGET NLopt::nlopt_cxx)
+else()
+  set(DSH_NLOPT_TARGET NLopt::nlopt)
+endif()
+
+add_library(dshumanoid_core STATIC
+  src/math/quaternion.cpp
+  src/model/robot_model.cpp
+  src/model/urdf_loader.cpp
+  src/model/kinematics.cpp
+  src/bench/kinematics_bench.cpp
+)
+set_target_properties(dshumanoid_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(dshumanoid_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_compile_features(dshumanoid_core PUBLIC cxx_std_17)
+target_compile_options(dshumanoid_core PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(dshumanoid_core
+  PUBLIC Eigen3::Eigen
+  PRIVATE fcl ${urdfdom_LIBRARIES} console_bridge::console_bridge ${DSH_NLOPT_TARGET})
+target_include_directories(dshumanoid_core PRIVATE ${urdfdom_INCLUDE_DIRS})

@@ -1,0 +1,58 @@
+"""dshumanoid: dynamical-system motion generation and whole-body control for humanoids (iCub).
+
+Quaternions are (w, x, y, z) everywhere (see cpp/include/dshumanoid/math/quaternion.hpp).
+NumPy arrays in and out; SI units.
+"""
+from ._core.math import (
+    quat_angular_velocity,
+    quat_conjugate,
+    quat_exp,
+    quat_from_matrix,
+    quat_identity,
+    quat_integrate,
+    quat_log,
+    quat_multiply,
+    quat_normalize,
+    quat_to_matrix,
+    rotation_log,
+)
+from ._core.model import (
+    RobotData,
+    RobotModel,
+    center_of_mass,
+    check_configuration,
+    com_jacobian,
+    forward_kinematics,
+    frame_jacobian,
+    frame_placement,
+    integrate,
+    update_frame_placements,
+)
+from . import models
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "RobotData",
+    "RobotModel",
+    "center_of_mass",
+    "check_configuration",
+    "com_jacobian",
+    "forward_kinematics",
+    "frame_jacobian",
+    "frame_placement",
+    "integrate",
+    "models",
+    "quat_angular_velocity",
+    "quat_conjugate",
+    "quat_exp",
+    "quat_from_matrix",
+    "quat_identity",
+    "quat_integrate",
+    "quat_log",
+    "quat_multiply",
+    "quat_normalize",
+    "quat_to_matrix",
+    "rotation_log",
+    "update_frame_placements",
+]

@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# The iCub URDF comes from the icub-models Python package; the test scripts pass its path.
+if(NOT DSH_ICUB_URDF)
+  message(WARNING "DSH_ICUB_URDF is not set: the iCub tests will fail with a message saying so")
+endif()
+
+function(dsh_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE dshumanoid_core GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    DSH_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    DSH_ICUB_URDF="${DSH_ICUB_URDF}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+dsh_add_test(test_quaternion math/test_quaternion.cpp)
+dsh_add_test(test_urdf_loader model/test_urdf_loader.cpp)
+dsh_add_test(test_kinematics model/test_kinematics.cpp)
+# Separate binary: it replaces the global operator new to count allocations.
+dsh_add_test(test_kinematics_no_alloc model/test_kinematics_no_alloc.cpp)
