@@ -1,4 +1,5 @@
 #include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
@@ -173,6 +174,22 @@ void bind_model(py::module_& m) {
         },
         py::arg("model"), py::arg("data"), py::arg("frame"),
         "6 x nv world-aligned Jacobian [linear; angular] of the frame origin (base twist in world axes).");
+  m.def("frame_jacobians",
+        [](const RobotModel& model, RobotData& data, const std::vector<py::object>& frames) {
+          std::vector<int> ids;
+          ids.reserve(frames.size());
+          for (const auto& f : frames) ids.push_back(frame_of(model, f));
+          // (k, 6, nv) C-ordered: fill each 6 x nv slice through a row-major map.
+          py::array_t<double> out({static_cast<py::ssize_t>(ids.size()), py::ssize_t(6), static_cast<py::ssize_t>(model.nv)});
+          double* ptr = out.mutable_data();
+          for (size_t k = 0; k < ids.size(); ++k) {
+            frame_jacobian(model, data, ids[k], data.J);
+            Eigen::Map<Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor>>(ptr + k * 6 * model.nv, 6, model.nv) = data.J;
+          }
+          return out;
+        },
+        py::arg("model"), py::arg("data"), py::arg("frames"),
+        "Jacobians of several frames in one call, (len(frames), 6, nv); each as frame_jacobian.");
   m.def("center_of_mass", [](const RobotModel& model, RobotData& data) { return Eigen::Vector3d(center_of_mass(model, data)); },
         py::arg("model"), py::arg("data"), "Whole-body centre of mass [m], (3,).");
   m.def("com_jacobian",

@@ -1,0 +1,4 @@
+# Type stubs of the compiled module dshumanoid._core (bindings/); one submodule per C++ folder.
+from . import bench as bench
+from . import math as math
+from . import model as model

@@ -1,0 +1,69 @@
+# Robot model from URDF and its kinematics. q (nq,) = [base xyz [m], base quaternion (w,x,y,z),
+# joints]; v (nv,) = [base linear velocity, base angular velocity (both world axes), joint rates].
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Frame = str | int
+
+class RobotData:
+    @property
+    def q(self) -> NDArray[np.float64]: ...
+    @property
+    def kinematics_valid(self) -> bool: ...
+    @property
+    def body_positions(self) -> NDArray[np.float64]:
+        """(nbodies, 3) [m]"""
+
+class RobotModel:
+    @staticmethod
+    def from_urdf(path: str | os.PathLike[str], *, locked_joints: Mapping[str, float] | Iterable[str] | None = None,
+                  package_dirs: Sequence[str] = ...) -> RobotModel: ...
+    @staticmethod
+    def from_urdf_string(xml: str, *, locked_joints: Mapping[str, float] | None = None) -> RobotModel: ...
+    nq: int
+    nv: int
+    njoints: int
+    nbodies: int
+    name: str
+    urdf_path: str
+    root_link: str
+    package_dirs: list[str]
+    joint_names: list[str]
+    joint_types: list[str]
+    frame_names: list[str]
+    body_names: list[str]
+    body_parents: list[int]
+    total_mass: float
+    lower_limits: NDArray[np.float64]
+    upper_limits: NDArray[np.float64]
+    velocity_limits: NDArray[np.float64]
+    effort_limits: NDArray[np.float64]
+    locked_joints: dict[str, float]
+    body_masses: list[float]
+    def neutral(self) -> NDArray[np.float64]: ...
+    def create_data(self) -> RobotData: ...
+    def frame_id(self, name: str) -> int: ...
+    def joint_id(self, name: str) -> int: ...
+    def frame_body(self, frame: Frame) -> int: ...
+    def jacobian_columns(self, frame: Frame) -> list[int]: ...
+    def collision_geometry(self) -> list[dict[str, Any]]: ...
+    def visual_geometry(self) -> list[dict[str, Any]]: ...
+
+def check_configuration(model: RobotModel, q: ArrayLike) -> None: ...
+def forward_kinematics(model: RobotModel, data: RobotData, q: ArrayLike) -> None: ...
+def update_frame_placements(model: RobotModel, data: RobotData) -> None: ...
+def frame_placement(model: RobotModel, data: RobotData, frame: Frame) -> NDArray[np.float64]:
+    """world_T_frame (4, 4) [m]"""
+def frame_jacobian(model: RobotModel, data: RobotData, frame: Frame) -> NDArray[np.float64]:
+    """(6, nv) world-aligned [linear; angular]"""
+def frame_jacobians(model: RobotModel, data: RobotData, frames: Sequence[Frame]) -> NDArray[np.float64]:
+    """(len(frames), 6, nv)"""
+def center_of_mass(model: RobotModel, data: RobotData) -> NDArray[np.float64]:
+    """(3,) [m]"""
+def com_jacobian(model: RobotModel, data: RobotData) -> NDArray[np.float64]:
+    """(3, nv)"""
+def integrate(model: RobotModel, q: ArrayLike, v: ArrayLike, dt: float = 1.0) -> NDArray[np.float64]: ...

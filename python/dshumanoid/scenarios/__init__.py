@@ -1,0 +1,1 @@
+"""Runnable scenarios (`dshumanoid run <name>`)."""
