@@ -13,6 +13,7 @@ import platform
 import numpy as np
 
 from . import stats_us, time_call
+from .pinocchio_cpp import time_pinocchio_cpp
 from .. import models
 from .._core import bench as core_bench
 from .._core.model import com_jacobian, forward_kinematics, frame_jacobian, frame_jacobians
@@ -75,6 +76,7 @@ def run(samples: int = 1000, seed: int = 0, repeats: int = 20) -> dict:
         times["ours_py_fk_jac_batched"].append(time_call(lambda: ours_fk_jac_batched(q), repeats))
         times["pin_py_fk_jac"].append(time_call(lambda: pin_fk_jac(qp), repeats))
     cpp = core_bench.time_kinematics(model, Q, list(FRAMES), repeats)
+    pin_cpp = time_pinocchio_cpp(str(models.icub_urdf()), Q_pin, list(FRAMES), repeats)
     result = {
         "benchmark": "kinematics", "robot": model.name, "nv": model.nv, "samples": samples,
         "repeats": repeats, "seed": seed, "frames": list(FRAMES), "pinocchio": pin_version,
@@ -86,6 +88,12 @@ def run(samples: int = 1000, seed: int = 0, repeats: int = 20) -> dict:
         pin_median = result[f"pin_py_{case}"]["median_us"]
         result[f"ratio_py_{case}"] = result[f"ours_py_{case}"]["median_us"] / pin_median
         result[f"ratio_cpp_vs_pin_py_{case}"] = result[f"ours_cpp_{case}"]["median_us"] / pin_median
+    if "unavailable" in pin_cpp:
+        result["pin_cpp"] = {"unavailable": pin_cpp["unavailable"]}
+    else:
+        for case in ("fk", "fk_jac"):
+            result[f"pin_cpp_{case}"] = stats_us(pin_cpp[f"{case}_us"])
+            result[f"ratio_cpp_{case}"] = result[f"ours_cpp_{case}"]["median_us"] / result[f"pin_cpp_{case}"]["median_us"]
     result["ratio_py_fk_jac_batched"] = (result["ours_py_fk_jac_batched"]["median_us"]
                                          / result["pin_py_fk_jac"]["median_us"])
     return result
@@ -99,13 +107,17 @@ def format_table(r: dict) -> str:
     for case, label in names.items():
         lines.append(label)
         for key, tag in (("ours_py", "ours, Python"), ("ours_py_batched", "ours, Python, frame_jacobians()"),
-                         ("pin_py", "Pinocchio, Python"), ("ours_cpp", "ours, C++")):
+                         ("pin_py", "Pinocchio, Python"), ("ours_cpp", "ours, C++"), ("pin_cpp", "Pinocchio, C++")):
             s = r.get(f"{key}_{case}") if key != "ours_py_batched" else r.get(f"ours_py_{case}_batched")
             if s:
                 lines.append(f"  {tag:<42}{s['median_us']:10.2f}{s['p95_us']:10.2f}")
         lines.append(f"  {'ratio ours/Pinocchio, Python (median)':<42}{r[f'ratio_py_{case}']:10.3f}")
+        if f"ratio_cpp_{case}" in r:
+            lines.append(f"  {'ratio ours/Pinocchio, C++ (median)':<42}{r[f'ratio_cpp_{case}']:10.3f}")
     lines.append(f"  {'ratio ours batched/Pinocchio, Python':<42}{r['ratio_py_fk_jac_batched']:10.3f}")
     lines.append(f"  {'ratio ours C++/Pinocchio Python':<42}{r['ratio_cpp_vs_pin_py_fk_jac']:10.3f}")
+    if "pin_cpp" in r:
+        lines.append(f"Pinocchio C++ unavailable: {r['pin_cpp']['unavailable']}")
     return "\n".join(lines)
 
 

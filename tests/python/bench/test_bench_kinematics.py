@@ -17,6 +17,11 @@ def test_bench_kinematics_json():
         assert 0 < stats["median_us"] <= stats["p95_us"]
     for key in ("ratio_py_fk", "ratio_py_fk_jac", "ratio_cpp_vs_pin_py_fk_jac"):
         assert math.isfinite(result[key]) and result[key] > 0
+    # Pinocchio's C++ library is compiled against on demand; when that cannot work the report says why.
+    if "pin_cpp" in result:
+        assert result["pin_cpp"]["unavailable"].strip()
+    else:
+        assert result["pin_cpp_fk_jac"]["n"] == 20 and result["ratio_cpp_fk_jac"] > 0
 
 
 def test_console_script_is_installed():
