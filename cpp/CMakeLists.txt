@@ -24,5 +24,5 @@ target_compile_features(dshumanoid_core PUBLIC cxx_std_17)
 target_compile_options(dshumanoid_core PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(dshumanoid_core
   PUBLIC Eigen3::Eigen
-  PRIVATE fcl ${urdfdom_LIBRARIES} console_bridge::console_bridge ${DSH_NLOPT_TARGET})
+  PRIVATE fcl urdfdom::urdfdom_model console_bridge::console_bridge ${DSH_NLOPT_TARGET})
 target_include_directories(dshumanoid_core PRIVATE ${urdfdom_INCLUDE_DIRS})

@@ -1,6 +1,7 @@
 #include "dshumanoid/model/urdf_loader.hpp"
 
 #include <console_bridge/console.h>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
@@ -305,6 +306,14 @@ RobotModel build_model(const urdf::ModelInterface& urdf, const UrdfOptions& opti
 
 RobotModel load_urdf_string(const std::string& xml, const UrdfOptions& options,
                             const std::string& source_name) {
+  {
+    // urdfdom reports XML syntax errors without a position: parse once with its tinyxml first.
+    TiXmlDocument doc;
+    doc.Parse(xml.c_str());
+    if (doc.Error())
+      fail(source_name, "malformed XML at line " + std::to_string(doc.ErrorRow()) + ", column " +
+                            std::to_string(doc.ErrorCol()) + ": " + doc.ErrorDesc());
+  }
   urdf::ModelInterfaceSharedPtr urdf;
   {
     CapturedLog log;

@@ -89,62 +89,103 @@ std::vector<int> frames_under_test(const dsh::RobotModel& m, std::mt19937_64& ge
 
 // ---------------------------------------------------------------- Jacobians by finite differences
 
+namespace {
+
+// Central differences (step h) of the frame Jacobians of `frames` and of the CoM Jacobian at q:
+// q is perturbed with dshumanoid::integrate along each velocity unit vector e_i; the linear rows
+// are compared with the position difference and the angular rows with
+// rotation_log(R(q+) R(q-)^T) / (2h) (world frame). Returns the number of columns checked.
+int check_jacobians_by_finite_differences(const dsh::RobotModel& m, const Eigen::VectorXd& q,
+                                          const std::vector<int>& frames, double h, double tol,
+                                          const std::string& label) {
+  dsh::RobotData data = m.create_data();
+  dsh::RobotData data_plus = m.create_data(), data_minus = m.create_data();
+  Matrix6X J(6, m.nv);
+  Matrix3X Jcom(3, m.nv);
+  Eigen::VectorXd q_plus(m.nq), q_minus(m.nq), e(m.nv);
+  dsh::forward_kinematics(m, data, q);
+  std::vector<Matrix6X> jacobians;
+  for (int f : frames) {
+    dsh::frame_jacobian(m, data, f, J);
+    jacobians.push_back(J);
+  }
+  dsh::com_jacobian(m, data, Jcom);
+  int checked = 0;
+  for (int i = 0; i < m.nv; ++i) {
+    e.setZero();
+    e[i] = 1.0;
+    dsh::integrate(m, q, e, h, q_plus);
+    dsh::integrate(m, q, e, -h, q_minus);
+    dsh::forward_kinematics(m, data_plus, q_plus);
+    dsh::forward_kinematics(m, data_minus, q_minus);
+    for (size_t k = 0; k < frames.size(); ++k) {
+      const int f = frames[k];
+      const Eigen::Isometry3d Tp = dsh::frame_placement(m, data_plus, f);
+      const Eigen::Isometry3d Tm = dsh::frame_placement(m, data_minus, f);
+      const Eigen::Vector3d dp = (Tp.translation() - Tm.translation()) / (2.0 * h);
+      const Eigen::Vector3d dw = dsh::rotation_log(Tp.linear() * Tm.linear().transpose()) / (2.0 * h);
+      const Eigen::Vector3d lin = jacobians[k].col(i).head<3>();
+      const Eigen::Vector3d ang = jacobians[k].col(i).tail<3>();
+      EXPECT_LT((lin - dp).cwiseAbs().maxCoeff(), tol)
+          << label << ", frame '" << m.frames[f].name << "', column " << i
+          << " (linear): analytic " << lin.transpose() << " vs finite difference " << dp.transpose();
+      EXPECT_LT((ang - dw).cwiseAbs().maxCoeff(), tol)
+          << label << ", frame '" << m.frames[f].name << "', column " << i
+          << " (angular): analytic " << ang.transpose() << " vs finite difference " << dw.transpose();
+      if ((lin - dp).cwiseAbs().maxCoeff() >= tol || (ang - dw).cwiseAbs().maxCoeff() >= tol)
+        return -1;  // stop at the first mismatch (one clear message, not thousands)
+      ++checked;
+    }
+    const Eigen::Vector3d dcom =
+        (dsh::center_of_mass(m, data_plus) - dsh::center_of_mass(m, data_minus)) / (2.0 * h);
+    EXPECT_LT((Jcom.col(i) - dcom).cwiseAbs().maxCoeff(), tol)
+        << label << ", CoM Jacobian column " << i << ": analytic " << Jcom.col(i).transpose()
+        << " vs finite difference " << dcom.transpose();
+    if ((Jcom.col(i) - dcom).cwiseAbs().maxCoeff() >= tol) return -1;
+  }
+  return checked;
+}
+
+}  // namespace
+
 TEST_F(IcubKinematics, FrameAndComJacobiansMatchCentralDifferences) {
   const dsh::RobotModel& m = model();
   std::mt19937_64 gen(7u);
   const std::vector<int> frames = frames_under_test(m, gen);
-  const double h = 1e-6;
-  const double tol = 1e-7;
-  dsh::RobotData data = m.create_data();
-  Matrix6X J(6, m.nv);
-  Matrix3X Jc(3, m.nv);
-  Eigen::VectorXd q_plus(m.nq), q_minus(m.nq), e(m.nv);
   const int n_configurations = 20;
   int columns_checked = 0;
   for (int c = 0; c < n_configurations; ++c) {
     const Eigen::VectorXd q = random_configuration(gen);
-    dsh::forward_kinematics(m, data, q);
-    std::vector<Matrix6X> jacobians;
-    for (int f : frames) {
-      dsh::frame_jacobian(m, data, f, J);
-      jacobians.push_back(J);
-    }
-    dsh::com_jacobian(m, data, Jc);
-    const Matrix3X Jcom = Jc;
-
-    for (int i = 0; i < m.nv; ++i) {
-      e.setZero();
-      e[i] = 1.0;
-      dsh::integrate(m, q, e, h, q_plus);
-      dsh::integrate(m, q, e, -h, q_minus);
-      dsh::RobotData data_plus = m.create_data(), data_minus = m.create_data();
-      dsh::forward_kinematics(m, data_plus, q_plus);
-      dsh::forward_kinematics(m, data_minus, q_minus);
-      for (size_t k = 0; k < frames.size(); ++k) {
-        const int f = frames[k];
-        const Eigen::Isometry3d Tp = dsh::frame_placement(m, data_plus, f);
-        const Eigen::Isometry3d Tm = dsh::frame_placement(m, data_minus, f);
-        const Eigen::Vector3d dp = (Tp.translation() - Tm.translation()) / (2.0 * h);
-        const Eigen::Vector3d dw =
-            dsh::rotation_log(Tp.linear() * Tm.linear().transpose()) / (2.0 * h);
-        const Eigen::Vector3d lin = jacobians[k].col(i).head<3>();
-        const Eigen::Vector3d ang = jacobians[k].col(i).tail<3>();
-        ASSERT_LT((lin - dp).cwiseAbs().maxCoeff(), tol)
-            << "frame '" << m.frames[f].name << "' column " << i << " (linear), configuration "
-            << c << ": analytic " << lin.transpose() << " vs finite difference " << dp.transpose();
-        ASSERT_LT((ang - dw).cwiseAbs().maxCoeff(), tol)
-            << "frame '" << m.frames[f].name << "' column " << i << " (angular), configuration "
-            << c << ": analytic " << ang.transpose() << " vs finite difference " << dw.transpose();
-        ++columns_checked;
-      }
-      const Eigen::Vector3d dcom =
-          (dsh::center_of_mass(m, data_plus) - dsh::center_of_mass(m, data_minus)) / (2.0 * h);
-      ASSERT_LT((Jcom.col(i) - dcom).cwiseAbs().maxCoeff(), tol)
-          << "CoM Jacobian column " << i << ", configuration " << c << ": analytic "
-          << Jcom.col(i).transpose() << " vs finite difference " << dcom.transpose();
-    }
+    const int checked = check_jacobians_by_finite_differences(
+        m, q, frames, 1e-6, 1e-7, "iCub configuration " + std::to_string(c));
+    ASSERT_GE(checked, 0);
+    columns_checked += checked;
   }
   EXPECT_EQ(columns_checked, n_configurations * m.nv * static_cast<int>(frames.size()));
+}
+
+// The iCub has only revolute joints: the small test chain (revolute, prismatic, continuous and a
+// fixed link with a rotated origin) covers the prismatic columns.
+TEST(ChainKinematics, FrameAndComJacobiansMatchCentralDifferences) {
+  const dsh::RobotModel m = dsh::load_urdf_file(std::string(DSH_TEST_DATA_DIR) + "/chain.urdf");
+  ASSERT_EQ(m.joint_types[1], dsh::JointType::Prismatic);
+  std::vector<int> frames;
+  for (int f = 0; f < static_cast<int>(m.frames.size()); ++f) frames.push_back(f);
+  std::mt19937_64 gen(31u);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int c = 0; c < 20; ++c) {
+    Eigen::VectorXd q(m.nq);
+    for (int i = 0; i < 3; ++i) q[i] = u(gen);
+    const Eigen::Vector4d quat(n(gen), n(gen), n(gen), n(gen));
+    q.segment<4>(3) = quat.normalized();
+    q[7] = -1.0 + 1.5 * (u(gen) + 1.0);   // j1 in [-1, 2]
+    q[8] = 0.125 * (u(gen) + 1.0);        // j2 in [0, 0.25]
+    q[9] = 3.0 * kPi * u(gen);            // j3 continuous, beyond +-pi
+    const int checked =
+        check_jacobians_by_finite_differences(m, q, frames, 1e-6, 1e-7, "chain configuration " + std::to_string(c));
+    ASSERT_EQ(checked, m.nv * static_cast<int>(frames.size()));
+  }
 }
 
 TEST_F(IcubKinematics, JacobianColumnsOutsideSupportAreExactlyZero) {
@@ -395,6 +436,39 @@ TEST_F(IcubKinematics, ForwardKinematicsRejectsBadConfigurations) {
   q[3] = 1.0 + 1e-8;
   dsh::RobotData data = m.create_data();
   EXPECT_NO_THROW(dsh::forward_kinematics(m, data, q));
+}
+
+TEST_F(IcubKinematics, RejectsMismatchedOutputsDataAndVelocities) {
+  const dsh::RobotModel& m = model();
+  dsh::RobotData data = m.create_data();
+  dsh::forward_kinematics(m, data, m.neutral());
+  const int f = m.frame_id("r_hand");
+  Matrix6X J_small(6, m.nv - 1);
+  EXPECT_THROW(dsh::frame_jacobian(m, data, f, J_small), std::invalid_argument);
+  Matrix3X Jc_small(3, m.nv + 1);
+  EXPECT_THROW(dsh::com_jacobian(m, data, Jc_small), std::invalid_argument);
+  // RobotData of another model.
+  const dsh::RobotModel chain = dsh::load_urdf_file(std::string(DSH_TEST_DATA_DIR) + "/chain.urdf");
+  dsh::RobotData chain_data = chain.create_data();
+  EXPECT_THROW(dsh::forward_kinematics(m, chain_data, m.neutral()), std::invalid_argument);
+  // integrate: bad velocity size, NaN velocity (named by index), wrong q_out size, non-finite dt.
+  Eigen::VectorXd out(m.nq);
+  EXPECT_THROW(dsh::integrate(m, m.neutral(), Eigen::VectorXd::Zero(m.nv + 1), 0.1, out),
+               std::invalid_argument);
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv);
+  v[9] = std::numeric_limits<double>::quiet_NaN();
+  try {
+    dsh::integrate(m, m.neutral(), v, 0.1, out);
+    ADD_FAILURE() << "integrate accepted a NaN velocity";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_TRUE(contains(e.what(), "v[9]")) << e.what();
+  }
+  Eigen::VectorXd short_out(m.nq - 1);
+  EXPECT_THROW(dsh::integrate(m, m.neutral(), Eigen::VectorXd::Zero(m.nv), 0.1, short_out),
+               std::invalid_argument);
+  EXPECT_THROW(dsh::integrate(m, m.neutral(), Eigen::VectorXd::Zero(m.nv),
+                              std::numeric_limits<double>::infinity(), out),
+               std::invalid_argument);
 }
 
 TEST_F(IcubKinematics, UnknownFrameNameIsReported) {

@@ -29,7 +29,7 @@ def test_missing_file(tmp_path):
 def test_malformed_xml(tmp_path):
     path = tmp_path / "broken.urdf"
     path.write_text('<robot name="x"><link name="a"></robot')
-    with pytest.raises(ValueError, match="broken.urdf.*parse error"):
+    with pytest.raises(ValueError, match="broken.urdf.*malformed XML at line 1, column"):
         dsh.RobotModel.from_urdf(path)
 
 

@@ -1,0 +1,294 @@
+// kinematics.hpp promises that forward_kinematics, the Jacobians, the CoM and the frame
+// placements do not allocate. This binary replaces the global operator new/delete (every
+// usual overload, incl. aligned and nothrow) with versions that count the allocations made
+// while a flag is on. Eigen's dynamic matrices do not use operator new but std::malloc, so on
+// glibc malloc/calloc/realloc are counted as well (forwarding to glibc's __libc_* functions).
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <new>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "dshumanoid/model/kinematics.hpp"
+#include "dshumanoid/model/robot_model.hpp"
+#include "dshumanoid/model/urdf_loader.hpp"
+
+// ---------------------------------------------------------------- counting allocator
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_new_count{0};
+std::atomic<long> g_malloc_count{0};
+
+void* counted_new(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_new_count.fetch_add(1, std::memory_order_relaxed);
+  if (size == 0) size = 1;
+  return std::malloc(size);
+}
+void* counted_new_aligned(std::size_t size, std::align_val_t al) {
+  if (g_counting.load(std::memory_order_relaxed)) g_new_count.fetch_add(1, std::memory_order_relaxed);
+  std::size_t alignment = static_cast<std::size_t>(al);
+  if (alignment < sizeof(void*)) alignment = sizeof(void*);
+  if (size == 0) size = 1;
+  void* p = nullptr;
+  if (posix_memalign(&p, alignment, size) != 0) return nullptr;
+  return p;
+}
+// Out of line so that GCC does not pair an inlined operator new with free (-Wmismatched-new-delete).
+[[gnu::noinline]] void release(void* p) noexcept { std::free(p); }
+}  // namespace
+
+void* operator new(std::size_t size) {
+  void* p = counted_new(size);
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+void* operator new[](std::size_t size) {
+  void* p = counted_new(size);
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept { return counted_new(size); }
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept { return counted_new(size); }
+void* operator new(std::size_t size, std::align_val_t al) {
+  void* p = counted_new_aligned(size, al);
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+void* operator new[](std::size_t size, std::align_val_t al) {
+  void* p = counted_new_aligned(size, al);
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+void* operator new(std::size_t size, std::align_val_t al, const std::nothrow_t&) noexcept {
+  return counted_new_aligned(size, al);
+}
+void* operator new[](std::size_t size, std::align_val_t al, const std::nothrow_t&) noexcept {
+  return counted_new_aligned(size, al);
+}
+
+void operator delete(void* p) noexcept { release(p); }
+void operator delete[](void* p) noexcept { release(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { release(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { release(p); }
+void operator delete(void* p, std::size_t) noexcept { release(p); }
+void operator delete[](void* p, std::size_t) noexcept { release(p); }
+void operator delete(void* p, std::align_val_t) noexcept { release(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { release(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { release(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { release(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
+
+#if defined(__GLIBC__)
+#define DSH_COUNT_MALLOC 1
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+
+void* malloc(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_malloc_count.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_malloc_count.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_malloc_count.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, size);
+}
+}  // extern "C"
+#else
+#define DSH_COUNT_MALLOC 0
+#endif
+
+namespace {
+
+struct AllocationWindow {
+  AllocationWindow() {
+    g_new_count = 0;
+    g_malloc_count = 0;
+    g_counting = true;
+  }
+  ~AllocationWindow() { stop(); }
+  void stop() { g_counting = false; }
+  long news() const { return g_new_count.load(); }
+  long mallocs() const { return g_malloc_count.load(); }
+};
+
+namespace dsh = dshumanoid;
+
+// Keeps the optimiser from removing the allocation in the sanity checks.
+template <typename T>
+void do_not_optimize(T const& value) {
+  asm volatile("" : : "g"(&value) : "memory");
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- the counter works
+
+TEST(AllocationCounter, CountsOperatorNew) {
+  long counted = 0;
+  {
+    AllocationWindow window;
+    std::vector<double> v(1000, 1.0);
+    do_not_optimize(v);
+    v.push_back(2.0);  // reallocation
+    do_not_optimize(v);
+    window.stop();
+    counted = window.news();
+  }
+  EXPECT_GE(counted, 2);
+  // Outside the window nothing is counted.
+  g_new_count = 0;
+  std::vector<int> w(10);
+  do_not_optimize(w);
+  EXPECT_EQ(g_new_count.load(), 0);
+}
+
+TEST(AllocationCounter, CountsAlignedAndNothrowNew) {
+  struct alignas(64) Wide {
+    double x[8];
+  };
+  AllocationWindow window;
+  Wide* a = new Wide;
+  do_not_optimize(a);
+  int* b = new (std::nothrow) int[16];
+  do_not_optimize(b);
+  window.stop();
+  EXPECT_EQ(window.news(), 2);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a) % 64, 0u);
+  delete a;
+  delete[] b;
+}
+
+TEST(AllocationCounter, CountsEigenHeapAllocations) {
+#if DSH_COUNT_MALLOC
+  long counted = 0;
+  {
+    AllocationWindow window;
+    Eigen::VectorXd v = Eigen::VectorXd::Ones(100);
+    do_not_optimize(v);
+    Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, 40);
+    do_not_optimize(J);
+    window.stop();
+    counted = window.mallocs();
+  }
+  EXPECT_GE(counted, 2);
+#else
+  GTEST_FAIL() << "malloc counting needs glibc; only operator new is counted on this platform";
+#endif
+}
+
+// ---------------------------------------------------------------- kinematics does not allocate
+
+class NoAllocation : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string path = DSH_ICUB_URDF;
+    ASSERT_FALSE(path.empty()) << "DSH_ICUB_URDF is empty: configure with -DDSH_ICUB_URDF=<path of "
+                                  "icub-models' iCubGazeboV2_5/model.urdf>";
+    ASSERT_TRUE(std::filesystem::is_regular_file(path))
+        << "DSH_ICUB_URDF = '" << path << "' does not exist";
+    model = dsh::load_urdf_file(path);
+    std::mt19937_64 gen(5u);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int k = 0; k < 4; ++k) {
+      Eigen::VectorXd q = model.neutral();
+      q.head<3>() = Eigen::Vector3d(u(gen), u(gen), u(gen));
+      Eigen::Vector4d quat(u(gen), u(gen), u(gen), u(gen));
+      q.segment<4>(3) = quat.normalized();
+      for (int j = 0; j < model.njoints; ++j)
+        q[7 + j] = model.lower_limits[j] +
+                   (model.upper_limits[j] - model.lower_limits[j]) * 0.5 * (u(gen) + 1.0);
+      configurations.push_back(q);
+    }
+    for (const char* name : {"l_hand", "r_hand", "l_sole", "r_sole", "chest", "head", "root_link"})
+      frames.push_back(model.frame_id(name));
+  }
+
+  dsh::RobotModel model;
+  std::vector<Eigen::VectorXd> configurations;
+  std::vector<int> frames;
+};
+
+TEST_F(NoAllocation, KinematicsLoopAllocatesNothing) {
+  dsh::RobotData data = model.create_data();
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, model.nv);
+  Eigen::Matrix<double, 3, Eigen::Dynamic> Jc(3, model.nv);
+  J.setZero();
+  Jc.setZero();
+  // Warm-up call of every function.
+  dsh::forward_kinematics(model, data, configurations[0]);
+  dsh::frame_jacobian(model, data, frames[0], J);
+  dsh::center_of_mass(model, data);
+  dsh::com_jacobian(model, data, Jc);
+  dsh::update_frame_placements(model, data);
+
+  double checksum = 0.0;
+  long news = 0, mallocs = 0;
+  {
+    AllocationWindow window;
+    for (int it = 0; it < 100; ++it) {
+      const Eigen::VectorXd& q = configurations[it % configurations.size()];
+      dsh::forward_kinematics(model, data, q);
+      for (int f : frames) {
+        dsh::frame_jacobian(model, data, f, J);
+        checksum += J(0, 0);
+      }
+      checksum += dsh::center_of_mass(model, data).x();
+      dsh::com_jacobian(model, data, Jc);
+      checksum += Jc(0, 3);
+      dsh::update_frame_placements(model, data);
+      checksum += data.world_p_frame.back().z();
+    }
+    window.stop();
+    news = window.news();
+    mallocs = window.mallocs();
+  }
+  EXPECT_EQ(news, 0) << "operator new calls during 100 kinematics iterations";
+  EXPECT_EQ(mallocs, 0) << "malloc/calloc/realloc calls during 100 kinematics iterations";
+  EXPECT_TRUE(std::isfinite(checksum));
+  EXPECT_TRUE(data.frames_valid);
+}
+
+TEST_F(NoAllocation, FrameQueriesAndIntegrateAllocateNothing) {
+  dsh::RobotData data = model.create_data();
+  Eigen::VectorXd v = Eigen::VectorXd::Constant(model.nv, 0.1);
+  Eigen::VectorXd q_out(model.nq);
+  dsh::forward_kinematics(model, data, configurations[1]);
+  dsh::frame_placement(model, data, frames[0]);
+  dsh::frame_position(model, data, frames[0]);
+  dsh::integrate(model, configurations[1], v, 0.01, q_out);
+
+  double checksum = 0.0;
+  long news = 0, mallocs = 0;
+  {
+    AllocationWindow window;
+    for (int it = 0; it < 100; ++it) {
+      for (int f : frames) {
+        checksum += dsh::frame_placement(model, data, f).translation().x();
+        checksum += dsh::frame_position(model, data, f).y();
+      }
+      dsh::integrate(model, configurations[it % configurations.size()], v, 0.01, q_out);
+      checksum += q_out[3];
+    }
+    window.stop();
+    news = window.news();
+    mallocs = window.mallocs();
+  }
+  EXPECT_EQ(news, 0);
+  EXPECT_EQ(mallocs, 0);
+  EXPECT_TRUE(std::isfinite(checksum));
+}
