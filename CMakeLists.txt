@@ -12,7 +12,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(DSH_BUILD_PYTHON "Build the dshumanoid._core Python module" ${SKBUILD})
+# SKBUILD is "2" under scikit-build-core, which option() would not read as ON.
+if(SKBUILD)
+  set(DSH_PYTHON_DEFAULT ON)
+else()
+  set(DSH_PYTHON_DEFAULT OFF)
+endif()
+option(DSH_BUILD_PYTHON "Build the dshumanoid._core Python module" ${DSH_PYTHON_DEFAULT})
 option(DSH_BUILD_TESTS "Build the C++ GoogleTest suite (run with ctest)" OFF)
 set(DSH_ICUB_URDF "" CACHE FILEPATH "iCub URDF used by the C++ tests (from the icub-models package)")
 
