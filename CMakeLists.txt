@@ -21,6 +21,8 @@ endif()
 option(DSH_BUILD_PYTHON "Build the dshumanoid._core Python module" ${DSH_PYTHON_DEFAULT})
 option(DSH_BUILD_TESTS "Build the C++ GoogleTest suite (run with ctest)" OFF)
 set(DSH_ICUB_URDF "" CACHE FILEPATH "iCub URDF used by the C++ tests (from the icub-models package)")
+# Datasets beside the project (../shared/data), read by tests only, never copied into the repo.
+set(DSH_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH "Shared test datasets")
 
 add_subdirectory(cpp)
 if(DSH_BUILD_PYTHON)

@@ -6,6 +6,8 @@ pybind11_add_module(_core MODULE
   bind_math.cpp
   bind_model.cpp
   bind_bench.cpp
+  bind_ds.cpp
+  bind_ds_lpv.cpp
 )
 target_link_libraries(_core PRIVATE dshumanoid_core)
 install(TARGETS _core DESTINATION dshumanoid)

@@ -3,6 +3,7 @@ find_package(fcl REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(console_bridge REQUIRED)
 find_package(NLopt REQUIRED)
+find_package(yaml-cpp REQUIRED)
 # Debian's libnlopt-cxx-dev exports NLopt::nlopt_cxx, plain NLopt builds NLopt::nlopt.
 if(TARGET NLopt::nlopt_cxx)
   set(DSH_NLOPT_TARGET NLopt::nlopt_cxx)
@@ -16,6 +17,13 @@ add_library(dshumanoid_core STATIC
   src/model/urdf_loader.cpp
   src/model/kinematics.cpp
   src/bench/kinematics_bench.cpp
+  src/ds/lpv_ds.cpp
+  src/ds/lpv_ds_io.cpp
+  src/ds/stability.cpp
+  src/ds/quaternion_ds.cpp
+  src/ds/grasp_ds.cpp
+  src/ds/virtual_object_ds.cpp
+  src/ds/walk_ds.cpp
 )
 set_target_properties(dshumanoid_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(dshumanoid_core PUBLIC
@@ -24,5 +32,5 @@ target_compile_features(dshumanoid_core PUBLIC cxx_std_17)
 target_compile_options(dshumanoid_core PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(dshumanoid_core
   PUBLIC Eigen3::Eigen
-  PRIVATE fcl urdfdom::urdfdom_model console_bridge::console_bridge ${DSH_NLOPT_TARGET})
+  PRIVATE fcl urdfdom::urdfdom_model console_bridge::console_bridge yaml-cpp ${DSH_NLOPT_TARGET})
 target_include_directories(dshumanoid_core PRIVATE ${urdfdom_INCLUDE_DIRS})

@@ -29,7 +29,7 @@ from ._core.model import (
     integrate,
     update_frame_placements,
 )
-from . import models
+from . import ds, models
 
 __version__ = "0.1.0"
 
@@ -44,6 +44,7 @@ __all__ = [
     "frame_jacobians",
     "frame_placement",
     "integrate",
+    "ds",
     "models",
     "quat_angular_velocity",
     "quat_conjugate",

@@ -20,3 +20,6 @@ dsh_add_test(test_urdf_loader model/test_urdf_loader.cpp)
 dsh_add_test(test_kinematics model/test_kinematics.cpp)
 # Separate binary: it replaces the global operator new to count allocations.
 dsh_add_test(test_kinematics_no_alloc model/test_kinematics_no_alloc.cpp)
+dsh_add_test(test_lpv_ds ds/test_lpv_ds.cpp)
+dsh_add_test(test_grasp_ds ds/test_grasp_ds.cpp)
+target_compile_definitions(test_lpv_ds PRIVATE DSH_SHARED_DATA_DIR="${DSH_SHARED_DATA_DIR}")

@@ -1,0 +1,39 @@
+#pragma once
+// NumPy (M,) or (N, M) float64 arrays viewed as N x M row-major Eigen maps, for DS bindings
+// that evaluate one state or a batch in one call.
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <Eigen/Core>
+#include <stdexcept>
+#include <string>
+
+namespace dshumanoid_bindings {
+
+namespace py = pybind11;
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+struct Rows {
+  Eigen::Map<const RowMatrix> view;
+  bool batched;  // the input was (N, M) rather than (M,)
+};
+
+inline Rows as_rows(const Array& a, Eigen::Index cols, const std::string& name) {
+  if (a.ndim() == 1 && a.shape(0) == cols) return {Eigen::Map<const RowMatrix>(a.data(), 1, cols), false};
+  if (a.ndim() == 2 && a.shape(1) == cols) return {Eigen::Map<const RowMatrix>(a.data(), a.shape(0), cols), true};
+  std::string shape = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+  shape += a.ndim() == 1 ? ",)" : ")";
+  throw std::invalid_argument(name + " must have shape (" + std::to_string(cols) + ",) or (N, " +
+                              std::to_string(cols) + "), got " + shape);
+}
+
+/// An output array shaped like the input: (cols,) or (N, cols).
+inline Array like_rows(const Rows& rows, Eigen::Index cols) {
+  if (!rows.batched) return Array({static_cast<py::ssize_t>(cols)});
+  return Array({static_cast<py::ssize_t>(rows.view.rows()), static_cast<py::ssize_t>(cols)});
+}
+
+}  // namespace dshumanoid_bindings

@@ -1,0 +1,221 @@
+// Grasp-DS (eqs. 3, 6), virtual-object DS (eq. 13), walk-DS and their stability conditions.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include "dshumanoid/ds/grasp_ds.hpp"
+#include "dshumanoid/ds/quaternion_ds.hpp"
+#include "dshumanoid/ds/virtual_object_ds.hpp"
+#include "dshumanoid/ds/walk_ds.hpp"
+#include "dshumanoid/math/quaternion.hpp"
+
+using namespace dshumanoid;
+
+namespace {
+
+Quat random_quat(std::mt19937& gen) {
+  std::normal_distribution<double> n;
+  return quat_normalize(Quat(n(gen), n(gen), n(gen), n(gen)));
+}
+
+double rotation_angle(const Quat& a, const Quat& b) {
+  return 2.0 * quat_log(quat_multiply(a, quat_conjugate(nearest_sign(a, b)))).norm();
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(SyncVariable, RisesFromRestAsTheClosedFormWithoutOvershoot) {
+  SyncVariable s;
+  const double w = 4.0, dt = 1e-3;
+  double previous = 0.0;
+  for (int i = 1; i <= 3000; ++i) {
+    s.step(1.0, w, dt);
+    EXPECT_GE(s.tau, previous);
+    EXPECT_LE(s.tau, 1.0);
+    previous = s.tau;
+    const double t = i * dt;
+    ASSERT_NEAR(s.tau, 1.0 - (1.0 + w * t) * std::exp(-w * t), 1e-12);
+  }
+}
+
+TEST(SyncVariable, DerivativeIsContinuousUnderSwitching) {
+  // tau_dot changes by at most |tau_ddot| dt per tick, |tau_ddot| <= w^2 + 2 w max|tau_dot|.
+  std::mt19937 gen(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  SyncVariable s;
+  const double w = 4.0, dt = 1e-3;
+  double target = 1.0, max_rate = 0.0;
+  for (int i = 0; i < 20000; ++i) {
+    if (u(gen) < 0.002) target = 1.0 - target;
+    const double before = s.tau_dot;
+    s.step(target, w, dt);
+    max_rate = std::max(max_rate, std::abs(s.tau_dot));
+    ASSERT_GE(s.tau, 0.0);
+    ASSERT_LE(s.tau, 1.0);
+    ASSERT_LE(std::abs(s.tau_dot - before), (w * w + 2.0 * w * max_rate) * dt + 1e-12);
+  }
+}
+
+TEST(GraspDs, PositionConvergesWithNonIncreasingLyapunov) {
+  std::mt19937 gen(1);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Eigen::Vector3d x_v(0.3, 0.1, 0.6), x_star(0.1, 0.15, 0.5);
+  Eigen::Matrix3d A;
+  A << -1.0, 0.2, 0.0, 0.2, -0.8, 0.1, 0.0, 0.1, -1.2;
+  for (double tau : {0.0, 0.5, 1.0}) {
+    const Eigen::Vector3d a = tau * x_v + (1 - tau) * x_star;
+    for (int trial = 0; trial < 1000; ++trial) {
+      Eigen::Vector3d x(u(gen), u(gen), u(gen));
+      double V = 0.5 * (x - a).squaredNorm();
+      for (int k = 0; k < 3000; ++k) {
+        x += 0.01 * GraspDs::position_velocity(x, x_v, Eigen::Vector3d::Zero(), x_star, tau, 0.0, A);
+        const double V_new = 0.5 * (x - a).squaredNorm();
+        ASSERT_LE(V_new, V + 1e-15);
+        V = V_new;
+      }
+      ASSERT_LT((x - a).norm(), 1e-6);
+    }
+  }
+}
+
+TEST(GraspDs, OrientationConvergesFromEverywhereIncludingTheAntipode) {
+  std::mt19937 gen(2);
+  std::normal_distribution<double> n(0.0, 1e-6);
+  const Quat target = random_quat(gen);
+  const Eigen::Matrix3d A = -3.0 * Eigen::Matrix3d::Identity();
+  for (int trial = 0; trial < 1000; ++trial) {
+    Quat q = random_quat(gen);
+    if (trial < 20) q = quat_normalize(Quat(-target + Quat(n(gen), n(gen), n(gen), n(gen))));  // ~ -target
+    if (trial >= 20 && trial < 40) q = quat_normalize(quat_multiply(Quat(0, 0, 1, 0), target));  // half turn
+    if (trial >= 40 && trial < 60) q = -random_quat(gen);
+    double V = orientation_lyapunov(q, target);
+    for (int k = 0; k < 700; ++k) {
+      const Eigen::Vector3d w = GraspDs::orientation_velocity(q, target, Eigen::Vector3d::Zero(), target, 1, A);
+      q = quat_integrate(q, w, 0.02);
+      const double V_new = orientation_lyapunov(q, target);
+      ASSERT_LE(V_new, V + 1e-12) << "trial " << trial << " step " << k;
+      V = V_new;
+    }
+    ASSERT_LT(rotation_angle(q, target), 1e-4) << "trial " << trial;
+  }
+}
+
+TEST(GraspDs, StepTracksGraspPointsThenReturnsToStanding) {
+  const GraspDs ds;
+  GraspDsState state;
+  GraspTargets targets;
+  for (int h = 0; h < 2; ++h) {
+    state.hand[h].x = Eigen::Vector3d(0.1, h == 0 ? 0.15 : -0.15, 0.5);
+    targets.standing[h] = state.hand[h];
+    targets.grasp[h].x = state.hand[h].x + Eigen::Vector3d(0.2, 0.0, 0.1);
+    targets.grasp[h].q = from_eigen(Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ())));
+  }
+  targets.reachable = true;
+  for (int k = 0; k < 2000; ++k) ds.step(state, targets, 0.01);
+  EXPECT_EQ(state.tau_q, 1);
+  for (int h = 0; h < 2; ++h) {
+    EXPECT_LT((state.hand[h].x - targets.grasp[h].x).norm(), 1e-6);
+    EXPECT_LT(rotation_angle(state.hand[h].q, targets.grasp[h].q), 1e-6);
+  }
+  targets.reachable = false;
+  for (int k = 0; k < 2000; ++k) ds.step(state, targets, 0.01);
+  EXPECT_EQ(state.tau_q, 0);
+  for (int h = 0; h < 2; ++h) {
+    EXPECT_LT((state.hand[h].x - targets.standing[h].x).norm(), 1e-6);
+    EXPECT_LT(rotation_angle(state.hand[h].q, targets.standing[h].q), 1e-6);
+  }
+}
+
+TEST(GraspDs, RefusesGainsViolatingConditions5And8) {
+  GraspDsParameters p;
+  p.A_x[1] = Eigen::Vector3d(-1.0, -1.0, 0.25).asDiagonal();
+  const std::string msg = error_of([&] { GraspDs ds(p); });
+  EXPECT_NE(msg.find("right hand"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("0.25"), std::string::npos) << msg;
+  GraspDsParameters q;
+  q.A_q[0](0, 1) = 0.3;
+  EXPECT_NE(error_of([&] { GraspDs ds(q); }).find("symmetric"), std::string::npos);
+}
+
+TEST(VirtualObjectDs, ConvergesToAnObjectMovingAtConstantTwist) {
+  std::mt19937 gen(4);
+  const VirtualObjectDs ds;
+  Pose v, o;
+  v.x = Eigen::Vector3d(0.5, -0.2, 0.1);
+  v.q = random_quat(gen);
+  o.q = random_quat(gen);
+  Twist t;
+  t.v = Eigen::Vector3d(0.1, 0.0, -0.05);
+  t.w = Eigen::Vector3d(0.0, 0.3, 0.2);
+  const double dt = 0.002;
+  for (int k = 0; k < 3000; ++k) {
+    ds.step(v, o, t, dt);
+    o.x += t.v * dt;
+    o.q = quat_integrate(o.q, t.w, dt);
+  }
+  EXPECT_LT((v.x - o.x).norm(), 1e-5);
+  EXPECT_LT(rotation_angle(v.q, o.q), 1e-5);
+  const Twist tv = ds.velocity(v, o, t);
+  EXPECT_LT((tv.v - t.v).norm(), 1e-4);
+  EXPECT_LT((tv.w - t.w).norm(), 1e-4);
+}
+
+TEST(BoxGrasp, FacesAlignedWithTheHandsAndPalmsInward) {
+  std::mt19937 gen(5);
+  BoxGraspParameters p;
+  p.size = Eigen::Vector3d(0.3, 0.1, 0.2);
+  p.approach_offset = 0.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    BoxGraspState s;
+    Pose object;
+    object.q = random_quat(gen);
+    const Eigen::Matrix3d R = quat_to_matrix(object.q);
+    const GraspPoints g = box_grasp_points(p, s, object, Twist{}, Eigen::Vector3d(0, 0.2, 0), Eigen::Vector3d(0, -0.2, 0),
+                                           Eigen::Vector3d::UnitX(), false, 0.01);
+    int best;
+    R.row(1).cwiseAbs().maxCoeff(&best);
+    ASSERT_EQ(g.axis, best);
+    const Eigen::Vector3d across = g.pose[0].x - g.pose[1].x;
+    ASSERT_NEAR(across.norm(), p.size[best], 1e-12);
+    ASSERT_GT(across.y(), 0.0);
+    ASSERT_LT((quat_to_matrix(g.pose[0].q).col(2) + across.normalized()).norm(), 1e-12);
+    ASSERT_LT((quat_to_matrix(g.pose[1].q).col(2) - across.normalized()).norm(), 1e-12);
+  }
+}
+
+TEST(WalkDs, ConvergesAndSaturates) {
+  WalkDsParameters p;
+  p.A << -1.0, 0.3, 0.3, -0.5;
+  p.target = Eigen::Vector2d(2.0, -1.0);
+  const WalkDs ds(p);
+  std::mt19937 gen(6);
+  std::uniform_real_distribution<double> u(-5.0, 5.0);
+  for (int trial = 0; trial < 1000; ++trial) {
+    Eigen::Vector2d x(u(gen), u(gen));
+    double V = (x - p.target).squaredNorm();
+    for (int k = 0; k < 6000; ++k) {
+      const Eigen::Vector2d v = ds.velocity(x);
+      ASSERT_LE(v.norm(), p.max_speed + 1e-12);
+      x += 0.01 * v;
+      const double V_new = (x - p.target).squaredNorm();
+      ASSERT_LE(V_new, V + 1e-15);
+      V = V_new;
+    }
+    ASSERT_LT((x - p.target).norm(), 1e-3);
+  }
+  EXPECT_NEAR(wrap_angle(3.0 * M_PI), -M_PI, 1e-12);
+  EXPECT_NEAR(ds.heading_rate(0.0, Eigen::Vector2d(0.0, 1.0)), p.max_turn_rate, 1e-12);
+}
