@@ -8,6 +8,8 @@ pybind11_add_module(_core MODULE
   bind_bench.cpp
   bind_ds.cpp
   bind_ds_lpv.cpp
+  bind_collision.cpp
+  bind_ik.cpp
 )
 target_link_libraries(_core PRIVATE dshumanoid_core)
 install(TARGETS _core DESTINATION dshumanoid)

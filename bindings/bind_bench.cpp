@@ -2,6 +2,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "dshumanoid/bench/ds_bench.hpp"
 #include "dshumanoid/bench/kinematics_bench.hpp"
 
 namespace py = pybind11;
@@ -27,4 +28,7 @@ void bind_bench(py::module_& m) {
       },
       py::arg("model"), py::arg("configurations"), py::arg("frames"), py::arg("repeats") = 20,
       "Per-configuration mean time [us] of C++ forward_kinematics and of FK + frame Jacobians + CoM Jacobian.");
+  m.def("time_grasp_step", &time_grasp_step, py::arg("samples") = 200, py::arg("repeats") = 200,
+        py::call_guard<py::gil_scoped_release>(),
+        "Per-sample mean time [us] of one C++ grasp tick: virtual-object DS + box grasp points + grasp-DS of both hands.");
 }

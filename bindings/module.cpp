@@ -1,4 +1,4 @@
-// dshumanoid._core: one submodule per C++ folder (math, model, ds, bench).
+// dshumanoid._core: one submodule per C++ folder (math, model, ds, collision, ik, bench).
 #include <pybind11/pybind11.h>
 
 namespace py = pybind11;
@@ -8,6 +8,8 @@ void bind_model(py::module_& m);
 void bind_bench(py::module_& m);
 void bind_ds(py::module_& m);
 void bind_ds_lpv(py::module_& m);
+void bind_collision(py::module_& m);
+void bind_ik(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "dshumanoid C++ core (private: import from dshumanoid instead)";
@@ -17,7 +19,11 @@ PYBIND11_MODULE(_core, m) {
   bind_math(math);
   bind_model(model);
   auto ds = m.def_submodule("ds", "Dynamical-system motion generators (grasp, virtual object, walk, LPV-DS)");
+  auto collision = m.def_submodule("collision", "Self-collision checking with FCL on the robot's meshes");
+  auto ik = m.def_submodule("ik", "Whole-body inverse kinematics (eqs. 16-18) and its QP solver");
   bind_bench(bench);
+  bind_ik(ik);
+  bind_collision(collision);
   bind_ds(ds);
   bind_ds_lpv(ds);
 }

@@ -17,6 +17,7 @@ add_library(dshumanoid_core STATIC
   src/model/urdf_loader.cpp
   src/model/kinematics.cpp
   src/bench/kinematics_bench.cpp
+  src/bench/ds_bench.cpp
   src/ds/lpv_ds.cpp
   src/ds/lpv_ds_io.cpp
   src/ds/stability.cpp
@@ -24,6 +25,11 @@ add_library(dshumanoid_core STATIC
   src/ds/grasp_ds.cpp
   src/ds/virtual_object_ds.cpp
   src/ds/walk_ds.cpp
+  src/ik/qp_solver.cpp
+  src/ik/whole_body_ik.cpp
+  src/ik/force_tracking.cpp
+  src/collision/mesh_io.cpp
+  src/collision/self_collision.cpp
 )
 set_target_properties(dshumanoid_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(dshumanoid_core PUBLIC

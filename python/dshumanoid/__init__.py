@@ -30,6 +30,7 @@ from ._core.model import (
     update_frame_placements,
 )
 from . import ds, models
+from ._core import ik
 
 __version__ = "0.1.0"
 
@@ -43,6 +44,7 @@ __all__ = [
     "frame_jacobian",
     "frame_jacobians",
     "frame_placement",
+    "ik",
     "integrate",
     "ds",
     "models",

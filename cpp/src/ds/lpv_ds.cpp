@@ -11,6 +11,7 @@
 namespace dshumanoid {
 namespace {
 
+constexpr double kExpUnderflow = -746.0;  // std::exp(t) == 0.0 for every t < -745.14
 constexpr double kLog2Pi = 1.8378770664093454835606594728112;  // log(2 pi)
 
 std::string fmt(double v) {
@@ -39,8 +40,8 @@ void require_finite(const Eigen::Ref<const Eigen::MatrixXd>& a, const std::strin
       }
 }
 
-// Symmetric within kSymmetryTolerance relative to the largest entry, and positive definite;
-// returns the eigenvalues (ascending) for the error message.
+// Symmetric within kSymmetryTolerance relative to the largest entry, and positive definite (the
+// error names the smallest eigenvalue).
 void require_spd(const Eigen::MatrixXd& S, const std::string& tag, const std::string& field) {
   const double scale = S.cwiseAbs().maxCoeff();
   const double asym = (S - S.transpose()).cwiseAbs().maxCoeff();
@@ -217,7 +218,10 @@ void LpvDS::evaluate(const double* x, double* gamma, double* xdot, double* e, do
   } else {
     double sum = 0.0;
     for (int k = 0; k < K; ++k) {
-      gamma[k] = std::exp(gamma[k] - max_log);  // the largest term is exp(0) = 1: sum >= 1
+      // The largest term is exp(0) = 1, so sum >= 1. exp underflows to exactly 0 below -745.13:
+      // skipping the call there (components far from x, common in a batch) changes no result.
+      const double t = gamma[k] - max_log;
+      gamma[k] = t < kExpUnderflow ? 0.0 : std::exp(t);
       sum += gamma[k];
     }
     const double inv = 1.0 / sum;

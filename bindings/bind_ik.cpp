@@ -1,0 +1,244 @@
+// Bindings of cpp/include/dshumanoid/ik/.
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <limits>
+#include <optional>
+
+#include "dshumanoid/model/kinematics.hpp"
+
+#include "dshumanoid/ik/force_tracking.hpp"
+#include "dshumanoid/ik/qp_solver.hpp"
+#include "dshumanoid/ik/whole_body_ik.hpp"
+#include "dshumanoid/model/robot_model.hpp"
+
+namespace py = pybind11;
+using namespace dshumanoid;
+
+namespace {
+
+TaskType task_type(const std::string& name) {
+  if (name == "frame_pose") return TaskType::FramePose;
+  if (name == "frame_position") return TaskType::FramePosition;
+  if (name == "frame_orientation") return TaskType::FrameOrientation;
+  if (name == "com") return TaskType::CenterOfMass;
+  if (name == "posture") return TaskType::Posture;
+  throw std::invalid_argument("unknown IK task type '" + name +
+                              "' (frame_pose, frame_position, frame_orientation, com, posture)");
+}
+
+const char* task_type_name(TaskType t) {
+  switch (t) {
+    case TaskType::FramePose: return "frame_pose";
+    case TaskType::FramePosition: return "frame_position";
+    case TaskType::FrameOrientation: return "frame_orientation";
+    case TaskType::CenterOfMass: return "com";
+    case TaskType::Posture: return "posture";
+  }
+  return "unknown";
+}
+
+int task_of(const WholeBodyIk& ik, const py::object& task) {
+  if (py::isinstance<py::str>(task)) return ik.task_id(task.cast<std::string>());
+  const int t = task.cast<int>();
+  if (t < 0 || t >= static_cast<int>(ik.tasks().size())) throw std::invalid_argument("IK task index out of range");
+  return t;
+}
+
+py::dict result_dict(const WholeBodyIk& ik, const IkResult& r, const Eigen::VectorXd& q) {
+  py::dict out, residuals;
+  for (size_t t = 0; t < ik.tasks().size(); ++t) residuals[py::str(ik.tasks()[t].name)] = r.residuals[t];
+  py::list unmet, limits;
+  for (int t : r.unmet_tasks) unmet.append(ik.tasks()[t].name);
+  for (int j : r.active_limits) limits.append(ik.model().joint_names[j]);
+  out["q"] = q;
+  out["status"] = to_string(r.status);
+  out["iterations"] = r.iterations;
+  out["qp_iterations"] = r.qp_iterations;
+  out["hard_met"] = r.hard_met;
+  out["residuals"] = residuals;
+  out["unmet"] = unmet;
+  out["active_limits"] = limits;
+  return out;
+}
+
+}  // namespace
+
+void bind_ik(py::module_& m) {
+  py::class_<TaskSpec>(m, "Task",
+                       "An IK task. type: 'frame_pose' (6 rows: position [m]; orientation [rad]), 'frame_position',\n"
+                       "'frame_orientation' (3), 'com' (3), 'posture' (njoints). weight: scalar or one per row;\n"
+                       "hard: bool or one per row (hard rows are equality constraints). tolerance [m or rad]: residual\n"
+                       "above which the task is reported unmet.")
+      .def(py::init([](const std::string& name, const std::string& type, const std::string& frame, const Eigen::VectorXd& weight,
+                       const std::vector<bool>& hard, double tolerance) {
+             TaskSpec t;
+             t.name = name;
+             t.type = task_type(type);
+             t.frame = frame;
+             t.weight = weight;
+             t.hard = hard;
+             t.tolerance = tolerance;
+             return t;
+           }),
+           py::arg("name"), py::arg("type"), py::arg("frame") = "", py::arg("weight") = Eigen::VectorXd::Ones(1),
+           py::arg("hard") = std::vector<bool>{false}, py::arg("tolerance") = 1e-3)
+      .def_readonly("name", &TaskSpec::name)
+      .def_property_readonly("type", [](const TaskSpec& t) { return task_type_name(t.type); })
+      .def_readonly("frame", &TaskSpec::frame)
+      .def_readonly("weight", &TaskSpec::weight)
+      .def_readonly("hard", &TaskSpec::hard)
+      .def_readonly("tolerance", &TaskSpec::tolerance)
+      .def("__repr__", [](const TaskSpec& t) { return "<Task '" + t.name + "' " + task_type_name(t.type) + " " + t.frame + ">"; });
+
+  m.def("default_humanoid_tasks", &default_humanoid_tasks, py::arg("pelvis") = "root_link", py::arg("torso") = "chest",
+        py::arg("head") = "head", py::arg("left_foot") = "l_sole", py::arg("right_foot") = "r_sole",
+        py::arg("left_hand") = "l_hand", py::arg("right_hand") = "r_hand", py::arg("posture_weight") = 1e-4,
+        "The reference task set: com (x, y hard; z 0.01), pelvis/torso/head orientation (0.01), feet pose (hard),\n"
+        "hands pose (1.0), posture (posture_weight).");
+
+  py::class_<IkData>(m, "IKData", "Targets and work memory of a WholeBodyIK (create with ik.create_data()).")
+      .def_property_readonly("target_positions", [](const IkData& d) { return d.target_position; })
+      .def_property_readonly("target_orientations", [](const IkData& d) { return d.target_orientation; });
+
+  py::class_<WholeBodyIk>(m, "WholeBodyIK",
+                          "Whole-body IK of eq. 17 (slack eliminated, Gauss-Newton, Goldfarb-Idnani QP).")
+      .def(py::init([](const RobotModel& model, std::optional<std::vector<TaskSpec>> tasks, double damping, double damping_min,
+                       int max_iterations, double max_step,
+                       double step_tolerance, bool velocity_limits, double dt, std::optional<Eigen::VectorXd> lower_limits,
+                       std::optional<Eigen::VectorXd> upper_limits) {
+             IkSettings s;
+             s.damping = damping;
+             s.damping_min = damping_min;
+             s.max_iterations = max_iterations;
+             s.max_step = max_step;
+             s.step_tolerance = step_tolerance;
+             s.velocity_limits = velocity_limits;
+             s.dt = dt;
+             if (lower_limits) s.lower_limits = *lower_limits;
+             if (upper_limits) s.upper_limits = *upper_limits;
+             return WholeBodyIk(model, tasks ? *tasks : default_humanoid_tasks(), s);
+           }),
+           py::arg("model"), py::arg("tasks") = py::none(), py::kw_only(), py::arg("damping") = 0.01, py::arg("damping_min") = 1e-6,
+           py::arg("max_iterations") = 50, py::arg("max_step") = 0.2, py::arg("step_tolerance") = 1e-10, py::arg("velocity_limits") = false,
+           py::arg("dt") = 0.01, py::arg("lower_limits") = py::none(), py::arg("upper_limits") = py::none(),
+           py::keep_alive<1, 2>(), "tasks default to default_humanoid_tasks(); limits (njoints,) default to the model's.")
+      .def_property_readonly("tasks", [](const WholeBodyIk& ik) { return ik.tasks(); })
+      .def_property_readonly("task_names", [](const WholeBodyIk& ik) {
+        std::vector<std::string> names;
+        for (const auto& t : ik.tasks()) names.push_back(t.name);
+        return names;
+      })
+      .def("create_data", &WholeBodyIk::create_data, py::keep_alive<0, 1>())
+      .def(
+          "set_target",
+          [](const WholeBodyIk& ik, IkData& data, const py::object& task, std::optional<Eigen::Vector3d> position,
+             std::optional<Eigen::Vector4d> quaternion, std::optional<Eigen::VectorXd> posture) {
+            const int t = task_of(ik, task);
+            if (position) ik.set_position_target(data, t, *position);
+            if (quaternion) ik.set_orientation_target(data, t, *quaternion);
+            if (posture) {
+              if (posture->size() != ik.model().njoints || !posture->allFinite())
+                throw std::invalid_argument("posture target must be finite with njoints entries");
+              data.target_posture = *posture;
+            }
+          },
+          py::arg("data"), py::arg("task"), py::kw_only(), py::arg("position") = py::none(), py::arg("quaternion") = py::none(),
+          py::arg("posture") = py::none(), "Target of a task (name or index): position (3,) [m], quaternion (4,) (w,x,y,z).")
+      .def("set_targets_from_configuration", &WholeBodyIk::set_targets_from_configuration, py::arg("data"), py::arg("q"),
+           "Every task's target from the placements at configuration q (nq,).")
+      .def(
+          "solve",
+          [](const WholeBodyIk& ik, IkData& data, const Eigen::VectorXd& q) {
+            Eigen::VectorXd q_out(ik.model().nq);
+            const IkResult& r = ik.solve(data, q, q_out);
+            return result_dict(ik, r, q_out);
+          },
+          py::arg("data"), py::arg("q"),
+          "Solve from q (nq,). Returns a dict: q (nq,), status, iterations, qp_iterations, hard_met,\n"
+          "residuals {task: norm [m or rad]}, unmet [tasks], active_limits [joints].")
+      .def(
+          "build_qp",
+          [](const WholeBodyIk& ik, IkData& data, const Eigen::VectorXd& q, bool hard_as_soft) {
+            check_configuration(ik.model(), q);
+            ik.build_qp(data, q, hard_as_soft);
+            py::dict out;
+            out["H"] = data.H;
+            out["g"] = data.g;
+            out["A"] = Eigen::MatrixXd(data.A.topRows(data.hard_rows));
+            out["b"] = Eigen::VectorXd(data.b.head(data.hard_rows));
+            out["lower"] = data.lower;
+            out["upper"] = data.upper;
+            return out;
+          },
+          py::arg("data"), py::arg("q"), py::arg("hard_as_soft") = false,
+          "The QP of one Gauss-Newton step at q: min 1/2 dq'H dq + g'dq s.t. A dq = b, lower <= dq <= upper.");
+
+  m.def(
+      "solve_qp",
+      [](const Eigen::MatrixXd& H, const Eigen::VectorXd& g, std::optional<Eigen::MatrixXd> A, std::optional<Eigen::VectorXd> b,
+         std::optional<Eigen::VectorXd> lower, std::optional<Eigen::VectorXd> upper) {
+        const Eigen::Index n = g.size();
+        const Eigen::MatrixXd A_ = A ? *A : Eigen::MatrixXd(0, n);
+        const Eigen::VectorXd b_ = b ? *b : Eigen::VectorXd(0);
+        const double inf = std::numeric_limits<double>::infinity();
+        const Eigen::VectorXd lo = lower ? *lower : Eigen::VectorXd::Constant(n, -inf);
+        const Eigen::VectorXd hi = upper ? *upper : Eigen::VectorXd::Constant(n, inf);
+        QpWorkspace w(static_cast<int>(n), static_cast<int>(A_.rows()));
+        Eigen::VectorXd x(n);
+        const QpStatus status = solve_qp(H, g, A_, b_, lo, hi, w, x);
+        py::dict out;
+        out["x"] = x;
+        out["status"] = to_string(status);
+        out["active"] = w.active;
+        out["iterations"] = w.iterations;
+        out["objective"] = w.objective;
+        return out;
+      },
+      py::arg("H"), py::arg("g"), py::arg("A") = py::none(), py::arg("b") = py::none(), py::arg("lower") = py::none(),
+      py::arg("upper") = py::none(),
+      "min 1/2 x'Hx + g'x s.t. A x = b, lower <= x <= upper (Goldfarb-Idnani dual active set). Returns a dict:\n"
+      "x (n,), status ('optimal', 'infeasible', 'max_iterations', 'not_convex'), active (constraint ids: equality\n"
+      "rows 0..m-1, lower bound of x_i m+2i, upper m+2i+1), iterations, objective.");
+
+  py::class_<ForceTrackingState>(m, "ForceTrackingState", "g(t), accumulated offsets and desired forces of both hands.")
+      .def(py::init<>())
+      .def_readonly("g", &ForceTrackingState::g)
+      .def_property_readonly("offsets", [](const ForceTrackingState& s) {
+        Eigen::Matrix<double, 2, 3, Eigen::RowMajor> out;
+        for (int h = 0; h < 2; ++h) out.row(h) = s.offset[h].transpose();
+        return out;
+      })
+      .def_property_readonly("desired_forces", [](const ForceTrackingState& s) {
+        Eigen::Matrix<double, 2, 3, Eigen::RowMajor> out;
+        for (int h = 0; h < 2; ++h) out.row(h) = s.desired_force[h].transpose();
+        return out;
+      });
+  py::class_<ForceTracking>(m, "ForceTracking",
+                            "Force-tracking compliant grasp (eq. 18). k_F [m/(N s)], F_max [N], k_G [1/s], max_offset [m].")
+      .def(py::init([](double k_F, double F_max, double k_G, double max_offset) {
+             ForceTrackingParameters p;
+             p.k_F = k_F;
+             p.F_max = F_max;
+             p.k_G = k_G;
+             p.max_offset = max_offset;
+             return ForceTracking(p);
+           }),
+           py::kw_only(), py::arg("k_F") = 0.005, py::arg("F_max") = 15.0, py::arg("k_G") = 2.0, py::arg("max_offset") = 0.2)
+      .def_property_readonly("F_max", [](const ForceTracking& f) { return f.parameters().F_max; })
+      .def("reset", &ForceTracking::reset, py::arg("state"))
+      .def(
+          "step",
+          [](const ForceTracking& f, ForceTrackingState& state, const Eigen::Matrix<double, 2, 3, Eigen::RowMajor>& desired,
+             const Eigen::Matrix<double, 2, 3, Eigen::RowMajor>& measured, double dt) {
+            const auto out = f.step(state, {desired.row(0).transpose(), desired.row(1).transpose()},
+                                    {measured.row(0).transpose(), measured.row(1).transpose()}, dt);
+            Eigen::Matrix<double, 2, 3, Eigen::RowMajor> targets;
+            for (int h = 0; h < 2; ++h) targets.row(h) = out[h].transpose();
+            return targets;
+          },
+          py::arg("state"), py::arg("desired"), py::arg("measured_forces"), py::arg("dt"),
+          "desired (2, 3) hand positions [m], measured_forces (2, 3) forces the hands apply to the object [N];\n"
+          "returns the shifted targets (2, 3) [m] and updates state.");
+}

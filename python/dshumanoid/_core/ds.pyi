@@ -1,0 +1,153 @@
+# LPV-DS of eq. 19 (bindings/bind_ds_lpv.cpp) and the DS of bindings/bind_ds.cpp.
+# Points are rows: a state is (M,), a batch (N, M). Components are indexed from 0.
+# Quaternions (w, x, y, z); hands: row 0 left, row 1 right.
+import os
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+_Path = str | os.PathLike[str]
+
+def orientation_error(q: ArrayLike, q_target: ArrayLike) -> NDArray[np.float64]: ...
+def orientation_lyapunov(q: ArrayLike, q_target: ArrayLike) -> float: ...
+def wrap_angle(angle: float) -> float: ...
+
+class VirtualObjectDS:
+    def __init__(self, *, A_x: ArrayLike | None = None, A_q: ArrayLike | None = None) -> None: ...
+    A_x: NDArray[np.float64]
+    A_q: NDArray[np.float64]
+    def velocity(self, x_v: ArrayLike, q_v: ArrayLike, x_o: ArrayLike, q_o: ArrayLike, v_o: ArrayLike,
+                 w_o: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+    def step(self, x_v: ArrayLike, q_v: ArrayLike, x_o: ArrayLike, q_o: ArrayLike, v_o: ArrayLike, w_o: ArrayLike,
+             dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+
+class SyncVariable:
+    def __init__(self, tau: float = 0.0, tau_dot: float = 0.0) -> None: ...
+    tau: float
+    tau_dot: float
+    def step(self, target: float, rate: float, dt: float) -> None: ...
+
+class GraspDSState:
+    def __init__(self, positions: ArrayLike, quaternions: ArrayLike) -> None: ...
+    positions: NDArray[np.float64]
+    quaternions: NDArray[np.float64]
+    tau_x: float
+    tau_x_dot: float
+    tau_q: int
+
+class GraspDS:
+    def __init__(self, *, A_x: ArrayLike | None = None, A_q: ArrayLike | None = None, sync_rate: float = 4.0) -> None: ...
+    A_x: NDArray[np.float64]
+    A_q: NDArray[np.float64]
+    sync_rate: float
+    def step(self, state: GraspDSState, grasp_positions: ArrayLike, grasp_quaternions: ArrayLike,
+             grasp_velocities: ArrayLike, grasp_angular_velocities: ArrayLike, standing_positions: ArrayLike,
+             standing_quaternions: ArrayLike, reachable: bool, dt: float) -> NDArray[np.float64]:
+        """(2, 6) hand twists [v; w]"""
+    def position_velocity(self, x: ArrayLike, x_v: ArrayLike, xdot_v: ArrayLike, x_star: ArrayLike, tau: float,
+                          tau_dot: float, hand: int = 0) -> NDArray[np.float64]: ...
+    def orientation_velocity(self, q: ArrayLike, q_v: ArrayLike, w_v: ArrayLike, q_star: ArrayLike, tau_q: int,
+                             hand: int = 0) -> NDArray[np.float64]: ...
+
+class BoxGraspState:
+    def __init__(self) -> None: ...
+    axis: int
+    expansion: float
+
+class BoxGrasp:
+    def __init__(self, size: ArrayLike, *, approach_offset: float = 0.05, closing_rate: float = 5.0,
+                 axis_hysteresis: float = 0.1, grasp_R_left_hand: ArrayLike | None = None,
+                 grasp_R_right_hand: ArrayLike | None = None) -> None: ...
+    size: NDArray[np.float64]
+    approach_offset: float
+    def points(self, state: BoxGraspState, x_v: ArrayLike, q_v: ArrayLike, v_v: ArrayLike, w_v: ArrayLike,
+               left_hand: ArrayLike, right_hand: ArrayLike, forward: ArrayLike, closing: bool, dt: float) -> dict[str, Any]: ...
+
+class WalkDS:
+    def __init__(self, *, A: ArrayLike | None = None, target: ArrayLike = ..., heading_gain: float = 2.0,
+                 max_speed: float = 0.3, max_turn_rate: float = 1.0) -> None: ...
+    A: NDArray[np.float64]
+    target: NDArray[np.float64]
+    max_speed: float
+    max_turn_rate: float
+    def velocity(self, x: ArrayLike) -> NDArray[np.float64]: ...
+    def heading_rate(self, theta: float, velocity: ArrayLike) -> float: ...
+    def step(self, x: ArrayLike, theta: float, dt: float) -> tuple[NDArray[np.float64], float, NDArray[np.float64], float]: ...
+
+class LpvDS:
+    """x_dot = sum_k gamma_k(x) (A_k x + b_k), b_k = -A_k x*, gamma_k the Gaussian posteriors.
+
+    Stability (eq. 20): every A_k' P + P A_k negative definite; checked unless check_stability=False
+    (ValueError naming the component and its largest eigenvalue otherwise)."""
+
+    def __init__(self, priors: ArrayLike, mu: ArrayLike, sigma: ArrayLike, A: ArrayLike, attractor: ArrayLike,
+                 P: ArrayLike | None = None, name: str = "", *, check_stability: bool = True,
+                 starts: ArrayLike | None = None) -> None:
+        """priors (K,) > 0 summing to 1 (1e-6); mu (K, M), one ROW per component; sigma (K, M, M) SPD;
+        A (K, M, M); attractor (M,); P (M, M) SPD or None (identity); starts (n, M) demo start points."""
+    @staticmethod
+    def from_text_folder(path: _Path, *, check_stability: bool = True) -> LpvDS:
+        """lpvDS-lib folder (dimensions = K then M, Priors, Mu, Sigma, A_k, attractor); priors normalised."""
+    @staticmethod
+    def from_ds_opt_yaml(path: _Path, *, check_stability: bool = True) -> LpvDS:
+        """ds-opt YAML export (Sigma, A column-major; x0_all -> starts; dt); priors normalised."""
+    @staticmethod
+    def load(path: _Path, *, check_stability: bool = True) -> LpvDS:
+        """Folder -> text format; .yml/.yaml -> our format (has 'format') or ds-opt's."""
+    def save(self, path: _Path) -> None:
+        """Our YAML format, 17 significant digits (exact round trip through load)."""
+    def export_text_folder(self, path: _Path) -> None:
+        """lpvDS-lib text folder; priors * prior_scale; extra file P when P is not the identity."""
+    def velocity(self, x: ArrayLike) -> NDArray[np.float64]:
+        """(M,) -> (M,) or (N, M) -> (N, M)."""
+    def posteriors(self, x: ArrayLike) -> NDArray[np.float64]:
+        """(M,) -> (K,) or (N, M) -> (N, K); rows sum to 1."""
+    def lyapunov(self, x: ArrayLike) -> float | NDArray[np.float64]:
+        """V(x) = (x - x*)' P (x - x*): (M,) -> float or (N, M) -> (N,)."""
+    def lyapunov_derivative(self, x: ArrayLike) -> float | NDArray[np.float64]:
+        """dV/dt = 2 (x - x*)' P f(x): (M,) -> float or (N, M) -> (N,)."""
+    def rollout(self, x0: ArrayLike, dt: float = 0.01, max_steps: int = 10000,
+                tolerance: float = 1e-3) -> NDArray[np.float64]:
+        """Explicit Euler from x0 (M,): trajectory (n, M) including x0; stops when |x - x*| < tolerance."""
+    @property
+    def M(self) -> int: ...
+    @property
+    def K(self) -> int: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def priors(self) -> NDArray[np.float64]:
+        """(K,)"""
+    @property
+    def mu(self) -> NDArray[np.float64]:
+        """(K, M), one row per component"""
+    @property
+    def sigma(self) -> NDArray[np.float64]:
+        """(K, M, M)"""
+    @property
+    def A(self) -> NDArray[np.float64]:
+        """(K, M, M)"""
+    @property
+    def b(self) -> NDArray[np.float64]:
+        """(K, M), b_k = -A_k x*"""
+    @property
+    def attractor(self) -> NDArray[np.float64]:
+        """(M,)"""
+    @property
+    def P(self) -> NDArray[np.float64]:
+        """(M, M)"""
+    @property
+    def stability_margins(self) -> NDArray[np.float64]:
+        """(K,) largest eigenvalue of A_k' P + P A_k"""
+    @property
+    def stable(self) -> bool: ...
+    @property
+    def starts(self) -> NDArray[np.float64]:
+        """(n, M) demonstration start points, n may be 0"""
+    @property
+    def prior_scale(self) -> float:
+        """sum of the priors in the original file"""
+    @property
+    def dt(self) -> float:
+        """demonstration sample time [s]; 0 = unknown"""

@@ -1,0 +1,57 @@
+# Whole-body IK (eqs. 16-18) and its QP solver (bindings/bind_ik.cpp).
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .model import RobotModel
+
+def solve_qp(H: ArrayLike, g: ArrayLike, A: ArrayLike | None = None, b: ArrayLike | None = None,
+             lower: ArrayLike | None = None, upper: ArrayLike | None = None) -> dict[str, Any]:
+    """min 1/2 x'Hx + g'x s.t. A x = b, lower <= x <= upper: x, status, active, iterations, objective."""
+
+class Task:
+    def __init__(self, name: str, type: str, frame: str = "", weight: ArrayLike = ..., hard: Sequence[bool] = ...,
+                 tolerance: float = 1e-3) -> None: ...
+    name: str
+    type: str
+    frame: str
+    weight: NDArray[np.float64]
+    hard: list[bool]
+    tolerance: float
+
+def default_humanoid_tasks(pelvis: str = "root_link", torso: str = "chest", head: str = "head", left_foot: str = "l_sole",
+                           right_foot: str = "r_sole", left_hand: str = "l_hand", right_hand: str = "r_hand",
+                           posture_weight: float = 1e-4) -> list[Task]: ...
+
+class IKData:
+    target_positions: list[NDArray[np.float64]]
+    target_orientations: list[NDArray[np.float64]]
+
+class WholeBodyIK:
+    def __init__(self, model: RobotModel, tasks: Sequence[Task] | None = None, *, damping: float = 0.01,
+                 damping_min: float = 1e-6, max_iterations: int = 50, max_step: float = 0.2,
+                 step_tolerance: float = 1e-10, velocity_limits: bool = False, dt: float = 0.01,
+                 lower_limits: ArrayLike | None = None, upper_limits: ArrayLike | None = None) -> None: ...
+    tasks: list[Task]
+    task_names: list[str]
+    def create_data(self) -> IKData: ...
+    def set_target(self, data: IKData, task: str | int, *, position: ArrayLike | None = None,
+                   quaternion: ArrayLike | None = None, posture: ArrayLike | None = None) -> None: ...
+    def set_targets_from_configuration(self, data: IKData, q: ArrayLike) -> None: ...
+    def solve(self, data: IKData, q: ArrayLike) -> dict[str, Any]:
+        """q (nq,), status, iterations, qp_iterations, hard_met, residuals {task: norm}, unmet, active_limits"""
+    def build_qp(self, data: IKData, q: ArrayLike, hard_as_soft: bool = False) -> dict[str, NDArray[np.float64]]: ...
+
+class ForceTrackingState:
+    def __init__(self) -> None: ...
+    g: float
+    offsets: NDArray[np.float64]
+    desired_forces: NDArray[np.float64]
+
+class ForceTracking:
+    def __init__(self, *, k_F: float = 0.005, F_max: float = 15.0, k_G: float = 2.0, max_offset: float = 0.2) -> None: ...
+    F_max: float
+    def reset(self, state: ForceTrackingState) -> None: ...
+    def step(self, state: ForceTrackingState, desired: ArrayLike, measured_forces: ArrayLike, dt: float) -> NDArray[np.float64]: ...

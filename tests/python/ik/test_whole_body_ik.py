@@ -1,0 +1,170 @@
+"""Whole-body IK (eq. 17) on the iCub: accuracy, limits, infeasible requests, the QP against an
+independent solver, force tracking (eq. 18) and bad input."""
+import numpy as np
+import pytest
+
+import dshumanoid as dsh
+from dshumanoid import models
+from dshumanoid._core import ik as dik
+
+quadprog = pytest.importorskip("quadprog", reason="quadprog (PyPI) is a test dependency: install .[test]")
+
+UPPER_BODY = ("shoulder", "elbow", "wrist", "torso", "neck")
+
+
+@pytest.fixture(scope="module")
+def setup():
+    model = models.load_icub()
+    ik = dik.WholeBodyIK(model)
+    return model, ik, ik.create_data(), models.standing_configuration(model)
+
+
+def random_upper_body(model, q0, rng, spread=0.5):
+    """q0 with the upper-body joints moved toward random values within limits."""
+    q = q0.copy()
+    idx = [i for i, n in enumerate(model.joint_names) if any(k in n for k in UPPER_BODY)]
+    target = rng.uniform(model.lower_limits[idx], model.upper_limits[idx])
+    q[7 + np.array(idx)] = (1 - spread) * q0[7 + np.array(idx)] + spread * target
+    return q
+
+
+def test_reachable_targets_are_met(setup, rng):
+    """Targets from the forward kinematics of random postures: hands to 1e-6, hard tasks to 1e-8."""
+    model, ik, data, q0 = setup
+    for _ in range(100):
+        ik.set_targets_from_configuration(data, random_upper_body(model, q0, rng))
+        r = ik.solve(data, q0)
+        assert r["status"] == "converged", r
+        assert r["residuals"]["left_hand"] < 1e-6 and r["residuals"]["right_hand"] < 1e-6
+        assert r["hard_met"] and r["residuals"]["left_foot"] < 1e-8 and r["residuals"]["right_foot"] < 1e-8
+        assert not r["unmet"]
+
+
+def test_hand_targets_alone_are_met_while_balancing(setup, rng):
+    """Only the hands move; feet, CoM x/y stay at the standing values (hard). The other soft
+    tasks keep their standing targets, so the optimum is a compromise that Gauss-Newton approaches
+    only linearly (often still moving by > 1e-10 after 300 iterations); the hard tasks hold throughout."""
+    model, _, _, q0 = setup
+    ik = dik.WholeBodyIK(model, max_iterations=300)
+    data = ik.create_data()
+    ik.set_targets_from_configuration(data, q0)
+    d = model.create_data()
+    for _ in range(30):
+        dsh.forward_kinematics(model, d, random_upper_body(model, q0, rng, spread=0.3))
+        for task, frame in (("left_hand", "l_hand"), ("right_hand", "r_hand")):
+            T = dsh.frame_placement(model, d, frame)
+            ik.set_target(data, task, position=T[:3, 3], quaternion=dsh.quat_from_matrix(T[:3, :3]))
+        r = ik.solve(data, q0)
+        assert r["hard_met"], r
+        dsh.forward_kinematics(model, d, r["q"])
+        com = dsh.center_of_mass(model, d)
+        dsh.forward_kinematics(model, d, q0)
+        np.testing.assert_allclose(com[:2], dsh.center_of_mass(model, d)[:2], atol=1e-8)
+
+
+def test_joint_limits_hold_and_nothing_is_nan_over_10000_requests(setup, rng):
+    model, ik, data, q0 = setup
+    fast = dik.WholeBodyIK(model, max_iterations=3)
+    fdata = fast.create_data()
+    fast.set_targets_from_configuration(fdata, q0)
+    q = q0.copy()
+    for i in range(10_000):
+        for task in ("left_hand", "right_hand"):
+            fast.set_target(fdata, task, position=q0[:3] + rng.uniform([-0.3, -0.6, 0.0], [0.8, 0.6, 1.2]),
+                            quaternion=dsh.quat_normalize(rng.normal(size=4)))
+        r = fast.solve(fdata, q if i % 10 else q0)
+        q = r["q"]
+        assert np.all(np.isfinite(q))
+        assert np.all(q[7:] >= model.lower_limits) and np.all(q[7:] <= model.upper_limits)
+
+
+def test_unreachable_target_gives_best_effort_and_names_the_task(setup):
+    model, ik, data, q0 = setup
+    ik.set_targets_from_configuration(data, q0)
+    ik.set_target(data, "left_hand", position=q0[:3] + [2.0, 1.0, 0.5])
+    r = ik.solve(data, q0)
+    assert np.all(np.isfinite(r["q"]))
+    assert "left_hand" in r["unmet"]
+    assert np.all(r["q"][7:] >= model.lower_limits) and np.all(r["q"][7:] <= model.upper_limits)
+    # best effort: the hand gets closer than it started while the feet stay (nearly) in place
+    d = model.create_data()
+    dsh.forward_kinematics(model, d, q0)
+    start = np.linalg.norm(dsh.frame_placement(model, d, "l_hand")[:3, 3] - (q0[:3] + [2.0, 1.0, 0.5]))
+    assert r["residuals"]["left_hand"] < start - 0.1
+    assert r["residuals"]["left_foot"] < 1e-3 and r["residuals"]["right_foot"] < 1e-3
+
+
+def test_conflicting_hard_tasks_are_relaxed_and_reported(setup):
+    model, ik, data, q0 = setup
+    ik.set_targets_from_configuration(data, q0)
+    d = model.create_data()
+    dsh.forward_kinematics(model, d, q0)
+    T = dsh.frame_placement(model, d, "l_sole")
+    ik.set_target(data, "left_foot", position=T[:3, 3] + [0.0, 1.5, 0.0])  # a split no leg can do
+    r = ik.solve(data, q0)
+    assert r["status"] == "hard_tasks_relaxed" and not r["hard_met"]
+    assert "left_foot" in r["unmet"]
+    assert np.all(np.isfinite(r["q"]))
+    assert np.all(r["q"][7:] >= model.lower_limits) and np.all(r["q"][7:] <= model.upper_limits)
+
+
+def test_each_ik_qp_equals_quadprogs_solution(setup, rng):
+    model, ik, data, q0 = setup
+    for _ in range(100):
+        ik.set_targets_from_configuration(data, random_upper_body(model, q0, rng))
+        qp = ik.build_qp(data, random_upper_body(model, q0, rng, spread=0.2))
+        ours = dik.solve_qp(qp["H"], qp["g"], qp["A"], qp["b"], qp["lower"], qp["upper"])
+        lo, hi = qp["lower"], qp["upper"]
+        fl, fh = np.isfinite(lo), np.isfinite(hi)
+        n = len(qp["g"])
+        C = np.hstack([qp["A"].T, np.eye(n)[:, fl], -np.eye(n)[:, fh]])
+        x_ref = quadprog.solve_qp(qp["H"], -qp["g"], C, np.concatenate([qp["b"], lo[fl], -hi[fh]]), len(qp["b"]))[0]
+        assert ours["status"] == "optimal"
+        np.testing.assert_allclose(ours["x"], x_ref, atol=1e-6)
+
+
+def test_velocity_limits_bound_the_motion_per_tick(setup, rng):
+    model, _, _, q0 = setup
+    ik = dik.WholeBodyIK(model, velocity_limits=True, dt=0.01)
+    data = ik.create_data()
+    ik.set_targets_from_configuration(data, random_upper_body(model, q0, rng, spread=0.8))
+    r = ik.solve(data, q0)
+    assert np.all(np.abs(r["q"][7:] - q0[7:]) <= model.velocity_limits * 0.01 + 1e-12)
+
+
+def test_force_tracking_converges_to_the_desired_squeeze():
+    """Closed loop without physics: the hands squeeze a box modelled as a spring between them."""
+    ft = dik.ForceTracking(k_F=0.005, F_max=15.0, k_G=2.0)
+    state = dik.ForceTrackingState()
+    desired = np.array([[0.3, 0.1, 0.6], [0.3, -0.1, 0.6]])  # grasp points on a 0.2 m box
+    stiffness, width = 2000.0, 0.2
+    hands = desired.copy()
+    for _ in range(4000):
+        compression = max(0.0, width - np.linalg.norm(hands[0] - hands[1]))
+        mid = hands.mean(axis=0)
+        inward = (mid - hands) / np.linalg.norm(mid - hands, axis=1, keepdims=True)
+        measured = stiffness * compression * inward  # the force each hand applies to the box
+        hands = ft.step(state, desired, measured, 0.005)  # the IK tracks the shifted targets
+    np.testing.assert_allclose(np.linalg.norm(measured, axis=1), 15.0, rtol=1e-3)
+    np.testing.assert_allclose(state.desired_forces, measured, atol=0.02)
+    assert state.g < 1e-6
+
+
+def test_bad_ik_input(setup):
+    model, ik, data, q0 = setup
+    with pytest.raises(ValueError, match="task 0 'grip'.*unknown frame 'l_hadn'"):
+        dik.WholeBodyIK(model, [dik.Task("grip", "frame_pose", "l_hadn")])
+    with pytest.raises(ValueError, match="'grip': weight has 4 entries, expected 1 or 6"):
+        dik.WholeBodyIK(model, [dik.Task("grip", "frame_pose", "l_hand", weight=np.ones(4))])
+    with pytest.raises(ValueError, match=r"weight\[1\] = -1"):
+        dik.WholeBodyIK(model, [dik.Task("grip", "frame_position", "l_hand", weight=[1.0, -1.0, 1.0])])
+    with pytest.raises(ValueError, match="unknown IK task type 'pose'"):
+        dik.Task("grip", "pose", "l_hand")
+    with pytest.raises(ValueError, match="'left_hand': position target is not finite"):
+        ik.set_target(data, "left_hand", position=[np.nan, 0.0, 0.0])
+    with pytest.raises(ValueError, match="'left_hand': orientation target must be a finite unit quaternion"):
+        ik.set_target(data, "left_hand", quaternion=[1.0, 1.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="unknown IK task 'left_hnd'"):
+        ik.set_target(data, "left_hnd", position=[0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="size 38, expected nq = 39"):
+        ik.solve(data, q0[:-1])
