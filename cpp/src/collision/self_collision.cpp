@@ -277,8 +277,10 @@ void ccd_centre(const void* p, ccd_vec3_t* out) {
 // Narrow phase on two objects at the placements in data. Capsule pairs are solved in closed form;
 // every other pair goes through FCL's libccd-based solvers with the supports above: MPR for the
 // boolean test (fcl::detail::GJKCollide without contacts = ccdMPRIntersect, which stops at the
-// first separating plane) and GJK for distances, EPA for the depth of penetrating pairs
-// (fcl::detail::GJKSignedDistance; its EPA allocates, so only penetrating pairs allocate).
+// first separating plane), MPR's penetration (GJKCollide with contacts) for the depth of
+// penetrating pairs, GJK (fcl::detail::GJKDistance) for separated ones. None of them allocates.
+// FCL's libccd EPA (GJKSignedDistance) is not used: it allocates and aborts on an assertion for
+// some capsule/box contacts (ComputeVisiblePatch, seen here with fitted capsules).
 struct Narrow {
   const CollisionModel& model;
   CollisionData& data;
@@ -313,7 +315,8 @@ struct Narrow {
                                            nullptr, nullptr);
   }
 
-  void distance(int a, int b, PairDistance& out) const {
+  // may_penetrate = false skips the penetration test (bounding spheres apart).
+  void distance(int a, int b, PairDistance& out, bool may_penetrate = true) const {
     if (capsules(a, b)) {
       Eigen::Vector3d p1, q1, p2, q2, c1, c2;
       double r1, r2;
@@ -331,18 +334,29 @@ struct Narrow {
       return;
     }
     CcdObject oa{&model, &data, a}, ob{&model, &data, b};
+    const unsigned int it = model.impl->gjk_max_iterations;
+    const double tol = model.impl->gjk_tolerance;
+    Eigen::Vector3d pos, normal;
+    double depth = 0;
+    if (may_penetrate && fcl::detail::GJKCollide<double>(&oa, ccd_support, ccd_centre, &ob, ccd_support, ccd_centre,
+                                                         it, tol, &pos, &depth, &normal)) {
+      // Penetrating: MPR's depth along its normal (from a to b); pos is the midpoint.
+      out.distance = -depth;
+      out.world_p_a = pos + 0.5 * depth * normal;
+      out.world_p_b = pos - 0.5 * depth * normal;
+      return;
+    }
     double dist = 0;
     Eigen::Vector3d pa = Eigen::Vector3d::Zero(), pb = Eigen::Vector3d::Zero();
-    fcl::detail::GJKSignedDistance<double>(&oa, ccd_support, &ob, ccd_support, model.impl->gjk_max_iterations,
-                                           model.impl->gjk_tolerance, &dist, &pa, &pb);
-    out.distance = dist;
-    out.world_p_a = pa;
-    out.world_p_b = pb;
-    if (dist < 0 && std::abs((pa - pb).norm() + dist) > 1e-6 * (1 + std::abs(dist))) {
-      // EPA failed (libccd then reports -1): touching contact, report 0 at the centres' midpoint.
-      out.distance = 0.0;
-      out.world_p_a = out.world_p_b = 0.5 * (data.world_centre[a] + data.world_centre[b]);
+    if (fcl::detail::GJKDistance<double>(&oa, ccd_support, &ob, ccd_support, it, tol, &dist, &pa, &pb)) {
+      out.distance = dist;
+      out.world_p_a = pa;
+      out.world_p_b = pb;
+      return;
     }
+    // MPR saw no penetration but GJK no separation: touching.
+    out.distance = 0.0;
+    out.world_p_a = out.world_p_b = 0.5 * (pa + pb);
   }
 };
 
@@ -405,17 +419,22 @@ std::string sanitize(const std::string& s) {
   return out.empty() ? "robot" : out;
 }
 
-struct NeverResult {
-  std::vector<std::pair<int, int>> never;  // body pairs
-  std::vector<double> never_distance;
-};
+const char* exclusion_key(PairExclusion r) {
+  switch (r) {
+    case PairExclusion::Adjacent: return "adjacent";
+    case PairExclusion::Neutral: return "neutral";
+    case PairExclusion::Often: return "often";
+    case PairExclusion::Never: return "never";
+  }
+  return "?";
+}
 
-// Reads the "never close" list from the cache file; false when absent or stale.
-bool read_cache(const std::string& file, uint64_t hash, const CollisionModel& m, NeverResult& out) {
+// Reads the sampled exclusions (often / never) from the cache file; false when absent or stale.
+bool read_cache(const std::string& file, uint64_t hash, const CollisionModel& m, std::vector<ExcludedPair>& out) {
   std::ifstream in(file);
   if (!in) return false;
   std::string line, key;
-  if (!std::getline(in, line) || line.rfind("# dshumanoid self-collision pair filter v1", 0) != 0) return false;
+  if (!std::getline(in, line) || line.rfind("# dshumanoid self-collision pair filter v2", 0) != 0) return false;
   if (!std::getline(in, line)) return false;
   std::istringstream hs(line);
   std::string hash_text;
@@ -423,40 +442,73 @@ bool read_cache(const std::string& file, uint64_t hash, const CollisionModel& m,
   if (key != "hash" || hash_text != hex(hash)) return false;
   std::unordered_map<std::string, int> index;
   for (int b = 0; b < m.nbodies; ++b) index[m.body_names[b]] = b;
-  NeverResult r;
+  std::vector<ExcludedPair> r;
+  bool complete = false;
   while (std::getline(in, line)) {
     if (line.empty() || line[0] == '#') continue;
+    if (line == "end") {
+      complete = true;
+      break;
+    }
     std::istringstream ls(line);
     std::string a, b;
-    double d;
-    ls >> key >> a >> b >> d;
-    if (!ls || key != "never" || !index.count(a) || !index.count(b)) return false;
-    r.never.emplace_back(index[a], index[b]);
-    r.never_distance.push_back(d);
+    double v;
+    ls >> key >> a >> b >> v;
+    if (!ls || !index.count(a) || !index.count(b)) return false;
+    if (key == "never") r.push_back({index[a], index[b], PairExclusion::Never, v});
+    else if (key == "often") r.push_back({index[a], index[b], PairExclusion::Often, v});
+    else return false;
   }
+  if (!complete) return false;
   out = std::move(r);
   return true;
 }
 
-void write_cache(const std::string& file, uint64_t hash, const CollisionModel& m, const NeverResult& r) {
+void write_cache(const std::string& file, uint64_t hash, const CollisionModel& m, const std::vector<ExcludedPair>& r) {
   std::error_code ec;
   fs::create_directories(fs::path(file).parent_path(), ec);
   const std::string tmp = file + ".tmp" + std::to_string(m.id);
   {
     std::ofstream out(tmp);
     if (!out) throw std::runtime_error("cannot write the self-collision cache file '" + tmp + "'");
-    out << "# dshumanoid self-collision pair filter v1: body pairs never closer than the margin over the samples\n";
+    out << "# dshumanoid self-collision pair filter v2 (sampled exclusions; see self_collision.hpp)\n";
     out << "hash " << hex(hash) << "\n";
     out << "# robot " << m.robot_name << " samples " << m.settings.samples << " seed " << m.settings.seed
-        << " margin " << m.settings.margin << " shape "
+        << " margin " << m.settings.margin << " often " << m.settings.often_fraction << " shape "
         << (m.settings.shape == CollisionShape::Capsule ? "capsule" : "convex_hull") << "\n";
+    out << "# never A B smallest-distance-lower-bound [m] | often A B fraction-of-samples-in-collision\n";
     out << std::setprecision(17);
-    for (size_t i = 0; i < r.never.size(); ++i)
-      out << "never " << m.body_names[r.never[i].first] << " " << m.body_names[r.never[i].second] << " "
-          << r.never_distance[i] << "\n";
+    for (const auto& e : r)
+      out << exclusion_key(e.reason) << " " << m.body_names[e.body_a] << " " << m.body_names[e.body_b] << " " << e.value
+          << "\n";
+    out << "end\n";
   }
   fs::rename(tmp, file, ec);
   if (ec) throw std::runtime_error("cannot move the self-collision cache file into '" + file + "': " + ec.message());
+}
+
+// Number of joints between two bodies along the tree.
+int tree_distance(const RobotModel& robot, int a, int b) {
+  auto depth = [&](int x) {
+    int d = 0;
+    while (robot.body_parent[x] >= 0) {
+      x = robot.body_parent[x];
+      ++d;
+    }
+    return d;
+  };
+  int da = depth(a), db = depth(b), n = 0;
+  while (a != b) {
+    if (da >= db) {
+      a = robot.body_parent[a];
+      --da;
+    } else {
+      b = robot.body_parent[b];
+      --db;
+    }
+    ++n;
+  }
+  return n;
 }
 
 }  // namespace
@@ -503,6 +555,8 @@ CollisionModel CollisionModel::build(const RobotModel& robot, const CollisionSet
   if (settings.samples < 0) throw std::invalid_argument("CollisionSettings.samples must be >= 0, got " + std::to_string(settings.samples));
   if (!std::isfinite(settings.margin) || settings.margin < 0)
     throw std::invalid_argument("CollisionSettings.margin must be finite and >= 0 [m], got " + std::to_string(settings.margin));
+  if (!(settings.often_fraction >= 0 && settings.often_fraction <= 1))
+    throw std::invalid_argument("CollisionSettings.often_fraction must be in [0, 1], got " + std::to_string(settings.often_fraction));
   if (!std::isfinite(settings.hull_tolerance) || settings.hull_tolerance < 0 || settings.hull_max_planes < 14)
     throw std::invalid_argument("CollisionSettings: hull_tolerance must be finite >= 0 [m] and hull_max_planes >= 14");
   if (settings.gjk_max_iterations <= 0 || !std::isfinite(settings.gjk_tolerance) || settings.gjk_tolerance <= 0)
@@ -680,6 +734,7 @@ CollisionModel CollisionModel::build(const RobotModel& robot, const CollisionSet
   h.pod(settings.samples);
   h.pod(settings.seed);
   h.pod(settings.margin);
+  h.pod(settings.often_fraction);
   m.hash = h.h;
 
   // ---- candidate pairs: 1. adjacent, 2. colliding at neutral
@@ -705,18 +760,20 @@ CollisionModel CollisionModel::build(const RobotModel& robot, const CollisionSet
     }
   }
 
-  // ---- 3. never within the margin over random configurations (cached)
-  NeverResult never;
-  bool have_never = false;
+  // ---- 3. near neighbours colliding in most samples, 4. never within the margin (cached)
+  std::vector<ExcludedPair> sampled;
+  bool have_sampled = false;
   if (!settings.cache_dir.empty() && settings.samples > 0) {
     m.cache_file = (fs::path(settings.cache_dir) / (sanitize(robot.name) + "_selfcollision_" + hex(m.hash) + ".txt")).string();
-    have_never = read_cache(m.cache_file, m.hash, m, never);
-    m.cache_hit = have_never;
+    have_sampled = read_cache(m.cache_file, m.hash, m, sampled);
+    m.cache_hit = have_sampled;
   }
-  if (!have_never && settings.samples > 0) {
+  if (!have_sampled && settings.samples > 0) {
     const size_t nc = candidates.size();
-    std::vector<double> seen(nc, kInf);  // smallest distance (or lower bound) seen
-    std::vector<char> close(nc, 0);
+    std::vector<double> seen(nc, kInf);  // smallest distance (or its sphere lower bound) seen
+    std::vector<char> close(nc, 0), neighbours(nc, 0);
+    std::vector<int> hits(nc, 0);
+    for (size_t c = 0; c < nc; ++c) neighbours[c] = tree_distance(robot, candidates[c].first, candidates[c].second) == 2;
     std::mt19937_64 rng(settings.seed);
     Eigen::VectorXd q = q0;
     Narrow nar{m, scratch};
@@ -729,8 +786,9 @@ CollisionModel CollisionModel::build(const RobotModel& robot, const CollisionSet
       forward_kinematics(robot, rd, q);
       place(m, scratch, rd);
       for (size_t c = 0; c < nc; ++c) {
-        if (close[c]) continue;
         const auto [a, b] = candidates[c];
+        if (neighbours[c] && body_pair_collide(m, scratch, a, b)) ++hits[c];
+        if (close[c]) continue;
         for (int oa : m.body_objects[a])
           for (int ob : m.body_objects[b]) {
             if (close[c]) break;
@@ -738,7 +796,7 @@ CollisionModel CollisionModel::build(const RobotModel& robot, const CollisionSet
             double d = lb;
             if (lb <= settings.margin) {
               PairDistance pd;
-              nar.distance(oa, ob, pd);
+              nar.distance(oa, ob, pd, lb <= 0);
               d = pd.distance;
             }
             seen[c] = std::min(seen[c], d);
@@ -746,22 +804,23 @@ CollisionModel CollisionModel::build(const RobotModel& robot, const CollisionSet
           }
       }
     }
-    for (size_t c = 0; c < nc; ++c)
-      if (!close[c]) {
-        never.never.push_back(candidates[c]);
-        never.never_distance.push_back(seen[c]);
-      }
-    have_never = true;
-    if (!m.cache_file.empty()) write_cache(m.cache_file, m.hash, m, never);
+    for (size_t c = 0; c < nc; ++c) {
+      const double fraction = static_cast<double>(hits[c]) / settings.samples;
+      if (neighbours[c] && fraction > settings.often_fraction)
+        sampled.push_back({candidates[c].first, candidates[c].second, PairExclusion::Often, fraction});
+      else if (!close[c])
+        sampled.push_back({candidates[c].first, candidates[c].second, PairExclusion::Never, seen[c]});
+    }
+    have_sampled = true;
+    if (!m.cache_file.empty()) write_cache(m.cache_file, m.hash, m, sampled);
   }
-  std::vector<char> is_never(static_cast<size_t>(robot.nbodies) * robot.nbodies, 0);
-  for (size_t i = 0; i < never.never.size(); ++i) {
-    const auto [a, b] = never.never[i];
-    is_never[a * robot.nbodies + b] = 1;
-    m.excluded.push_back({a, b, PairExclusion::Never, never.never_distance[i]});
+  std::vector<char> dropped(static_cast<size_t>(robot.nbodies) * robot.nbodies, 0);
+  for (const auto& e : sampled) {
+    dropped[e.body_a * robot.nbodies + e.body_b] = 1;
+    m.excluded.push_back(e);
   }
   for (const auto& [a, b] : candidates)
-    if (!is_never[a * robot.nbodies + b]) m.pairs.emplace_back(a, b);
+    if (!dropped[a * robot.nbodies + b]) m.pairs.emplace_back(a, b);
   for (int p = 0; p < m.num_pairs(); ++p)
     for (int oa : m.body_objects[m.pairs[p].first])
       for (int ob : m.body_objects[m.pairs[p].second]) m.object_pairs.push_back({oa, ob, p});
@@ -855,7 +914,7 @@ double min_distance(const CollisionModel& model, CollisionData& data, const Robo
   auto update = [&](int k) {
     const auto& op = model.object_pairs[k];
     PairDistance d;
-    nar.distance(op.a, op.b, d);
+    nar.distance(op.a, op.b, d, data.lower_bound[k] <= 0);
     PairDistance& best = data.pair_best[op.pair];
     if (d.distance < best.distance) {
       best.distance = d.distance;

@@ -13,11 +13,13 @@ namespace {
 
 const char* hand_name(int h) { return h == kLeft ? "left" : "right"; }
 
-void check_pose(const Pose& p, const std::string& what) {
-  require_finite(p.x, what + " position");
-  require_finite(p.q, what + " quaternion");
+// what: e.g. "left hand grasp"; strings are built only on failure (hot path).
+void check_pose(const Pose& p, const char* hand, const char* what) {
+  require_finite(p.x, hand, what);
+  require_finite(p.q, hand, what);
   if (std::abs(p.q.norm() - 1.0) > 1e-6)
-    throw std::invalid_argument(what + " quaternion must be unit (w, x, y, z), norm " + std::to_string(p.q.norm()));
+    throw std::invalid_argument(std::string(hand) + what + " quaternion must be unit (w, x, y, z), norm " +
+                                std::to_string(p.q.norm()));
 }
 
 void check_dt(double dt) {
@@ -67,12 +69,12 @@ Eigen::Vector3d GraspDs::orientation_velocity(const Quat& q, const Quat& q_v, co
 std::array<Twist, 2> GraspDs::velocity(const GraspDsState& state, const GraspTargets& targets) const {
   std::array<Twist, 2> out;
   for (int h = 0; h < 2; ++h) {
-    const std::string name = std::string(hand_name(h)) + " hand";
-    check_pose(state.hand[h], "desired " + name);
-    check_pose(targets.grasp[h], name + " grasp");
-    check_pose(targets.standing[h], name + " standing");
-    require_finite(targets.grasp_twist[h].v, name + " grasp velocity");
-    require_finite(targets.grasp_twist[h].w, name + " grasp angular velocity");
+    const char* hand = h == kLeft ? "left hand" : "right hand";
+    check_pose(state.hand[h], hand, " desired pose");
+    check_pose(targets.grasp[h], hand, " grasp");
+    check_pose(targets.standing[h], hand, " standing");
+    require_finite(targets.grasp_twist[h].v, hand, " grasp velocity");
+    require_finite(targets.grasp_twist[h].w, hand, " grasp angular velocity");
     out[h].v = position_velocity(state.hand[h].x, targets.grasp[h].x, targets.grasp_twist[h].v, targets.standing[h].x,
                                  state.tau_x.tau, state.tau_x.tau_dot, p_.A_x[h]);
     out[h].w = orientation_velocity(state.hand[h].q, targets.grasp[h].q, targets.grasp_twist[h].w, targets.standing[h].q,
@@ -98,7 +100,7 @@ GraspPoints box_grasp_points(const BoxGraspParameters& parameters, BoxGraspState
                              const Eigen::Vector3d& left_hand, const Eigen::Vector3d& right_hand,
                              const Eigen::Vector3d& forward, bool closing, double dt) {
   check_dt(dt);
-  check_pose(virtual_object, "virtual object");
+  check_pose(virtual_object, "virtual object", "");
   require_finite(virtual_object_twist.v, "virtual object velocity");
   require_finite(virtual_object_twist.w, "virtual object angular velocity");
   require_finite(left_hand, "left hand position");

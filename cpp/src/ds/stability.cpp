@@ -11,12 +11,12 @@ double max_symmetric_eigenvalue(const Eigen::Ref<const Eigen::MatrixXd>& A) {
   return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(S, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
 }
 
-void require_finite(const Eigen::Ref<const Eigen::MatrixXd>& x, const std::string& what) {
+void require_finite(const Eigen::Ref<const Eigen::MatrixXd>& x, const char* what, const char* detail) {
   for (Eigen::Index j = 0; j < x.cols(); ++j)
     for (Eigen::Index i = 0; i < x.rows(); ++i)
       if (!std::isfinite(x(i, j))) {
         std::ostringstream msg;
-        msg << what << ": entry (" << i << ", " << j << ") is " << x(i, j);
+        msg << what << detail << ": entry (" << i << ", " << j << ") is " << x(i, j);
         throw std::invalid_argument(msg.str());
       }
 }
@@ -28,7 +28,7 @@ void require_symmetric_negative_definite(const Eigen::Ref<const Eigen::MatrixXd>
     msg << what << " must be " << n << " x " << n << ", got " << A.rows() << " x " << A.cols();
     throw std::invalid_argument(msg.str());
   }
-  require_finite(A, what);
+  require_finite(A, what.c_str());
   const double asym = (A - A.transpose()).cwiseAbs().maxCoeff();
   if (asym > 1e-12 * std::max(1.0, A.cwiseAbs().maxCoeff())) {
     std::ostringstream msg;

@@ -25,8 +25,9 @@ std::array<Eigen::Vector3d, 2> ForceTracking::step(ForceTrackingState& state, co
                                                    const std::array<Eigen::Vector3d, 2>& measured_force, double dt) const {
   if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("force tracking: dt must be positive");
   for (int h = 0; h < 2; ++h) {
-    require_finite(desired[h], std::string("force tracking: desired position of hand ") + std::to_string(h));
-    require_finite(measured_force[h], std::string("force tracking: measured force of hand ") + std::to_string(h));
+    const char* hand = h == 0 ? " of the left hand" : " of the right hand";
+    require_finite(desired[h], "force tracking: desired position", hand);
+    require_finite(measured_force[h], "force tracking: measured force", hand);
   }
   const Eigen::Vector3d mid = 0.5 * (desired[0] + desired[1]);
   std::array<Eigen::Vector3d, 2> out;

@@ -173,6 +173,33 @@ TEST(VirtualObjectDs, ConvergesToAnObjectMovingAtConstantTwist) {
   EXPECT_LT((tv.w - t.w).norm(), 1e-4);
 }
 
+TEST(VirtualObjectDs, ConvergesFrom1000RandomStatesWithNonIncreasingLyapunov) {
+  // Theorem 2: V_x = |x_v - x_o|^2 / 2 and V_q = eq. 27's (s_o - s_v)^2 + |u_o - u_v|^2 decrease.
+  std::mt19937 gen(8);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const VirtualObjectDs ds;
+  Pose o;
+  o.x = Eigen::Vector3d(0.3, 0.0, 0.6);
+  o.q = random_quat(gen);
+  const Twist still;
+  for (int trial = 0; trial < 1000; ++trial) {
+    Pose v;
+    v.x = Eigen::Vector3d(u(gen), u(gen), u(gen));
+    v.q = trial < 20 ? quat_normalize(Quat(-o.q + 1e-6 * Quat(u(gen), u(gen), u(gen), u(gen)))) : random_quat(gen);
+    double Vx = 0.5 * (v.x - o.x).squaredNorm(), Vq = orientation_lyapunov(v.q, o.q);
+    for (int k = 0; k < 1500; ++k) {
+      ds.step(v, o, still, 0.005);
+      const double Vx_new = 0.5 * (v.x - o.x).squaredNorm(), Vq_new = orientation_lyapunov(v.q, o.q);
+      ASSERT_LE(Vx_new, Vx + 1e-15);
+      ASSERT_LE(Vq_new, Vq + 1e-12) << "trial " << trial << " step " << k;
+      Vx = Vx_new;
+      Vq = Vq_new;
+    }
+    ASSERT_LT((v.x - o.x).norm(), 1e-6);
+    ASSERT_LT(rotation_angle(v.q, o.q), 1e-6);
+  }
+}
+
 TEST(BoxGrasp, FacesAlignedWithTheHandsAndPalmsInward) {
   std::mt19937 gen(5);
   BoxGraspParameters p;

@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "dshumanoid/ds/grasp_ds.hpp"
+#include "dshumanoid/ik/whole_body_ik.hpp"
 #include "dshumanoid/model/kinematics.hpp"
 #include "dshumanoid/model/robot_model.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
@@ -291,4 +293,62 @@ TEST_F(NoAllocation, FrameQueriesAndIntegrateAllocateNothing) {
   EXPECT_EQ(news, 0);
   EXPECT_EQ(mallocs, 0);
   EXPECT_TRUE(std::isfinite(checksum));
+}
+
+// ---------------------------------------------------------------- IK and DS hot paths
+
+TEST_F(NoAllocation, WholeBodyIkSolveAllocatesNothing) {
+  dsh::WholeBodyIk ik(model, dsh::default_humanoid_tasks());
+  dsh::IkData data = ik.create_data();
+  Eigen::VectorXd q = model.neutral();
+  for (auto [name, value] : {std::pair<const char*, double>{"l_knee", -0.7}, {"r_knee", -0.7}, {"l_elbow", 0.8}})
+    q[7 + model.joint_id(name)] = value;
+  Eigen::VectorXd target = q, out(model.nq);
+  target[7 + model.joint_id("l_elbow")] = 1.2;
+  target[7 + model.joint_id("torso_pitch")] = 0.2;
+  ik.set_targets_from_configuration(data, target);
+  ik.solve(data, q, out);  // warm-up
+  long news = 0, mallocs = 0;
+  {
+    AllocationWindow window;
+    for (int it = 0; it < 20; ++it) ik.solve(data, it % 2 ? out : q, out);
+    window.stop();
+    news = window.news();
+    mallocs = window.mallocs();
+  }
+  EXPECT_EQ(news, 0) << "operator new calls during 20 IK solves";
+  EXPECT_EQ(mallocs, 0) << "malloc calls during 20 IK solves";
+  EXPECT_TRUE(out.allFinite());
+}
+
+TEST_F(NoAllocation, GraspTickAllocatesNothing) {
+  const dsh::VirtualObjectDs virtual_ds;
+  const dsh::GraspDs grasp_ds;
+  dsh::BoxGraspParameters box;
+  dsh::BoxGraspState box_state;
+  dsh::GraspDsState state;
+  dsh::GraspTargets targets;
+  dsh::Pose object, virtual_object;
+  object.x = Eigen::Vector3d(0.3, 0.0, 0.6);
+  dsh::Twist twist;
+  twist.v = Eigen::Vector3d(0.0, 0.05, 0.0);
+  targets.reachable = true;
+  long news = 0, mallocs = 0;
+  {
+    AllocationWindow window;
+    for (int it = 0; it < 100; ++it) {
+      const dsh::Twist vt = virtual_ds.step(virtual_object, object, twist, 0.005);
+      const dsh::GraspPoints g = dsh::box_grasp_points(box, box_state, virtual_object, vt, state.hand[0].x, state.hand[1].x,
+                                                       Eigen::Vector3d::UnitX(), true, 0.005);
+      targets.grasp = g.pose;
+      targets.grasp_twist = g.twist;
+      grasp_ds.step(state, targets, 0.005);
+    }
+    window.stop();
+    news = window.news();
+    mallocs = window.mallocs();
+  }
+  EXPECT_EQ(news, 0);
+  EXPECT_EQ(mallocs, 0);
+  EXPECT_TRUE(state.hand[0].x.allFinite());
 }

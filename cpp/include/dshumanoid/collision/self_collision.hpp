@@ -17,10 +17,13 @@
 //   2. Neutral: pairs in collision at the neutral configuration (RobotModel::neutral(): joints at
 //      0 clamped into limits), i.e. overlapping hulls of neighbours by construction (the hull of
 //      a hip part swallows its neighbour's); these can never be separated usefully;
-//   3. Never: pairs whose distance stays above `margin` over `samples` random configurations
-//      (joints uniform within limits, seeded); computed once, cacheable to a file keyed by the
-//      hash of the URDF content, the model's joints and limits, the simplified geometry and the
-//      settings.
+//   3. Often: near neighbours (bodies two joints apart: grandparent-grandchild or siblings) that
+//      collide in more than `often_fraction` of `samples` random configurations (joints uniform
+//      within limits, seeded): hulls overlapping around the joints between them (e.g. the
+//      iCub's hip_1 bracket hull and the thigh: 92% of the samples);
+//   4. Never: pairs whose distance stays above `margin` over the same samples.
+//   3 and 4 are computed once, cacheable to a file keyed by the hash of the URDF content, the
+//   model's joints and limits, the simplified geometry and the settings.
 // CollisionModel::excluded lists every dropped pair with its reason.
 //
 // Results. Queries read the body placements of a RobotData after forward_kinematics. Distances
@@ -55,6 +58,8 @@ struct CollisionSettings {
   int samples = 2000;         // random configurations for the "never close" filter (0: skip it)
   uint64_t seed = 0;          // of those samples (std::mt19937_64)
   double margin = 0.02;       // [m] pairs never closer than this over the samples are dropped
+  double often_fraction = 0.5;  // near neighbours (two joints apart) colliding in more than this
+                                // fraction of the samples are dropped
   std::string cache_dir;      // "" = no cache; otherwise the pair filter is read from / written to
                               // <cache_dir>/<robot>_selfcollision_<hash>.txt
   int gjk_max_iterations = 128;  // libccd GJK/MPR/EPA (through FCL) iteration cap
@@ -82,13 +87,14 @@ struct CollisionObject {
   double radius = 0.0;                                    // [m]
 };
 
-enum class PairExclusion { Adjacent, Neutral, Never };
+enum class PairExclusion { Adjacent, Neutral, Often, Never };
 
 struct ExcludedPair {
   int body_a, body_b;
   PairExclusion reason;
-  double min_distance;  // Never: smallest distance seen over the samples [m]; Neutral: the
-                        // (negative) distance at the neutral configuration; Adjacent: NaN
+  double value;  // Neutral: the (negative) distance at the neutral configuration [m];
+                 // Often: fraction of the samples in collision; Never: smallest distance seen over
+                 // the samples (a lower bound, > margin) [m]; Adjacent: NaN
 };
 
 struct PairDistance {

@@ -15,7 +15,8 @@ double max_symmetric_eigenvalue(const Eigen::Ref<const Eigen::MatrixXd>& A);
 void require_symmetric_negative_definite(const Eigen::Ref<const Eigen::MatrixXd>& A, Eigen::Index n,
                                          const std::string& what);
 
-/// Throws std::invalid_argument naming `what` when x is not finite.
-void require_finite(const Eigen::Ref<const Eigen::MatrixXd>& x, const std::string& what);
+/// Throws std::invalid_argument naming `what` (and `detail`) when x is not finite; builds no
+/// string unless it throws, so it is free in the hot path.
+void require_finite(const Eigen::Ref<const Eigen::MatrixXd>& x, const char* what, const char* detail = "");
 
 }  // namespace dshumanoid
