@@ -11,6 +11,7 @@ SCENARIOS = {
 }
 BENCHMARKS = {
     "kinematics": ("dshumanoid.bench.kinematics", "FK / Jacobians / CoM: ours (Python and C++) against Pinocchio"),
+    "ik": ("dshumanoid.bench.ik", "whole-body IK: one QP against DAQP/quadprog, full IK against pink"),
     "ds": ("dshumanoid.bench.ds", "LPV-DS evaluation (K=8, M=2,3) against NumPy; one grasp-DS step"),
 }
 

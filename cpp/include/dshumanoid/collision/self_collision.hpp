@@ -28,9 +28,14 @@
 //
 // Results. Queries read the body placements of a RobotData after forward_kinematics. Distances
 // are in metres; in collision the reported distance is NEGATIVE: minus the penetration depth
-// (FCL's EPA on the Minkowski difference; exact for capsule pairs), and the witness points are the
-// deepest points of each object inside the other (|point_a - point_b| = depth); when EPA fails
-// (touching contact) the distance is 0 and both points are the contact point.
+// (libccd's MPR through FCL: the depth along MPR's contact normal, an upper bound of the exact
+// penetration depth; exact for capsule pairs), and the witness points are the deepest points of
+// each object inside the other (|point_a - point_b| = depth); a touching contact (MPR: no
+// penetration, GJK: no separation) reports 0 with both points at the contact.
+//
+// Solvers (see self_collision.cpp for the measurements): FCL's libccd-based GJK/MPR with our own
+// support functions (a warm-started walk on each hull's vertex graph); no allocation after
+// create_data() in any query.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -46,18 +51,18 @@
 namespace dshumanoid {
 
 enum class CollisionShape {
-  ConvexHull,  // one convex hull per mesh (default, see self_collision.cpp for the numbers)
+  ConvexHull,  // one convex hull per mesh (default, see the measurements in self_collision.cpp)
   Capsule,     // one capsule fitted around each mesh's hull (conservative, coarser, faster)
 };
 
 struct CollisionSettings {
   CollisionShape shape = CollisionShape::ConvexHull;
-  double hull_tolerance = 0.002;  // [m] ConvexHull: simplify each hull (bounding_polytope in
+  double hull_tolerance = 0.0;    // [m] ConvexHull: > 0 simplifies each hull (bounding_polytope in
                                   // mesh_io.hpp) until no vertex sticks out more than this; 0 = exact
   int hull_max_planes = 128;      // cap on the planes of a simplified hull
   int samples = 2000;         // random configurations for the "never close" filter (0: skip it)
   uint64_t seed = 0;          // of those samples (std::mt19937_64)
-  double margin = 0.02;       // [m] pairs never closer than this over the samples are dropped
+  double margin = 0.05;       // [m] pairs never closer than this over the samples are dropped
   double often_fraction = 0.5;  // near neighbours (two joints apart) colliding in more than this
                                 // fraction of the samples are dropped
   std::string cache_dir;      // "" = no cache; otherwise the pair filter is read from / written to
@@ -171,7 +176,7 @@ class CollisionData {
   std::vector<PairDistance> pair_best;  // (pairs)
   std::vector<char> pair_seen;       // (pairs)
 
-  struct Impl;  // FCL EPA workspace
+  struct Impl;  // warm starts of the support walks
   std::unique_ptr<Impl> impl;
 };
 
