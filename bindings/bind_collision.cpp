@@ -166,7 +166,7 @@ void bind_collision(py::module_& m) {
       .def_static(
           "from_robot",
           [](const RobotModel& robot, const std::string& shape, int samples, uint64_t seed, double margin,
-             double often_fraction, double hull_tolerance, py::object cache_dir) {
+             double often_fraction, double hull_tolerance, double gjk_tolerance, py::object cache_dir) {
             CollisionSettings s;
             if (shape == "convex_hull" || shape == "hull") s.shape = CollisionShape::ConvexHull;
             else if (shape == "capsule") s.shape = CollisionShape::Capsule;
@@ -176,17 +176,19 @@ void bind_collision(py::module_& m) {
             s.margin = margin;
             s.often_fraction = often_fraction;
             s.hull_tolerance = hull_tolerance;
+            s.gjk_tolerance = gjk_tolerance;
             if (!cache_dir.is_none()) s.cache_dir = py::str(cache_dir).cast<std::string>();
             py::gil_scoped_release release;
             return CollisionModel::build(robot, s);
           },
           py::arg("model"), py::kw_only(), py::arg("shape") = "convex_hull", py::arg("samples") = 2000,
           py::arg("seed") = 0, py::arg("margin") = 0.05, py::arg("often_fraction") = 0.5,
-          py::arg("hull_tolerance") = 0.0, py::arg("cache_dir") = py::none(),
+          py::arg("hull_tolerance") = 0.0, py::arg("gjk_tolerance") = CollisionSettings{}.gjk_tolerance,
+          py::arg("cache_dir") = py::none(),
           "Build from a RobotModel (its meshes are read and simplified here). shape: 'convex_hull' or 'capsule';\n"
           "samples/seed: random configurations of the pair filter; margin [m]: pairs never closer are dropped;\n"
           "often_fraction: near neighbours colliding more often are dropped; hull_tolerance [m]: > 0 simplifies\n"
-          "hulls conservatively to this accuracy; cache_dir: folder for the pair-filter cache (keyed by a hash of\n"
+          "hulls conservatively to this accuracy; gjk_tolerance [m]: of the GJK/MPR solvers; cache_dir: folder for the pair-filter cache (keyed by a hash of\n"
           "the URDF, joints, geometry and settings). ValueError naming the link and file for unreadable meshes.")
       .def_readonly("robot_name", &CollisionModel::robot_name)
       .def_readonly("body_names", &CollisionModel::body_names, "Bodies of the RobotModel (nbodies).")
@@ -277,6 +279,8 @@ void bind_collision(py::module_& m) {
         out["fk_us"] = t.fk_us;
         out["in_collision_us"] = t.in_collision_us;
         out["min_distance_us"] = t.min_distance_us;
+        out["fcl_in_collision_us"] = t.fcl_in_collision_us;
+        out["fcl_colliding"] = std::vector<bool>(t.fcl_colliding.begin(), t.fcl_colliding.end());
         std::vector<bool> hit(t.colliding.begin(), t.colliding.end());
         out["colliding"] = hit;
         out["distance"] = t.distance;
@@ -284,5 +288,7 @@ void bind_collision(py::module_& m) {
       },
       py::arg("cmodel"), py::arg("model"), py::arg("configurations"), py::arg("repeats") = 20, py::arg("n") = 1,
       "C++ timing per configuration (rows, N x nq): mean over `repeats` calls [us] of forward_kinematics, of\n"
-      "in_collision (placement update included, no warm start from the previous call) and of min_distance(n).");
+      "in_collision (placement update included, no warm start from the previous call), of min_distance(n), and\n"
+      "of plain FCL on the same shapes and pairs (fcl_in_collision_us: dynamic AABB tree + fcl::collide with the\n"
+      "default request, first hit). Also the results: colliding, fcl_colliding, distance [m].");
 }

@@ -8,6 +8,8 @@
 
 #include "dshumanoid/model/kinematics.hpp"
 
+#include "dshumanoid/collision/self_collision.hpp"
+#include "dshumanoid/ik/feasibility.hpp"
 #include "dshumanoid/ik/force_tracking.hpp"
 #include "dshumanoid/ik/qp_solver.hpp"
 #include "dshumanoid/ik/whole_body_ik.hpp"
@@ -57,6 +59,7 @@ py::dict result_dict(const WholeBodyIk& ik, const IkResult& r, const Eigen::Vect
   out["iterations"] = r.iterations;
   out["qp_iterations"] = r.qp_iterations;
   out["hard_met"] = r.hard_met;
+  out["hard_residual"] = r.hard_residual;
   out["residuals"] = residuals;
   out["unmet"] = unmet;
   out["active_limits"] = limits;
@@ -241,4 +244,66 @@ void bind_ik(py::module_& m) {
           py::arg("state"), py::arg("desired"), py::arg("measured_forces"), py::arg("dt"),
           "desired (2, 3) hand positions [m], measured_forces (2, 3) forces the hands apply to the object [N];\n"
           "returns the shifted targets (2, 3) [m] and updates state.");
+
+  py::class_<FeasibilityData>(m, "FeasibilityData", "Work memory of a FeasibilityChecker (create with checker.create_data(q)).")
+      .def_property_readonly("q", [](const FeasibilityData& d) { return d.q; }, "Posture found by the last check (nq,).");
+  py::class_<FeasibilityChecker>(m, "FeasibilityChecker",
+                                 "Grasp feasibility (Section II-C): IK reachability, balance (hard tasks and CoM inside the\n"
+                                 "support polygon) and self-collision (when a collision model is given).")
+      .def(py::init([](const WholeBodyIk& ik, const std::vector<std::pair<std::string, Eigen::MatrixXd>>& feet,
+                       double position_tolerance, double orientation_tolerance, double support_margin,
+                       double hard_tolerance, const CollisionModel* collision, const std::string& left_hand_task, const std::string& right_hand_task) {
+             std::vector<FootPatch> patches;
+             for (const auto& [frame, corners] : feet) {
+               if (corners.cols() != 3) throw std::invalid_argument("foot '" + frame + "': corners must be (n, 3) [m]");
+               FootPatch p;
+               p.frame = frame;
+               for (Eigen::Index i = 0; i < corners.rows(); ++i) p.corners.push_back(corners.row(i).transpose());
+               patches.push_back(p);
+             }
+             FeasibilitySettings s;
+             s.position_tolerance = position_tolerance;
+             s.orientation_tolerance = orientation_tolerance;
+             s.support_margin = support_margin;
+             s.hard_tolerance = hard_tolerance;
+             s.left_hand_task = left_hand_task;
+             s.right_hand_task = right_hand_task;
+             return std::make_unique<FeasibilityChecker>(ik, patches, s, collision);
+           }),
+           py::arg("ik"), py::arg("feet"), py::kw_only(), py::arg("position_tolerance") = 0.02,
+           py::arg("orientation_tolerance") = 0.2, py::arg("support_margin") = 0.0, py::arg("hard_tolerance") = 1e-4, py::arg("collision") = nullptr,
+           py::arg("left_hand_task") = "left_hand", py::arg("right_hand_task") = "right_hand", py::keep_alive<1, 2>(),
+           py::keep_alive<1, 8>(),
+           "feet: [(frame, corners (n, 3) [m] in that frame)]; tolerances [m], [rad]; support_margin [m];\n"
+           "hard_tolerance: residual of the hard tasks still held [m, rad].")
+      .def("create_data", &FeasibilityChecker::create_data, py::arg("q_reference"), py::keep_alive<0, 1>(),
+           "Data whose non-hand task targets come from q_reference (nq,), e.g. the standing posture.")
+      .def(
+          "com_margin",
+          [](const FeasibilityChecker& c, FeasibilityData& data, const Eigen::VectorXd& q) {
+            forward_kinematics(c.ik().model(), data.ik.robot, q);
+            return c.com_margin(data, data.ik.robot);
+          },
+          py::arg("data"), py::arg("q"), "Signed distance [m] of the CoM projection to the support polygon edge, > 0 inside.")
+      .def(
+          "check",
+          [](const FeasibilityChecker& c, FeasibilityData& data, const Eigen::VectorXd& q, const Eigen::Vector3d& left_position,
+             const Eigen::Vector4d& left_quaternion, const Eigen::Vector3d& right_position, const Eigen::Vector4d& right_quaternion) {
+            const FeasibilityResult& r = c.check(data, q, left_position, left_quaternion, right_position, right_quaternion);
+            py::dict out;
+            out["feasible"] = r.feasible;
+            out["reachable"] = r.reachable;
+            out["balanced"] = r.balanced;
+            out["collision_free"] = r.collision_free;
+            out["hand_position_errors"] = Eigen::Vector2d(r.hand_position_error[0], r.hand_position_error[1]);
+            out["hand_orientation_errors"] = Eigen::Vector2d(r.hand_orientation_error[0], r.hand_orientation_error[1]);
+            out["com_margin"] = r.com_margin;
+            out["ik_status"] = to_string(r.ik_status);
+            out["q"] = data.q;
+            return out;
+          },
+          py::arg("data"), py::arg("q"), py::arg("left_position"), py::arg("left_quaternion"), py::arg("right_position"),
+          py::arg("right_quaternion"),
+          "Solve the IK from q toward the grasp poses; dict of feasible, reachable, balanced, collision_free,\n"
+          "hand_position_errors (2,) [m], hand_orientation_errors (2,) [rad], com_margin [m], ik_status, q.");
 }

@@ -28,6 +28,7 @@ add_library(dshumanoid_core STATIC
   src/ik/qp_solver.cpp
   src/ik/whole_body_ik.cpp
   src/ik/force_tracking.cpp
+  src/ik/feasibility.cpp
   src/collision/mesh_io.cpp
   src/collision/self_collision.cpp
 )

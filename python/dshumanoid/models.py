@@ -88,3 +88,23 @@ def random_configuration(model: RobotModel, rng: np.random.Generator, *,
     hi = np.where(np.isfinite(model.upper_limits), model.upper_limits, np.pi)
     q[7:] = rng.uniform(lo, hi)
     return q
+
+
+def foot_patches(model: RobotModel, feet=(("l_sole", "l_foot"), ("r_sole", "r_foot"))) -> list:
+    """Contact patch of each foot for the support polygon: the corners of the foot link's box
+    collision element (iCub: 0.16 x 0.072 m soles) in the sole frame, as [(sole_frame, (4, 3))]."""
+    data = model.create_data()
+    forward_kinematics(model, data, model.neutral())
+    boxes = {g["link"]: g for g in model.collision_geometry() if g["type"] == "box"}
+    patches = []
+    for sole, foot in feet:
+        if foot not in boxes:
+            raise ValueError(f"foot link {foot!r} has no box collision element to take the sole size from")
+        box = boxes[foot]
+        sole_T_foot = np.linalg.inv(frame_placement(model, data, sole)) @ frame_placement(model, data, foot)
+        half = 0.5 * np.asarray(box["size"])
+        corners = [box["origin"] @ np.array([sx * half[0], sy * half[1], 0.0, 1.0]) for sx in (-1, 1) for sy in (-1, 1)]
+        in_sole = np.array([(sole_T_foot @ c)[:3] for c in corners])
+        in_sole[:, 2] = 0.0  # on the sole plane
+        patches.append((sole, in_sole))
+    return patches

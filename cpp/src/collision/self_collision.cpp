@@ -5,6 +5,9 @@
 #include <fcl/geometry/shape/convex.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
+#include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/collision_object.h>
 #include <fcl/narrowphase/detail/convexity_based_algorithm/gjk_libccd.h>
 
 #include <algorithm>
@@ -23,6 +26,14 @@
 
 #include "dshumanoid/model/kinematics.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
+
+// Geometry choice, measured on the iCub 2.5 (39 objects, 2000 random configurations, this machine):
+// exact hulls (15921 vertices) in_collision 4.4 us mean (8 us on collision-free ones), min_distance(1) 35-45 us;
+// 2 mm simplified hulls (3694 vertices, +1.3% volume) 2.9 / 23 us; fitted capsules 1.7 / 7 us but +90% volume
+// and 50 (not 33) pairs lost to overlap at neutral -> exact convex hulls (hull_tolerance = 0) by default.
+// Solver choice: FCL's GJK "indep" (fcl::detail::GJK on MinkowskiDiff, linear-scan Convex support) took
+// 8 us per hull pair (15 us for the 234-vertex chest) and its EPA gave 8.6 cm where a 200k-direction search
+// gives 1.35 cm; plain FCL (AABB tree + fcl::collide, libccd) takes 52 us mean / 93 us collision-free.
 
 namespace dshumanoid {
 
@@ -978,6 +989,57 @@ bool object_collide(const CollisionModel& model, CollisionData& data, int a, int
   return Narrow{model, data}.collide(a, b);
 }
 
+namespace {
+
+// Plain FCL on the same shapes and pairs, as FCL is usually driven: a dynamic AABB tree broad
+// phase over all objects, a callback that skips pairs not in the model, fcl::collide with its
+// default request (libccd solver, FCL's Convex support), stopping at the first hit.
+struct FclReference {
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> objects;
+  std::vector<int> index;  // user data
+  std::vector<char> allowed;
+  int n = 0;
+  bool hit = false;
+  fcl::DynamicAABBTreeCollisionManagerd manager;
+
+  explicit FclReference(const CollisionModel& m) : n(static_cast<int>(m.objects.size())) {
+    index.resize(n);
+    for (int o = 0; o < n; ++o) {
+      index[o] = o;
+      objects.push_back(std::make_unique<fcl::CollisionObjectd>(m.impl->shapes[o]));
+      objects.back()->setUserData(&index[o]);
+    }
+    allowed.assign(static_cast<size_t>(n) * n, 0);
+    for (const auto& op : m.object_pairs) allowed[op.a * n + op.b] = allowed[op.b * n + op.a] = 1;
+    std::vector<fcl::CollisionObjectd*> raw;
+    for (auto& o : objects) raw.push_back(o.get());
+    manager.registerObjects(raw);
+    manager.setup();
+  }
+  static bool callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* self) {
+    auto* ref = static_cast<FclReference*>(self);
+    const int ia = *static_cast<int*>(a->getUserData()), ib = *static_cast<int*>(b->getUserData());
+    if (!ref->allowed[ia * ref->n + ib]) return false;
+    fcl::CollisionRequestd request;
+    fcl::CollisionResultd result;
+    if (fcl::collide(a, b, request, result) > 0) ref->hit = true;
+    return ref->hit;
+  }
+  bool in_collision(const CollisionData& data) {
+    for (int o = 0; o < n; ++o) {
+      const Eigen::Isometry3d& T = data.world_T_shape[o];
+      objects[o]->setTransform(T.linear(), T.translation());
+      objects[o]->computeAABB();
+    }
+    manager.update();
+    hit = false;
+    manager.collide(this, &FclReference::callback);
+    return hit;
+  }
+};
+
+}  // namespace
+
 CollisionTimings time_self_collision(const CollisionModel& model, const RobotModel& robot,
                                      const Eigen::Ref<const Eigen::MatrixXd>& q, int repeats, int n) {
   if (q.cols() != robot.nq)
@@ -987,10 +1049,12 @@ CollisionTimings time_self_collision(const CollisionModel& model, const RobotMod
   for (Eigen::Index i = 0; i < q.rows(); ++i) check_configuration(robot, q.row(i).transpose());
   RobotData rd(robot);
   CollisionData data(model);
+  FclReference fcl_ref(model);
   CollisionTimings t;
   using clock = std::chrono::steady_clock;
   Eigen::VectorXd qi(robot.nq);
   volatile double sink = 0;
+  auto us = [&](clock::time_point a, clock::time_point b) { return std::chrono::duration<double>(b - a).count() * 1e6 / repeats; };
   for (Eigen::Index i = 0; i < q.rows(); ++i) {
     qi = q.row(i).transpose();
     auto t0 = clock::now();
@@ -1005,12 +1069,16 @@ CollisionTimings time_self_collision(const CollisionModel& model, const RobotMod
     double d = 0;
     for (int r = 0; r < repeats; ++r) d = min_distance(model, data, robot, rd, n);
     auto t3 = clock::now();
+    bool fcl_hit = false;
+    for (int r = 0; r < repeats; ++r) fcl_hit = fcl_ref.in_collision(data);
+    auto t4 = clock::now();
     sink = sink + d;
-    const double scale = 1e6 / repeats;
-    t.fk_us.push_back(std::chrono::duration<double>(t1 - t0).count() * scale);
-    t.in_collision_us.push_back(std::chrono::duration<double>(t2 - t1).count() * scale);
-    t.min_distance_us.push_back(std::chrono::duration<double>(t3 - t2).count() * scale);
+    t.fk_us.push_back(us(t0, t1));
+    t.in_collision_us.push_back(us(t1, t2));
+    t.min_distance_us.push_back(us(t2, t3));
+    t.fcl_in_collision_us.push_back(us(t3, t4));
     t.colliding.push_back(hit ? 1 : 0);
+    t.fcl_colliding.push_back(fcl_hit ? 1 : 0);
     t.distance.push_back(d);
   }
   (void)sink;

@@ -271,13 +271,15 @@ void WholeBodyIk::residuals(IkData& data, const Eigen::Ref<const Eigen::VectorXd
   forward_kinematics(model_, data.robot, q);
   center_of_mass(model_, data.robot);
   result.hard_met = true;
+  result.hard_residual = 0.0;
   result.unmet_tasks.clear();
   for (size_t t = 0; t < tasks_.size(); ++t) {
     auto e = data.error.head(rows_[t]);
     task_error(data, static_cast<int>(t), e);
     result.residuals[t] = e.norm();
     for (int r = 0; r < rows_[t]; ++r)
-      if (tasks_[t].hard[r] && std::abs(e[r]) > kHardTolerance) result.hard_met = false;
+      if (tasks_[t].hard[r]) result.hard_residual = std::max(result.hard_residual, std::abs(e[r]));
+    if (result.hard_residual > kHardTolerance) result.hard_met = false;
     if (result.residuals[t] > tasks_[t].tolerance) result.unmet_tasks.push_back(static_cast<int>(t));
   }
   result.active_limits.clear();

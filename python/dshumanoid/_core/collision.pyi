@@ -1,1 +1,73 @@
-# filled by the collision work
+# Self-collision with FCL (bindings/bind_collision.cpp, cpp/include/dshumanoid/collision/).
+# Calling convention as the kinematics: (cmodel, cdata, model, data); queries read the body
+# placements of the last forward_kinematics(model, data, q). Units: metres.
+import os
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .model import RobotData, RobotModel
+
+def read_stl(path: str | os.PathLike[str], scale: ArrayLike = ...) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
+    """Binary or ASCII STL -> (vertices (n, 3) [scaled], faces (m, 3)); ValueError naming the file."""
+def convex_hull(points: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
+    """Hull of points (n, 3) -> (vertices (k, 3), faces (m, 3) counter-clockwise from outside)."""
+
+class PairDistance:
+    body_a: str
+    body_b: str
+    pair: int
+    distance: float
+    """[m]; < 0 in collision (minus the penetration depth), 0 when touching"""
+    point_a: NDArray[np.float64]
+    """(3,) world witness point on body_a [m]"""
+    point_b: NDArray[np.float64]
+    """(3,) world witness point on body_b [m]"""
+
+class CollisionData:
+    placements_valid: bool
+    @property
+    def shape_placements(self) -> NDArray[np.float64]:
+        """(nobjects, 4, 4) world_T_shape of every collision object [m]"""
+
+class CollisionModel:
+    @staticmethod
+    def from_robot(model: RobotModel, *, shape: str = "convex_hull", samples: int = 2000, seed: int = 0,
+                   margin: float = 0.05, often_fraction: float = 0.5, hull_tolerance: float = 0.0,
+                   gjk_tolerance: float = 1e-11, cache_dir: str | os.PathLike[str] | None = None) -> CollisionModel: ...
+    robot_name: str
+    body_names: list[str]
+    @property
+    def num_pairs(self) -> int: ...
+    @property
+    def num_objects(self) -> int: ...
+    @property
+    def pairs(self) -> list[tuple[str, str]]: ...
+    @property
+    def excluded(self) -> list[tuple[str, str, str, float]]:
+        """(body_a, body_b, reason in {'adjacent', 'neutral', 'often', 'never'}, value)"""
+    @property
+    def objects(self) -> list[dict[str, Any]]: ...
+    def geometry(self, body: str) -> list[dict[str, Any]]:
+        """Objects of a body: type, origin (4, 4) body_T_shape, vertices (n, 3) / faces (m, 3) in the body
+        frame for 'convex', size for 'box', radius/length for 'capsule'/'cylinder', ..."""
+    def body_id(self, name: str) -> int: ...
+    cache_file: str
+    cache_hit: bool
+    build_seconds: float
+    @property
+    def hash(self) -> str: ...
+    def create_data(self) -> CollisionData: ...
+
+def update_placements(cmodel: CollisionModel, cdata: CollisionData, model: RobotModel, data: RobotData) -> None: ...
+def in_collision(cmodel: CollisionModel, cdata: CollisionData, model: RobotModel, data: RobotData) -> bool: ...
+def collision_pairs(cmodel: CollisionModel, cdata: CollisionData, model: RobotModel,
+                    data: RobotData) -> list[tuple[str, str]]: ...
+def min_distance(cmodel: CollisionModel, cdata: CollisionData, model: RobotModel, data: RobotData,
+                 n: int = 1) -> list[PairDistance]:
+    """The n closest checked body pairs (n <= 0: all), ascending by distance."""
+def time_self_collision(cmodel: CollisionModel, model: RobotModel, configurations: ArrayLike, repeats: int = 20,
+                        n: int = 1) -> dict[str, Any]:
+    """Per configuration: fk_us, in_collision_us, min_distance_us, fcl_in_collision_us; colliding, fcl_colliding,
+    distance."""

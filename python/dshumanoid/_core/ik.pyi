@@ -55,3 +55,16 @@ class ForceTracking:
     F_max: float
     def reset(self, state: ForceTrackingState) -> None: ...
     def step(self, state: ForceTrackingState, desired: ArrayLike, measured_forces: ArrayLike, dt: float) -> NDArray[np.float64]: ...
+
+class FeasibilityData:
+    q: NDArray[np.float64]
+
+class FeasibilityChecker:
+    def __init__(self, ik: WholeBodyIK, feet: Sequence[tuple[str, ArrayLike]], *, position_tolerance: float = 0.02,
+                 orientation_tolerance: float = 0.2, support_margin: float = 0.0, hard_tolerance: float = 1e-4,
+                 collision: Any | None = None, left_hand_task: str = "left_hand", right_hand_task: str = "right_hand") -> None: ...
+    def create_data(self, q_reference: ArrayLike) -> FeasibilityData: ...
+    def com_margin(self, data: FeasibilityData, q: ArrayLike) -> float: ...
+    def check(self, data: FeasibilityData, q: ArrayLike, left_position: ArrayLike, left_quaternion: ArrayLike,
+              right_position: ArrayLike, right_quaternion: ArrayLike) -> dict[str, Any]:
+        """feasible, reachable, balanced, collision_free, hand_position_errors (2,), hand_orientation_errors (2,), com_margin, ik_status, q"""

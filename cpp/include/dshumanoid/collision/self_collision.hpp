@@ -68,7 +68,8 @@ struct CollisionSettings {
   std::string cache_dir;      // "" = no cache; otherwise the pair filter is read from / written to
                               // <cache_dir>/<robot>_selfcollision_<hash>.txt
   int gjk_max_iterations = 128;  // libccd GJK/MPR/EPA (through FCL) iteration cap
-  double gjk_tolerance = 1e-9;   // [m] their distance / MPR / EPA tolerance
+  double gjk_tolerance = 1e-11;  // [m] their distance / MPR tolerance (1e-9 left GJK distances
+                                 // 1.1e-6 off exact triangle-mesh distances; 1e-11: 4e-16, same speed)
 };
 
 /// One collision object: a URDF <collision> element, simplified, fixed to a body.
@@ -211,11 +212,14 @@ PairDistance object_distance(const CollisionModel& model, CollisionData& data, i
 bool object_collide(const CollisionModel& model, CollisionData& data, int object_a, int object_b);
 
 /// In-process timing for `dshumanoid bench collision`: per configuration (rows of q, N x nq) the
-/// mean over `repeats` calls of FK + in_collision, and of FK + min_distance(n), in microseconds.
+/// mean over `repeats` calls [us] of forward_kinematics, of in_collision (placement update
+/// included), of min_distance(n), and of plain FCL on the same shapes and pairs (dynamic AABB tree
+/// broad phase + fcl::collide with its default request, first hit) as a reference.
 struct CollisionTimings {
-  std::vector<double> fk_us, in_collision_us, min_distance_us;
-  std::vector<char> colliding;    // in_collision result per configuration
-  std::vector<double> distance;   // min_distance result per configuration [m]
+  std::vector<double> fk_us, in_collision_us, min_distance_us, fcl_in_collision_us;
+  std::vector<char> colliding;      // in_collision result per configuration
+  std::vector<char> fcl_colliding;  // the FCL reference's result
+  std::vector<double> distance;     // min_distance result per configuration [m]
 };
 CollisionTimings time_self_collision(const CollisionModel& model, const RobotModel& robot,
                                      const Eigen::Ref<const Eigen::MatrixXd>& q, int repeats, int n = 1);

@@ -57,6 +57,7 @@ struct IkResult {
   int iterations = 0;       // Gauss-Newton iterations
   int qp_iterations = 0;    // summed over them
   bool hard_met = false;    // every hard row within 1e-8 at the end
+  double hard_residual = 0.0;  // largest |error| over the hard rows [m or rad]
   Eigen::VectorXd residuals;        // per task: norm of the final error [m, rad]
   std::vector<int> unmet_tasks;     // residual above the task's tolerance
   std::vector<int> active_limits;   // joints (index into joint_names) at a limit at the end

@@ -1,0 +1,88 @@
+#pragma once
+// Feasibility of a grasp (Section II-C): solve eq. 17 with the object's grasp poses as hand
+// targets from the current posture; feasible when (1) the hands reach them within tolerances,
+// (2) the hard tasks hold and the CoM projection lies inside the support polygon of the feet,
+// (3) the posture has no self-collision (when a CollisionModel is given).
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dshumanoid/collision/self_collision.hpp"
+#include "dshumanoid/ik/whole_body_ik.hpp"
+
+namespace dshumanoid {
+
+/// Contact patch of one foot: corner points [m] in the frame of a foot frame (e.g. the sole).
+struct FootPatch {
+  std::string frame;
+  std::vector<Eigen::Vector3d> corners;
+};
+
+struct FeasibilitySettings {
+  std::string left_hand_task = "left_hand", right_hand_task = "right_hand";
+  double position_tolerance = 0.02;    // hand position error still "reached" [m]
+  double orientation_tolerance = 0.2;  // hand orientation error still "reached" [rad]
+  double support_margin = 0.0;         // CoM projection at least this far inside the polygon [m]
+  double hard_tolerance = 1e-4;        // residual of the hard tasks (feet, CoM x/y) still "held" [m, rad]
+};
+
+struct FeasibilityResult {
+  bool feasible = false;
+  bool reachable = false;       // hand errors within tolerance
+  bool balanced = false;        // hard tasks within hard_tolerance and CoM inside the support polygon
+  bool collision_free = true;   // no self-collision (true when no collision model is used)
+  double hand_position_error[2] = {0.0, 0.0};     // [m], left/right
+  double hand_orientation_error[2] = {0.0, 0.0};  // [rad]
+  double com_margin = 0.0;      // signed distance of the CoM projection to the polygon edge [m], > 0 inside
+  IkStatus ik_status = IkStatus::Failed;
+};
+
+/// Signed distance [m] of a point to the boundary of the convex hull of points (xy), positive
+/// inside. points is sorted in place; hull is scratch (no allocation when its capacity is
+/// >= 2 points.size()).
+double convex_hull_margin(std::vector<Eigen::Vector2d>& points, const Eigen::Vector2d& p,
+                          std::vector<Eigen::Vector2d>& hull);
+
+class FeasibilityChecker;
+
+class FeasibilityData {
+ public:
+  FeasibilityData(const FeasibilityChecker& checker, const Eigen::Ref<const Eigen::VectorXd>& q_reference);
+  IkData ik;
+  std::unique_ptr<CollisionData> collision;
+  Eigen::VectorXd q;  // the posture found by the last check (nq)
+  std::vector<Eigen::Vector2d> points, hull;
+  FeasibilityResult result;
+};
+
+class FeasibilityChecker {
+ public:
+  /// ik: its tasks must include the two hand tasks of settings (frame pose tasks); collision may
+  /// be null (no self-collision test). Both must outlive the checker.
+  FeasibilityChecker(const WholeBodyIk& ik, std::vector<FootPatch> feet, FeasibilitySettings settings = {},
+                     const CollisionModel* collision = nullptr);
+  const WholeBodyIk& ik() const { return ik_; }
+  const CollisionModel* collision() const { return collision_; }
+  /// Data whose non-hand task targets come from the reference posture (e.g. standing).
+  FeasibilityData create_data(const Eigen::Ref<const Eigen::VectorXd>& q_reference) const {
+    return FeasibilityData(*this, q_reference);
+  }
+  /// CoM margin to the support polygon at robot data (after forward kinematics).
+  double com_margin(FeasibilityData& data, RobotData& robot) const;
+  /// Solves the IK from q_start with the grasp poses as hand targets; the posture is in data.q.
+  const FeasibilityResult& check(FeasibilityData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,
+                                 const Eigen::Vector3d& left_position, const Quat& left_orientation,
+                                 const Eigen::Vector3d& right_position, const Quat& right_orientation) const;
+
+ private:
+  const WholeBodyIk& ik_;
+  std::vector<FootPatch> feet_;
+  std::vector<int> foot_frames_;
+  FeasibilitySettings settings_;
+  const CollisionModel* collision_;
+  int left_task_, right_task_;
+};
+
+}  // namespace dshumanoid

@@ -1,0 +1,124 @@
+#include "dshumanoid/ik/feasibility.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "dshumanoid/model/kinematics.hpp"
+
+namespace dshumanoid {
+namespace {
+
+double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+double segment_distance(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+}  // namespace
+
+double convex_hull_margin(std::vector<Eigen::Vector2d>& points, const Eigen::Vector2d& p,
+                          std::vector<Eigen::Vector2d>& hull) {
+  const size_t n = points.size();
+  if (n < 3) throw std::invalid_argument("support polygon needs at least 3 points");
+  // Andrew's monotone chain (counter-clockwise result in `hull`).
+  std::vector<Eigen::Vector2d>& h = hull;
+  h.resize(2 * n);
+  std::vector<Eigen::Vector2d>& sorted_points = points;
+  std::sort(sorted_points.begin(), sorted_points.end(),
+            [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  size_t k = 0;
+  for (size_t i = 0; i < n; ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], sorted_points[i]) <= 0.0) --k;
+    h[k++] = sorted_points[i];
+  }
+  for (size_t i = n - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(h[k - 2], h[k - 1], sorted_points[i]) <= 0.0) --k;
+    h[k++] = sorted_points[i];
+  }
+  const size_t m = k - 1;  // last point equals the first
+  if (m < 3) throw std::invalid_argument("support polygon is degenerate (collinear contact points)");
+  bool inside = true;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < m; ++i) {
+    const Eigen::Vector2d& a = h[i];
+    const Eigen::Vector2d& b = h[i + 1];
+    if (cross(a, b, p) < 0.0) inside = false;
+    nearest = std::min(nearest, segment_distance(a, b, p));
+  }
+  return inside ? nearest : -nearest;
+}
+
+FeasibilityData::FeasibilityData(const FeasibilityChecker& checker, const Eigen::Ref<const Eigen::VectorXd>& q_reference)
+    : ik(checker.ik().create_data()), q(q_reference) {
+  checker.ik().set_targets_from_configuration(ik, q_reference);
+  if (checker.collision()) collision = std::make_unique<CollisionData>(*checker.collision());
+  hull.reserve(64);
+  points.reserve(32);
+}
+
+FeasibilityChecker::FeasibilityChecker(const WholeBodyIk& ik, std::vector<FootPatch> feet, FeasibilitySettings settings,
+                                       const CollisionModel* collision)
+    : ik_(ik), feet_(std::move(feet)), settings_(std::move(settings)), collision_(collision) {
+  left_task_ = ik_.task_id(settings_.left_hand_task);
+  right_task_ = ik_.task_id(settings_.right_hand_task);
+  for (int t : {left_task_, right_task_})
+    if (ik_.tasks()[t].type != TaskType::FramePose)
+      throw std::invalid_argument("feasibility: hand task '" + ik_.tasks()[t].name + "' must be a frame_pose task");
+  if (feet_.empty()) throw std::invalid_argument("feasibility: no foot patch given");
+  size_t corners = 0;
+  for (const auto& f : feet_) {
+    foot_frames_.push_back(ik_.model().frame_id(f.frame));
+    if (f.corners.empty()) throw std::invalid_argument("feasibility: foot patch '" + f.frame + "' has no corner");
+    corners += f.corners.size();
+  }
+  if (corners < 3) throw std::invalid_argument("feasibility: the feet give fewer than 3 contact points");
+  if (!(settings_.position_tolerance > 0.0) || !(settings_.orientation_tolerance > 0.0))
+    throw std::invalid_argument("feasibility: tolerances must be positive");
+}
+
+double FeasibilityChecker::com_margin(FeasibilityData& data, RobotData& robot) const {
+  data.points.clear();
+  for (size_t f = 0; f < feet_.size(); ++f) {
+    const Eigen::Isometry3d T = frame_placement(ik_.model(), robot, foot_frames_[f]);
+    for (const auto& c : feet_[f].corners) data.points.push_back((T * c).head<2>());
+  }
+  return convex_hull_margin(data.points, center_of_mass(ik_.model(), robot).head<2>(), data.hull);
+}
+
+const FeasibilityResult& FeasibilityChecker::check(FeasibilityData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,
+                                                   const Eigen::Vector3d& left_position, const Quat& left_orientation,
+                                                   const Eigen::Vector3d& right_position, const Quat& right_orientation) const {
+  ik_.set_target(data.ik, left_task_, left_position, left_orientation);
+  ik_.set_target(data.ik, right_task_, right_position, right_orientation);
+  FeasibilityResult& r = data.result;
+  const IkResult& ik_result = ik_.solve(data.ik, q_start, data.q);
+  r.ik_status = ik_result.status;
+  // Errors of the hands at the posture found (the IK's data holds its kinematics).
+  const RobotModel& model = ik_.model();
+  RobotData& robot = data.ik.robot;
+  forward_kinematics(model, robot, data.q);
+  const int tasks[2] = {left_task_, right_task_};
+  r.reachable = true;
+  for (int h = 0; h < 2; ++h) {
+    const Eigen::Isometry3d T = frame_placement(model, robot, model.frame_id(ik_.tasks()[tasks[h]].frame));
+    r.hand_position_error[h] = (data.ik.target_position[tasks[h]] - T.translation()).norm();
+    r.hand_orientation_error[h] = rotation_log(quat_to_matrix(data.ik.target_orientation[tasks[h]]) * T.linear().transpose()).norm();
+    if (r.hand_position_error[h] > settings_.position_tolerance || r.hand_orientation_error[h] > settings_.orientation_tolerance)
+      r.reachable = false;
+  }
+  r.com_margin = com_margin(data, robot);
+  r.balanced = ik_result.hard_residual <= settings_.hard_tolerance && r.com_margin >= settings_.support_margin;
+  r.collision_free = true;
+  if (collision_) r.collision_free = !in_collision(*collision_, *data.collision, model, robot);
+  r.feasible = r.reachable && r.balanced && r.collision_free;
+  return r;
+}
+
+}  // namespace dshumanoid
