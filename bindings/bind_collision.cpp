@@ -142,6 +142,8 @@ void bind_collision(py::module_& m) {
 
   py::class_<CollisionData>(m, "CollisionData", "Mutable state of the self-collision queries (CollisionModel.create_data()).")
       .def_readonly("placements_valid", &CollisionData::placements_valid)
+      .def_readwrite("last_hit", &CollisionData::last_hit,
+                     "Object pair in_collision tries first (the last colliding one: a warm start); 0 resets it.")
       .def_property_readonly(
           "shape_placements",
           [](const CollisionData& d) {

@@ -27,6 +27,8 @@ class PairDistance:
 
 class CollisionData:
     placements_valid: bool
+    last_hit: int
+    """object pair tried first by in_collision (warm start); 0 resets it"""
     @property
     def shape_placements(self) -> NDArray[np.float64]:
         """(nobjects, 4, 4) world_T_shape of every collision object [m]"""

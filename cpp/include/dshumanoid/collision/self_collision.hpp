@@ -28,8 +28,10 @@
 //
 // Results. Queries read the body placements of a RobotData after forward_kinematics. Distances
 // are in metres; in collision the reported distance is NEGATIVE: minus the penetration depth
-// (libccd's MPR through FCL: the depth along MPR's contact normal, an upper bound of the exact
-// penetration depth; exact for capsule pairs), and the witness points are the deepest points of
+// (libccd's MPR through FCL: the depth along MPR's contact normal; close to the minimal
+// translation for shallow contacts, an over-estimate for deep ones: 1.07x for a forearm 2.3 cm into
+// the chest, 2.2x for the hands overlapping by 5.9 cm; exact for capsule pairs), and the witness
+// points are the deepest points along that normal of
 // each object inside the other (|point_a - point_b| = depth); a touching contact (MPR: no
 // penetration, GJK: no separation) reports 0 with both points at the contact.
 //
