@@ -30,7 +30,7 @@ from ._core.model import (
     update_frame_placements,
 )
 from . import ds, models
-from ._core import ik
+from ._core import collision, ik
 
 __version__ = "0.1.0"
 
@@ -39,6 +39,7 @@ __all__ = [
     "RobotModel",
     "center_of_mass",
     "check_configuration",
+    "collision",
     "com_jacobian",
     "forward_kinematics",
     "frame_jacobian",

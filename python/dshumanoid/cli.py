@@ -12,6 +12,7 @@ SCENARIOS = {
 BENCHMARKS = {
     "kinematics": ("dshumanoid.bench.kinematics", "FK / Jacobians / CoM: ours (Python and C++) against Pinocchio"),
     "ik": ("dshumanoid.bench.ik", "whole-body IK: one QP against DAQP/quadprog, full IK against pink"),
+    "collision": ("dshumanoid.bench.collision", "self-collision: ours (C++, Python) against FCL C++ and python-fcl"),
     "ds": ("dshumanoid.bench.ds", "LPV-DS evaluation (K=8, M=2,3) against NumPy; one grasp-DS step"),
 }
 

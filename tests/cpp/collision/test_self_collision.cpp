@@ -217,7 +217,7 @@ const std::map<std::string, double> kStanding = {
     {"l_ankle_pitch", -0.35},   {"r_ankle_pitch", -0.35},  {"l_shoulder_pitch", -0.3}, {"r_shoulder_pitch", -0.3},
     {"l_shoulder_roll", 0.4},   {"r_shoulder_roll", 0.4},  {"l_elbow", 0.8},          {"r_elbow", 0.8}};
 
-class ICub : public ::testing::Test {
+class CollisionICub : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     if (icub_urdf().empty()) return;
@@ -270,8 +270,8 @@ class ICub : public ::testing::Test {
   std::unique_ptr<dsh::RobotData> rdata_;
   std::unique_ptr<dsh::CollisionData> cdata_;
 };
-std::unique_ptr<dsh::RobotModel> ICub::robot_;
-std::unique_ptr<dsh::CollisionModel> ICub::cmodel_;
+std::unique_ptr<dsh::RobotModel> CollisionICub::robot_;
+std::unique_ptr<dsh::CollisionModel> CollisionICub::cmodel_;
 
 // Forearm driven into the chest: shoulder roll at its lower limit (0), shoulder yaw inward, elbow
 // bent; with the elbow at the standing 0.8 rad the same arm is 3.7 cm clear of the chest.
@@ -292,7 +292,7 @@ std::map<std::string, double> hands_together(double yaw = 1.15) {
 
 // ================================================================ STL reader
 
-TEST(ReadStl, BinaryAndAsciiCubeAgree) {
+TEST(CollisionReadStl, BinaryAndAsciiCubeAgree) {
   const fs::path dir = temp_dir("stl");
   write_file(dir / "cube_bin.stl", binary_stl(cube_triangles()));
   write_file(dir / "cube_bin_solid_header.stl", binary_stl(cube_triangles(), "solid but binary"));
@@ -311,7 +311,7 @@ TEST(ReadStl, BinaryAndAsciiCubeAgree) {
   fs::remove_all(dir);
 }
 
-TEST(ReadStl, ErrorsNameTheFile) {
+TEST(CollisionReadStl, ErrorsNameTheFile) {
   const fs::path dir = temp_dir("stlerr");
   const std::string good = binary_stl(cube_triangles());
   write_file(dir / "truncated.stl", good.substr(0, good.size() - 20));
@@ -346,7 +346,7 @@ TEST(ReadStl, ErrorsNameTheFile) {
   fs::remove_all(dir);
 }
 
-TEST(ReadStl, ICubMeshInMetres) {
+TEST(CollisionReadStl, ICubMeshInMetres) {
   const std::string urdf = icub_urdf();
   ASSERT_FALSE(urdf.empty()) << "DSH_ICUB_URDF is not set to a file";
   const fs::path mesh = fs::path(urdf).parent_path().parent_path().parent_path() / "meshes" / "simmechanics" /
@@ -368,7 +368,7 @@ TEST(ReadStl, ICubMeshInMetres) {
 
 // ================================================================ convex hull
 
-TEST(ConvexHull, DegenerateCloudsWithDuplicatesAndCoplanarPoints) {
+TEST(CollisionConvexHull, DegenerateCloudsWithDuplicatesAndCoplanarPoints) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1, 1);
   std::vector<Vector3d> pts;
@@ -401,7 +401,7 @@ TEST(ConvexHull, DegenerateCloudsWithDuplicatesAndCoplanarPoints) {
   EXPECT_LE(max_outside(sh, sphere), 1e-15);
 }
 
-TEST(ConvexHull, RejectsFlatInput) {
+TEST(CollisionConvexHull, RejectsFlatInput) {
   std::vector<Vector3d> flat;
   for (int i = 0; i < 10; ++i)
     for (int j = 0; j < 10; ++j) flat.emplace_back(i, j, 0.5);
@@ -420,7 +420,7 @@ TEST(ConvexHull, RejectsFlatInput) {
             std::string::npos);
 }
 
-TEST_F(ICub, EveryHullContainsItsMeshAndIsConvex) {
+TEST_F(CollisionICub, EveryHullContainsItsMeshAndIsConvex) {
   const auto specs = dsh::resolve_geometry(*robot_, true);
   int meshes = 0;
   for (const auto& g : specs) {
@@ -446,7 +446,7 @@ TEST_F(ICub, EveryHullContainsItsMeshAndIsConvex) {
 
 // ================================================================ model and pairs
 
-TEST_F(ICub, PairRuleAndGeometry) {
+TEST_F(CollisionICub, PairRuleAndGeometry) {
   const dsh::CollisionModel& m = *cmodel_;
   EXPECT_EQ(m.objects.size(), 39u);
   EXPECT_GT(m.num_pairs(), 150);
@@ -488,7 +488,7 @@ TEST_F(ICub, PairRuleAndGeometry) {
   }
 }
 
-TEST_F(ICub, StandingNeutralAndGraspPosturesAreFree) {
+TEST_F(CollisionICub, StandingNeutralAndGraspPosturesAreFree) {
   EXPECT_TRUE(colliding(posture()).empty());
   EXPECT_TRUE(colliding(robot_->neutral()).empty());
   dsh::forward_kinematics(*robot_, *rdata_, posture());
@@ -509,7 +509,7 @@ TEST_F(ICub, StandingNeutralAndGraspPosturesAreFree) {
   EXPECT_TRUE(colliding(q).empty());
 }
 
-TEST_F(ICub, ForearmIntoChestIsDetected) {
+TEST_F(CollisionICub, ForearmIntoChestIsDetected) {
   for (const std::string side : {"l", "r"}) {
     SCOPED_TRACE(side);
     const auto hit = colliding(posture(forearm_into_chest(side)));
@@ -522,7 +522,7 @@ TEST_F(ICub, ForearmIntoChestIsDetected) {
   }
 }
 
-TEST_F(ICub, HandsIntoEachOtherAreDetected) {
+TEST_F(CollisionICub, HandsIntoEachOtherAreDetected) {
   const std::set<std::pair<std::string, std::string>> expected = {{"l_hand", "r_hand"}};
   EXPECT_EQ(colliding(posture(hands_together())), expected);
   EXPECT_LT(pair_distance(posture(hands_together()), "l_hand", "r_hand").distance, -0.02);
@@ -540,7 +540,7 @@ double outside_object(const dsh::CollisionModel& m, const dsh::CollisionData& d,
   return std::max(0.0, max_outside(obj.hull, {p}));
 }
 
-TEST_F(ICub, WitnessPointsMatchTheDistance) {
+TEST_F(CollisionICub, WitnessPointsMatchTheDistance) {
   std::mt19937_64 rng(11);
   int separated = 0, penetrating = 0;
   for (int trial = 0; trial < 300; ++trial) {
@@ -579,7 +579,7 @@ TEST_F(ICub, WitnessPointsMatchTheDistance) {
   EXPECT_GT(penetrating, 100);
 }
 
-TEST_F(ICub, StandingMinDistanceIsPositive) {
+TEST_F(CollisionICub, StandingMinDistanceIsPositive) {
   dsh::forward_kinematics(*robot_, *rdata_, posture());
   const double d = dsh::min_distance(*cmodel_, *cdata_, *robot_, *rdata_, 3);
   EXPECT_GT(d, 0.005);
@@ -589,7 +589,7 @@ TEST_F(ICub, StandingMinDistanceIsPositive) {
 
 // ================================================================ no allocation, timing
 
-TEST_F(ICub, QueriesDoNotAllocate) {
+TEST_F(CollisionICub, QueriesDoNotAllocate) {
   std::mt19937_64 rng(5);
   std::vector<Eigen::VectorXd> qs;
   for (int k = 0; k < 50; ++k) {
@@ -620,7 +620,7 @@ TEST_F(ICub, QueriesDoNotAllocate) {
   EXPECT_GT(g_allocs.load(), 0);
 }
 
-TEST_F(ICub, InProcessTiming) {
+TEST_F(CollisionICub, InProcessTiming) {
   Eigen::MatrixXd Q(3, robot_->nq);
   Q.row(0) = posture().transpose();
   Q.row(1) = posture(forearm_into_chest("l")).transpose();
@@ -637,7 +637,7 @@ TEST_F(ICub, InProcessTiming) {
 
 // ================================================================ cache, capsules, bad input
 
-TEST_F(ICub, PairFilterCache) {
+TEST_F(CollisionICub, PairFilterCache) {
   const fs::path dir = temp_dir("cache");
   dsh::CollisionSettings s;
   s.samples = 300;
@@ -664,7 +664,7 @@ TEST_F(ICub, PairFilterCache) {
   fs::remove_all(dir);
 }
 
-TEST_F(ICub, CapsulesAndSimplifiedHulls) {
+TEST_F(CollisionICub, CapsulesAndSimplifiedHulls) {
   dsh::CollisionSettings s;
   s.samples = 200;
   s.shape = dsh::CollisionShape::Capsule;
@@ -692,7 +692,7 @@ TEST_F(ICub, CapsulesAndSimplifiedHulls) {
     if (o.type == dsh::CollisionObject::Type::Convex) EXPECT_GE(o.volume, o.source_volume * (1 - 1e-12));
 }
 
-TEST_F(ICub, BadInput) {
+TEST_F(CollisionICub, BadInput) {
   // Collision data from another model.
   dsh::CollisionSettings s;
   s.samples = 0;

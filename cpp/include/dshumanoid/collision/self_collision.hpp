@@ -31,9 +31,9 @@
 // (libccd's MPR through FCL: the depth along MPR's contact normal; close to the minimal
 // translation for shallow contacts, an over-estimate for deep ones: 1.07x for a forearm 2.3 cm into
 // the chest, 2.2x for the hands overlapping by 5.9 cm; exact for capsule pairs), and the witness
-// points are the deepest points along that normal of
-// each object inside the other (|point_a - point_b| = depth); a touching contact (MPR: no
-// penetration, GJK: no separation) reports 0 with both points at the contact.
+// points are the deepest points along that normal of each object inside the other
+// (|point_a - point_b| = depth); a touching contact (MPR: no penetration, GJK: no separation)
+// reports 0 with both points at the contact.
 //
 // Solvers (see self_collision.cpp for the measurements): FCL's libccd-based GJK/MPR with our own
 // support functions (a warm-started walk on each hull's vertex graph); no allocation after

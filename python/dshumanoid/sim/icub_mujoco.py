@@ -1,0 +1,646 @@
+"""MuJoCo model of the iCub built from the same icub-models URDF that the controller uses.
+
+The URDF is read here (xml.etree) and turned into a `mujoco.MjSpec` directly, rather than through
+MuJoCo's URDF importer, to control what the importer gets wrong for this robot (see
+../shared/reference/reference-facts.md, "MuJoCo and the iCub URDF"):
+
+- `package://iCub/meshes/...` is resolved against icub-models' share folder (the importer cannot);
+- root_link gets a free joint (the importer welds it to the world);
+- links on fixed joints: massless ones (sole, F/T, DH, IMU frames) become *sites* on the moving
+  body they belong to, at their URDF placement (the importer's fusestatic merges them away);
+  links with mass on fixed joints (l_hip_3, l_upper_arm, l_foot and right counterparts, the far
+  sides of the iCub's F/T sensors) stay separate bodies without joints, so that MuJoCo's force and
+  torque sensors, which measure the interaction between a body and its parent, can sit on them;
+- position actuators (PD) are added on every revolute joint; sensors for encoders, a base IMU
+  and six-axis F/T sensors are added;
+- self-collision is filtered (rule below), the foot soles get flat boxes.
+
+Frames. Bodies and sites carry the URDF's link names and frames. The root_link x axis points
+*backwards*: the robot is placed with root_link yawed by pi so that it faces the world's +x axis
+(`IcubSimSettings.base_yaw`). World z is up.
+
+Actuation (PD position control). Each revolute joint has a MuJoCo `position` actuator
+tau = kp (q_des - q) - kd dq with kp = 300 N.m/rad, kd = 10 N.m.s/rad (reference facts), integrated
+implicitly in the velocity term (integrator implicitfast), torque clipped at the URDF effort
+(hip pitch 55.5 N.m, other leg joints 37 N.m). The torso, arm and neck efforts in this Gazebo URDF
+are 50000 (a placeholder): there `IcubSimSettings.placeholder_effort_limit` (37 N.m, the clipping
+of the reference facts) is used. Joint damping 1.0 N.m.s/rad and position limits come from the
+URDF; the target range of each actuator is the joint's range (targets outside are clamped).
+
+Self-collision rule (contype/conaffinity bits, `COLLISION_GROUPS`):
+- ENV (floor, table, objects) collides with every robot geom and with itself;
+- FOOT: the two sole boxes; collide with ENV only (the legs' own collisions are the walking
+  controller's business and the meshes overlap at the hips);
+- HAND: forearms, wrists and hands; collide with ENV, with TRUNK and with the other arm's HAND
+  geoms (hand vs hand, hand vs torso/thigh/head: the pairs a bimanual reach can really hit);
+- TRUNK: root_link, torso, chest, neck, head and thighs; collide with ENV and HAND;
+- LIMB: everything else (shoulders, upper arms, elbows, shanks, ankles, foot shells); ENV only.
+Adjacent bodies never collide (MuJoCo filters parent-child pairs, joint-less bodies count as their
+parent) and bodies of the same arm are excluded explicitly (`<exclude>` pairs). At the standing
+posture no robot-robot pair is in contact (tested).
+
+Foot soles: the URDF's 0.16 x 0.072 x 0.001 m boxes on l_foot/r_foot, kept at their footprint and
+bottom face but thickened upwards to `sole_thickness` so contacts are well conditioned; the foot
+shell meshes (l_ankle_2/r_ankle_2) are LIMB and never touch a flat floor.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from . import _gl
+
+_gl.configure_gl()
+import mujoco  # noqa: E402  (MUJOCO_GL must be set before this import)
+
+DEFAULT_ROBOT = "iCubGazeboV2_5"
+
+#: Standing posture of the reference facts (knees bent; elbows bent to keep the hands off the thighs).
+STANDING_JOINTS: dict[str, float] = {
+    "l_hip_pitch": 0.35, "r_hip_pitch": 0.35,
+    "l_knee": -0.7, "r_knee": -0.7,
+    "l_ankle_pitch": -0.35, "r_ankle_pitch": -0.35,
+    "l_shoulder_pitch": -0.3, "r_shoulder_pitch": -0.3,
+    "l_shoulder_roll": 0.4, "r_shoulder_roll": 0.4,
+    "l_elbow": 0.8, "r_elbow": 0.8,
+}
+
+#: Collision bits (contype); see the module docstring for the rule.
+COLLISION_GROUPS = {"ENV": 1, "FOOT": 2, "HAND": 4, "TRUNK": 8, "LIMB": 16}
+_ALL_ROBOT = COLLISION_GROUPS["FOOT"] | COLLISION_GROUPS["HAND"] | COLLISION_GROUPS["TRUNK"] | COLLISION_GROUPS["LIMB"]
+#: conaffinity of each group.
+COLLISION_AFFINITY = {
+    "ENV": COLLISION_GROUPS["ENV"] | _ALL_ROBOT,
+    "FOOT": 0,
+    "HAND": COLLISION_GROUPS["HAND"] | COLLISION_GROUPS["TRUNK"],
+    "TRUNK": 0,
+    "LIMB": 0,
+}
+
+_TRUNK_LINKS = {"root_link", "torso_1", "torso_2", "chest", "neck_1", "neck_2", "head",
+                "l_upper_leg", "r_upper_leg"}
+_HAND_LINKS = {"l_forearm", "l_wrist_1", "l_hand", "r_forearm", "r_wrist_1", "r_hand"}
+_ARM_LINKS = {side: {f"{side}_{n}" for n in ("shoulder_1", "shoulder_2", "shoulder_3", "upper_arm",
+                                              "elbow_1", "forearm", "wrist_1", "hand")}
+              for side in ("l", "r")}
+
+#: F/T sensors: name -> (body the site sits on, URDF element it comes from). The wrench is the one
+#: across the joint between that body and its parent.
+FT_SENSORS = {
+    "l_wrist": "l_hand", "r_wrist": "r_hand",          # wrist (simulated: between l_wrist_1 and l_hand)
+    "l_ankle": "l_foot", "r_ankle": "r_foot",          # URDF l_foot_ft_sensor (ankle F/T)
+    "l_arm": "l_upper_arm", "r_arm": "r_upper_arm",    # URDF l_arm_ft_sensor (upper arm F/T)
+    "l_leg": "l_hip_3", "r_leg": "r_hip_3",            # URDF l_leg_ft_sensor (hip F/T)
+}
+
+IMU_SITE = "imu"          # at root_link's origin, axes of root_link
+SOLE_GEOMS = {"l": "l_sole_collision", "r": "r_sole_collision"}
+_SKIPPED_FRAME_MARKERS = ("_skin_", "gyro")
+
+
+@dataclass(frozen=True)
+class IcubSimSettings:
+    """Parameters of the simulated iCub (SI units). Defaults: reference facts and URDF."""
+
+    robot: str = DEFAULT_ROBOT            # icub-models robot name
+    urdf: str | None = None               # explicit URDF path (overrides `robot`)
+    timestep: float = 0.001               # physics step [s] (1 kHz, reference facts)
+    kp: float = 300.0                     # PD stiffness [N.m/rad]
+    kd: float = 10.0                      # PD damping [N.m.s/rad]
+    placeholder_effort_limit: float = 37.0  # torque limit where the URDF effort is a placeholder [N.m]
+    placeholder_effort_threshold: float = 1000.0  # URDF efforts above this are placeholders [N.m]
+    joint_damping: float | None = None    # None: URDF <dynamics damping> (1.0) [N.m.s/rad]
+    armature: float = 0.0                 # reflected rotor inertia added to each joint [kg.m^2]
+    sole_thickness: float = 0.01          # thickness of the sole boxes [m] (URDF 0.001)
+    sole_friction: float = 1.0            # sliding friction of the soles
+    hand_friction: float = 1.0            # sliding friction of forearm/hand geoms
+    hand_condim: int = 4                  # 4: with torsional friction (squeezed boxes do not spin)
+    torsional_friction: float = 0.02      # torsional friction coefficient [m]
+    base_yaw: float = math.pi             # root_link yaw in the world: pi -> the robot faces +x
+    base_xy: tuple[float, float] = (0.0, 0.0)  # root_link position on the floor [m]
+    initial_joints: Mapping[str, float] = field(default_factory=lambda: dict(STANDING_JOINTS))
+    solver_iterations: int = 50
+    visual_meshes: bool = True            # add the URDF's visual meshes where they differ from collision
+
+    def validated(self) -> "IcubSimSettings":
+        for name in ("timestep", "kp", "sole_thickness", "placeholder_effort_limit"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"IcubSimSettings.{name} must be finite and > 0, got {v!r}")
+        for name in ("kd", "armature", "sole_friction", "hand_friction", "torsional_friction"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"IcubSimSettings.{name} must be finite and >= 0, got {v!r}")
+        if self.hand_condim not in (1, 3, 4, 6):
+            raise ValueError(f"IcubSimSettings.hand_condim must be 1, 3, 4 or 6, got {self.hand_condim!r}")
+        for k, v in self.initial_joints.items():
+            if not math.isfinite(float(v)):
+                raise ValueError(f"IcubSimSettings.initial_joints[{k!r}] is not finite: {v!r}")
+        return self
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, object]) -> "IcubSimSettings":
+        """Settings from a mapping (e.g. parsed YAML); unknown keys raise ValueError naming them."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown IcubSimSettings field(s): {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+        return cls(**values).validated()  # type: ignore[arg-type]
+
+
+# ----------------------------------------------------------------------------------------------
+# URDF reading
+
+
+@dataclass
+class UrdfJoint:
+    name: str
+    type: str
+    parent: str
+    child: str
+    pos: np.ndarray           # parent_T_child translation (3,)
+    rot: np.ndarray           # parent_R_child (3x3)
+    axis: np.ndarray          # in the child frame (3,)
+    lower: float
+    upper: float
+    effort: float
+    velocity: float
+    damping: float
+
+
+@dataclass
+class UrdfGeometry:
+    kind: str                 # "mesh" | "box" | "cylinder" | "sphere"
+    pos: np.ndarray
+    rot: np.ndarray
+    size: np.ndarray          # box: full sizes; cylinder: (radius, length); sphere: (radius,)
+    filename: str | None = None
+    scale: np.ndarray | None = None
+    rgba: np.ndarray | None = None
+
+
+@dataclass
+class UrdfLink:
+    name: str
+    mass: float
+    com: np.ndarray
+    inertia_rot: np.ndarray
+    inertia: np.ndarray       # 3x3 about the CoM, in the inertial frame
+    visuals: list[UrdfGeometry]
+    collisions: list[UrdfGeometry]
+
+
+@dataclass
+class UrdfRobot:
+    path: Path
+    root: str
+    links: dict[str, UrdfLink]
+    joints: dict[str, UrdfJoint]
+    children: dict[str, list[UrdfJoint]]   # link -> child joints, sorted by joint name (urdfdom order)
+
+    def actuated_joint_order(self) -> list[str]:
+        """Revolute/continuous/prismatic joints depth first from the root, siblings by joint name.
+
+        This is the order of urdfdom's tree (child joints kept in a map sorted by name) and so of
+        dshumanoid's RobotModel: l_hip_pitch ... l_ankle_roll, r_hip_pitch ... r_ankle_roll,
+        torso_pitch, torso_roll, torso_yaw, l_shoulder_pitch ... l_wrist_yaw, neck_pitch,
+        neck_roll, neck_yaw, r_shoulder_pitch ... r_wrist_yaw for the iCub.
+        """
+        out: list[str] = []
+
+        def visit(link: str) -> None:
+            for j in self.children.get(link, []):
+                if j.type != "fixed":
+                    out.append(j.name)
+                visit(j.child)
+
+        visit(self.root)
+        return out
+
+
+def _floats(text: str | None, n: int, default: float = 0.0) -> np.ndarray:
+    if text is None:
+        return np.full(n, default)
+    vals = [float(x) for x in text.split()]
+    if len(vals) != n:
+        raise ValueError(f"expected {n} numbers, got {text!r}")
+    return np.array(vals)
+
+
+def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
+    """URDF roll-pitch-yaw (fixed axes x, y, z): R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def matrix_to_quat(R: np.ndarray) -> np.ndarray:
+    """Rotation matrix -> unit quaternion (w, x, y, z)."""
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).reshape(9))
+    return q
+
+
+def _origin(el: ET.Element | None) -> tuple[np.ndarray, np.ndarray]:
+    if el is None:
+        return np.zeros(3), np.eye(3)
+    return _floats(el.get("xyz"), 3), rpy_to_matrix(_floats(el.get("rpy"), 3))
+
+
+def _geometry(el: ET.Element, where: str) -> UrdfGeometry:
+    pos, rot = _origin(el.find("origin"))
+    g = el.find("geometry")
+    if g is None or len(g) == 0:
+        raise ValueError(f"{where}: <geometry> is empty")
+    shape = g[0]
+    rgba = None
+    color = el.find("material/color")
+    if color is not None:
+        rgba = _floats(color.get("rgba"), 4, 1.0)
+    if shape.tag == "mesh":
+        return UrdfGeometry("mesh", pos, rot, np.zeros(0), filename=shape.get("filename"),
+                            scale=_floats(shape.get("scale"), 3, 1.0), rgba=rgba)
+    if shape.tag == "box":
+        return UrdfGeometry("box", pos, rot, _floats(shape.get("size"), 3), rgba=rgba)
+    if shape.tag == "cylinder":
+        return UrdfGeometry("cylinder", pos, rot, np.array([float(shape.get("radius")), float(shape.get("length"))]), rgba=rgba)
+    if shape.tag == "sphere":
+        return UrdfGeometry("sphere", pos, rot, np.array([float(shape.get("radius"))]), rgba=rgba)
+    raise ValueError(f"{where}: unsupported geometry <{shape.tag}>")
+
+
+def read_urdf(path: str | os.PathLike) -> UrdfRobot:
+    """Parse the kinematic tree, inertias and geometries of a URDF (errors name the element)."""
+    path = Path(path)
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError) as e:
+        raise ValueError(f"cannot read URDF {path}: {e}") from e
+    links: dict[str, UrdfLink] = {}
+    for el in root.findall("link"):
+        name = el.get("name")
+        inertial = el.find("inertial")
+        mass, com, irot, inertia = 0.0, np.zeros(3), np.eye(3), np.zeros((3, 3))
+        if inertial is not None:
+            com, irot = _origin(inertial.find("origin"))
+            m = inertial.find("mass")
+            mass = float(m.get("value")) if m is not None else 0.0
+            i = inertial.find("inertia")
+            if i is not None:
+                g = {k: float(i.get(k, 0.0)) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+                inertia = np.array([[g["ixx"], g["ixy"], g["ixz"]],
+                                    [g["ixy"], g["iyy"], g["iyz"]],
+                                    [g["ixz"], g["iyz"], g["izz"]]])
+        links[name] = UrdfLink(name, mass, com, irot, inertia,
+                               [_geometry(v, f"{path}: link {name} <visual>") for v in el.findall("visual")],
+                               [_geometry(c, f"{path}: link {name} <collision>") for c in el.findall("collision")])
+    joints: dict[str, UrdfJoint] = {}
+    children: dict[str, list[UrdfJoint]] = {}
+    child_links = set()
+    for el in root.findall("joint"):
+        name, jtype = el.get("name"), el.get("type")
+        parent, child = el.find("parent").get("link"), el.find("child").get("link")
+        for ln in (parent, child):
+            if ln not in links:
+                raise ValueError(f"{path}: joint {name!r} refers to unknown link {ln!r}")
+        pos, rot = _origin(el.find("origin"))
+        axis = _floats(el.find("axis").get("xyz") if el.find("axis") is not None else "1 0 0", 3)
+        lim = el.find("limit")
+        lower = float(lim.get("lower", -math.inf)) if lim is not None else -math.inf
+        upper = float(lim.get("upper", math.inf)) if lim is not None else math.inf
+        effort = float(lim.get("effort", math.inf)) if lim is not None else math.inf
+        velocity = float(lim.get("velocity", math.inf)) if lim is not None else math.inf
+        dyn = el.find("dynamics")
+        damping = float(dyn.get("damping", 0.0)) if dyn is not None else 0.0
+        if jtype not in ("fixed", "revolute", "continuous", "prismatic"):
+            raise ValueError(f"{path}: joint {name!r} has unsupported type {jtype!r}")
+        if jtype != "fixed":
+            norm = float(np.linalg.norm(axis))
+            if not norm > 0:
+                raise ValueError(f"{path}: joint {name!r} has a zero axis")
+            axis = axis / norm
+        j = UrdfJoint(name, jtype, parent, child, pos, rot, axis, lower, upper, effort, velocity, damping)
+        joints[name] = j
+        children.setdefault(parent, []).append(j)
+        child_links.add(child)
+    roots = [n for n in links if n not in child_links]
+    if len(roots) != 1:
+        raise ValueError(f"{path}: expected one root link, found {roots}")
+    for lst in children.values():
+        lst.sort(key=lambda j: j.name)
+    return UrdfRobot(path, roots[0], links, joints, children)
+
+
+def icub_urdf_path(settings: IcubSimSettings) -> Path:
+    """The URDF the controller uses: settings.urdf, else icub-models' model file for settings.robot."""
+    if settings.urdf is not None:
+        p = Path(settings.urdf)
+        if not p.is_file():
+            raise FileNotFoundError(f"URDF {p} does not exist")
+        return p
+    import icub_models
+
+    names = icub_models.get_robot_names()
+    if settings.robot not in names:
+        raise ValueError(f"unknown iCub model {settings.robot!r}; icub-models has: {', '.join(sorted(names))}")
+    return Path(icub_models.get_model_file(settings.robot))
+
+
+def _package_roots() -> list[Path]:
+    import icub_models
+
+    return [Path(icub_models.get_models_path()).parent.parent]  # .../share, holding iCub/meshes
+
+
+def resolve_package_path(uri: str, urdf_path: Path) -> Path:
+    """package://iCub/meshes/x.stl -> file in icub-models' share folder; relative -> beside the URDF."""
+    if uri.startswith("package://"):
+        rel = uri[len("package://"):]
+        for root in _package_roots():
+            cand = root / rel
+            if cand.is_file():
+                return cand
+        raise FileNotFoundError(f"cannot resolve {uri} (looked in {', '.join(map(str, _package_roots()))})")
+    if uri.startswith("file://"):
+        uri = uri[len("file://"):]
+    p = Path(uri)
+    if not p.is_absolute():
+        p = urdf_path.parent / p
+    if not p.is_file():
+        raise FileNotFoundError(f"mesh {uri} not found (as {p})")
+    return p
+
+
+# ----------------------------------------------------------------------------------------------
+# MjSpec construction
+
+
+@dataclass
+class IcubModelInfo:
+    """What the builder made, by name (the MjModel ids are looked up after compilation)."""
+
+    urdf_path: Path
+    joint_names: list[str]                 # actuated joints, RobotModel order
+    effort_limits: dict[str, float]        # joint -> torque limit used [N.m]
+    body_names: list[str]                  # robot bodies (URDF link names)
+    site_names: list[str]                  # frames kept as sites
+    ft_sensors: dict[str, str]             # F/T name -> site name
+    total_mass: float                      # [kg]
+    excluded_pairs: list[tuple[str, str]]  # explicit body-pair exclusions
+    collision_group: dict[str, str] = field(default_factory=dict)  # geom name -> group
+
+
+def _collision_group(link: str) -> str:
+    if link in _HAND_LINKS:
+        return "HAND"
+    if link in _TRUNK_LINKS:
+        return "TRUNK"
+    return "LIMB"
+
+
+def _effort_limit(j: UrdfJoint, s: IcubSimSettings) -> float:
+    e = j.effort
+    if not math.isfinite(e) or e <= 0 or e > s.placeholder_effort_threshold:
+        return s.placeholder_effort_limit
+    return e
+
+
+def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None) -> IcubModelInfo:
+    """Add the iCub (bodies, joints, actuators, sensors, exclusions) to `spec`'s world body.
+
+    Also sets spec options the robot needs (timestep, implicitfast integrator, no inertia from
+    geoms). Sensor names: `jpos_<joint>`, `jvel_<joint>`, `imu_quat`, `imu_gyro`, `imu_acc`,
+    `<ft>_force`, `<ft>_torque` for ft in FT_SENSORS. Actuator names are the joint names.
+    """
+    s = (settings or IcubSimSettings()).validated()
+    urdf_path = icub_urdf_path(s)
+    robot = read_urdf(urdf_path)
+
+    spec.option.timestep = s.timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.iterations = s.solver_iterations
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.compiler.autolimits = True
+    spec.compiler.degree = False          # joint ranges in radians (MJCF's default is degrees)
+
+    mesh_names: dict[tuple[str, tuple[float, ...]], str] = {}
+
+    def mesh_asset(g: UrdfGeometry) -> str:
+        f = resolve_package_path(g.filename, urdf_path)
+        key = (os.fspath(f), tuple(np.round(g.scale, 12)))
+        if key not in mesh_names:
+            name = f"mesh{len(mesh_names)}_{f.stem}"
+            spec.add_mesh(name=name, file=os.fspath(f), scale=list(g.scale))
+            mesh_names[key] = name
+        return mesh_names[key]
+
+    info = IcubModelInfo(urdf_path, robot.actuated_joint_order(), {}, [], [], {}, 0.0, [])
+    bodies: dict[str, object] = {}
+
+    def add_geoms(body, link: UrdfLink, T_pos: np.ndarray, T_rot: np.ndarray) -> None:
+        """Geoms of `link`, whose frame is at (T_pos, T_rot) in `body`'s frame."""
+        group = _collision_group(link.name)
+        coll_keys = set()
+        for k, g in enumerate(link.collisions):
+            pos = T_pos + T_rot @ g.pos
+            rot = T_rot @ g.rot
+            name = f"{link.name}_collision" if k == 0 else f"{link.name}_collision{k}"
+            if link.name in ("l_foot", "r_foot") and g.kind == "box":
+                # Sole: same footprint and bottom face, thickened upwards. The box's bottom is the
+                # face farther from the ankle along the foot's own axis (l_foot z points down).
+                half = np.array([g.size[0] / 2, g.size[1] / 2, s.sole_thickness / 2])
+                n_local = np.array([0.0, 0.0, 1.0])      # l_foot z axis points towards the floor
+                shift = (s.sole_thickness - g.size[2]) / 2
+                pos = pos - rot @ n_local * shift
+                name = SOLE_GEOMS[link.name[0]]
+                body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=half, pos=pos,
+                              quat=matrix_to_quat(rot), contype=COLLISION_GROUPS["FOOT"],
+                              conaffinity=COLLISION_AFFINITY["FOOT"], condim=3,
+                              friction=[s.sole_friction, 0.005, 0.0001], group=3,
+                              rgba=[0.2, 0.2, 0.2, 0.5])
+                info.collision_group[name] = "FOOT"
+                continue
+            kw = dict(name=name, pos=pos, quat=matrix_to_quat(rot), contype=COLLISION_GROUPS[group],
+                      conaffinity=COLLISION_AFFINITY[group])
+            if group == "HAND":
+                kw.update(condim=s.hand_condim, friction=[s.hand_friction, s.torsional_friction, 0.0001])
+            if g.kind == "mesh":
+                kw.update(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh_asset(g))
+                coll_keys.add((mesh_asset(g), tuple(np.round(g.pos, 9)), tuple(np.round(g.rot.ravel(), 9))))
+            elif g.kind == "box":
+                kw.update(type=mujoco.mjtGeom.mjGEOM_BOX, size=g.size / 2)
+            elif g.kind == "cylinder":
+                kw.update(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[g.size[0], g.size[1] / 2])
+            else:
+                kw.update(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[g.size[0]])
+            vis = next((v for v in link.visuals if v.kind == g.kind and v.filename == g.filename), None)
+            rgba = vis.rgba if vis is not None and vis.rgba is not None else np.array([0.7, 0.7, 0.7, 1.0])
+            # Collision meshes equal to the visual ones are drawn (group 0); others hidden (group 3).
+            kw.update(group=0 if vis is not None else 3, rgba=rgba)
+            body.add_geom(**kw)
+            info.collision_group[name] = group
+        if not s.visual_meshes:
+            return
+        for k, v in enumerate(link.visuals):
+            if v.kind != "mesh":
+                continue
+            key = (mesh_asset(v), tuple(np.round(v.pos, 9)), tuple(np.round(v.rot.ravel(), 9)))
+            if key in coll_keys:
+                continue
+            body.add_geom(name=f"{link.name}_visual{k}", type=mujoco.mjtGeom.mjGEOM_MESH,
+                          meshname=mesh_asset(v), pos=T_pos + T_rot @ v.pos,
+                          quat=matrix_to_quat(T_rot @ v.rot), contype=0, conaffinity=0, group=1,
+                          mass=0, rgba=v.rgba if v.rgba is not None else [0.7, 0.7, 0.7, 1.0])
+
+    def set_inertial(body, link: UrdfLink) -> None:
+        if link.mass <= 0:
+            return
+        I_body = link.inertia_rot @ link.inertia @ link.inertia_rot.T   # about the CoM, link axes
+        body.mass = link.mass
+        body.ipos = link.com
+        body.fullinertia = [I_body[0, 0], I_body[1, 1], I_body[2, 2], I_body[0, 1], I_body[0, 2], I_body[1, 2]]
+        body.explicitinertial = True
+        info.total_mass += link.mass
+
+    # Root body with a free joint; robot placed facing +x (root_link x points backwards).
+    base_quat = np.array([math.cos(s.base_yaw / 2), 0.0, 0.0, math.sin(s.base_yaw / 2)])
+    root = spec.worldbody.add_body(name=robot.root, pos=[s.base_xy[0], s.base_xy[1], 1.0], quat=base_quat)
+    root.add_freejoint(name="root")
+    set_inertial(root, robot.links[robot.root])
+    add_geoms(root, robot.links[robot.root], np.zeros(3), np.eye(3))
+    root.add_site(name=IMU_SITE, pos=[0, 0, 0], size=[0.01], group=4)
+    bodies[robot.root] = root
+    info.body_names.append(robot.root)
+
+    def visit(link_name: str, body, T_pos: np.ndarray, T_rot: np.ndarray) -> None:
+        """Children of `link_name`, whose frame is (T_pos, T_rot) in `body`."""
+        for j in robot.children.get(link_name, []):
+            child = robot.links[j.child]
+            pos = T_pos + T_rot @ j.pos
+            rot = T_rot @ j.rot
+            if j.type == "fixed" and child.mass <= 0:
+                # A frame: keep it as a site (skin patches and board gyros are left out).
+                if not any(m in child.name for m in _SKIPPED_FRAME_MARKERS):
+                    body.add_site(name=child.name, pos=pos, quat=matrix_to_quat(rot), size=[0.005], group=4)
+                    info.site_names.append(child.name)
+                add_geoms(body, child, pos, rot)
+                visit(child.name, body, pos, rot)
+                continue
+            b = body.add_body(name=child.name, pos=pos, quat=matrix_to_quat(rot))
+            bodies[child.name] = b
+            info.body_names.append(child.name)
+            set_inertial(b, child)
+            if j.type != "fixed":
+                jtype = mujoco.mjtJoint.mjJNT_SLIDE if j.type == "prismatic" else mujoco.mjtJoint.mjJNT_HINGE
+                damping = j.damping if s.joint_damping is None else s.joint_damping
+                kw = dict(name=j.name, type=jtype, axis=j.axis, damping=damping, armature=s.armature)
+                if j.type != "continuous" and math.isfinite(j.lower) and math.isfinite(j.upper):
+                    kw["range"] = [j.lower, j.upper]
+                b.add_joint(**kw)
+            add_geoms(b, child, np.zeros(3), np.eye(3))
+            visit(child.name, b, np.zeros(3), np.eye(3))
+
+    visit(robot.root, root, np.zeros(3), np.eye(3))
+
+    # Sites for F/T sensors at the origin of the body on the far side of each sensor.
+    for ft, body_name in FT_SENSORS.items():
+        if body_name not in bodies:
+            raise ValueError(f"{urdf_path}: F/T sensor {ft!r} needs link {body_name!r}")
+        site = f"{ft}_ft_site"
+        bodies[body_name].add_site(name=site, pos=[0, 0, 0], size=[0.01], group=4)
+        info.ft_sensors[ft] = site
+
+    # Actuators (PD) and encoders, in RobotModel joint order.
+    for jn in info.joint_names:
+        j = robot.joints[jn]
+        limit = _effort_limit(j, s)
+        info.effort_limits[jn] = limit
+        a = spec.add_actuator(name=jn, target=jn, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        a.set_to_position(kp=s.kp, kv=s.kd)
+        a.forcelimited = True
+        a.forcerange = [-limit, limit]
+        if math.isfinite(j.lower) and math.isfinite(j.upper) and j.type != "continuous":
+            a.ctrllimited = True
+            a.ctrlrange = [j.lower, j.upper]
+    for jn in info.joint_names:
+        spec.add_sensor(name=f"jpos_{jn}", type=mujoco.mjtSensor.mjSENS_JOINTPOS,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=jn)
+    for jn in info.joint_names:
+        spec.add_sensor(name=f"jvel_{jn}", type=mujoco.mjtSensor.mjSENS_JOINTVEL,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=jn)
+    spec.add_sensor(name="imu_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT,
+                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=IMU_SITE)
+    spec.add_sensor(name="imu_gyro", type=mujoco.mjtSensor.mjSENS_GYRO,
+                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=IMU_SITE)
+    spec.add_sensor(name="imu_acc", type=mujoco.mjtSensor.mjSENS_ACCELEROMETER,
+                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=IMU_SITE)
+    for ft, site in info.ft_sensors.items():
+        spec.add_sensor(name=f"{ft}_force", type=mujoco.mjtSensor.mjSENS_FORCE,
+                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
+        spec.add_sensor(name=f"{ft}_torque", type=mujoco.mjtSensor.mjSENS_TORQUE,
+                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
+
+    # Bodies of one arm never collide with each other (beyond MuJoCo's parent-child filter).
+    for side, arm in _ARM_LINKS.items():
+        names = sorted(n for n in arm if n in bodies)
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                spec.add_exclude(bodyname1=a, bodyname2=b)
+                info.excluded_pairs.append((a, b))
+    return info
+
+
+def build_icub_spec(settings: IcubSimSettings | None = None) -> tuple[mujoco.MjSpec, IcubModelInfo]:
+    """A spec holding only the iCub (no floor); see `dshumanoid.sim.scene` for the full scene."""
+    spec = mujoco.MjSpec()
+    spec.modelname = "icub"
+    info = add_icub(spec, settings)
+    return spec, info
+
+
+def standing_qpos(model: mujoco.MjModel, settings: IcubSimSettings | None = None,
+                  joints: Mapping[str, float] | None = None, floor_z: float = 0.0) -> np.ndarray:
+    """qpos of the robot at `joints` (default: settings.initial_joints) with its lowest sole on the floor.
+
+    The base is placed at settings.base_xy, yawed by settings.base_yaw, and lowered until the lowest
+    sole-box corner touches z = floor_z. Other free bodies keep model.qpos0.
+    """
+    s = settings or IcubSimSettings()
+    joints = dict(s.initial_joints if joints is None else joints)
+    data = mujoco.MjData(model)
+    qpos = model.qpos0.copy()
+    free = model.joint("root")
+    adr = free.qposadr[0]
+    qpos[adr:adr + 3] = [s.base_xy[0], s.base_xy[1], 0.0]
+    qpos[adr + 3:adr + 7] = [math.cos(s.base_yaw / 2), 0.0, 0.0, math.sin(s.base_yaw / 2)]
+    for name, value in joints.items():
+        try:
+            jid = model.joint(name).id
+        except KeyError:
+            raise ValueError(f"unknown joint {name!r} in the initial posture") from None
+        lo, hi = model.jnt_range[jid]
+        if model.jnt_limited[jid] and not (lo - 1e-9 <= value <= hi + 1e-9):
+            raise ValueError(f"initial posture: joint {name!r} = {value} outside [{lo}, {hi}]")
+        qpos[model.jnt_qposadr[jid]] = value
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    zmin = math.inf
+    for side in ("l", "r"):
+        g = model.geom(SOLE_GEOMS[side])
+        R = data.geom_xmat[g.id].reshape(3, 3)
+        for sx in (-1, 1):
+            for sy in (-1, 1):
+                for sz in (-1, 1):
+                    corner = data.geom_xpos[g.id] + R @ (model.geom_size[g.id] * [sx, sy, sz])
+                    zmin = min(zmin, corner[2])
+    qpos[adr + 2] = floor_z - zmin
+    return qpos
