@@ -69,3 +69,16 @@ def test_bad_feasibility_input(checker):
         dsh.ik.FeasibilityChecker(ik, [("l_soel", np.zeros((4, 3)))])
     with pytest.raises(ValueError, match="unknown IK task 'hand_l'"):
         dsh.ik.FeasibilityChecker(ik, models.foot_patches(model), left_hand_task="hand_l")
+
+
+def test_hands_driven_into_each_other_are_reported_in_collision(checker):
+    model, q0, ik, _, hands = checker
+    cmodel = dsh.collision.CollisionModel.from_robot(model)
+    fc = dsh.ik.FeasibilityChecker(ik, models.foot_patches(model), collision=cmodel, position_tolerance=0.05)
+    data = fc.create_data(q0)
+    # the standing posture and a two-handed reach are free
+    assert grasp(fc, data, q0, hands, [0.05, 0.0, 0.03], [0.05, 0.0, 0.03])["collision_free"]
+    (L, R) = hands
+    middle = 0.5 * (L[:3, 3] + R[:3, 3]) + [0.1, 0.0, 0.05]
+    r = fc.check(data, q0, middle, dsh.quat_from_matrix(L[:3, :3]), middle, dsh.quat_from_matrix(R[:3, :3]))
+    assert not r["collision_free"] and not r["feasible"]
