@@ -6,8 +6,16 @@ if(NOT DSH_ICUB_URDF)
   message(WARNING "DSH_ICUB_URDF is not set: the iCub tests will fail with a message saying so")
 endif()
 
+# dsh_add_test(<name> [ALLOCATION_COUNTER] <sources>...)
+# ALLOCATION_COUNTER links support/allocation_counter.cpp, which replaces the global operator
+# new/delete and (on glibc) malloc/calloc/realloc with counting versions for the whole executable.
 function(dsh_add_test name)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(PARSE_ARGV 1 DSH_TEST "ALLOCATION_COUNTER" "" "")
+  add_executable(${name} ${DSH_TEST_UNPARSED_ARGUMENTS})
+  if(DSH_TEST_ALLOCATION_COUNTER)
+    target_sources(${name} PRIVATE support/allocation_counter.cpp)
+  endif()
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE dshumanoid_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     DSH_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
@@ -19,9 +27,9 @@ dsh_add_test(test_quaternion math/test_quaternion.cpp)
 dsh_add_test(test_urdf_loader model/test_urdf_loader.cpp)
 dsh_add_test(test_kinematics model/test_kinematics.cpp)
 # Separate binary: it replaces the global operator new to count allocations.
-dsh_add_test(test_kinematics_no_alloc model/test_kinematics_no_alloc.cpp)
-dsh_add_test(test_lpv_ds ds/test_lpv_ds.cpp)
+dsh_add_test(test_kinematics_no_alloc ALLOCATION_COUNTER model/test_kinematics_no_alloc.cpp)
+dsh_add_test(test_lpv_ds ALLOCATION_COUNTER ds/test_lpv_ds.cpp)
 dsh_add_test(test_grasp_ds ds/test_grasp_ds.cpp)
 target_compile_definitions(test_lpv_ds PRIVATE DSH_SHARED_DATA_DIR="${DSH_SHARED_DATA_DIR}")
-dsh_add_test(test_self_collision collision/test_self_collision.cpp)
+dsh_add_test(test_self_collision ALLOCATION_COUNTER collision/test_self_collision.cpp)
 dsh_add_test(test_whole_body_ik ik/test_whole_body_ik.cpp)

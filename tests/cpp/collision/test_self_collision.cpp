@@ -1,13 +1,12 @@
 // Self-collision (cpp/include/dshumanoid/collision/): the STL reader on files written here and on an
 // iCub mesh, the convex hull and its conservative simplification, the pair filter, the queries on
 // known postures (standing, neutral, forearm into the chest, hands into each other), witness points,
-// the pair-filter cache, bad input, and no allocation in the queries. This binary replaces the
-// global operator new and, on glibc, malloc/calloc/realloc, to count allocations while a flag is on
-// (as test_kinematics_no_alloc does).
+// the pair-filter cache, bad input, and no allocation in the queries. This binary links
+// tests/cpp/support/allocation_counter.cpp, which replaces the global operator new and, on glibc,
+// malloc/calloc/realloc, to count allocations while a flag is on.
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -16,7 +15,6 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <new>
 #include <random>
 #include <set>
 #include <string>
@@ -28,78 +26,7 @@
 #include "dshumanoid/collision/self_collision.hpp"
 #include "dshumanoid/model/kinematics.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
-
-// ---------------------------------------------------------------- counting allocator
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocs{0};
-void* counted(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* counted_aligned(std::size_t size, std::align_val_t al) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  std::size_t alignment = std::max(static_cast<std::size_t>(al), sizeof(void*));
-  void* p = nullptr;
-  if (posix_memalign(&p, alignment, size == 0 ? 1 : size) != 0) return nullptr;
-  return p;
-}
-[[gnu::noinline]] void release(void* p) noexcept { std::free(p); }
-}  // namespace
-
-void* operator new(std::size_t s) {
-  if (void* p = counted(s)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t s) {
-  if (void* p = counted(s)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t s, const std::nothrow_t&) noexcept { return counted(s); }
-void* operator new[](std::size_t s, const std::nothrow_t&) noexcept { return counted(s); }
-void* operator new(std::size_t s, std::align_val_t al) {
-  if (void* p = counted_aligned(s, al)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t s, std::align_val_t al) {
-  if (void* p = counted_aligned(s, al)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t s, std::align_val_t al, const std::nothrow_t&) noexcept { return counted_aligned(s, al); }
-void* operator new[](std::size_t s, std::align_val_t al, const std::nothrow_t&) noexcept { return counted_aligned(s, al); }
-void operator delete(void* p) noexcept { release(p); }
-void operator delete[](void* p) noexcept { release(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { release(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { release(p); }
-void operator delete(void* p, std::size_t) noexcept { release(p); }
-void operator delete[](void* p, std::size_t) noexcept { release(p); }
-void operator delete(void* p, std::align_val_t) noexcept { release(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { release(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { release(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { release(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
-
-#if defined(__GLIBC__)
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* malloc(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-}  // extern "C"
-#endif
+#include "support/allocation_counter.hpp"
 
 namespace {
 
@@ -600,24 +527,25 @@ TEST_F(CollisionICub, QueriesDoNotAllocate) {
   }
   qs.push_back(posture());
   int hits = 0;
-  g_allocs = 0;
-  g_counting = true;
-  for (const auto& q : qs) {
-    dsh::forward_kinematics(*robot_, *rdata_, q);
-    hits += dsh::in_collision(*cmodel_, *cdata_, *robot_, *rdata_);
-    dsh::collision_pairs(*cmodel_, *cdata_, *robot_, *rdata_);
-    dsh::min_distance(*cmodel_, *cdata_, *robot_, *rdata_, 3);
-    dsh::min_distance(*cmodel_, *cdata_, *robot_, *rdata_, 0);
+  {
+    dsh_test::AllocationWindow window;
+    for (const auto& q : qs) {
+      dsh::forward_kinematics(*robot_, *rdata_, q);
+      hits += dsh::in_collision(*cmodel_, *cdata_, *robot_, *rdata_);
+      dsh::collision_pairs(*cmodel_, *cdata_, *robot_, *rdata_);
+      dsh::min_distance(*cmodel_, *cdata_, *robot_, *rdata_, 3);
+      dsh::min_distance(*cmodel_, *cdata_, *robot_, *rdata_, 0);
+    }
+    window.stop();
+    EXPECT_EQ(window.total(), 0);
   }
-  g_counting = false;
-  EXPECT_EQ(g_allocs.load(), 0);
   EXPECT_GT(hits, 10);
   // The counter works.
-  g_counting = true;
+  dsh_test::AllocationWindow window;
   auto* v = new std::vector<int>(10);
-  g_counting = false;
+  window.stop();
   delete v;
-  EXPECT_GT(g_allocs.load(), 0);
+  EXPECT_GT(window.total(), 0);
 }
 
 TEST_F(CollisionICub, InProcessTiming) {

@@ -3,15 +3,14 @@
 // formats (read from DSH_SHARED_DATA_DIR, never copied into the repository), our YAML round trip,
 // bad input, and no allocation on the single-point path.
 //
-// This binary replaces the global operator new and (on glibc) malloc/calloc/realloc to count
-// allocations while a flag is on, as tests/cpp/model/test_kinematics_no_alloc.cpp does.
+// This binary links tests/cpp/support/allocation_counter.cpp, which replaces the global operator
+// new and (on glibc) malloc/calloc/realloc to count allocations while a flag is on.
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -19,7 +18,6 @@
 #include <functional>
 #include <initializer_list>
 #include <limits>
-#include <new>
 #include <random>
 #include <sstream>
 #include <string>
@@ -27,91 +25,7 @@
 
 #include "dshumanoid/ds/lpv_ds.hpp"
 #include "dshumanoid/ds/lpv_ds_io.hpp"
-
-// ---------------------------------------------------------------- counting allocator
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_alloc_count{0};
-
-void* counted_new(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_alloc_count.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* counted_new_aligned(std::size_t size, std::align_val_t al) {
-  if (g_counting.load(std::memory_order_relaxed)) g_alloc_count.fetch_add(1, std::memory_order_relaxed);
-  std::size_t alignment = static_cast<std::size_t>(al);
-  if (alignment < sizeof(void*)) alignment = sizeof(void*);
-  void* p = nullptr;
-  if (posix_memalign(&p, alignment, size == 0 ? 1 : size) != 0) return nullptr;
-  return p;
-}
-[[gnu::noinline]] void release(void* p) noexcept { std::free(p); }
-}  // namespace
-
-void* operator new(std::size_t size) {
-  void* p = counted_new(size);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t size) {
-  void* p = counted_new(size);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept { return counted_new(size); }
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept { return counted_new(size); }
-void* operator new(std::size_t size, std::align_val_t al) {
-  void* p = counted_new_aligned(size, al);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t size, std::align_val_t al) {
-  void* p = counted_new_aligned(size, al);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-void* operator new(std::size_t size, std::align_val_t al, const std::nothrow_t&) noexcept {
-  return counted_new_aligned(size, al);
-}
-void* operator new[](std::size_t size, std::align_val_t al, const std::nothrow_t&) noexcept {
-  return counted_new_aligned(size, al);
-}
-void operator delete(void* p) noexcept { release(p); }
-void operator delete[](void* p) noexcept { release(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { release(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { release(p); }
-void operator delete(void* p, std::size_t) noexcept { release(p); }
-void operator delete[](void* p, std::size_t) noexcept { release(p); }
-void operator delete(void* p, std::align_val_t) noexcept { release(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { release(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { release(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { release(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
-
-#if defined(__GLIBC__)
-#define DSH_COUNT_MALLOC 1
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* malloc(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_alloc_count.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_alloc_count.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_alloc_count.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-}  // extern "C"
-#else
-#define DSH_COUNT_MALLOC 0
-#endif
+#include "support/allocation_counter.hpp"
 
 namespace {
 
@@ -834,17 +748,15 @@ TEST(LpvBadInput, BrokenYamlFiles) {
 // ---------------------------------------------------------------- no allocation
 
 TEST(LpvNoAllocation, SinglePointCallsWithAWorkspace) {
-#if !DSH_COUNT_MALLOC
-  GTEST_FAIL() << "malloc counting needs glibc; Eigen allocates with malloc, so the test would prove nothing";
-#endif
+  if (!dsh_test::malloc_counting_supported())
+    GTEST_FAIL() << "malloc counting needs glibc; Eigen allocates with malloc, so the test would prove nothing";
   std::mt19937_64 rng(11);
   {
     // The counter sees Eigen's heap allocations.
-    g_alloc_count = 0;
-    g_counting = true;
+    dsh_test::AllocationWindow window;
     VectorXd v = VectorXd::Ones(64);
-    g_counting = false;
-    EXPECT_GE(g_alloc_count.load(), 1);
+    window.stop();
+    EXPECT_GE(window.total(), 1);
     EXPECT_EQ(v.sum(), 64.0);
   }
   for (int M : {1, 2, 3, 7}) {
@@ -852,16 +764,15 @@ TEST(LpvNoAllocation, SinglePointCallsWithAWorkspace) {
     LpvDsWorkspace ws = ds.create_workspace();
     VectorXd x = VectorXd::Random(M), f(M), g(6);
     double acc = 0.0;
-    g_alloc_count = 0;
-    g_counting = true;
+    dsh_test::AllocationWindow window;
     for (int i = 0; i < 100; ++i) {
       x[0] += 0.01;
       ds.velocity(x, ws, f);
       ds.posteriors(x, ws, g);
       acc += ds.lyapunov(x) + ds.lyapunov_derivative(x, ws) + f[0] + g[0];
     }
-    g_counting = false;
-    EXPECT_EQ(g_alloc_count.load(), 0) << "M = " << M;
+    window.stop();
+    EXPECT_EQ(window.total(), 0) << "M = " << M;
     EXPECT_TRUE(std::isfinite(acc));
   }
 }

@@ -1,16 +1,13 @@
 // kinematics.hpp promises that forward_kinematics, the Jacobians, the CoM and the frame
-// placements do not allocate. This binary replaces the global operator new/delete (every
-// usual overload, incl. aligned and nothrow) with versions that count the allocations made
-// while a flag is on. Eigen's dynamic matrices do not use operator new but std::malloc, so on
-// glibc malloc/calloc/realloc are counted as well (forwarding to glibc's __libc_* functions).
+// placements do not allocate. This binary links tests/cpp/support/allocation_counter.cpp, which
+// replaces the global operator new/delete (every usual overload, incl. aligned and nothrow) and,
+// on glibc, malloc/calloc/realloc with versions that count the allocations made while a flag is on.
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <filesystem>
 #include <new>
 #include <random>
@@ -22,119 +19,13 @@
 #include "dshumanoid/model/kinematics.hpp"
 #include "dshumanoid/model/robot_model.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
-
-// ---------------------------------------------------------------- counting allocator
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_new_count{0};
-std::atomic<long> g_malloc_count{0};
-
-void* counted_new(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_new_count.fetch_add(1, std::memory_order_relaxed);
-  if (size == 0) size = 1;
-  return std::malloc(size);
-}
-void* counted_new_aligned(std::size_t size, std::align_val_t al) {
-  if (g_counting.load(std::memory_order_relaxed)) g_new_count.fetch_add(1, std::memory_order_relaxed);
-  std::size_t alignment = static_cast<std::size_t>(al);
-  if (alignment < sizeof(void*)) alignment = sizeof(void*);
-  if (size == 0) size = 1;
-  void* p = nullptr;
-  if (posix_memalign(&p, alignment, size) != 0) return nullptr;
-  return p;
-}
-// Out of line so that GCC does not pair an inlined operator new with free (-Wmismatched-new-delete).
-[[gnu::noinline]] void release(void* p) noexcept { std::free(p); }
-}  // namespace
-
-void* operator new(std::size_t size) {
-  void* p = counted_new(size);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t size) {
-  void* p = counted_new(size);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept { return counted_new(size); }
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept { return counted_new(size); }
-void* operator new(std::size_t size, std::align_val_t al) {
-  void* p = counted_new_aligned(size, al);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t size, std::align_val_t al) {
-  void* p = counted_new_aligned(size, al);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-void* operator new(std::size_t size, std::align_val_t al, const std::nothrow_t&) noexcept {
-  return counted_new_aligned(size, al);
-}
-void* operator new[](std::size_t size, std::align_val_t al, const std::nothrow_t&) noexcept {
-  return counted_new_aligned(size, al);
-}
-
-void operator delete(void* p) noexcept { release(p); }
-void operator delete[](void* p) noexcept { release(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { release(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { release(p); }
-void operator delete(void* p, std::size_t) noexcept { release(p); }
-void operator delete[](void* p, std::size_t) noexcept { release(p); }
-void operator delete(void* p, std::align_val_t) noexcept { release(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { release(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { release(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { release(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { release(p); }
-
-#if defined(__GLIBC__)
-#define DSH_COUNT_MALLOC 1
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-
-void* malloc(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_malloc_count.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_malloc_count.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_malloc_count.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-}  // extern "C"
-#else
-#define DSH_COUNT_MALLOC 0
-#endif
+#include "support/allocation_counter.hpp"
 
 namespace {
-
-struct AllocationWindow {
-  AllocationWindow() {
-    g_new_count = 0;
-    g_malloc_count = 0;
-    g_counting = true;
-  }
-  ~AllocationWindow() { stop(); }
-  void stop() { g_counting = false; }
-  long news() const { return g_new_count.load(); }
-  long mallocs() const { return g_malloc_count.load(); }
-};
 
 namespace dsh = dshumanoid;
-
-// Keeps the optimiser from removing the allocation in the sanity checks.
-template <typename T>
-void do_not_optimize(T const& value) {
-  asm volatile("" : : "g"(&value) : "memory");
-}
+using dsh_test::AllocationWindow;
+using dsh_test::do_not_optimize;
 
 }  // namespace
 
@@ -153,10 +44,12 @@ TEST(AllocationCounter, CountsOperatorNew) {
   }
   EXPECT_GE(counted, 2);
   // Outside the window nothing is counted.
-  g_new_count = 0;
+  AllocationWindow outside;
+  outside.stop();
   std::vector<int> w(10);
   do_not_optimize(w);
-  EXPECT_EQ(g_new_count.load(), 0);
+  EXPECT_EQ(outside.news(), 0);
+  EXPECT_EQ(outside.mallocs(), 0);
 }
 
 TEST(AllocationCounter, CountsAlignedAndNothrowNew) {
@@ -176,7 +69,8 @@ TEST(AllocationCounter, CountsAlignedAndNothrowNew) {
 }
 
 TEST(AllocationCounter, CountsEigenHeapAllocations) {
-#if DSH_COUNT_MALLOC
+  if (!dsh_test::malloc_counting_supported())
+    GTEST_FAIL() << "malloc counting needs glibc; only operator new is counted on this platform";
   long counted = 0;
   {
     AllocationWindow window;
@@ -188,9 +82,6 @@ TEST(AllocationCounter, CountsEigenHeapAllocations) {
     counted = window.mallocs();
   }
   EXPECT_GE(counted, 2);
-#else
-  GTEST_FAIL() << "malloc counting needs glibc; only operator new is counted on this platform";
-#endif
 }
 
 // ---------------------------------------------------------------- kinematics does not allocate
