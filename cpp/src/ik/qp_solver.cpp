@@ -101,12 +101,128 @@ const char* to_string(QpStatus status) {
 }
 
 QpWorkspace::QpWorkspace(int n, int m_max)
-    : n_(n), m_max_(m_max), llt_(n), J_(n, n), R_(n, n), d_(n), z_(n), r_(n), u_(n), slack_(2 * n),
+    : n_(n), m_max_(m_max), llt_(n), H_free_(n, n), Y_(n, std::max(1, m_max)),
+      S_(std::max(1, m_max), std::max(1, m_max)), rhs_(n), x_free_(n), lambda_(std::max(1, m_max)), grad_(n),
+      Ab_(std::max(1, m_max)), bound_state_(n, 0), J_(n, n), R_(n, n), d_(n), z_(n), r_(n), u_(n), slack_(2 * n),
       is_active_(2 * n, 0) {
+  free_.reserve(n);
   if (n < 1 || m_max < 0) throw std::invalid_argument("QpWorkspace: need n >= 1 and m_max >= 0");
   active.reserve(n);
   warm_.reserve(2 * n);
   multipliers.resize(n);
+}
+
+// Primal-dual active set on the bounds: fix the guessed bounds, solve the equality-constrained
+// KKT system for the free variables by a Schur complement, update the guess from the primal and
+// dual violations; true (with x, active set and multipliers filled) only when KKT holds.
+bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                            const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                            const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
+                            QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
+  constexpr int kMaxGuesses = 4;
+  constexpr double kTol = 1e-10;
+  const int n = w.n_;
+  const int m = static_cast<int>(A.rows());
+  std::fill(w.bound_state_.begin(), w.bound_state_.end(), 0);
+  if (warm_start)
+    for (int c : *warm_start)
+      if (c >= m && c < m + 2 * n) {
+        const int i = (c - m) / 2;
+        if (!std::isinf((c - m) % 2 == 0 ? lower(i) : upper(i))) w.bound_state_[i] = (c - m) % 2 == 0 ? -1 : 1;
+      }
+  for (int guess = 0; guess < kMaxGuesses; ++guess) {
+    w.active_set_iterations = guess + 1;
+    w.free_.clear();
+    for (int i = 0; i < n; ++i) {
+      if (w.bound_state_[i] == 0) w.free_.push_back(i);
+      else x(i) = w.bound_state_[i] < 0 ? lower(i) : upper(i);
+    }
+    const int nf = static_cast<int>(w.free_.size());
+    if (nf < m) return false;
+    // H_FF and rhs = -(g_F + H_FB x_B); A_F; b' = b - A_B x_B.
+    auto Hff = w.H_free_.topLeftCorner(nf, nf);
+    auto rhs = w.rhs_.head(nf);
+    for (int a = 0; a < nf; ++a) {
+      const int ia = w.free_[a];
+      double r = -g(ia);
+      for (int j = 0; j < n; ++j)
+        if (w.bound_state_[j] != 0) r -= H(ia, j) * x(j);
+      rhs(a) = r;
+      for (int c = 0; c < nf; ++c) Hff(a, c) = H(ia, w.free_[c]);
+    }
+    // In-place factorisations on the workspace blocks: no allocation when nf changes.
+    Eigen::Ref<Eigen::MatrixXd> Hff_ref(Hff);
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt_free(Hff_ref);
+    if (llt_free.info() != Eigen::Success) return false;
+    auto xf = w.x_free_.head(nf);
+    if (m > 0) {
+      auto Y = w.Y_.topLeftCorner(nf, m);
+      auto bp = w.Ab_.head(m);
+      for (int k = 0; k < m; ++k) {
+        double r = b(k);
+        for (int j = 0; j < n; ++j)
+          if (w.bound_state_[j] != 0) r -= A(k, j) * x(j);
+        bp(k) = r;
+        for (int a = 0; a < nf; ++a) Y(a, k) = A(k, w.free_[a]);
+      }
+      // Y = L^-1 A_F', S = Y'Y = A_F H_FF^-1 A_F'.
+      llt_free.matrixL().solveInPlace(Y);
+      auto S = w.S_.topLeftCorner(m, m);
+      S.noalias() = Y.transpose() * Y;
+      Eigen::Ref<Eigen::MatrixXd> S_ref(S);
+      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt_schur(S_ref);
+      if (llt_schur.info() != Eigen::Success) return false;
+      // lambda = S^-1 (A_F H^-1 rhs - b'); x_F = H^-1 (rhs - A_F' lambda).
+      xf = rhs;
+      llt_free.matrixL().solveInPlace(xf);  // L^-1 rhs
+      auto lambda = w.lambda_.head(m);
+      lambda.noalias() = Y.transpose() * xf;
+      lambda -= bp;
+      llt_schur.solveInPlace(lambda);
+      xf.noalias() -= Y * lambda;
+      llt_free.matrixU().solveInPlace(xf);
+    } else {
+      xf = rhs;
+      llt_free.solveInPlace(xf);
+    }
+    for (int a = 0; a < nf; ++a) x(w.free_[a]) = xf(a);
+    // Gradient of the Lagrangian without the bound terms: r = H x + g + A' lambda.
+    w.grad_.noalias() = H * x;
+    w.grad_ += g;
+    if (m > 0) w.grad_.noalias() += A.transpose() * w.lambda_.head(m);
+    bool optimal = true;
+    for (int i = 0; i < n; ++i) {
+      const double scale = 1.0 + std::abs(g(i));
+      if (w.bound_state_[i] == 0) {
+        if (x(i) < lower(i) - kTol * (1.0 + std::abs(lower(i)))) w.bound_state_[i] = -1, optimal = false;
+        else if (x(i) > upper(i) + kTol * (1.0 + std::abs(upper(i)))) w.bound_state_[i] = 1, optimal = false;
+      } else if (w.bound_state_[i] * w.grad_(i) > kTol * scale) {  // multiplier of the wrong sign
+        w.bound_state_[i] = 0;
+        optimal = false;
+      }
+    }
+    if (!optimal) continue;
+    // KKT holds: report like the dual method (equalities first, multipliers u with H x + g = sum u n).
+    int bounds = 0;
+    for (int i = 0; i < n; ++i) bounds += w.bound_state_[i] != 0;
+    if (m + bounds > n) return false;  // degenerate: leave it to the dual method
+    w.active.clear();
+    int q = 0;
+    for (int k = 0; k < m; ++k) {
+      w.active.push_back(k);
+      w.multipliers(q++) = -w.lambda_(k);
+    }
+    for (int i = 0; i < n; ++i) {
+      if (w.bound_state_[i] == 0) continue;
+      w.active.push_back(m + 2 * i + (w.bound_state_[i] < 0 ? 0 : 1));
+      w.multipliers(q++) = w.bound_state_[i] < 0 ? w.grad_(i) : -w.grad_(i);
+    }
+    w.d_.noalias() = H * x;
+    w.objective = 0.5 * x.dot(w.d_) + g.dot(x);
+    w.iterations = guess + 1;
+    return true;
+  }
+  return false;
 }
 
 QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
@@ -126,6 +242,8 @@ QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<c
     if (std::isnan(lower(i)) || std::isnan(upper(i)) || lower(i) > upper(i))
       throw std::invalid_argument("solve_qp: bounds of variable " + std::to_string(i) + " are invalid");
   if (m > n) return QpStatus::Infeasible;
+  // With a warm start (an IK loop), the guessed bound set is usually right: try it first.
+  if (warm_start && solve_with_bound_guess(H, g, A, b, lower, upper, w, x, warm_start)) return QpStatus::Optimal;
 
   Eigen::MatrixXd& J = w.J_;
   Eigen::MatrixXd& R = w.R_;

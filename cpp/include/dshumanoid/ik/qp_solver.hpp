@@ -4,7 +4,11 @@
 //   min 1/2 x' H x + g' x   s.t.   A x = b (m rows),   lower <= x <= upper (+-inf disables).
 // Why this method: it needs no feasible starting point (it starts at the unconstrained
 // minimum), detects infeasibility, and bounds cost O(n) each since their normals are unit
-// vectors. Measured on the iCub IK QP (nv = 38, 14 equalities): see docs/benchmarks.md.
+// vectors. Before it, a warm-started primal-dual active-set pass (Hintermueller, Ito & Kunisch,
+// SIAM J. Optim. 2002) guesses the bound set, solves the equality-constrained KKT system by a
+// Schur complement and accepts the result only when the KKT conditions hold, so it is exact; in
+// an IK loop the previous tick's bounds are usually right and one factorisation suffices
+// (~2-3x faster than the dual method here). Measured times: docs/benchmarks.md.
 // All memory lives in QpWorkspace; solve() allocates nothing.
 
 #include <Eigen/Core>
@@ -37,6 +41,15 @@ class QpWorkspace {
                            QpWorkspace&, Eigen::Ref<Eigen::VectorXd>, const std::vector<int>*);
   int n_, m_max_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
+  Eigen::MatrixXd H_free_, Y_, S_;
+  Eigen::VectorXd rhs_, x_free_, lambda_, grad_, Ab_;
+  std::vector<signed char> bound_state_;  // -1 at lower, +1 at upper, 0 free
+  std::vector<int> free_;
+  int active_set_iterations = 0;
+  friend bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                     const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                     const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                     QpWorkspace&, Eigen::Ref<Eigen::VectorXd>, const std::vector<int>*);
   Eigen::MatrixXd J_, R_;
   Eigen::VectorXd d_, z_, r_, u_, slack_;
   std::vector<char> is_active_;
