@@ -181,7 +181,7 @@ void bind_ik(py::module_& m) {
   m.def(
       "solve_qp",
       [](const Eigen::MatrixXd& H, const Eigen::VectorXd& g, std::optional<Eigen::MatrixXd> A, std::optional<Eigen::VectorXd> b,
-         std::optional<Eigen::VectorXd> lower, std::optional<Eigen::VectorXd> upper) {
+         std::optional<Eigen::VectorXd> lower, std::optional<Eigen::VectorXd> upper, std::optional<std::vector<int>> warm_start) {
         const Eigen::Index n = g.size();
         const Eigen::MatrixXd A_ = A ? *A : Eigen::MatrixXd(0, n);
         const Eigen::VectorXd b_ = b ? *b : Eigen::VectorXd(0);
@@ -190,18 +190,20 @@ void bind_ik(py::module_& m) {
         const Eigen::VectorXd hi = upper ? *upper : Eigen::VectorXd::Constant(n, inf);
         QpWorkspace w(static_cast<int>(n), static_cast<int>(A_.rows()));
         Eigen::VectorXd x(n);
-        const QpStatus status = solve_qp(H, g, A_, b_, lo, hi, w, x);
+        const QpStatus status = solve_qp(H, g, A_, b_, lo, hi, w, x, warm_start ? &*warm_start : nullptr);
         py::dict out;
         out["x"] = x;
         out["status"] = to_string(status);
         out["active"] = w.active;
         out["iterations"] = w.iterations;
         out["objective"] = w.objective;
+        out["solved_by_guess"] = w.solved_by_guess;
         return out;
       },
       py::arg("H"), py::arg("g"), py::arg("A") = py::none(), py::arg("b") = py::none(), py::arg("lower") = py::none(),
-      py::arg("upper") = py::none(),
-      "min 1/2 x'Hx + g'x s.t. A x = b, lower <= x <= upper (Goldfarb-Idnani dual active set). Returns a dict:\n"
+      py::arg("upper") = py::none(), py::arg("warm_start") = py::none(),
+      "min 1/2 x'Hx + g'x s.t. A x = b, lower <= x <= upper (Goldfarb-Idnani dual active set, after a\n"
+      "KKT-verified primal-dual active-set pass when warm_start, a previous 'active' list, is given). Returns a dict:\n"
       "x (n,), status ('optimal', 'infeasible', 'max_iterations', 'not_convex'), active (constraint ids: equality\n"
       "rows 0..m-1, lower bound of x_i m+2i, upper m+2i+1), iterations, objective.");
 

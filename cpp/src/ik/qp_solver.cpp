@@ -243,7 +243,8 @@ QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<c
       throw std::invalid_argument("solve_qp: bounds of variable " + std::to_string(i) + " are invalid");
   if (m > n) return QpStatus::Infeasible;
   // With a warm start (an IK loop), the guessed bound set is usually right: try it first.
-  if (warm_start && solve_with_bound_guess(H, g, A, b, lower, upper, w, x, warm_start)) return QpStatus::Optimal;
+  w.solved_by_guess = warm_start && solve_with_bound_guess(H, g, A, b, lower, upper, w, x, warm_start);
+  if (w.solved_by_guess) return QpStatus::Optimal;
 
   Eigen::MatrixXd& J = w.J_;
   Eigen::MatrixXd& R = w.R_;

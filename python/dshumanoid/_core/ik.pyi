@@ -8,7 +8,8 @@ from numpy.typing import ArrayLike, NDArray
 from .model import RobotModel
 
 def solve_qp(H: ArrayLike, g: ArrayLike, A: ArrayLike | None = None, b: ArrayLike | None = None,
-             lower: ArrayLike | None = None, upper: ArrayLike | None = None) -> dict[str, Any]:
+             lower: ArrayLike | None = None, upper: ArrayLike | None = None,
+             warm_start: Sequence[int] | None = None) -> dict[str, Any]:
     """min 1/2 x'Hx + g'x s.t. A x = b, lower <= x <= upper: x, status, active, iterations, objective."""
 
 class Task:

@@ -12,7 +12,9 @@ on MuJoCo (`MujocoBackend`, the embedded default), another simulator or the real
 
 Sensor dictionary (all numpy float64 arrays; frames in the key's comment; quaternions w, x, y, z):
 
-    time            ()      simulation time [s]
+    time            ()      instant the readings were taken [s]: MuJoCo computes sensors at the
+                            start of a physics step, so this is one step (1 ms) before
+                            backend.time after a step, like a real robot read before its command
     q, dq           (n,)    joint positions [rad] and velocities [rad/s], order `joint_names`
     q_des           (n,)    joint targets in force (after clamping to the joint range)
     tau             (n,)    joint torques applied by the position controllers [N.m]
@@ -81,7 +83,7 @@ class RobotBackend(abc.ABC):
 
     @abc.abstractmethod
     def read_sensors(self) -> dict[str, np.ndarray]:
-        """Sensor readings at the current time (fresh arrays, see the module docstring)."""
+        """Sensor readings (fresh arrays, see the module docstring)."""
 
     @abc.abstractmethod
     def write_joint_targets(self, q_des) -> None:
@@ -140,6 +142,8 @@ class MujocoBackend(RobotBackend):
     joint_names : joint order of q/dq/targets (default: all actuated joints, RobotModel order).
         Actuated joints left out (e.g. locked in the controller's model) keep their initial target.
     control_substeps : physics steps per control period (dt = control_substeps * timestep).
+
+    `model` and `data` (mujoco.MjModel / MjData) are public for rendering and inspection.
     """
 
     def __init__(self, scene: SceneSettings | None = None, *, joint_names: Sequence[str] | None = None,
@@ -162,24 +166,51 @@ class MujocoBackend(RobotBackend):
         self._joint_names = tuple(names)
         self._index = {n: i for i, n in enumerate(names)}
         self._act = np.array([m.actuator(n).id for n in names], dtype=int)
-        jid = [m.joint(n).id for n in names]
-        self._qadr = m.jnt_qposadr[jid].copy()
-        self._vadr = m.jnt_dofadr[jid].copy()
         self._ctrl_lo = m.actuator_ctrlrange[self._act, 0].copy()
         self._ctrl_hi = m.actuator_ctrlrange[self._act, 1].copy()
 
-        def sadr(name: str) -> slice:
-            s = m.sensor(name)
-            return slice(int(s.adr[0]), int(s.adr[0] + s.dim[0]))
+        def sidx(*sensors: str) -> np.ndarray:
+            """sensordata indices of the named sensors, concatenated."""
+            parts = []
+            for n in sensors:
+                sensor = m.sensor(n)
+                parts.append(np.arange(sensor.adr[0], sensor.adr[0] + sensor.dim[0]))
+            return np.concatenate(parts)
 
-        self._s_imu = {k: sadr(f"imu_{k}") for k in ("quat", "gyro", "acc")}
-        self._s_ft = {ft: (sadr(f"{ft}_force"), sadr(f"{ft}_torque"), m.site(site).id)
-                      for ft, site in self.info.robot.ft_sensors.items()}
+        # read_sensors gathers sensordata once through one index array, then slices views of it.
+        fts = list(self.info.robot.ft_sensors)
+        boxes = [b.name for b in self.info.boxes]
+        tgt = self.info.target_object
+        groups = [
+            ("q", [f"jpos_{n}" for n in names]), ("dq", [f"jvel_{n}" for n in names]),
+            ("tau", [f"tau_{n}" for n in names]),
+            ("base_pos", ["base_pos"]), ("base_quat", ["base_quat"]),
+            ("base_lin_vel", ["base_linvel"]), ("base_ang_vel", ["base_angvel"]),
+            ("imu_quat", ["imu_quat"]), ("imu_gyro", ["imu_gyro"]), ("imu_acc", ["imu_acc"]),
+            ("_ft_f", [f"{ft}_force" for ft in fts]), ("_ft_t", [f"{ft}_torque" for ft in fts]),
+            ("_ft_q", [f"{ft}_quat" for ft in fts]),
+            ("object_poses", [n for b in boxes for n in (f"{b}_pos", f"{b}_quat")]),
+        ]
+        if tgt is not None:
+            groups += [("object_pos", [f"{tgt}_pos"]), ("object_quat", [f"{tgt}_quat"]),
+                       ("object_lin_vel", [f"{tgt}_linvel"])]
+        gather, self._slices = [], {}
+        for key, sensors in groups:
+            start = sum(len(g) for g in gather)
+            idx = sidx(*sensors) if sensors else np.zeros(0, dtype=int)
+            gather.append(idx)
+            self._slices[key] = slice(start, start + len(idx))
+        self._gather = np.concatenate(gather)
+        self._n_ft = len(fts)
+        self._n_obj = len(boxes)
+        self._ft_keys = [(f"{ft}_wrench", f"{ft}_wrench_world") for ft in fts]
+        self._public_keys = [k for k, _ in groups if not k.startswith("_") and k != "object_poses"]
+        self._sample_time = 0.0
+
         self._root = m.body(self.info.robot.body_names[0]).id
         free = m.joint("root")
         self._base_q = int(free.qposadr[0])
-        self._base_v = int(free.dofadr[0])
-        self._objects = tuple(b.name for b in self.info.boxes)
+        self._objects = tuple(boxes)
         self._obj = {}
         for name in self._objects:
             j = m.joint(f"{name}_free")
@@ -225,6 +256,7 @@ class MujocoBackend(RobotBackend):
         self._pushes.clear()
         self._paths.clear()
         mujoco.mj_forward(m, d)
+        self._sample_time = float(d.time)
 
     def write_joint_targets(self, q_des) -> None:
         ctrl = self.data.ctrl
@@ -261,48 +293,37 @@ class MujocoBackend(RobotBackend):
         for _ in range(int(n) * self.control_substeps):
             if self._pushes or self._paths:
                 self._apply_scripted(d.time)
+            self._sample_time = float(d.time)      # mj_step computes the sensors, then integrates
             mujoco.mj_step(m, d)
         if self._pushes:
             self._apply_scripted(d.time)
 
     def read_sensors(self) -> dict[str, np.ndarray]:
-        m, d = self.model, self.data
-        sd = d.sensordata
-        out: dict[str, np.ndarray] = {"time": np.array(d.time)}
-        out["q"] = d.qpos[self._qadr].copy()
-        out["dq"] = d.qvel[self._vadr].copy()
-        out["q_des"] = d.ctrl[self._act].copy()
-        out["tau"] = d.actuator_force[self._act].copy()
-        b, v = self._base_q, self._base_v
-        out["base_pos"] = d.qpos[b:b + 3].copy()
-        out["base_quat"] = d.qpos[b + 3:b + 7].copy()
-        R = d.xmat[self._root].reshape(3, 3)
-        out["base_lin_vel"] = d.qvel[v:v + 3].copy()            # free joint: world frame
-        out["base_ang_vel"] = R @ d.qvel[v + 3:v + 6]           # free joint: local frame -> world
-        for k, sl in self._s_imu.items():
-            out[f"imu_{k}"] = sd[sl].copy()
-        for ft, (fs, ts, site) in self._s_ft.items():
-            # MuJoCo's force/torque sensors give the parent's wrench on the child (site's body)
-            # in the site frame; negate for the distal-on-proximal convention.
-            w = -np.concatenate([sd[fs], sd[ts]])
-            Rs = d.site_xmat[site].reshape(3, 3)
-            out[f"{ft}_wrench"] = w
-            out[f"{ft}_wrench_world"] = np.concatenate([Rs @ w[:3], Rs @ w[3:]])
-        poses = np.zeros((len(self._objects), 7))
-        for i, name in enumerate(self._objects):
-            qa = self._obj[name][1]
-            poses[i] = d.qpos[qa:qa + 7]
-        out["object_poses"] = poses
-        tgt = self.info.target_object
-        if tgt is not None:
-            bid, qa, va, _, _ = self._obj[tgt]
-            out["object_pos"] = d.qpos[qa:qa + 3].copy()
-            out["object_quat"] = d.qpos[qa + 3:qa + 7].copy()
-            out["object_lin_vel"] = d.qvel[va:va + 3].copy()
-        else:
-            out["object_pos"] = np.full(3, np.nan)
-            out["object_quat"] = np.full(4, np.nan)
-            out["object_lin_vel"] = np.full(3, np.nan)
+        """The sensor snapshot MuJoCo computed at the start of the last physics step (`time` is that
+        instant: one physics step before `self.time`, as a real robot's sensors are read before the
+        command of the tick is applied). All channels are sampled at that same instant."""
+        v = self.data.sensordata[self._gather]            # one copy; the entries below are views of it
+        sl = self._slices
+        out: dict[str, np.ndarray] = {"time": np.array(self._sample_time)}
+        for key in self._public_keys:
+            out[key] = v[sl[key]]
+        out["q_des"] = self.data.ctrl[self._act]
+        out["object_poses"] = v[sl["object_poses"]].reshape(self._n_obj, 7)
+        if "object_pos" not in sl:
+            out["object_pos"], out["object_quat"], out["object_lin_vel"] = (np.full(3, np.nan), np.full(4, np.nan),
+                                                                             np.full(3, np.nan))
+        # MuJoCo's force/torque sensors give the parent's wrench on the child (the site's body) in
+        # the site frame; negated here: the distal side's wrench on the proximal side.
+        n = self._n_ft
+        w = np.empty((n, 6))
+        w[:, :3] = v[sl["_ft_f"]].reshape(n, 3)
+        w[:, 3:] = v[sl["_ft_t"]].reshape(n, 3)
+        np.negative(w, out=w)
+        R = _quats_to_matrices(v[sl["_ft_q"]].reshape(n, 4))                     # (n_ft, 3, 3)
+        ww = np.matmul(R, w.reshape(n, 2, 3).transpose(0, 2, 1)).transpose(0, 2, 1).reshape(n, 6)
+        for k, (key, key_world) in enumerate(self._ft_keys):
+            out[key] = w[k]
+            out[key_world] = ww[k]
         return out
 
     # -- ground truth and helpers ----------------------------------------------------------
@@ -311,6 +332,11 @@ class MujocoBackend(RobotBackend):
         """(position (3,), quaternion (4,)) of root_link in the world."""
         b = self._base_q
         return self.data.qpos[b:b + 3].copy(), self.data.qpos[b + 3:b + 7].copy()
+
+    def base_tilt(self) -> float:
+        """Angle between root_link's z axis and the world's z axis [rad] (0 upright)."""
+        zz = float(self.data.xmat[self._root][8])
+        return math.acos(max(-1.0, min(1.0, zz)))
 
     def robot_com(self) -> np.ndarray:
         """Centre of mass of the robot in the world [m] (3,)."""
@@ -335,6 +361,7 @@ class MujocoBackend(RobotBackend):
         self.data.qpos[qa + 3:qa + 7] = q / np.linalg.norm(q)
         self.data.qvel[va:va + 6] = 0
         mujoco.mj_forward(self.model, self.data)
+        self._sample_time = float(self.data.time)
 
     def site_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """(position, rotation matrix 3x3) of a site (URDF frames such as l_sole, l_hand_dh_frame)."""
@@ -390,14 +417,14 @@ class MujocoBackend(RobotBackend):
         self.data.eq_active[eq] = 0
 
     def self_contacts(self) -> list[tuple[str, str]]:
-        """Robot-robot contacts (body names) active now; empty when there is no self-collision."""
+        """Robot-robot body pairs in contact now (sorted, unique); empty without self-collision."""
         m, d = self.model, self.data
-        out = []
+        out = set()
         for c in d.contact[: d.ncon]:
             b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
             if b1 in self._robot_bodies and b2 in self._robot_bodies:
-                out.append((m.body(b1).name, m.body(b2).name))
-        return out
+                out.add(tuple(sorted((m.body(b1).name, m.body(b2).name))))
+        return sorted(out)
 
     def contact_wrench(self, body: str, other: str | None = None) -> np.ndarray:
         """Total contact force [N] and torque about the body's origin [N.m] (world axes, (6,)) that
@@ -452,6 +479,36 @@ class MujocoBackend(RobotBackend):
             d.mocap_pos[mocap] = pos
             if quat is not None:
                 d.mocap_quat[mocap] = quat
+
+
+def _quat_outer_to_matrix() -> np.ndarray:
+    """C (16, 9) with R(q).ravel() = kron(q, q) @ C for a unit quaternion q = (w, x, y, z)."""
+    C = np.zeros((4, 4, 3, 3))
+    w, x, y, z = range(4)
+
+    def add(i, j, r, c, coef):
+        C[i, j, r, c] += coef
+
+    # R = (w^2 + x^2 - y^2 - z^2 ...) written with the products q_i q_j
+    for (r, c), terms in {
+        (0, 0): [(w, w, 1), (x, x, 1), (y, y, -1), (z, z, -1)],
+        (1, 1): [(w, w, 1), (x, x, -1), (y, y, 1), (z, z, -1)],
+        (2, 2): [(w, w, 1), (x, x, -1), (y, y, -1), (z, z, 1)],
+        (0, 1): [(x, y, 2), (w, z, -2)], (1, 0): [(x, y, 2), (w, z, 2)],
+        (0, 2): [(x, z, 2), (w, y, 2)], (2, 0): [(x, z, 2), (w, y, -2)],
+        (1, 2): [(y, z, 2), (w, x, -2)], (2, 1): [(y, z, 2), (w, x, 2)],
+    }.items():
+        for i, j, coef in terms:
+            add(i, j, r, c, coef)
+    return C.reshape(16, 9)
+
+
+_QUAT_TO_MAT = _quat_outer_to_matrix()
+
+
+def _quats_to_matrices(q: np.ndarray) -> np.ndarray:
+    """(k, 4) unit quaternions (w, x, y, z) -> (k, 3, 3) rotation matrices (two numpy calls)."""
+    return ((q[:, :, None] * q[:, None, :]).reshape(-1, 16) @ _QUAT_TO_MAT).reshape(-1, 3, 3)
 
 
 def run(backend: RobotBackend, duration: float, controller: Callable[[dict], object] | None = None,

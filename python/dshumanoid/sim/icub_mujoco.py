@@ -151,7 +151,8 @@ class IcubSimSettings:
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(values) - known)
         if unknown:
-            raise ValueError(f"unknown IcubSimSettings field(s): {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+            raise ValueError(f"unknown IcubSimSettings field(s): {', '.join(unknown)}; "
+                             f"known: {', '.join(sorted(known))}")
         return cls(**values).validated()  # type: ignore[arg-type]
 
 
@@ -272,7 +273,8 @@ def _geometry(el: ET.Element, where: str) -> UrdfGeometry:
     if shape.tag == "box":
         return UrdfGeometry("box", pos, rot, _floats(shape.get("size"), 3), rgba=rgba)
     if shape.tag == "cylinder":
-        return UrdfGeometry("cylinder", pos, rot, np.array([float(shape.get("radius")), float(shape.get("length"))]), rgba=rgba)
+        size = np.array([float(shape.get("radius")), float(shape.get("length"))])
+        return UrdfGeometry("cylinder", pos, rot, size, rgba=rgba)
     if shape.tag == "sphere":
         return UrdfGeometry("sphere", pos, rot, np.array([float(shape.get("radius"))]), rgba=rgba)
     raise ValueError(f"{where}: unsupported geometry <{shape.tag}>")
@@ -419,7 +421,9 @@ def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None) -> Ic
 
     Also sets spec options the robot needs (timestep, implicitfast integrator, no inertia from
     geoms). Sensor names: `jpos_<joint>`, `jvel_<joint>`, `imu_quat`, `imu_gyro`, `imu_acc`,
-    `<ft>_force`, `<ft>_torque` for ft in FT_SENSORS. Actuator names are the joint names.
+    `<ft>_force`, `<ft>_torque` for ft in FT_SENSORS; ground truth `base_pos`, `base_quat`,
+    `base_linvel`, `base_angvel` (root_link origin, world frame), `tau_<joint>`, `<ft>_quat`
+    (orientation of each F/T frame). Actuator names are the joint names.
     """
     s = (settings or IcubSimSettings()).validated()
     urdf_path = icub_urdf_path(s)
@@ -479,9 +483,9 @@ def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None) -> Ic
             elif g.kind == "box":
                 kw.update(type=mujoco.mjtGeom.mjGEOM_BOX, size=g.size / 2)
             elif g.kind == "cylinder":
-                kw.update(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[g.size[0], g.size[1] / 2])
+                kw.update(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[g.size[0], g.size[1] / 2, 0.0])
             else:
-                kw.update(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[g.size[0]])
+                kw.update(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[g.size[0], 0.0, 0.0])
             vis = next((v for v in link.visuals if v.kind == g.kind and v.filename == g.filename), None)
             rgba = vis.rgba if vis is not None and vis.rgba is not None else np.array([0.7, 0.7, 0.7, 1.0])
             # Collision meshes equal to the visual ones are drawn (group 0); others hidden (group 3).
@@ -517,7 +521,7 @@ def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None) -> Ic
     root.add_freejoint(name="root")
     set_inertial(root, robot.links[robot.root])
     add_geoms(root, robot.links[robot.root], np.zeros(3), np.eye(3))
-    root.add_site(name=IMU_SITE, pos=[0, 0, 0], size=[0.01], group=4)
+    root.add_site(name=IMU_SITE, pos=[0, 0, 0], size=[0.01, 0.01, 0.01], group=4)
     bodies[robot.root] = root
     info.body_names.append(robot.root)
 
@@ -530,7 +534,7 @@ def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None) -> Ic
             if j.type == "fixed" and child.mass <= 0:
                 # A frame: keep it as a site (skin patches and board gyros are left out).
                 if not any(m in child.name for m in _SKIPPED_FRAME_MARKERS):
-                    body.add_site(name=child.name, pos=pos, quat=matrix_to_quat(rot), size=[0.005], group=4)
+                    body.add_site(name=child.name, pos=pos, quat=matrix_to_quat(rot), size=[0.005] * 3, group=4)
                     info.site_names.append(child.name)
                 add_geoms(body, child, pos, rot)
                 visit(child.name, body, pos, rot)
@@ -556,7 +560,7 @@ def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None) -> Ic
         if body_name not in bodies:
             raise ValueError(f"{urdf_path}: F/T sensor {ft!r} needs link {body_name!r}")
         site = f"{ft}_ft_site"
-        bodies[body_name].add_site(name=site, pos=[0, 0, 0], size=[0.01], group=4)
+        bodies[body_name].add_site(name=site, pos=[0, 0, 0], size=[0.01, 0.01, 0.01], group=4)
         info.ft_sensors[ft] = site
 
     # Actuators (PD) and encoders, in RobotModel joint order.
@@ -587,6 +591,19 @@ def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None) -> Ic
         spec.add_sensor(name=f"{ft}_force", type=mujoco.mjtSensor.mjSENS_FORCE,
                         objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
         spec.add_sensor(name=f"{ft}_torque", type=mujoco.mjtSensor.mjSENS_TORQUE,
+                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
+    # Ground-truth channels sampled with the sensors above (same instant): base pose and
+    # velocity (world frame), applied joint torques, F/T frame orientations.
+    for name, stype in (("base_pos", mujoco.mjtSensor.mjSENS_FRAMEPOS),
+                        ("base_quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT),
+                        ("base_linvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL),
+                        ("base_angvel", mujoco.mjtSensor.mjSENS_FRAMEANGVEL)):
+        spec.add_sensor(name=name, type=stype, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=IMU_SITE)
+    for jn in info.joint_names:
+        spec.add_sensor(name=f"tau_{jn}", type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
+                        objtype=mujoco.mjtObj.mjOBJ_ACTUATOR, objname=jn)
+    for ft, site in info.ft_sensors.items():
+        spec.add_sensor(name=f"{ft}_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT,
                         objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
 
     # Bodies of one arm never collide with each other (beyond MuJoCo's parent-child filter).
@@ -644,3 +661,35 @@ def standing_qpos(model: mujoco.MjModel, settings: IcubSimSettings | None = None
                     zmin = min(zmin, corner[2])
     qpos[adr + 2] = floor_z - zmin
     return qpos
+
+
+def collision_pairs(model: mujoco.MjModel, bodies: Sequence[str] | None = None) -> list[tuple[str, str]]:
+    """Body pairs (names, sorted) among `bodies` (default: all) that MuJoCo can bring into contact.
+
+    Applies MuJoCo's filters in the order the collision pipeline does: same weld body, parent-child
+    (filterparent, on weld bodies), <exclude> pairs, contype/conaffinity bits. Used to document and
+    test the self-collision rule; it says nothing about distances.
+    """
+    ids = range(model.nbody) if bodies is None else [model.body(n).id for n in bodies]
+    ids = set(ids)
+    weld = model.body_weldid
+    parent = model.body_parentid
+    excluded = set(int(s) for s in model.exclude_signature)
+    filterparent = not (model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_FILTERPARENT)
+    pairs = set()
+    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] in ids]
+    for i, g1 in enumerate(geoms):
+        for g2 in geoms[i + 1:]:
+            b1, b2 = int(model.geom_bodyid[g1]), int(model.geom_bodyid[g2])
+            w1, w2 = int(weld[b1]), int(weld[b2])
+            if w1 == w2:
+                continue
+            if filterparent and w1 != 0 and w2 != 0 and (weld[parent[w1]] == w2 or weld[parent[w2]] == w1):
+                continue
+            if ((min(b1, b2) << 16) + max(b1, b2)) in excluded:
+                continue
+            if not ((model.geom_contype[g1] & model.geom_conaffinity[g2]) or
+                    (model.geom_contype[g2] & model.geom_conaffinity[g1])):
+                continue
+            pairs.add(tuple(sorted((model.body(b1).name, model.body(b2).name))))
+    return sorted(pairs)

@@ -82,8 +82,8 @@ def _default_boxes(table: TableSpec) -> tuple[BoxSpec, ...]:
     top = table.height
     return (
         BoxSpec("box", (0.12, 0.20, 0.12), 0.5, (0.36, 0.0, top + 0.06), rgba=(0.85, 0.45, 0.1, 1.0)),
-        BoxSpec("box_small", (0.08, 0.14, 0.08), 0.2, (0.56, 0.26, top + 0.04), rgba=(0.2, 0.5, 0.85, 1.0)),
-        BoxSpec("box_large", (0.15, 0.25, 0.15), 1.0, (0.56, -0.24, top + 0.075), rgba=(0.3, 0.7, 0.3, 1.0)),
+        BoxSpec("box_small", (0.08, 0.14, 0.08), 0.2, (0.56, -0.26, top + 0.04), rgba=(0.2, 0.5, 0.85, 1.0)),
+        BoxSpec("box_large", (0.15, 0.25, 0.15), 1.0, (0.56, 0.24, top + 0.075), rgba=(0.3, 0.7, 0.3, 1.0)),
     )
 
 
@@ -155,7 +155,7 @@ def _lookat_xyaxes(pos: Sequence[float], target: Sequence[float]) -> list[float]
 
 #: Named cameras of the scene: name -> (position, point looked at).
 CAMERAS = {
-    "front": ((1.9, -1.1, 1.15), (0.25, 0.0, 0.5)),
+    "front": ((1.25, -1.45, 1.15), (0.28, 0.0, 0.5)),
     "side": ((0.3, -2.2, 0.8), (0.3, 0.0, 0.5)),
     "top": ((0.9, 0.0, 2.2), (0.35, 0.0, 0.4)),
 }
@@ -174,11 +174,12 @@ def build_scene_spec(settings: SceneSettings | None = None) -> tuple[mujoco.MjSp
     spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
     spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
     spec.visual.quality.shadowsize = 2048
+    spec.visual.quality.offsamples = 2          # anti-aliasing; software GL pays per sample
 
     tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=512, height=512,
                            rgb1=[0.32, 0.36, 0.40], rgb2=[0.26, 0.29, 0.33])
-    mat = spec.add_material(name="floor", texrepeat=[8, 8], texuniform=True, reflectance=0.05)
+    mat = spec.add_material(name="floor", texrepeat=[8, 8], texuniform=True, reflectance=0.0)
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
     spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
                      builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, width=256, height=256,
@@ -212,16 +213,21 @@ def build_scene_spec(settings: SceneSettings | None = None) -> tuple[mujoco.MjSp
         body = world.add_body(name=b.name, pos=list(b.pos), quat=list(b.quat))
         body.add_freejoint(name=f"{b.name}_free")
         half = np.asarray(b.size) / 2
-        body.add_geom(name=f"{b.name}_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=half, mass=b.mass,
+        body.add_geom(name=f"{b.name}_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=half,
                       friction=[b.friction, b.torsional_friction, 0.0001], condim=4, rgba=list(b.rgba), **_ENV)
         # Inertia from the box geometry and its mass (inertiafromgeom is off for the robot).
         body.mass = b.mass
+        body.ipos = [0.0, 0.0, 0.0]      # must be set explicitly (MjSpec's default NaN means "unset")
+        body.iquat = [1.0, 0.0, 0.0, 0.0]
         body.inertia = [b.mass / 12 * (b.size[1] ** 2 + b.size[2] ** 2),
                         b.mass / 12 * (b.size[0] ** 2 + b.size[2] ** 2),
                         b.mass / 12 * (b.size[0] ** 2 + b.size[1] ** 2)]
         body.explicitinertial = True
+        for suffix, stype in (("pos", mujoco.mjtSensor.mjSENS_FRAMEPOS), ("quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT),
+                              ("linvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL)):
+            spec.add_sensor(name=f"{b.name}_{suffix}", type=stype, objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=b.name)
         handle = world.add_body(name=f"{b.name}_handle", pos=list(b.pos), quat=list(b.quat), mocap=True)
-        handle.add_site(name=f"{b.name}_handle_site", size=[0.01], group=4)
+        handle.add_site(name=f"{b.name}_handle_site", size=[0.01, 0.01, 0.01], group=4)
         eq = spec.add_equality(name=f"{b.name}_carry", type=mujoco.mjtEq.mjEQ_WELD,
                                objtype=mujoco.mjtObj.mjOBJ_BODY, name1=b.name, name2=f"{b.name}_handle")
         eq.active = False

@@ -52,6 +52,26 @@ def test_random_qps_match_quadprog():
     assert optimal > 1000 and infeasible > 10  # both branches exercised
 
 
+def test_warm_started_solves_match_quadprog_whatever_the_guess():
+    """The primal-dual pass is used only when it satisfies KKT; wrong guesses fall back."""
+    rng = np.random.default_rng(8)
+    used = 0
+    for _ in range(1000):
+        H, g, A, b, lo, hi = random_qp(rng)
+        cold = solve_qp(H, g, A, b, lo, hi)
+        if cold["status"] != "optimal":
+            continue
+        # the right guess (a neighbouring problem's active set) and a random one
+        m, n = len(b), len(g)
+        random_guess = [m + 2 * i + int(rng.integers(0, 2)) for i in range(n) if rng.random() < 0.3]
+        for guess in (cold["active"], random_guess):
+            g2 = g + 0.01 * rng.normal(size=n)
+            warm = solve_qp(H, g2, A, b, lo, hi, warm_start=guess)
+            np.testing.assert_allclose(warm["x"], reference(H, g2, A, b, lo, hi), atol=1e-6)
+            used += warm["solved_by_guess"]
+    assert used > 100  # the fast path did serve
+
+
 def test_active_set_reports_the_bounds_that_hold_with_equality():
     H, g = np.eye(3), np.array([-5.0, 5.0, 0.0])
     r = solve_qp(H, g, None, None, -np.ones(3), np.ones(3))

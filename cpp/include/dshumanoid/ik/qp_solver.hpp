@@ -33,6 +33,7 @@ class QpWorkspace {
   Eigen::VectorXd multipliers;  // of the active constraints, same order (>= 0 for bounds)
   int iterations = 0;
   double objective = 0.0;
+  bool solved_by_guess = false;  // the warm-started primal-dual pass gave the solution
 
  private:
   friend QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
