@@ -37,14 +37,16 @@ void bind_bench(py::module_& m) {
   m.def(
       "time_qp",
       [](const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const Eigen::MatrixXd& A, const Eigen::VectorXd& b,
-         const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, int repeats) {
+         const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, int repeats, bool warm) {
         QpWorkspace w(static_cast<int>(g.size()), std::max<int>(1, static_cast<int>(A.rows())));
         Eigen::VectorXd x(g.size());
         solve_qp(H, g, A, b, lower, upper, w, x);
+        const std::vector<int> guess = w.active;  // the IK loop passes the previous solve's set
         const auto t0 = std::chrono::steady_clock::now();
-        for (int r = 0; r < repeats; ++r) solve_qp(H, g, A, b, lower, upper, w, x);
+        for (int r = 0; r < repeats; ++r) solve_qp(H, g, A, b, lower, upper, w, x, warm ? &guess : nullptr);
         return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / repeats;
       },
       py::arg("H"), py::arg("g"), py::arg("A"), py::arg("b"), py::arg("lower"), py::arg("upper"), py::arg("repeats") = 100,
-      py::call_guard<py::gil_scoped_release>(), "Mean time [us] of one C++ solve_qp call on this QP.");
+      py::arg("warm") = false, py::call_guard<py::gil_scoped_release>(),
+      "Mean time [us] of one C++ solve_qp call on this QP (warm: warm-started from its own active set).");
 }

@@ -101,14 +101,17 @@ def run(samples: int = 100, seed: int = 0, repeats: int = 5) -> dict:
         pink_hand_errors.append(err)
     from .._core import bench as core_bench
 
-    cpp_qp = []
+    cpp_qp, cpp_qp_warm = [], []
     for q_target in targets[: min(samples, 50)]:
         ik.set_targets_from_configuration(data, q_target)
         qp = ik.build_qp(data, q0)
-        cpp_qp.append(core_bench.time_qp(qp["H"], qp["g"], qp["A"], qp["b"], qp["lower"], qp["upper"], 200))
+        args = (qp["H"], qp["g"], qp["A"], qp["b"], qp["lower"], qp["upper"], 200)
+        cpp_qp.append(core_bench.time_qp(*args))
+        cpp_qp_warm.append(core_bench.time_qp(*args, warm=True))
     result = {"benchmark": "ik", "robot": model.name, "nv": model.nv, "samples": samples, "seed": seed,
               "hard_rows": int(len(b)), "machine": platform.machine(), "python": platform.python_version(),
               "max_abs_diff_qp_vs_daqp": agree_qp, "ours_cpp_qp": stats_us(cpp_qp),
+              "ours_cpp_qp_warm": stats_us(cpp_qp_warm),
               "ours_iterations_median": float(np.median(iterations)),
               "pink_iterations_median": float(np.median(pink_iterations)),
               "ours_max_hand_error": float(np.max(hand_errors)), "pink_max_hand_error": float(np.max(pink_hand_errors))}
@@ -121,14 +124,15 @@ def run(samples: int = 100, seed: int = 0, repeats: int = 5) -> dict:
 
 def format_table(r: dict) -> str:
     lines = [f"whole-body IK benchmark: {r['robot']} (nv={r['nv']}, {r['hard_rows']} hard rows), {r['samples']} reachable targets",
-             f"{'case':<48}{'median us':>10}{'p95 us':>10}"]
-    rows = [("one QP, ours (C++, timed in C++)", "ours_cpp_qp"), ("one QP, ours (from Python)", "ours_qp"),
+             f"{'case':<52}{'median us':>10}{'p95 us':>10}"]
+    rows = [("one QP, ours (C++, timed in C++)", "ours_cpp_qp"),
+            ("one QP, ours, warm-started (C++), as in the IK loop", "ours_cpp_qp_warm"), ("one QP, ours (from Python)", "ours_qp"),
             ("one QP, DAQP (qpsolvers, Python)", "daqp_qp"), ("one QP, quadprog (qpsolvers, Python)", "quadprog_qp"),
             ("full IK to convergence, ours (one Python call)", "ours_ik"), ("full IK to convergence, pink + DAQP", "pink_ik")]
     for label, key in rows:
-        lines.append(f"  {label:<46}{r[key]['median_us']:10.1f}{r[key]['p95_us']:10.1f}")
-    lines.append(f"  ratio one QP ours/DAQP (both from Python)    {r['ratio_qp_vs_daqp']:10.3f}")
-    lines.append(f"  ratio full IK ours/pink                      {r['ratio_ik_vs_pink']:10.3f}")
+        lines.append(f"  {label:<50}{r[key]['median_us']:10.1f}{r[key]['p95_us']:10.1f}")
+    lines.append(f"  ratio one QP ours/DAQP (both from Python)        {r['ratio_qp_vs_daqp']:10.3f}")
+    lines.append(f"  ratio full IK ours/pink                          {r['ratio_ik_vs_pink']:10.3f}")
     lines.append(f"  QP solutions ours vs DAQP: max |dx| = {r['max_abs_diff_qp_vs_daqp']:.1e}")
     lines.append(f"  Gauss-Newton iterations (median): ours {r['ours_iterations_median']:.0f}, pink {r['pink_iterations_median']:.0f}")
     lines.append(f"  max hand error at the end: ours {r['ours_max_hand_error']:.1e} m|rad, pink {r['pink_max_hand_error']:.1e}")
