@@ -106,11 +106,7 @@ IkData::IkData(const WholeBodyIk& ik)
       target_orientation(ik.tasks().size(), Quat(1.0, 0.0, 0.0, 0.0)),
       target_posture(Eigen::VectorXd::Zero(ik.model().njoints)),
       robot(ik.model().create_data()),
-      qp(ik.model().nv, std::max(1, [&] {
-           int h = 0;
-           for (const auto& t : ik.tasks()) h += static_cast<int>(std::count(t.hard.begin(), t.hard.end(), true));
-           return h;
-         }())),
+      qp(ik.model().nv, std::max(1, ik.total_hard_rows())),
       H(ik.model().nv, ik.model().nv),
       A(qp.m_max(), ik.model().nv),
       g(ik.model().nv),

@@ -97,6 +97,7 @@ class WholeBodyIk {
   const IkSettings& settings() const { return settings_; }
   int task_id(const std::string& name) const;
   int task_rows(int task) const { return rows_[task]; }
+  int total_hard_rows() const { return total_hard_rows_; }
   IkData create_data() const { return IkData(*this); }
 
   /// Sets the target of a frame/CoM task; validates finiteness and the unit quaternion.
