@@ -4,7 +4,8 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-APT_PACKAGES=(g++ libeigen3-dev libfcl-dev liburdfdom-dev libconsole-bridge-dev libnlopt-cxx-dev libyaml-cpp-dev libgtest-dev)
+APT_PACKAGES=(g++ libeigen3-dev libfcl-dev liburdfdom-dev libconsole-bridge-dev libnlopt-cxx-dev libyaml-cpp-dev libgtest-dev
+              libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6)
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -54,7 +54,7 @@ _gl.configure_gl()
 import mujoco  # noqa: E402
 
 from .icub_mujoco import FT_SENSORS, IcubSimSettings, standing_qpos  # noqa: E402
-from .scene import SceneInfo, SceneSettings, build_scene  # noqa: E402
+from .scene import SceneSettings, build_scene  # noqa: E402
 
 FT_NAMES = tuple(FT_SENSORS)
 SENSOR_KEYS = ("time", "q", "dq", "q_des", "tau", "base_pos", "base_quat", "base_lin_vel", "base_ang_vel",

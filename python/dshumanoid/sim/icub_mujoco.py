@@ -39,9 +39,15 @@ Adjacent bodies never collide (MuJoCo filters parent-child pairs, joint-less bod
 parent) and bodies of the same arm are excluded explicitly (`<exclude>` pairs). At the standing
 posture no robot-robot pair is in contact (tested).
 
+Collision geometry: the URDF's collision meshes (STL, scale 1e-3), which MuJoCo collides as their
+convex hulls, drawn as the visual too where the URDF's visual is the same mesh.
+
 Foot soles: the URDF's 0.16 x 0.072 x 0.001 m boxes on l_foot/r_foot, kept at their footprint and
-bottom face but thickened upwards to `sole_thickness` so contacts are well conditioned; the foot
-shell meshes (l_ankle_2/r_ankle_2) are LIMB and never touch a flat floor.
+bottom face but thickened upwards to `sole_thickness` (1 cm) so contacts are well conditioned
+(box-plane: four corner contacts per foot). The box bottom coincides with the bottom of the visual
+sole pad and lies 10.5 mm below the URDF's l_sole/r_sole frames: standing flat, l_sole is at
+z = 0.0105 m. The foot shell meshes (l_ankle_2/r_ankle_2) are LIMB and stay 4.7 mm above a flat
+floor.
 """
 from __future__ import annotations
 
@@ -91,8 +97,8 @@ _ARM_LINKS = {side: {f"{side}_{n}" for n in ("shoulder_1", "shoulder_2", "should
                                               "elbow_1", "forearm", "wrist_1", "hand")}
               for side in ("l", "r")}
 
-#: F/T sensors: name -> (body the site sits on, URDF element it comes from). The wrench is the one
-#: across the joint between that body and its parent.
+#: F/T sensors: name -> body whose origin holds the sensor site (`<name>_ft_site`). The wrench is
+#: the one across the (fixed or revolute) joint between that body and its parent.
 FT_SENSORS = {
     "l_wrist": "l_hand", "r_wrist": "r_hand",          # wrist (simulated: between l_wrist_1 and l_hand)
     "l_ankle": "l_foot", "r_ankle": "r_foot",          # URDF l_foot_ft_sensor (ankle F/T)
