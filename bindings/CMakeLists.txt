@@ -10,6 +10,7 @@ pybind11_add_module(_core MODULE
   bind_ds_lpv.cpp
   bind_collision.cpp
   bind_ik.cpp
+  bind_control.cpp
 )
 target_link_libraries(_core PRIVATE dshumanoid_core)
 install(TARGETS _core DESTINATION dshumanoid)

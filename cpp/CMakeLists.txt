@@ -29,6 +29,7 @@ add_library(dshumanoid_core STATIC
   src/ik/whole_body_ik.cpp
   src/ik/force_tracking.cpp
   src/ik/feasibility.cpp
+  src/control/controller.cpp
   src/collision/mesh_io.cpp
   src/collision/self_collision.cpp
 )

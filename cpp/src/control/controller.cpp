@@ -1,0 +1,1 @@
+// The grasp controller (issue 5): one call per tick.
