@@ -65,18 +65,12 @@ from . import _gl
 
 _gl.configure_gl()
 import mujoco  # noqa: E402  (MUJOCO_GL must be set before this import)
+from ..models import DEFAULT_ICUB, ICUB_STANDING_JOINTS  # noqa: E402
 
-DEFAULT_ROBOT = "iCubGazeboV2_5"
+DEFAULT_ROBOT = DEFAULT_ICUB
 
-#: Standing posture of the reference facts (knees bent; elbows bent to keep the hands off the thighs).
-STANDING_JOINTS: dict[str, float] = {
-    "l_hip_pitch": 0.35, "r_hip_pitch": 0.35,
-    "l_knee": -0.7, "r_knee": -0.7,
-    "l_ankle_pitch": -0.35, "r_ankle_pitch": -0.35,
-    "l_shoulder_pitch": -0.3, "r_shoulder_pitch": -0.3,
-    "l_shoulder_roll": 0.4, "r_shoulder_roll": 0.4,
-    "l_elbow": 0.8, "r_elbow": 0.8,
-}
+#: Standing posture of the reference facts, shared with the controller's model (dshumanoid.models).
+STANDING_JOINTS: dict[str, float] = dict(ICUB_STANDING_JOINTS)
 
 #: Collision bits (contype); see the module docstring for the rule.
 COLLISION_GROUPS = {"ENV": 1, "FOOT": 2, "HAND": 4, "TRUNK": 8, "LIMB": 16}
