@@ -13,19 +13,15 @@
 
 #include "dshumanoid/ds/lpv_ds.hpp"
 #include "dshumanoid/ds/lpv_ds_io.hpp"
+#include "ndarray_rows.hpp"
 
 namespace py = pybind11;
 using namespace dshumanoid;
 
 namespace {
 
-using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
-
-std::string shape_of(const py::array& a) {
-  std::string s = "(";
-  for (py::ssize_t i = 0; i < a.ndim(); ++i) s += (i ? ", " : "") + std::to_string(a.shape(i));
-  return s + (a.ndim() == 1 ? ",)" : ")");
-}
+using dshumanoid_bindings::Array;
+using dshumanoid_bindings::shape_of;
 
 std::string dims(std::initializer_list<long> d, const char* names) {
   std::string s = std::string(names) + " = (";

@@ -15,6 +15,13 @@ namespace py = pybind11;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
+/// "(N, M)" or "(M,)" for error messages.
+inline std::string shape_of(const py::array& a) {
+  std::string s = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) s += (i ? ", " : "") + std::to_string(a.shape(i));
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
 struct Rows {
   Eigen::Map<const RowMatrix> view;
   bool batched;  // the input was (N, M) rather than (M,)
@@ -23,11 +30,8 @@ struct Rows {
 inline Rows as_rows(const Array& a, Eigen::Index cols, const std::string& name) {
   if (a.ndim() == 1 && a.shape(0) == cols) return {Eigen::Map<const RowMatrix>(a.data(), 1, cols), false};
   if (a.ndim() == 2 && a.shape(1) == cols) return {Eigen::Map<const RowMatrix>(a.data(), a.shape(0), cols), true};
-  std::string shape = "(";
-  for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
-  shape += a.ndim() == 1 ? ",)" : ")";
   throw std::invalid_argument(name + " must have shape (" + std::to_string(cols) + ",) or (N, " +
-                              std::to_string(cols) + "), got " + shape);
+                              std::to_string(cols) + "), got " + shape_of(a));
 }
 
 /// An output array shaped like the input: (cols,) or (N, cols).
