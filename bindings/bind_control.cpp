@@ -1,3 +1,199 @@
+// Bindings of cpp/include/dshumanoid/control/ (dshumanoid._core.control).
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <stdexcept>
+#include <string>
+
+#include "dshumanoid/collision/self_collision.hpp"
+#include "dshumanoid/control/controller.hpp"
+#include "dshumanoid/model/robot_model.hpp"
+
 namespace py = pybind11;
-void bind_control(py::module_&) {}
+using namespace dshumanoid;
+
+namespace {
+
+Eigen::VectorXd vec(const py::dict& d, const char* key, int n) {
+  if (!d.contains(key)) throw std::invalid_argument(std::string("GraspController.step: sensors lack '") + key + "'");
+  Eigen::VectorXd v;
+  try {
+    py::array_t<double, py::array::c_style | py::array::forcecast> a(d[key]);
+    v = Eigen::Map<const Eigen::VectorXd>(a.data(), static_cast<Eigen::Index>(a.size()));
+  } catch (const py::error_already_set&) {
+    throw std::invalid_argument(std::string("GraspController.step: sensors['") + key + "'] is not numeric");
+  }
+  if (n >= 0 && v.size() < n)
+    throw std::invalid_argument(std::string("GraspController.step: sensors['") + key + "'] must have " +
+                                std::to_string(n) + " entries, got " + std::to_string(v.size()));
+  return v;
+}
+
+GraspSensors parse(const py::dict& d, int njoints) {
+  GraspSensors s;
+  s.time = vec(d, "time", 1)(0);
+  s.q = vec(d, "q", -1);
+  if (s.q.size() != njoints)
+    throw std::invalid_argument("GraspController.step: sensors['q'] must have " + std::to_string(njoints) +
+                                " entries, got " + std::to_string(s.q.size()));
+  s.base_pos = vec(d, "base_pos", 3).head<3>();
+  s.base_quat = vec(d, "base_quat", 4).head<4>();
+  s.left_wrist_force = vec(d, "l_wrist_wrench_world", 3).head<3>();
+  s.right_wrist_force = vec(d, "r_wrist_wrench_world", 3).head<3>();
+  s.object_pos = vec(d, "object_pos", 3).head<3>();
+  s.object_quat = vec(d, "object_quat", 4).head<4>();
+  s.object_lin_vel = d.contains("object_lin_vel") ? Eigen::Vector3d(vec(d, "object_lin_vel", 3).head<3>())
+                                                   : Eigen::Vector3d::Zero();
+  return s;
+}
+
+py::array_t<double> arr(const Eigen::VectorXd& v) {
+  py::array_t<double> a(v.size());
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.mutable_at(i) = v(i);
+  return a;
+}
+
+py::array_t<double> pair(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  py::array_t<double> out({2, 3});
+  for (int i = 0; i < 3; ++i) out.mutable_at(0, i) = a(i), out.mutable_at(1, i) = b(i);
+  return out;
+}
+
+py::dict pose_dict(const Pose& p) {
+  py::dict d;
+  d["pos"] = arr(p.x);
+  d["quat"] = arr(p.q);
+  return d;
+}
+
+}  // namespace
+
+void bind_control(py::module_& m) {
+  m.doc() = "The grasp controller of issue 5 (one call per tick: sensors -> joint position targets).";
+
+  py::class_<GraspControllerSettings>(m, "GraspControllerSettings",
+                                      "Parameters of GraspController (defaults: see controller.hpp).")
+      .def(py::init<>())
+      .def_readwrite("dt", &GraspControllerSettings::dt, "control period [s]")
+      .def_readwrite("ik_iterations", &GraspControllerSettings::ik_iterations)
+      .def_readwrite("feasibility_iterations", &GraspControllerSettings::feasibility_iterations)
+      .def_readwrite("check_period", &GraspControllerSettings::check_period, "[s]")
+      .def_readwrite("reach_tolerance", &GraspControllerSettings::reach_tolerance, "[m]")
+      .def_readwrite("reach_orientation_tolerance", &GraspControllerSettings::reach_orientation_tolerance, "[rad]")
+      .def_readwrite("approach_tolerance", &GraspControllerSettings::approach_tolerance, "[m]")
+      .def_readwrite("grasp_time", &GraspControllerSettings::grasp_time, "[s]")
+      .def_readwrite("lift_height", &GraspControllerSettings::lift_height, "[m]")
+      .def_readwrite("lift_duration", &GraspControllerSettings::lift_duration, "[s]")
+      .def_readwrite("follow_threshold", &GraspControllerSettings::follow_threshold, "[m]")
+      .def_readwrite("release_time", &GraspControllerSettings::release_time, "[s]")
+      .def_readwrite("auto_grasp", &GraspControllerSettings::auto_grasp)
+      .def_readwrite("auto_lift", &GraspControllerSettings::auto_lift)
+      .def_readwrite("collision_check", &GraspControllerSettings::collision_check)
+      .def_readwrite("left_hand_frame", &GraspControllerSettings::left_hand_frame)
+      .def_readwrite("right_hand_frame", &GraspControllerSettings::right_hand_frame)
+      .def_property(
+          "box_size", [](const GraspControllerSettings& s) { return Eigen::Vector3d(s.box.size); },
+          [](GraspControllerSettings& s, const Eigen::Vector3d& v) { s.box.size = v; }, "[m]")
+      .def_property(
+          "approach_offset", [](const GraspControllerSettings& s) { return s.box.approach_offset; },
+          [](GraspControllerSettings& s, double v) { s.box.approach_offset = v; }, "[m]")
+      .def_property(
+          "closing_rate", [](const GraspControllerSettings& s) { return s.box.closing_rate; },
+          [](GraspControllerSettings& s, double v) { s.box.closing_rate = v; }, "[1/s]")
+      .def_property(
+          "sync_rate", [](const GraspControllerSettings& s) { return s.grasp_ds.sync_rate; },
+          [](GraspControllerSettings& s, double v) { s.grasp_ds.sync_rate = v; }, "[1/s]")
+      .def_property(
+          "F_max", [](const GraspControllerSettings& s) { return s.force.F_max; },
+          [](GraspControllerSettings& s, double v) { s.force.F_max = v; }, "[N]")
+      .def_property(
+          "k_F", [](const GraspControllerSettings& s) { return s.force.k_F; },
+          [](GraspControllerSettings& s, double v) { s.force.k_F = v; }, "[m/(N s)]")
+      .def_property(
+          "k_G", [](const GraspControllerSettings& s) { return s.force.k_G; },
+          [](GraspControllerSettings& s, double v) { s.force.k_G = v; }, "[1/s]")
+      .def_property(
+          "max_offset", [](const GraspControllerSettings& s) { return s.force.max_offset; },
+          [](GraspControllerSettings& s, double v) { s.force.max_offset = v; }, "[m]");
+
+  py::class_<GraspController>(m, "GraspController",
+                              "Grasp controller: step(sensors) -> joint targets (njoints,), model joint order.")
+      .def(py::init([](const RobotModel& model, const Eigen::VectorXd& q_standing,
+                       const std::vector<std::pair<std::string, Eigen::MatrixXd>>& feet, const CollisionModel* collision,
+                       const GraspControllerSettings* settings) {
+             std::vector<FootPatch> patches;
+             for (const auto& [frame, corners] : feet) {
+               if (corners.cols() != 3) throw std::invalid_argument("GraspController: foot corners must be (k, 3)");
+               FootPatch p;
+               p.frame = frame;
+               for (Eigen::Index i = 0; i < corners.rows(); ++i) p.corners.emplace_back(corners.row(i).transpose());
+               patches.push_back(std::move(p));
+             }
+             return std::make_unique<GraspController>(model, collision, std::move(patches), q_standing,
+                                                      settings ? *settings : GraspControllerSettings{});
+           }),
+           py::arg("model"), py::arg("q_standing"), py::arg("feet"), py::arg("collision") = nullptr,
+           py::arg("settings") = nullptr, py::keep_alive<1, 2>(), py::keep_alive<1, 5>(),
+           "feet: [(sole frame, corners (k, 3))] as dshumanoid.models.foot_patches(model); collision: a "
+           "CollisionModel or None.")
+      .def_property_readonly("settings", &GraspController::settings)
+      .def(
+          "step",
+          [](GraspController& c, const py::dict& sensors) {
+            const GraspSensors s = parse(sensors, c.model().njoints);
+            return arr(c.step(s));
+          },
+          py::arg("sensors"),
+          "sensors: dict with time, q (njoints), base_pos, base_quat (w,x,y,z), l_wrist_wrench_world, "
+          "r_wrist_wrench_world, object_pos, object_quat, object_lin_vel (as MujocoBackend.read_sensors()). "
+          "Returns the joint targets (njoints,). ValueError on bad input.")
+      .def("reset", &GraspController::reset)
+      .def("request_grasp", &GraspController::request_grasp)
+      .def("request_lift", &GraspController::request_lift)
+      .def("request_release", &GraspController::request_release)
+      .def_property_readonly("phase", [](const GraspController& c) { return std::string(to_string(c.phase())); })
+      .def_property_readonly("command", [](const GraspController& c) { return arr(c.command()); },
+                             "commanded configuration (nq), controller world")
+      .def_property_readonly("standing", [](const GraspController& c) { return arr(c.standing()); })
+      .def_property_readonly("world_transform", &GraspController::world_transform,
+                             "sensor world -> controller world (4, 4)")
+      .def(
+          "info",
+          [](const GraspController& c) {
+            const GraspTickInfo& i = c.info();
+            py::dict d;
+            d["phase"] = std::string(to_string(i.phase));
+            d["reachable"] = i.reachable;
+            d["reach_position_error"] = pair(Eigen::Vector3d(i.feasibility.hand_position_error[0], i.feasibility.hand_position_error[1], 0.0),
+                                             Eigen::Vector3d(i.feasibility.hand_orientation_error[0], i.feasibility.hand_orientation_error[1], 0.0));
+            d["reach_balanced"] = i.feasibility.balanced;
+            d["reach_collision_free"] = i.feasibility.collision_free;
+            d["collision"] = i.collision;
+            d["ik_failed"] = i.ik_failed;
+            d["tau_x"] = i.tau_x;
+            d["tau_x_dot"] = i.tau_x_dot;
+            d["tau_q"] = i.tau_q;
+            d["desired_hand_pos"] = pair(i.desired_hand[0].x, i.desired_hand[1].x);
+            d["grasp_points"] = pair(i.grasp_points[0].x, i.grasp_points[1].x);
+            d["hand_target"] = pair(i.hand_target[0], i.hand_target[1]);
+            d["commanded_hand_pos"] = pair(i.commanded_hand[0].x, i.commanded_hand[1].x);
+            py::array_t<double> oerr(2);
+            for (int h = 0; h < 2; ++h)
+              oerr.mutable_at(h) = rotation_log(quat_to_matrix(i.desired_hand[h].q) *
+                                                quat_to_matrix(i.commanded_hand[h].q).transpose())
+                                       .norm();
+            d["hand_orientation_error"] = oerr;
+            d["desired_force"] = pair(i.desired_force[0], i.desired_force[1]);
+            d["measured_force"] = pair(i.measured_force[0], i.measured_force[1]);
+            d["com"] = arr(i.com);
+            d["com_margin"] = i.com_margin;
+            d["virtual_object"] = pose_dict(i.virtual_object);
+            d["object"] = pose_dict(i.object);
+            d["seconds"] = i.seconds;
+            d["error"] = i.error;
+            return d;
+          },
+          "What the last tick did (controller world; forces [N], positions (2, 3) rows left, right).");
+}

@@ -7,6 +7,8 @@ import sys
 
 # name -> (module, one-line description); modules are imported only when used.
 SCENARIOS = {
+    "grasp": ("dshumanoid.scenarios.grasp",
+              "reach, squeeze, lift and hold the box; a person moves it, then takes it out of reach (MP4, plots, JSON)"),
     "model": ("dshumanoid.scenarios.model_summary", "load the iCub model, print a summary, plot its frames standing"),
 }
 BENCHMARKS = {

@@ -1,0 +1,91 @@
+# The grasp controller of issue 5 (bindings/bind_control.cpp, cpp/include/dshumanoid/control/controller.hpp).
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .collision import CollisionModel
+from .model import RobotModel
+
+class GraspControllerSettings:
+    """Parameters of GraspController; defaults in controller.hpp."""
+    def __init__(self) -> None: ...
+    dt: float
+    """control period [s] (0.005)"""
+    ik_iterations: int
+    """Gauss-Newton iterations of the control IK per tick (3)"""
+    feasibility_iterations: int
+    """of the reachability IK (20)"""
+    check_period: float
+    """reachability check period [s] (0.05)"""
+    reach_tolerance: float
+    """hand position error still reachable [m] (0.02; x2 while reachable: hysteresis)"""
+    reach_orientation_tolerance: float
+    """[rad] (0.3)"""
+    approach_tolerance: float
+    """hands this close to the offset grasp points: start closing [m] (0.03)"""
+    grasp_time: float
+    """squeeze this long before lifting [s] (2)"""
+    lift_height: float
+    """[m] (0.10)"""
+    lift_duration: float
+    """[s] (2)"""
+    follow_threshold: float
+    """HOLD: the object further than this from the hold pose drags it along [m] (0.03)"""
+    release_time: float
+    """[s] (1)"""
+    auto_grasp: bool
+    auto_lift: bool
+    collision_check: bool
+    left_hand_frame: str
+    """hand task frame ("l_hand_dh_frame": the iCub palm)"""
+    right_hand_frame: str
+    box_size: NDArray[np.float64]
+    """edge lengths of the grasped box [m]"""
+    approach_offset: float
+    """[m] (0.05)"""
+    closing_rate: float
+    """[1/s] (5)"""
+    sync_rate: float
+    """natural frequency of tau_x [1/s] (4)"""
+    F_max: float
+    """desired squeeze [N] (15)"""
+    k_F: float
+    """force-tracking gain [m/(N s)] (0.005)"""
+    k_G: float
+    """[1/s] (2)"""
+    max_offset: float
+    """[m] (0.2)"""
+
+class GraspController:
+    """stand -> approach -> grasp -> lift -> hold -> release -> stand; step(sensors) -> joint targets."""
+    def __init__(self, model: RobotModel, q_standing: ArrayLike, feet: Sequence[tuple[str, ArrayLike]],
+                 collision: CollisionModel | None = None, settings: GraspControllerSettings | None = None) -> None: ...
+    @property
+    def settings(self) -> GraspControllerSettings: ...
+    def step(self, sensors: Mapping[str, ArrayLike]) -> NDArray[np.float64]:
+        """sensors: time, q (njoints), base_pos, base_quat (w,x,y,z), l_wrist_wrench_world,
+        r_wrist_wrench_world, object_pos, object_quat, object_lin_vel (as MujocoBackend.read_sensors()).
+        Returns the joint targets (njoints,), never NaN. ValueError on bad input."""
+    def reset(self) -> None: ...
+    def request_grasp(self) -> None: ...
+    def request_lift(self) -> None: ...
+    def request_release(self) -> None: ...
+    @property
+    def phase(self) -> str:
+        """stand, approach, grasp, lift, hold or release"""
+    @property
+    def command(self) -> NDArray[np.float64]:
+        """commanded configuration (nq), controller world"""
+    @property
+    def standing(self) -> NDArray[np.float64]: ...
+    @property
+    def world_transform(self) -> NDArray[np.float64]:
+        """(4, 4) sensor world -> controller world"""
+    def info(self) -> dict[str, Any]:
+        """What the last tick did: phase, reachable, collision, ik_failed, tau_x, tau_x_dot, tau_q,
+        desired_hand_pos, grasp_points, hand_target, commanded_hand_pos, desired_force,
+        measured_force ((2, 3), rows left/right), hand_orientation_error (2,), com, com_margin,
+        virtual_object, object ({pos, quat}), reach_position_error, reach_balanced,
+        reach_collision_free, seconds, error."""

@@ -1,0 +1,111 @@
+"""GraspController (issue 5): validation, never NaN, standing posture when the object is unreachable."""
+import numpy as np
+import pytest
+
+from dshumanoid import models
+from dshumanoid._core.collision import CollisionModel
+from dshumanoid._core.control import GraspController, GraspControllerSettings
+
+
+@pytest.fixture(scope="module")
+def setup(icub, tmp_path_factory):
+    q0 = models.standing_configuration(icub)
+    cm = CollisionModel.from_robot(icub, cache_dir=str(tmp_path_factory.mktemp("collision_cache")))
+    return icub, q0, cm
+
+
+def make(setup, **kw):
+    model, q0, cm = setup
+    s = GraspControllerSettings()
+    s.box_size = np.array([0.12, 0.20, 0.12])
+    for k, v in kw.items():
+        setattr(s, k, v)
+    return GraspController(model, q0, models.foot_patches(model), cm, s)
+
+
+def sensors(model, q0, t=0.0, obj=(2.0, 0.0, 0.5)):
+    return {
+        "time": np.array(t), "q": q0[7:].copy(), "base_pos": q0[:3].copy(), "base_quat": q0[3:7].copy(),
+        "l_wrist_wrench_world": np.zeros(6), "r_wrist_wrench_world": np.zeros(6),
+        "object_pos": np.array(obj, float), "object_quat": np.array([1.0, 0, 0, 0]), "object_lin_vel": np.zeros(3),
+    }
+
+
+def test_unreachable_object_gives_standing_command(setup):
+    model, q0, _ = setup
+    c = make(setup)
+    for k in range(100):
+        out = c.step(sensors(model, q0, 0.005 * k))
+        assert np.all(np.isfinite(out))
+    assert c.phase == "stand"
+    assert not c.info()["reachable"]
+    np.testing.assert_allclose(out, q0[7:], atol=1e-4)
+
+
+def test_reachable_object_starts_approach_and_moves_hands(setup):
+    model, q0, _ = setup
+    c = make(setup)
+    # the sensor world differs from the controller world by a shift: the object is given in it
+    shift = np.array([1.0, -0.5, 0.0])
+    phases = set()
+    for k in range(400):
+        s = sensors(model, q0, 0.005 * k, obj=np.array([0.31, 0.0, 0.55]) + shift)
+        s["base_pos"] = s["base_pos"] + shift
+        out = c.step(s)
+        phases.add(c.phase)
+    assert "approach" in phases
+    assert c.info()["tau_x"] > 0.5
+    assert np.max(np.abs(out - q0[7:])) > 0.05  # the arms moved
+    np.testing.assert_allclose(c.info()["object"]["pos"], [0.31, 0.0, 0.55], atol=1e-9)
+
+
+def test_never_nan_under_random_inputs(setup, rng):
+    model, q0, _ = setup
+    c = make(setup)
+    for k in range(300):
+        s = sensors(model, q0, 0.005 * k, obj=rng.uniform([-0.5, -0.6, 0.0], [1.0, 0.6, 1.2]))
+        s["q"] = q0[7:] + rng.normal(scale=0.1, size=model.njoints)
+        s["l_wrist_wrench_world"] = rng.normal(scale=50.0, size=6)
+        s["r_wrist_wrench_world"] = rng.normal(scale=50.0, size=6)
+        s["object_lin_vel"] = rng.normal(scale=1.0, size=3)
+        quat = rng.normal(size=4)
+        s["object_quat"] = quat / np.linalg.norm(quat)
+        out = c.step(s)
+        assert out.shape == (model.njoints,) and np.all(np.isfinite(out))
+        assert not c.info()["collision"] or np.all(np.isfinite(c.command))
+
+
+@pytest.mark.parametrize("key,value", [
+    ("q", np.zeros(5)),
+    ("q", np.full(32, np.nan)),
+    ("base_quat", np.array([1.0, 1.0, 0.0, 0.0])),
+    ("object_pos", np.array([np.inf, 0.0, 0.0])),
+    ("object_quat", np.array([np.nan, 0, 0, 1.0])),
+    ("time", np.array(np.nan)),
+    ("l_wrist_wrench_world", np.array([1.0, 2.0])),
+])
+def test_bad_sensor_input_raises_value_error(setup, key, value):
+    model, q0, _ = setup
+    c = make(setup)
+    good = c.step(sensors(model, q0, 0.0))
+    s = sensors(model, q0, 0.005)
+    s[key] = value
+    with pytest.raises(ValueError):
+        c.step(s)
+    np.testing.assert_allclose(c.step(sensors(model, q0, 0.01)), good, atol=1e-6)  # nothing broke
+
+
+def test_missing_key_raises_value_error(setup):
+    model, q0, _ = setup
+    c = make(setup)
+    s = sensors(model, q0)
+    del s["object_pos"]
+    with pytest.raises(ValueError, match="object_pos"):
+        c.step(s)
+
+
+def test_bad_settings_rejected(setup):
+    with pytest.raises(ValueError):
+        make(setup, dt=0.0)
+    with pytest.raises(ValueError):
+        make(setup, ik_iterations=0)
