@@ -242,8 +242,9 @@ QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<c
     if (std::isnan(lower(i)) || std::isnan(upper(i)) || lower(i) > upper(i))
       throw std::invalid_argument("solve_qp: bounds of variable " + std::to_string(i) + " are invalid");
   if (m > n) return QpStatus::Infeasible;
-  // With a warm start (an IK loop), the guessed bound set is usually right: try it first.
-  w.solved_by_guess = warm_start && solve_with_bound_guess(H, g, A, b, lower, upper, w, x, warm_start);
+  // Guess the bound set first (the warm start's, else none): in an IK loop it is usually right,
+  // and the dual method below remains the exact fallback.
+  w.solved_by_guess = solve_with_bound_guess(H, g, A, b, lower, upper, w, x, warm_start);
   if (w.solved_by_guess) return QpStatus::Optimal;
 
   Eigen::MatrixXd& J = w.J_;

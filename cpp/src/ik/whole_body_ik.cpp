@@ -235,8 +235,8 @@ void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>
   }
   data.hard_rows = h;
   data.H.diagonal().array() += data.damping;
-  data.lower.head<6>().setConstant(-settings_.max_step);
-  data.upper.head<6>().setConstant(settings_.max_step);
+  data.lower.head<6>().setConstant(-std::numeric_limits<double>::infinity());
+  data.upper.head<6>().setConstant(std::numeric_limits<double>::infinity());
   for (int j = 0; j < model_.njoints; ++j) {
     double lo = lower_[j], hi = upper_[j];
     if (settings_.velocity_limits) {
@@ -244,8 +244,8 @@ void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>
       lo = std::max(lo, data.q_start[7 + j] - reach);
       hi = std::min(hi, data.q_start[7 + j] + reach);
     }
-    data.lower[6 + j] = std::max(-settings_.max_step, std::min(0.0, lo - q[7 + j]));
-    data.upper[6 + j] = std::min(settings_.max_step, std::max(0.0, hi - q[7 + j]));
+    data.lower[6 + j] = std::min(0.0, lo - q[7 + j]);
+    data.upper[6 + j] = std::max(0.0, hi - q[7 + j]);
   }
   (void)nv;
 }
@@ -318,7 +318,13 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
       return result;
     }
     data.previous_active = data.qp.active;
-    const double step = data.dq.cwiseAbs().maxCoeff();
+    // Trust region by scaling (not by bounds, which would make most of them active and the QP
+    // slow): the bounds contain 0, so a shortened step stays within the joint limits.
+    double step = data.dq.cwiseAbs().maxCoeff();
+    if (step > settings_.max_step) {
+      data.dq *= settings_.max_step / step;
+      step = settings_.max_step;
+    }
     // Backtracking on the merit along the Gauss-Newton direction; short steps are always taken.
     bool accepted = false;
     for (double alpha = 1.0; alpha >= 0.125; alpha *= 0.5) {

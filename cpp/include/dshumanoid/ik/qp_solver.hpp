@@ -33,7 +33,7 @@ class QpWorkspace {
   Eigen::VectorXd multipliers;  // of the active constraints, same order (>= 0 for bounds)
   int iterations = 0;
   double objective = 0.0;
-  bool solved_by_guess = false;  // the warm-started primal-dual pass gave the solution
+  bool solved_by_guess = false;  // the primal-dual pass (from the warm start, or no bound) solved it
 
  private:
   friend QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,

@@ -39,8 +39,8 @@ struct IkSettings {
   double damping = 0.01;
   double damping_min = 1e-6;
   int max_iterations = 50;         // Gauss-Newton re-linearisations
-  double max_step = 0.2;           // trust region: |dq_i| per iteration [rad or m], keeps the
-                                   // linearisation valid so unreachable targets do not diverge
+  double max_step = 0.2;           // trust region: a step with max |dq_i| above it is scaled down
+                                   // [rad or m]; keeps the linearisation valid
   double step_tolerance = 1e-10;   // stop when max |dq| falls below [rad or m]
   double hard_weight_fallback = 1e6;  // hard rows become soft with this weight when infeasible
   bool velocity_limits = false;    // also bound |q - q_start| <= v_max dt per joint
