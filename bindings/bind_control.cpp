@@ -116,7 +116,15 @@ void bind_control(py::module_& m) {
           [](GraspControllerSettings& s, double v) { s.force.k_G = v; }, "[1/s]")
       .def_property(
           "max_offset", [](const GraspControllerSettings& s) { return s.force.max_offset; },
-          [](GraspControllerSettings& s, double v) { s.force.max_offset = v; }, "[m]");
+          [](GraspControllerSettings& s, double v) { s.force.max_offset = v; }, "[m]")
+      .def_static(
+          "from_yaml", [](const std::string& path) { return grasp_settings_from_yaml_file(path); }, py::arg("path"),
+          "Settings from a YAML file (flat mapping, keys = these attribute names; missing keys keep their "
+          "defaults). ValueError naming the key on an unknown key or a wrong type.")
+      .def_static(
+          "from_yaml_string", [](const std::string& text) { return grasp_settings_from_yaml(text); },
+          py::arg("text"), "As from_yaml, from a YAML string.")
+      .def("to_yaml", &grasp_settings_to_yaml, "All the settings as YAML (loadable by from_yaml_string).");
 
   py::class_<GraspController>(m, "GraspController",
                               "Grasp controller: step(sensors) -> joint targets (njoints,), model joint order.")
@@ -192,6 +200,11 @@ void bind_control(py::module_& m) {
             d["virtual_object"] = pose_dict(i.virtual_object);
             d["object"] = pose_dict(i.object);
             d["seconds"] = i.seconds;
+            d["seconds_ds"] = i.seconds_ds;
+            d["seconds_feasibility"] = i.seconds_feasibility;
+            d["seconds_ik"] = i.seconds_ik;
+            d["seconds_collision"] = i.seconds_collision;
+            d["seconds_rest"] = i.seconds_rest;
             d["error"] = i.error;
             return d;
           },

@@ -15,6 +15,8 @@ BENCHMARKS = {
     "kinematics": ("dshumanoid.bench.kinematics", "FK / Jacobians / CoM: ours (Python and C++) against Pinocchio"),
     "ik": ("dshumanoid.bench.ik", "whole-body IK: one QP against DAQP/quadprog, full IK against pink"),
     "collision": ("dshumanoid.bench.collision", "self-collision: ours (C++, Python) against FCL C++ and python-fcl"),
+    "scenario-grasp": ("dshumanoid.bench.scenario_grasp",
+                       "grasp scenario without video: real-time factor, controller tick (DS / feasibility / IK / collision / rest)"),
     "ds": ("dshumanoid.bench.ds", "LPV-DS evaluation (K=8, M=2,3) against NumPy; one grasp-DS step"),
 }
 
@@ -36,7 +38,8 @@ def build_parser() -> argparse.ArgumentParser:
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     bench.add_argument("name", help="benchmark name (see `dshumanoid list`)")
     bench.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
-    bench.add_argument("--samples", type=int, default=None, help="number of random configurations")
+    bench.add_argument("--samples", type=int, default=None,
+                       help="number of random configurations (scenario-grasp: simulated seconds)")
     bench.add_argument("--seed", type=int, default=0)
     sub.add_parser("list", help="list scenarios and benchmarks")
     return parser

@@ -4,7 +4,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
 #include <stdexcept>
+
+#include <yaml-cpp/yaml.h>
 
 #include "dshumanoid/model/kinematics.hpp"
 
@@ -162,7 +170,9 @@ void GraspController::targets_from_object(const Pose& target, const Twist& twist
 }
 
 const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
-  const auto t0 = std::chrono::steady_clock::now();
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  const auto since = [](Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); };
   // 1. validation (nothing changes on error)
   if (!std::isfinite(in.time)) throw std::invalid_argument("GraspController.step: time must be finite");
   if (in.q.size() != model_.njoints)
@@ -180,6 +190,7 @@ const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
   const double dt = s_.dt;
   const double t = in.time;
   info_.error.clear();
+  info_.seconds_ds = info_.seconds_feasibility = info_.seconds_ik = info_.seconds_collision = 0.0;
   try {
     // 2. sensor world -> controller world
     if (!initialised_) {
@@ -206,6 +217,7 @@ const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
 
     // 3. reachability of the object's grasp poses (on the faces), with hysteresis
     if (t - last_check_ >= s_.check_period - 1e-9 || t < last_check_) {
+      const auto tf = Clock::now();
       last_check_ = t;
       BoxGraspState probe = box_state_;
       probe.expansion = 0.0;
@@ -219,6 +231,7 @@ const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
                          std::max(r.hand_orientation_error[0], r.hand_orientation_error[1]) <=
                              k * s_.reach_orientation_tolerance;
       reachable_ = hands && r.balanced && r.collision_free;
+      info_.seconds_feasibility = since(tf);
     }
 
     // 4. state machine
@@ -272,6 +285,7 @@ const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
     const bool closing = phase_ == GraspPhase::Grasp || phase_ == GraspPhase::Lift || phase_ == GraspPhase::Hold;
 
     // 5. virtual object toward its target, grasp points, grasp-DS
+    const auto tds = Clock::now();
     Pose target = object;
     Twist target_twist = object_twist;
     if (phase_ == GraspPhase::Lift) {
@@ -320,18 +334,24 @@ const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
       }
     }
 
+    info_.seconds_ds = since(tds);
     // 7. whole-body IK from the previous command
+    const auto tik = Clock::now();
     ik_->set_target(*ik_data_, task_left_, targets[kLeft], ds_state_.hand[kLeft].q);
     ik_->set_target(*ik_data_, task_right_, targets[kRight], ds_state_.hand[kRight].q);
     const IkResult& res = ik_->solve(*ik_data_, q_cmd_, q_new_);
     bool ok = res.status != IkStatus::Failed && res.hard_residual < 1e-3 && q_new_.allFinite();
+    info_.seconds_ik = since(tik);
     info_.ik_failed = !ok;
     // 8. self-collision of the result
     info_.collision = false;
     if (ok) {
       forward_kinematics(model_, *robot_, q_new_);
       if (collision_ && s_.collision_check && coll_data_) {
-        if (in_collision(*collision_, *coll_data_, model_, *robot_)) {
+        const auto tc = Clock::now();
+        const bool hit = in_collision(*collision_, *coll_data_, model_, *robot_);
+        info_.seconds_collision = since(tc);
+        if (hit) {
           info_.collision = true;
           ok = false;
         }
@@ -365,8 +385,190 @@ const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
     info_.error = e.what();
   }
   last_time_ = t;
-  info_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  info_.seconds = since(t0);
+  info_.seconds_rest = std::max(0.0, info_.seconds - info_.seconds_ds - info_.seconds_feasibility - info_.seconds_ik -
+                                         info_.seconds_collision);
   return joints_out_;
+}
+
+// ---- settings from YAML ----------------------------------------------------------------
+
+namespace {
+
+[[noreturn]] void yaml_error(const std::string& key, const std::string& what) {
+  throw std::invalid_argument("GraspControllerSettings YAML: key '" + key + "': " + what);
+}
+
+std::string yaml_repr(const YAML::Node& n) {
+  std::ostringstream os;
+  os << n;
+  return os.str();
+}
+
+bool yaml_is_bool(const YAML::Node& n) {
+  if (!n.IsScalar()) return false;
+  bool b;
+  return YAML::convert<bool>::decode(n, b);
+}
+
+double yaml_number(const YAML::Node& n, const std::string& key) {
+  double v = 0.0;
+  if (!n.IsScalar() || n.Tag() == "!" || yaml_is_bool(n) || !YAML::convert<double>::decode(n, v))
+    yaml_error(key, "expected a number, got " + yaml_repr(n));
+  if (!std::isfinite(v)) yaml_error(key, "must be finite, got " + yaml_repr(n));
+  return v;
+}
+
+int yaml_int(const YAML::Node& n, const std::string& key) {
+  int v = 0;
+  if (!n.IsScalar() || n.Tag() == "!" || yaml_is_bool(n) || !YAML::convert<int>::decode(n, v))
+    yaml_error(key, "expected an integer, got " + yaml_repr(n));
+  return v;
+}
+
+bool yaml_bool(const YAML::Node& n, const std::string& key) {
+  bool v = false;
+  const std::string s = n.IsScalar() ? n.Scalar() : "";
+  // only YAML 1.2 booleans (true/false), not yes/no/on/off or numbers
+  if (!n.IsScalar() || n.Tag() == "!" || !(s == "true" || s == "false" || s == "True" || s == "False" ||
+                                           s == "TRUE" || s == "FALSE") ||
+      !YAML::convert<bool>::decode(n, v))
+    yaml_error(key, "expected true or false, got " + yaml_repr(n));
+  return v;
+}
+
+std::string yaml_string(const YAML::Node& n, const std::string& key) {
+  if (!n.IsScalar() || n.Scalar().empty()) yaml_error(key, "expected a non-empty string, got " + yaml_repr(n));
+  return n.Scalar();
+}
+
+Eigen::Vector3d yaml_vec3(const YAML::Node& n, const std::string& key) {
+  if (!n.IsSequence() || n.size() != 3) yaml_error(key, "expected a list of 3 numbers, got " + yaml_repr(n));
+  Eigen::Vector3d v;
+  for (std::size_t i = 0; i < 3; ++i) v(static_cast<Eigen::Index>(i)) = yaml_number(n[i], key + "[" + std::to_string(i) + "]");
+  return v;
+}
+
+using Setter = std::function<void(GraspControllerSettings&, const YAML::Node&, const std::string&)>;
+
+const std::map<std::string, Setter>& yaml_setters() {
+  using S = GraspControllerSettings;
+  using N = YAML::Node;
+  using K = std::string;
+  static const std::map<std::string, Setter> m = {
+      {"dt", [](S& s, const N& n, const K& k) { s.dt = yaml_number(n, k); }},
+      {"ik_iterations", [](S& s, const N& n, const K& k) { s.ik_iterations = yaml_int(n, k); }},
+      {"feasibility_iterations", [](S& s, const N& n, const K& k) { s.feasibility_iterations = yaml_int(n, k); }},
+      {"check_period", [](S& s, const N& n, const K& k) { s.check_period = yaml_number(n, k); }},
+      {"reach_tolerance", [](S& s, const N& n, const K& k) { s.reach_tolerance = yaml_number(n, k); }},
+      {"reach_orientation_tolerance", [](S& s, const N& n, const K& k) { s.reach_orientation_tolerance = yaml_number(n, k); }},
+      {"approach_tolerance", [](S& s, const N& n, const K& k) { s.approach_tolerance = yaml_number(n, k); }},
+      {"grasp_time", [](S& s, const N& n, const K& k) { s.grasp_time = yaml_number(n, k); }},
+      {"lift_height", [](S& s, const N& n, const K& k) { s.lift_height = yaml_number(n, k); }},
+      {"lift_duration", [](S& s, const N& n, const K& k) { s.lift_duration = yaml_number(n, k); }},
+      {"follow_threshold", [](S& s, const N& n, const K& k) { s.follow_threshold = yaml_number(n, k); }},
+      {"release_time", [](S& s, const N& n, const K& k) { s.release_time = yaml_number(n, k); }},
+      {"auto_grasp", [](S& s, const N& n, const K& k) { s.auto_grasp = yaml_bool(n, k); }},
+      {"auto_lift", [](S& s, const N& n, const K& k) { s.auto_lift = yaml_bool(n, k); }},
+      {"collision_check", [](S& s, const N& n, const K& k) { s.collision_check = yaml_bool(n, k); }},
+      {"left_hand_frame", [](S& s, const N& n, const K& k) { s.left_hand_frame = yaml_string(n, k); }},
+      {"right_hand_frame", [](S& s, const N& n, const K& k) { s.right_hand_frame = yaml_string(n, k); }},
+      {"box_size", [](S& s, const N& n, const K& k) { s.box.size = yaml_vec3(n, k); }},
+      {"approach_offset", [](S& s, const N& n, const K& k) { s.box.approach_offset = yaml_number(n, k); }},
+      {"closing_rate", [](S& s, const N& n, const K& k) { s.box.closing_rate = yaml_number(n, k); }},
+      {"sync_rate", [](S& s, const N& n, const K& k) { s.grasp_ds.sync_rate = yaml_number(n, k); }},
+      {"F_max", [](S& s, const N& n, const K& k) { s.force.F_max = yaml_number(n, k); }},
+      {"k_F", [](S& s, const N& n, const K& k) { s.force.k_F = yaml_number(n, k); }},
+      {"k_G", [](S& s, const N& n, const K& k) { s.force.k_G = yaml_number(n, k); }},
+      {"max_offset", [](S& s, const N& n, const K& k) { s.force.max_offset = yaml_number(n, k); }},
+  };
+  return m;
+}
+
+}  // namespace
+
+GraspControllerSettings grasp_settings_from_yaml(const std::string& yaml_text, const GraspControllerSettings& base) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(std::string("GraspControllerSettings YAML: does not parse: ") + e.what());
+  }
+  GraspControllerSettings s = base;
+  if (!root || root.IsNull()) return s;
+  if (!root.IsMap()) throw std::invalid_argument("GraspControllerSettings YAML: expected a mapping of settings");
+  const auto& setters = yaml_setters();
+  for (const auto& kv : root) {
+    if (!kv.first.IsScalar()) throw std::invalid_argument("GraspControllerSettings YAML: keys must be strings");
+    const std::string key = kv.first.Scalar();
+    const auto it = setters.find(key);
+    if (it == setters.end()) {
+      std::string known;
+      for (const auto& [k, _] : setters) known += (known.empty() ? "" : ", ") + k;
+      throw std::invalid_argument("GraspControllerSettings YAML: unknown key '" + key + "' (known: " + known + ")");
+    }
+    if (!kv.second || kv.second.IsNull()) yaml_error(key, "has no value");
+    it->second(s, kv.second, key);
+  }
+  return s;
+}
+
+GraspControllerSettings grasp_settings_from_yaml_file(const std::string& path, const GraspControllerSettings& base) {
+  std::ifstream f(path);
+  if (!f) throw std::invalid_argument("GraspControllerSettings YAML: cannot read '" + path + "'");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return grasp_settings_from_yaml(ss.str(), base);
+}
+
+namespace {
+// shortest decimal that reads back to the same double
+struct Num {
+  double v;
+};
+YAML::Emitter& operator<<(YAML::Emitter& e, Num n) {
+  char buf[40];
+  for (int p = 1; p <= 17; ++p) {
+    std::snprintf(buf, sizeof buf, "%.*g", p, n.v);
+    if (std::strtod(buf, nullptr) == n.v) break;
+  }
+  std::string str(buf);
+  if (str.find_first_of(".eEni") == std::string::npos) str += ".0";  // stays a float
+  return e << str;
+}
+}  // namespace
+
+std::string grasp_settings_to_yaml(const GraspControllerSettings& s) {
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  e << YAML::Key << "dt" << YAML::Value << Num{s.dt};
+  e << YAML::Key << "ik_iterations" << YAML::Value << s.ik_iterations;
+  e << YAML::Key << "feasibility_iterations" << YAML::Value << s.feasibility_iterations;
+  e << YAML::Key << "check_period" << YAML::Value << Num{s.check_period};
+  e << YAML::Key << "reach_tolerance" << YAML::Value << Num{s.reach_tolerance};
+  e << YAML::Key << "reach_orientation_tolerance" << YAML::Value << Num{s.reach_orientation_tolerance};
+  e << YAML::Key << "approach_tolerance" << YAML::Value << Num{s.approach_tolerance};
+  e << YAML::Key << "grasp_time" << YAML::Value << Num{s.grasp_time};
+  e << YAML::Key << "lift_height" << YAML::Value << Num{s.lift_height};
+  e << YAML::Key << "lift_duration" << YAML::Value << Num{s.lift_duration};
+  e << YAML::Key << "follow_threshold" << YAML::Value << Num{s.follow_threshold};
+  e << YAML::Key << "release_time" << YAML::Value << Num{s.release_time};
+  e << YAML::Key << "auto_grasp" << YAML::Value << YAML::TrueFalseBool << s.auto_grasp;
+  e << YAML::Key << "auto_lift" << YAML::Value << YAML::TrueFalseBool << s.auto_lift;
+  e << YAML::Key << "collision_check" << YAML::Value << YAML::TrueFalseBool << s.collision_check;
+  e << YAML::Key << "left_hand_frame" << YAML::Value << s.left_hand_frame;
+  e << YAML::Key << "right_hand_frame" << YAML::Value << s.right_hand_frame;
+  e << YAML::Key << "box_size" << YAML::Value << YAML::Flow << YAML::BeginSeq << Num{s.box.size(0)} << Num{s.box.size(1)}
+    << Num{s.box.size(2)} << YAML::EndSeq;
+  e << YAML::Key << "approach_offset" << YAML::Value << Num{s.box.approach_offset};
+  e << YAML::Key << "closing_rate" << YAML::Value << Num{s.box.closing_rate};
+  e << YAML::Key << "sync_rate" << YAML::Value << Num{s.grasp_ds.sync_rate};
+  e << YAML::Key << "F_max" << YAML::Value << Num{s.force.F_max};
+  e << YAML::Key << "k_F" << YAML::Value << Num{s.force.k_F};
+  e << YAML::Key << "k_G" << YAML::Value << Num{s.force.k_G};
+  e << YAML::Key << "max_offset" << YAML::Value << Num{s.force.max_offset};
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
 }
 
 }  // namespace dshumanoid

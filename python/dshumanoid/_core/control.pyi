@@ -57,6 +57,16 @@ class GraspControllerSettings:
     """[1/s] (2)"""
     max_offset: float
     """[m] (0.2)"""
+    @staticmethod
+    def from_yaml(path: str) -> GraspControllerSettings:
+        """Settings from a YAML file: one flat mapping whose keys are these attribute names (box_size a
+        list of 3 numbers); missing keys keep the defaults above; an empty file gives the defaults.
+        ValueError naming the key on an unknown key, a wrong type or a non-finite number."""
+    @staticmethod
+    def from_yaml_string(text: str) -> GraspControllerSettings:
+        """As from_yaml, from a YAML string."""
+    def to_yaml(self) -> str:
+        """All the settings as YAML (GraspControllerSettings().to_yaml(): the documented defaults)."""
 
 class GraspController:
     """stand -> approach -> grasp -> lift -> hold -> release -> stand; step(sensors) -> joint targets."""
@@ -88,4 +98,7 @@ class GraspController:
         desired_hand_pos, grasp_points, hand_target, commanded_hand_pos, desired_force,
         measured_force ((2, 3), rows left/right), hand_orientation_error (2,), com, com_margin,
         virtual_object, object ({pos, quat}), reach_position_error, reach_balanced,
-        reach_collision_free, seconds, error."""
+        reach_collision_free, seconds, error; the tick's wall time `seconds` [s] broken into
+        seconds_ds (virtual object DS + grasp points + grasp-DS + force tracking),
+        seconds_feasibility (reachability check; 0 on ticks without one), seconds_ik (control
+        IK), seconds_collision (self-collision check of the IK result) and seconds_rest."""

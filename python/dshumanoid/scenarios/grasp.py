@@ -84,10 +84,13 @@ PHASES = ["stand", "approach", "grasp", "lift", "hold", "release"]
 
 def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video: str | None = None,
         progress: bool = False, control_every: int = 5, collision: bool = True,
-        pushes=()) -> tuple[Log, dict]:
+        pushes=(), moves=()) -> tuple[Log, dict]:
     """Runs the scenario; returns the log and the metrics. script=False: no person (the box stays
     where it is until the robot moves it); the run ends at `duration` [s]. pushes: (t [s], body,
-    force (3,) world [N], duration [s]) applied by backend.push."""
+    force (3,) world [N], duration [s]) applied by backend.push. moves: (phase, delay [s], delta
+    (3,) sensor world [m], duration [s]): `delay` s after the controller first enters `phase`, a
+    person moves the box by `delta` (kinematic path over `duration`, then the box is let go on
+    the table); independent of `script`."""
     from ..sim.backend import MujocoBackend
 
     model = models.load_icub()
@@ -109,6 +112,9 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video
     t_hold = None
     last_pct = -1
     render_s = 0.0
+    pending_moves = [(str(p), float(d), np.asarray(dx, float), float(T)) for p, d, dx, T in moves]
+    phase_first: dict[str, float] = {}
+    release_at: list[float] = []
     for push_t, body, force, push_duration in pushes:
         backend.push(body, force, push_duration, start=push_t)
         events.append((push_t, f"push {np.round(np.asarray(force, float), 1).tolist()} N at {body} for {push_duration} s"))
@@ -156,6 +162,18 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video
             log.hand_box.append(info["object"]["pos"] - hands.mean(axis=0))
             log.q_cmd.append(ctrl.command)
             log.cmd_hands.append(np.array(info["commanded_hand_pos"]))
+            phase_first.setdefault(info["phase"], t)
+            for mv in list(pending_moves):
+                p_, d_, dx_, T_ = mv
+                if p_ in phase_first and t - phase_first[p_] >= d_:
+                    backend.move_object(BOX, np.array(sensors["object_pos"]) + dx_, T_)
+                    events.append((t, f"person moves the box by {np.round(dx_, 3).tolist()} m during {p_}"))
+                    release_at.append(t + T_)
+                    pending_moves.remove(mv)
+            for tr in list(release_at):
+                if t >= tr:
+                    backend.release_object(BOX)
+                    release_at.remove(tr)
             if script:
                 if stage == 0 and info["phase"] == "hold":
                     t_hold = t_hold if t_hold is not None else t

@@ -109,3 +109,19 @@ def test_bad_settings_rejected(setup):
         make(setup, dt=0.0)
     with pytest.raises(ValueError):
         make(setup, ik_iterations=0)
+
+
+def test_tick_time_breakdown(setup):
+    model, q0, _ = setup
+    c = make(setup)
+    keys = ("seconds_ds", "seconds_feasibility", "seconds_ik", "seconds_collision", "seconds_rest")
+    checked = False
+    for k in range(40):
+        c.step(sensors(model, q0, 0.005 * k, obj=(0.31, 0.0, 0.55)))
+        info = c.info()
+        parts = [info[key] for key in keys]
+        assert all(p >= 0.0 for p in parts)
+        assert sum(parts) == pytest.approx(info["seconds"], rel=1e-6, abs=1e-9)
+        assert info["seconds_ds"] > 0 and info["seconds_ik"] > 0 and info["seconds_collision"] > 0
+        checked |= info["seconds_feasibility"] > 0  # every check_period only
+    assert checked

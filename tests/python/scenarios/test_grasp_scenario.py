@@ -97,3 +97,35 @@ def test_pushed_while_holding_keeps_the_box_and_stays_up():
     assert np.all(np.array(log.box_pos)[after, 2] - TABLE_TOP_BOX_Z > 0.07)
     assert not m["fell"] and min(log.base_z) > 0.5
     assert m["max_tilt_error_rad"] < 0.2
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0], ids=["left", "right"])
+def test_box_moved_15_cm_during_the_reach_is_still_grasped(side):
+    # 0.3 s into the approach a person slides the box 15 cm sideways on the table (0.8 s), then lets go
+    delta = (0.0, 0.15 * side, 0.0)
+    log, m = grasp.run(13.0, script=False, moves=[("approach", 0.3, delta, 0.8)])
+    t = np.array(log.t)
+    phase = np.array(log.phase)
+    box = np.array(log.box_pos)
+    assert len(m["events"]) == 1 and m["events"][0]["what"].startswith("person moves the box")
+    t_move = m["events"][0]["t"]
+    assert phase[np.searchsorted(t, t_move)] == "approach"  # the move happens during the reach
+    # the hands follow: approach -> grasp -> lift -> hold without giving up (no stand / release)
+    after = phase[t >= t_move]
+    assert "stand" not in after and "release" not in after
+    assert "hold" in after
+    first_grasp = np.argmax(phase == "grasp")
+    assert side * (box[first_grasp, 1] - box[0, 1]) > 0.13  # grasped at the new place
+    # ... and hold it: lifted >= 8 cm, squeeze within 20 % of F_d, no slip over the last 3 s
+    assert m["box_lift_while_held_m"] >= 0.08, m
+    assert box[-1, 2] - TABLE_TOP_BOX_Z >= 0.08
+    assert abs(box[-1, 1] - box[0, 1]) > 0.12
+    assert m["squeeze_measured_N"] == pytest.approx(m["squeeze_desired_N"], rel=0.2), m
+    hb = np.array(log.hand_box)
+    late = (phase == "hold") & (t > t[-1] - 3.0)
+    assert late.sum() > 100
+    assert np.max(np.linalg.norm(hb[late] - hb[late][0], axis=1)) < 0.01
+    assert np.all(np.linalg.norm(hb[late][:, :2], axis=1) < 0.05)  # the box between the hands
+    assert not m["fell"] and min(log.base_z) > 0.5
+    assert m["sim_self_contact_ticks"] == 0
+    assert np.all(np.isfinite(np.array(log.q_cmd)))

@@ -63,6 +63,45 @@ struct GraspControllerSettings {
   std::string left_hand_frame = "l_hand_dh_frame", right_hand_frame = "r_hand_dh_frame";
 };
 
+/// GraspControllerSettings from YAML: one flat mapping whose keys are the Python attribute names
+/// of GraspControllerSettings; keys left out keep their defaults (the values above, or
+/// `grasp_settings_to_yaml(GraspControllerSettings{})`):
+///   dt: 0.005                       # control period [s]
+///   ik_iterations: 3                # control IK Gauss-Newton iterations per tick
+///   feasibility_iterations: 20      # reachability IK iterations
+///   check_period: 0.05              # reachability check period [s]
+///   reach_tolerance: 0.02           # [m] (x2 while reachable)
+///   reach_orientation_tolerance: 0.3  # [rad]
+///   approach_tolerance: 0.03        # [m]
+///   grasp_time: 2.0                 # [s]
+///   lift_height: 0.10               # [m]
+///   lift_duration: 2.0              # [s]
+///   follow_threshold: 0.03          # [m]
+///   release_time: 1.0               # [s]
+///   auto_grasp: true
+///   auto_lift: true
+///   collision_check: true
+///   left_hand_frame: l_hand_dh_frame
+///   right_hand_frame: r_hand_dh_frame
+///   box_size: [0.1, 0.1, 0.1]       # box edge lengths [m]
+///   approach_offset: 0.05           # [m]
+///   closing_rate: 5.0               # [1/s]
+///   sync_rate: 4.0                  # tau_x natural frequency [1/s]
+///   F_max: 15.0                     # desired squeeze [N]
+///   k_F: 0.005                      # force-tracking gain [m/(N s)]
+///   k_G: 2.0                        # [1/s]
+///   max_offset: 0.2                 # [m]
+/// An empty document gives the defaults. std::invalid_argument (Python: ValueError) naming the key
+/// on an unknown key, a wrong type (number / integer / bool / string / list of 3 numbers) or a
+/// non-finite number, and on a document that is not a mapping or does not parse; the file
+/// variant also when the file cannot be read. Ranges are checked by the GraspController.
+GraspControllerSettings grasp_settings_from_yaml(const std::string& yaml_text,
+                                                 const GraspControllerSettings& base = {});
+GraspControllerSettings grasp_settings_from_yaml_file(const std::string& path,
+                                                      const GraspControllerSettings& base = {});
+/// All the keys above with the values of `s` (loadable again by grasp_settings_from_yaml).
+std::string grasp_settings_to_yaml(const GraspControllerSettings& s);
+
 /// Sensor readings of one tick, in the sensor world (e.g. MuJoCo's).
 struct GraspSensors {
   double time = 0.0;                 // [s]
@@ -96,6 +135,12 @@ struct GraspTickInfo {
   Pose virtual_object;
   Pose object;                                     // measured, controller world
   double seconds = 0.0;                            // wall time of the tick [s]
+  // Breakdown of `seconds` (std::chrono::steady_clock) [s]: DS = virtual object DS + grasp points
+  // + grasp-DS + force tracking; feasibility = the reachability check (only every check_period,
+  // 0 otherwise); ik = the control IK solve; collision = the self-collision check of the IK
+  // result; rest = everything else (validation, frames, state machine, FK, CoM, info).
+  double seconds_ds = 0.0, seconds_feasibility = 0.0, seconds_ik = 0.0, seconds_collision = 0.0,
+         seconds_rest = 0.0;
   std::string error;                               // internal failure of the last tick ("" if none)
 };
 
