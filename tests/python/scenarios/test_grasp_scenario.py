@@ -38,9 +38,11 @@ def test_grasp_and_lift(lift_run):
     assert m["box_lift_while_held_m"] >= 0.08, m
     # squeeze within 20 % of F_d while held
     assert m["squeeze_measured_N"] == pytest.approx(m["squeeze_desired_N"], rel=0.2), m
-    # held without slipping more than 1 cm relative to the hands over the last 4 s of holding
+    # held >= 5 s without slipping more than 1 cm relative to the hands
     hb = np.array(log.hand_box)
-    late = (phase == "hold") & (t > t[-1] - 4.0)
+    held = t[phase == "hold"]
+    assert held[-1] - held[0] >= 5.0, (held[0], held[-1])
+    late = (phase == "hold") & (t > t[-1] - 5.0)
     assert late.sum() > 100
     assert np.max(np.linalg.norm(hb[late] - hb[late][0], axis=1)) < 0.01
     assert not m["fell"]
