@@ -258,14 +258,16 @@ Eigen::MatrixXd yaml_matrix(const YAML::Node& n, const std::string& source, cons
 
 // ---------------------------------------------------------------- readers on a parsed YAML root
 
+// A positive count (K or M) read from a YAML key, errors naming the file and key.
+int yaml_count(const YAML::Node& root, const char* key, const std::string& source, const char* what) {
+  const std::string where = yaml_where(source, key, root[key]);
+  return as_count(yaml_number(required(root, key, source, what), where), where);
+}
+
 LpvDsParameters ds_opt_from_yaml(const YAML::Node& root, const std::string& path, const std::string& source) {
   LpvDsParameters p;
-  const int K = as_count(yaml_number(required(root, "K", source, "the number of Gaussians"),
-                                     yaml_where(source, "K", root["K"])),
-                         yaml_where(source, "K", root["K"]));
-  const int M = as_count(yaml_number(required(root, "M", source, "the state dimension"),
-                                     yaml_where(source, "M", root["M"])),
-                         yaml_where(source, "M", root["M"]));
+  const int K = yaml_count(root, "K", source, "the number of Gaussians");
+  const int M = yaml_count(root, "M", source, "the state dimension");
   check_sizes(K, M, source);
   const std::string kk = "K = " + std::to_string(K), mm = "M = " + std::to_string(M);
   p.name = root["name"] && !root["name"].IsNull() ? scalar_string(root["name"], yaml_where(source, "name", root["name"]))
@@ -332,12 +334,8 @@ LpvDsParameters ours_from_yaml(const YAML::Node& root, const std::string& source
     throw std::invalid_argument(yaml_where(source, "version", ver) + ": is " + format_number(version) +
                                 ", this reader knows versions 1.." + std::to_string(kLpvDsYamlVersion));
   LpvDsParameters p;
-  const int M = as_count(yaml_number(required(root, "M", source, "the state dimension"),
-                                     yaml_where(source, "M", root["M"])),
-                         yaml_where(source, "M", root["M"]));
-  const int K = as_count(yaml_number(required(root, "K", source, "the number of components"),
-                                     yaml_where(source, "K", root["K"])),
-                         yaml_where(source, "K", root["K"]));
+  const int M = yaml_count(root, "M", source, "the state dimension");
+  const int K = yaml_count(root, "K", source, "the number of components");
   check_sizes(K, M, source);
   const std::string kk = "K = " + std::to_string(K), mm = "M = " + std::to_string(M);
   if (root["name"] && !root["name"].IsNull())
