@@ -105,6 +105,12 @@ SOLE_GEOMS = {"l": "l_sole_collision", "r": "r_sole_collision"}
 _SKIPPED_FRAME_MARKERS = ("_skin_", "gyro")
 
 
+def unknown_fields(cls, values: Mapping[str, object]) -> tuple[list[str], set[str]]:
+    """(sorted keys of values that are not fields of the dataclass cls, the field names)."""
+    known = {f.name for f in dataclasses.fields(cls)}
+    return sorted(set(values) - known), known
+
+
 @dataclass(frozen=True)
 class IcubSimSettings:
     """Parameters of the simulated iCub (SI units). Defaults: reference facts and URDF."""
@@ -148,8 +154,7 @@ class IcubSimSettings:
     @classmethod
     def from_dict(cls, values: Mapping[str, object]) -> "IcubSimSettings":
         """Settings from a mapping (e.g. parsed YAML); unknown keys raise ValueError naming them."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(values) - known)
+        unknown, known = unknown_fields(cls, values)
         if unknown:
             raise ValueError(f"unknown IcubSimSettings field(s): {', '.join(unknown)}; "
                              f"known: {', '.join(sorted(known))}")

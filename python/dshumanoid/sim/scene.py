@@ -17,7 +17,6 @@ spring-damper, so the robot's hands still act on the box); `release_object` deac
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
@@ -29,7 +28,9 @@ from . import _gl
 _gl.configure_gl()
 import mujoco  # noqa: E402
 
-from .icub_mujoco import COLLISION_AFFINITY, COLLISION_GROUPS, IcubModelInfo, IcubSimSettings, add_icub  # noqa: E402
+from .icub_mujoco import (  # noqa: E402
+    COLLISION_AFFINITY, COLLISION_GROUPS, IcubModelInfo, IcubSimSettings, add_icub, unknown_fields,
+)
 
 _ENV = dict(contype=COLLISION_GROUPS["ENV"], conaffinity=COLLISION_AFFINITY["ENV"])
 
@@ -122,8 +123,7 @@ class SceneSettings:
     @classmethod
     def from_dict(cls, values: Mapping[str, object]) -> "SceneSettings":
         """From a mapping (parsed YAML): robot/table as mappings, boxes as a list of mappings."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(values) - known)
+        unknown, _ = unknown_fields(cls, values)
         if unknown:
             raise ValueError(f"unknown SceneSettings field(s): {', '.join(unknown)}")
         v = dict(values)
