@@ -4,7 +4,6 @@ import json
 import numpy as np
 import pytest
 
-from dshumanoid import models
 from dshumanoid._core.collision import CollisionModel, in_collision
 from dshumanoid._core.model import forward_kinematics
 from dshumanoid.scenarios import grasp
