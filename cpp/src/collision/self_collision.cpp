@@ -597,6 +597,10 @@ CollisionModel CollisionModel::build(const RobotModel& robot, const CollisionSet
     const Eigen::Isometry3d body_T_geometry = body_T_frame * g.frame_T_geometry;
     std::shared_ptr<fcl::ShapeBased> shape;
     std::shared_ptr<const std::vector<Eigen::Vector3d>> vertex_store;
+    if (g.type != GeometryType::Mesh) {  // primitives sit where the URDF puts them
+      obj.size = g.size;
+      obj.body_T_shape = body_T_geometry;
+    }
     switch (g.type) {
       case GeometryType::Mesh: {
         obj.source = g.mesh_uri;
@@ -636,22 +640,16 @@ CollisionModel CollisionModel::build(const RobotModel& robot, const CollisionSet
       case GeometryType::Box:
         obj.type = CollisionObject::Type::Box;
         obj.source = "box";
-        obj.size = g.size;
-        obj.body_T_shape = body_T_geometry;
         shape = std::make_shared<fcl::Boxd>(g.size.x(), g.size.y(), g.size.z());
         break;
       case GeometryType::Sphere:
         obj.type = CollisionObject::Type::Sphere;
         obj.source = "sphere";
-        obj.size = g.size;
-        obj.body_T_shape = body_T_geometry;
         shape = std::make_shared<fcl::Sphered>(g.size.x());
         break;
       case GeometryType::Cylinder:
         obj.type = CollisionObject::Type::Cylinder;
         obj.source = "cylinder";
-        obj.size = g.size;
-        obj.body_T_shape = body_T_geometry;
         shape = std::make_shared<fcl::Cylinderd>(g.size.x(), g.size.y());
         break;
     }
