@@ -11,6 +11,8 @@ pybind11_add_module(_core MODULE
   bind_collision.cpp
   bind_ik.cpp
   bind_control.cpp
+  bind_learn.cpp
+  bind_learn_metrics.cpp
 )
 target_link_libraries(_core PRIVATE dshumanoid_core)
 install(TARGETS _core DESTINATION dshumanoid)

@@ -1,4 +1,4 @@
-// dshumanoid._core: one submodule per C++ folder (math, model, ds, collision, ik, control, bench).
+// dshumanoid._core: one submodule per C++ folder (math, model, ds, collision, ik, control, learn, bench).
 #include <pybind11/pybind11.h>
 
 namespace py = pybind11;
@@ -11,6 +11,8 @@ void bind_ds_lpv(py::module_& m);
 void bind_collision(py::module_& m);
 void bind_ik(py::module_& m);
 void bind_control(py::module_& m);
+void bind_learn(py::module_& m);
+void bind_learn_metrics(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "dshumanoid C++ core (private: import from dshumanoid instead)";
@@ -23,10 +25,13 @@ PYBIND11_MODULE(_core, m) {
   auto collision = m.def_submodule("collision", "Self-collision checking with FCL on the robot's meshes");
   auto ik = m.def_submodule("ik", "Whole-body inverse kinematics (eqs. 16-18) and its QP solver");
   auto control = m.def_submodule("control", "One control tick: state machine, DS, IK, force tracking, feasibility");
+  auto learn = m.def_submodule("learn", "Learning stable LPV-DS from demonstrations (Section IV, eqs. 19-20)");
   bind_bench(bench);
   bind_control(control);
   bind_ik(ik);
   bind_collision(collision);
   bind_ds(ds);
   bind_ds_lpv(ds);
+  bind_learn(learn);
+  bind_learn_metrics(learn);
 }

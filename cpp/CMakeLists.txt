@@ -32,6 +32,7 @@ add_library(dshumanoid_core STATIC
   src/control/controller.cpp
   src/collision/mesh_io.cpp
   src/collision/self_collision.cpp
+  src/learn/trajectory_metrics.cpp
 )
 set_target_properties(dshumanoid_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(dshumanoid_core PUBLIC

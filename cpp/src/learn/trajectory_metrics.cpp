@@ -1,0 +1,1 @@
+#include "dshumanoid/learn/trajectory_metrics.hpp"
