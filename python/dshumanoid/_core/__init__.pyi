@@ -4,5 +4,6 @@ from . import collision as collision
 from . import control as control
 from . import ds as ds
 from . import ik as ik
+from . import learn as learn
 from . import math as math
 from . import model as model

@@ -226,6 +226,7 @@ TEST(EvaluateRollouts, LinearDsFollowsTheClosedFormEulerSteps) {
   const double rate = 2.0;
   const LpvDS ds = linear_ds(att, rate);
   dshumanoid::RolloutSettings settings;  // dt 0.01, 3000 steps, tolerance 1e-3, start row 19
+  settings.compare_from_start = true;
   // A demo that the DS reproduces exactly from its row 19 on: its own Euler trajectory.
   const VectorXd x0 = (VectorXd(2) << 5.0, 3.0).finished();
   const LpvPoints demo = ds.integrate(x0, settings.dt, settings.max_steps, settings.tolerance);
@@ -250,8 +251,9 @@ TEST(EvaluateRollouts, LinearDsFollowsTheClosedFormEulerSteps) {
     EXPECT_LT(r.final_distance(d), settings.tolerance);
     EXPECT_NEAR(r.final_distance(d), (r.rollouts[d].bottomRows(1).transpose() - att).norm(), 1e-15);
   }
-  // Against the whole demo the first 19 points add cost.
-  settings.compare_from_start = false;
+  // Against the whole demo (the default) the first 19 points add cost.
+  settings.compare_from_start = dshumanoid::RolloutSettings().compare_from_start;
+  ASSERT_FALSE(settings.compare_from_start);
   EXPECT_GT(dshumanoid::evaluate_rollouts(ds, {demo}, settings).dtw(0), 0.0);
   // Too few steps: not converged, final distance = the closed form after max_steps steps.
   settings.max_steps = 50;

@@ -41,7 +41,8 @@ struct RolloutSettings {
   double tolerance = 1e-3;        // stop once |x - x*| < tolerance [state units]
   int start_index = 19;           // a rollout starts at demo row start_index (0-based: the 20th point)
   int dtw_window = 20;            // Sakoe-Chiba half-width (widened to |n_s - n_t|); -1 = none
-  bool compare_from_start = true; // DTW against demo rows start_index.. (true) or the whole demo
+  bool compare_from_start = false;  // DTW against the whole demo (false, as the reference evaluation
+                                    // code does) or only its rows start_index.. (true)
 };
 
 /// Rollouts of one DS from every demonstration and their scores (one entry per demonstration).
