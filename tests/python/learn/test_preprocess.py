@@ -1,0 +1,175 @@
+"""Preprocessing of demonstrations: velocity estimation accuracy on an analytic circle (with and
+without noise), subsampling, alignment to the attractor and input validation messages."""
+import numpy as np
+import pytest
+
+from dshumanoid.learn import align_to_attractor, estimate_velocities, subsample, validate_demonstrations
+
+
+def circle(n=1000, dt=0.003, radius=100.0, omega=2.0):
+    """Positions (n, 2) [mm] and exact velocities (n, 2) [mm/s] of x = R (cos wt, sin wt)."""
+    t = np.arange(n) * dt
+    pos = radius * np.column_stack([np.cos(omega * t), np.sin(omega * t)])
+    vel = radius * omega * np.column_stack([-np.sin(omega * t), np.cos(omega * t)])
+    return pos, vel
+
+
+def rms(a):
+    return float(np.sqrt(np.mean(np.sum(a**2, axis=1))))
+
+
+# ---------------------------------------------------------------- velocities
+
+def test_velocities_of_a_clean_circle_are_accurate():
+    pos, vel = circle()
+    est = estimate_velocities(pos, 0.003, zero_final_velocity=False)
+    speed = 200.0  # R w [mm/s]
+    # inside: central differences of a smooth curve, error O(dt^2) plus the filter's O(dt^4) bias
+    assert np.abs(est[1:-1] - vel[1:-1]).max() < 1e-3 * speed
+    # at the ends: one-sided differences, error O(dt)
+    assert np.abs(est[[0, -1]] - vel[[0, -1]]).max() < 1e-2 * speed
+    raw = estimate_velocities(pos, 0.003, smoothing=0, zero_final_velocity=False)
+    np.testing.assert_allclose(raw, np.gradient(pos, 0.003, axis=0))  # no smoothing = plain differences
+
+
+def test_smoothing_removes_most_of_the_noise(rng):
+    pos, vel = circle()
+    noisy = pos + rng.normal(scale=0.05, size=pos.shape)  # 0.05 mm of measurement noise
+    inner = slice(20, -20)
+    raw_err = rms((estimate_velocities(noisy, 0.003, smoothing=0) - vel)[inner])
+    smooth_err = rms((estimate_velocities(noisy, 0.003) - vel)[inner])
+    assert raw_err > 5.0  # differencing amplifies the noise: ~ 0.05 / (sqrt(2) 0.003) mm/s
+    assert smooth_err < raw_err / 4
+    assert smooth_err < 0.02 * 200.0  # under 2 % of the speed
+    assert rms((estimate_velocities(noisy, 0.003, smoothing=31) - vel)[inner]) < smooth_err  # wider: smoother
+
+
+def test_final_velocity_is_zero_by_default_and_inputs_are_not_modified():
+    pos, _ = circle(100)
+    before = pos.copy()
+    est = estimate_velocities(pos, 0.003)
+    np.testing.assert_array_equal(est[-1], 0.0)
+    assert np.linalg.norm(est[-2]) > 100.0
+    np.testing.assert_array_equal(pos, before)
+
+
+def test_lists_of_demos_of_different_lengths_and_dts():
+    a, va = circle(300, 0.003)
+    b, vb = circle(120, 0.01)
+    est = estimate_velocities([a, b], [0.003, 0.01], zero_final_velocity=False)
+    assert isinstance(est, list) and [e.shape for e in est] == [(300, 2), (120, 2)]
+    assert np.abs(est[0][1:-1] - va[1:-1]).max() < 0.2
+    assert np.abs(est[1][1:-1] - vb[1:-1]).max() < 2.0
+    same_dt = estimate_velocities([a, a], 0.003)
+    np.testing.assert_array_equal(same_dt[0], same_dt[1])
+
+
+def test_short_demos_shrink_the_window_or_skip_smoothing():
+    pos, _ = circle(9, 0.01)
+    est = estimate_velocities(pos, 0.01, zero_final_velocity=False)  # window 15 -> 9
+    assert est.shape == (9, 2) and np.all(np.isfinite(est))
+    two = np.array([[0.0, 0.0], [1.0, 2.0]])
+    np.testing.assert_allclose(estimate_velocities(two, 0.5, zero_final_velocity=False), [[2.0, 4.0], [2.0, 4.0]])
+
+
+def test_velocity_estimation_rejects_bad_input():
+    pos, _ = circle(50)
+    with pytest.raises(ValueError, match=r"demo 0: dt is 0.0, expected > 0"):
+        estimate_velocities(pos, 0.0)
+    with pytest.raises(ValueError, match=r"dt: 3 values for 2 demonstrations"):
+        estimate_velocities([pos, pos], [0.1, 0.1, 0.1])
+    with pytest.raises(ValueError, match="odd window"):
+        estimate_velocities(pos, 0.1, smoothing=10)
+    with pytest.raises(ValueError, match="smoothing is -1"):
+        estimate_velocities(pos, 0.1, smoothing=-1)
+    bad = pos.copy()
+    bad[12, 1] = np.nan
+    with pytest.raises(ValueError, match=r"demo 1: positions row 12 holds NaN or Inf"):
+        estimate_velocities([pos, bad], 0.1)
+    with pytest.raises(ValueError, match=r"demo 0: positions has 1 point\(s\), at least 2 needed"):
+        estimate_velocities(pos[:1], 0.1)
+
+
+# ---------------------------------------------------------------- subsampling
+
+def test_subsample_keeps_every_step_th_sample_and_the_last():
+    x = np.arange(20.0).reshape(10, 2)
+    np.testing.assert_array_equal(subsample(x, 2)[:, 0], [0, 4, 8, 12, 16, 18])
+    np.testing.assert_array_equal(subsample(x, 2, keep_last=False)[:, 0], [0, 4, 8, 12, 16])
+    np.testing.assert_array_equal(subsample(x, 3)[:, 0], [0, 6, 12, 18])  # 9 is on the stride: not twice
+    np.testing.assert_array_equal(subsample(x, 1), x)
+    t = np.arange(7.0)
+    out = subsample([x, t], 4)
+    assert isinstance(out, list)
+    np.testing.assert_array_equal(out[1], [0, 4, 6])
+    y = subsample(x, 2)
+    y[0, 0] = 99.0
+    assert x[0, 0] == 0.0  # a copy
+
+
+@pytest.mark.parametrize("step", [0, -2, 1.5, True])
+def test_subsample_rejects_bad_steps(step):
+    with pytest.raises(ValueError, match="step is"):
+        subsample(np.zeros((5, 2)), step)
+
+
+def test_subsample_rejects_empty_demos():
+    with pytest.raises(ValueError, match=r"demo 1: traj has shape \(0, 2\)"):
+        subsample([np.zeros((3, 2)), np.zeros((0, 2))], 2)
+
+
+# ---------------------------------------------------------------- alignment
+
+def test_align_to_the_mean_final_point_as_ds_opt():
+    a = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.1]])
+    b = np.array([[5.0, 0.0], [3.0, 1.9]])
+    (sa, sb), att = align_to_attractor([a, b])
+    np.testing.assert_allclose(att, [2.5, 2.0])
+    np.testing.assert_array_equal(sa[-1], att)
+    np.testing.assert_array_equal(sb[-1], att)
+    np.testing.assert_allclose(np.diff(sa, axis=0), np.diff(a, axis=0))  # a translation
+    np.testing.assert_allclose(sa[0], a[0] + [0.5, -0.1])
+    assert a[-1, 1] == 2.1  # input untouched
+
+
+def test_align_to_a_given_attractor_and_single_demo():
+    a = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])
+    shifted, att = align_to_attractor(a, [0.0, 0.0, 0.5])
+    assert isinstance(shifted, np.ndarray)
+    np.testing.assert_array_equal(shifted, [[-1.0, -1.0, -0.5], [0.0, 0.0, 0.5]])
+    with pytest.raises(ValueError, match=r"attractor has shape \(2,\), expected \(3,\)"):
+        align_to_attractor(a, [0.0, 0.0])
+    with pytest.raises(ValueError, match="attractor .* is not finite"):
+        align_to_attractor(a, [0.0, np.inf, 0.0])
+
+
+# ---------------------------------------------------------------- validation
+
+def test_validation_names_the_demo_and_field():
+    good = np.zeros((5, 2))
+    with pytest.raises(ValueError, match=r"demo 1: positions must have shape \(N, M\), got \(5,\)"):
+        validate_demonstrations([good, np.zeros(5)])
+    with pytest.raises(ValueError, match=r"demo 2: positions has M = 3 coordinates per point, expected M = 2"):
+        validate_demonstrations([good, good, np.zeros((5, 3))])
+    with pytest.raises(ValueError, match=r"demo 0: positions has M = 2 .* expected M = 3"):
+        validate_demonstrations([good], M=3)
+    with pytest.raises(ValueError, match=r"velocities: 1 demonstrations given for 2"):
+        validate_demonstrations([good, good], [good])
+    with pytest.raises(ValueError, match=r"demo 1: velocities has shape \(4, 2\), positions \(5, 2\)"):
+        validate_demonstrations([good, good], [good, np.zeros((4, 2))])
+    bad = good.copy()
+    bad[3, 0] = np.inf
+    with pytest.raises(ValueError, match=r"demo 1: velocities row 3 holds NaN or Inf"):
+        validate_demonstrations([good, good], [good, bad])
+    with pytest.raises(ValueError, match=r"demo 0: positions is not a numeric array"):
+        validate_demonstrations([[["a", "b"]]])
+    with pytest.raises(ValueError, match="no demonstrations"):
+        validate_demonstrations([])
+    with pytest.raises(ValueError, match="expected an array"):
+        validate_demonstrations("positions.csv")
+
+
+def test_validation_converts_to_float_arrays():
+    pos, vel = validate_demonstrations([[[0, 1], [2, 3]]], [np.ones((2, 2), dtype=np.float32)])
+    assert pos[0].dtype == np.float64 and pos[0].flags.c_contiguous and pos[0].shape == (2, 2)
+    assert vel[0].dtype == np.float64
