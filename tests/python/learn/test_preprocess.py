@@ -173,3 +173,22 @@ def test_validation_converts_to_float_arrays():
     pos, vel = validate_demonstrations([[[0, 1], [2, 3]]], [np.ones((2, 2), dtype=np.float32)])
     assert pos[0].dtype == np.float64 and pos[0].flags.c_contiguous and pos[0].shape == (2, 2)
     assert vel[0].dtype == np.float64
+
+
+# ---------------------------------------------------------------- real demonstrations
+
+def test_estimated_velocities_of_every_lasa_demo_match_the_files(shared_data):
+    """On all 26 x 7 LASA demos the estimate agrees with the velocities stored in the files to
+    within 1 % of the mean speed (both come from the same positions; the files' own method is
+    not documented), and the demo ends at rest as in the files."""
+    from dshumanoid.learn import LASA_SHAPE_NAMES, load_lasa_shape, velocity_rmse
+
+    worst = 0.0
+    for name in LASA_SHAPE_NAMES:
+        for demo in load_lasa_shape(name, shared_data / "lasa").demos:
+            est = estimate_velocities(demo.pos, demo.dt)
+            np.testing.assert_array_equal(est[-1], demo.vel[-1])
+            inner = slice(5, -5)  # the files treat the first and last samples their own way
+            rel = velocity_rmse(est[inner], demo.vel[inner]) / np.linalg.norm(demo.vel, axis=1).mean()
+            worst = max(worst, rel)
+    assert worst < 0.01
