@@ -33,6 +33,8 @@ add_library(dshumanoid_core STATIC
   src/collision/mesh_io.cpp
   src/collision/self_collision.cpp
   src/learn/trajectory_metrics.cpp
+  src/learn/pc_gmm.cpp
+  src/learn/lpvds_fit.cpp
 )
 set_target_properties(dshumanoid_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(dshumanoid_core PUBLIC

@@ -17,6 +17,8 @@ BENCHMARKS = {
     "collision": ("dshumanoid.bench.collision", "self-collision: ours (C++, Python) against FCL C++ and python-fcl"),
     "scenario-grasp": ("dshumanoid.bench.scenario_grasp",
                        "grasp scenario without video: real-time factor, controller tick (DS / feasibility / IK / collision / rest)"),
+    "lpvds": ("dshumanoid.bench.lpvds",
+              "LPV-DS learning on the 26 LASA shapes (--data folder): errors, DTWD, stability, fit time; A-step vs cvxpy SDP"),
     "ds": ("dshumanoid.bench.ds", "LPV-DS evaluation (K=8, M=2,3) against NumPy; one grasp-DS step"),
 }
 
@@ -41,6 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--samples", type=int, default=None,
                        help="number of random configurations (scenario-grasp: simulated seconds)")
     bench.add_argument("--seed", type=int, default=0)
+    bench.add_argument("--data", default=None, help="dataset folder for benchmarks that read one (lpvds: LASA .mat files)")
     sub.add_parser("list", help="list scenarios and benchmarks")
     return parser
 
@@ -60,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
         module = _lookup("scenario", SCENARIOS, args.scenario)
         return module.main(out=args.out or f"out/{args.scenario}", model_name=args.model)
     module = _lookup("benchmark", BENCHMARKS, args.name)
-    return module.main(json_output=args.json, samples=args.samples, seed=args.seed)
+    extra = {"data": args.data} if args.data else {}
+    return module.main(json_output=args.json, samples=args.samples, seed=args.seed, **extra)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,384 @@
+#include "dshumanoid/learn/lpvds_fit.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <cmath>
+#include <limits>
+#include <nlopt.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "dshumanoid/ds/stability.hpp"
+
+namespace dshumanoid {
+
+namespace {
+
+[[noreturn]] void bad(const char* fn, const std::string& message) {
+  throw std::invalid_argument(std::string(fn) + ": " + message);
+}
+
+void check_inputs(const char* fn, const Eigen::Ref<const LpvPoints>& X, const Eigen::Ref<const LpvPoints>& Xdot,
+                  const Eigen::Ref<const Eigen::VectorXd>& attractor) {
+  if (X.cols() < 1) bad(fn, "positions must have at least one column");
+  if (Xdot.rows() != X.rows() || Xdot.cols() != X.cols()) {
+    std::ostringstream os;
+    os << "positions are " << X.rows() << " x " << X.cols() << " but velocities are " << Xdot.rows() << " x "
+       << Xdot.cols();
+    bad(fn, os.str());
+  }
+  if (X.rows() < 1) bad(fn, "need at least one point");
+  if (attractor.size() != X.cols())
+    bad(fn, "attractor has " + std::to_string(attractor.size()) + " entries, positions have M = " +
+                std::to_string(X.cols()));
+  const std::string prefix = std::string(fn) + ": ";
+  require_finite(X, (prefix + "positions").c_str());
+  require_finite(Xdot, (prefix + "velocities").c_str());
+  require_finite(attractor, (prefix + "attractor").c_str());
+}
+
+const char* nlopt_status(nlopt::result r) {
+  switch (r) {
+    case nlopt::SUCCESS: return "SUCCESS";
+    case nlopt::STOPVAL_REACHED: return "STOPVAL_REACHED";
+    case nlopt::FTOL_REACHED: return "FTOL_REACHED";
+    case nlopt::XTOL_REACHED: return "XTOL_REACHED";
+    case nlopt::MAXEVAL_REACHED: return "MAXEVAL_REACHED";
+    case nlopt::MAXTIME_REACHED: return "MAXTIME_REACHED";
+    default: return "FAILURE";
+  }
+}
+
+// Runs L-BFGS on f from x, keeping the best point seen. NLopt's L-BFGS can stop with a failed line
+// search far from the optimum when started from a poor point; a restart from the best point (a
+// fresh Hessian approximation) then continues, up to kRestarts times while it still improves.
+template <typename F>
+void minimise(F& f, std::vector<double>& x, int max_evaluations, double ftol_rel, int& evaluations,
+              std::string& status) {
+  constexpr int kRestarts = 5;
+  struct Context {
+    F* f;
+    int count = 0;
+    double best = std::numeric_limits<double>::infinity();
+    std::vector<double> best_x;
+  } ctx{&f, 0, std::numeric_limits<double>::infinity(), x};
+  auto trampoline = [](const std::vector<double>& v, std::vector<double>& g, void* data) -> double {
+    auto* c = static_cast<Context*>(data);
+    ++c->count;
+    const double value = (*c->f)(v, g);
+    if (value < c->best) {
+      c->best = value;
+      c->best_x = v;
+    }
+    return value;
+  };
+  for (int attempt = 0; attempt <= kRestarts && ctx.count < max_evaluations; ++attempt) {
+    const double before = ctx.best;
+    nlopt::opt opt(nlopt::LD_LBFGS, static_cast<unsigned>(x.size()));
+    opt.set_min_objective(trampoline, &ctx);
+    opt.set_ftol_rel(ftol_rel);
+    opt.set_maxeval(max_evaluations - ctx.count);
+    double value = 0.0;
+    bool stalled = false;
+    try {
+      status = nlopt_status(opt.optimize(x, value));
+    } catch (const nlopt::roundoff_limited&) {
+      status = "ROUNDOFF_LIMITED";  // the objective is flat to float64 where it stopped
+      stalled = true;
+    } catch (const std::runtime_error& e) {
+      status = std::string("FAILURE: ") + e.what();
+      stalled = true;
+    }
+    if (!ctx.best_x.empty()) x = ctx.best_x;
+    if (!stalled || !(ctx.best < before - 1e-12 * std::abs(before))) break;
+  }
+  evaluations = ctx.count;
+}
+
+// Gram-reduced objective J = (tr(A S A') - 2 tr(A R') + c) / N over A = [A_0 .. A_K-1] (M x KM).
+struct Gram {
+  Eigen::MatrixXd S;  // (KM x KM) blocks S_kl = sum_i gamma_ik gamma_il x~_i x~_i'
+  Eigen::MatrixXd R;  // (M x KM) blocks R_k = sum_i gamma_ik xdot_i x~_i'
+  double c = 0.0;     // sum_i |xdot_i|^2
+  double N = 1.0;
+  double value(const Eigen::MatrixXd& A) const {
+    return ((A * S).cwiseProduct(A).sum() - 2.0 * A.cwiseProduct(R).sum() + c) / N;
+  }
+  Eigen::MatrixXd gradient(const Eigen::MatrixXd& A) const { return 2.0 * (A * S - R) / N; }
+};
+
+Gram build_gram(const Eigen::Ref<const LpvPoints>& X, const Eigen::Ref<const LpvPoints>& Xdot,
+                const Eigen::Ref<const LpvPoints>& gamma, const Eigen::Ref<const Eigen::VectorXd>& attractor) {
+  const Eigen::Index N = X.rows(), M = X.cols(), K = gamma.cols();
+  Gram g;
+  g.S = Eigen::MatrixXd::Zero(K * M, K * M);
+  g.R = Eigen::MatrixXd::Zero(M, K * M);
+  g.N = static_cast<double>(N);
+  Eigen::VectorXd e(M), w(K * M);
+  for (Eigen::Index i = 0; i < N; ++i) {
+    e = X.row(i).transpose() - attractor;
+    for (Eigen::Index k = 0; k < K; ++k) w.segment(k * M, M) = gamma(i, k) * e;  // gamma_ik x~_i
+    g.S.selfadjointView<Eigen::Lower>().rankUpdate(w);
+    g.R.noalias() += Xdot.row(i).transpose() * w.transpose();
+    g.c += Xdot.row(i).squaredNorm();
+  }
+  const Eigen::MatrixXd full = g.S.selfadjointView<Eigen::Lower>();
+  g.S = full;
+  return g;
+}
+
+// Symmetric square root and inverse square root of an SPD matrix.
+void sqrt_and_inverse(const Eigen::MatrixXd& P, Eigen::MatrixXd& T, Eigen::MatrixXd& Ti) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(P);
+  T = es.eigenvectors() * es.eigenvalues().cwiseSqrt().asDiagonal() * es.eigenvectors().transpose();
+  Ti = es.eigenvectors() * es.eigenvalues().cwiseSqrt().cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+}
+
+// (S_k skew, L_k lower) <-> parameter vector; symmetric components have no S_k entries.
+struct Parametrisation {
+  int M = 0, K = 0;
+  std::vector<bool> symmetric;
+  std::vector<int> offset;  // first parameter of component k
+  int size = 0;
+  Eigen::MatrixXd T, Ti, Pinv;
+  double eps = 0.0;
+
+  int skew_count(int k) const { return symmetric[k] ? 0 : M * (M - 1) / 2; }
+
+  void decode(const double* x, int k, Eigen::MatrixXd& S, Eigen::MatrixXd& L) const {
+    S.setZero(M, M);
+    L.setZero(M, M);
+    const double* p = x + offset[k];
+    if (!symmetric[k])
+      for (int a = 0; a < M; ++a)
+        for (int b = 0; b < a; ++b) {
+          S(a, b) = *p;
+          S(b, a) = -*p;
+          ++p;
+        }
+    for (int a = 0; a < M; ++a)
+      for (int b = 0; b <= a; ++b) L(a, b) = *p++;
+  }
+  Eigen::MatrixXd matrix_A(const Eigen::MatrixXd& S, const Eigen::MatrixXd& L) const {
+    return Ti * (S - L * L.transpose() - 0.5 * eps * Pinv) * T;
+  }
+};
+
+}  // namespace
+
+double lpv_velocity_objective(const Eigen::Ref<const LpvPoints>& X, const Eigen::Ref<const LpvPoints>& Xdot,
+                              const Eigen::Ref<const LpvPoints>& gamma,
+                              const Eigen::Ref<const Eigen::VectorXd>& attractor, const std::vector<Eigen::MatrixXd>& A) {
+  check_inputs("lpv_velocity_objective", X, Xdot, attractor);
+  const Eigen::Index N = X.rows(), M = X.cols(), K = gamma.cols();
+  if (gamma.rows() != N || static_cast<Eigen::Index>(A.size()) != K)
+    bad("lpv_velocity_objective", "gamma must be N x K and A hold K matrices");
+  double J = 0.0;
+  for (Eigen::Index i = 0; i < N; ++i) {
+    const Eigen::VectorXd e = X.row(i).transpose() - attractor;
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(M);
+    for (Eigen::Index k = 0; k < K; ++k) f += gamma(i, k) * (A[k] * e);
+    J += (Xdot.row(i).transpose() - f).squaredNorm();
+  }
+  return J / static_cast<double>(N);
+}
+
+LpvFitResult fit_lpv_dynamics(const Eigen::Ref<const LpvPoints>& X, const Eigen::Ref<const LpvPoints>& Xdot,
+                              const Eigen::Ref<const LpvPoints>& gamma,
+                              const Eigen::Ref<const Eigen::VectorXd>& attractor, const Eigen::MatrixXd& P_in,
+                              const LpvFitSettings& settings) {
+  const char* fn = "fit_lpv_dynamics";
+  check_inputs(fn, X, Xdot, attractor);
+  const int M = static_cast<int>(X.cols()), K = static_cast<int>(gamma.cols());
+  if (gamma.rows() != X.rows() || K < 1)
+    bad(fn, "gamma must be N x K with N = " + std::to_string(X.rows()) + " rows and K >= 1, got " +
+                std::to_string(gamma.rows()) + " x " + std::to_string(gamma.cols()));
+  require_finite(gamma, "fit_lpv_dynamics: gamma");
+  if (!(settings.eps > 0) || !std::isfinite(settings.eps)) bad(fn, "eps must be > 0, got " + std::to_string(settings.eps));
+  if (settings.max_evaluations < 1) bad(fn, "max_evaluations must be >= 1");
+  Eigen::MatrixXd P = P_in.size() == 0 ? Eigen::MatrixXd::Identity(M, M) : P_in;
+  if (P.rows() != M || P.cols() != M)
+    bad(fn, "P must be " + std::to_string(M) + " x " + std::to_string(M) + " (or empty for the identity)");
+  require_finite(P, "fit_lpv_dynamics: P");
+  if ((P - P.transpose()).cwiseAbs().maxCoeff() > 1e-9 * P.cwiseAbs().maxCoeff()) bad(fn, "P is not symmetric");
+  P = 0.5 * (P + P.transpose()).eval();
+  if (Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P).eigenvalues().minCoeff() <= 0)
+    bad(fn, "P is not positive definite");
+
+  Parametrisation par;
+  par.M = M;
+  par.K = K;
+  par.eps = settings.eps;
+  par.symmetric.assign(K, false);
+  for (int k : settings.symmetric_components) {
+    if (k < 0 || k >= K) bad(fn, "symmetric_components holds " + std::to_string(k) + ", not in 0.." + std::to_string(K - 1));
+    par.symmetric[k] = true;
+  }
+  for (int k = 0; k < K; ++k) {
+    par.offset.push_back(par.size);
+    par.size += par.skew_count(k) + M * (M + 1) / 2;
+  }
+  sqrt_and_inverse(P, par.T, par.Ti);
+  par.Pinv = P.inverse();
+
+  const Gram gram = build_gram(X, Xdot, gamma, attractor);
+  LpvFitResult result;
+  // Unconstrained least squares: A S = R (ridge for components with no weight).
+  const double ridge = 1e-10 * std::max(gram.S.diagonal().maxCoeff(), 1e-300);
+  Eigen::MatrixXd S_reg = gram.S;
+  S_reg.diagonal().array() += ridge;
+  const Eigen::MatrixXd A_ls = S_reg.ldlt().solve(gram.R.transpose()).transpose();
+  result.least_squares_objective = gram.value(A_ls);
+
+  // Start: B = T A_ls T^-1 split into skew and symmetric parts; the symmetric part clipped to the
+  // feasible set through its eigenvalues, then factored (L L' = PSD remainder + a small floor).
+  std::vector<double> x(par.size, 0.0);
+  for (int k = 0; k < K; ++k) {
+    const Eigen::MatrixXd B = par.T * A_ls.middleCols(k * M, M) * par.Ti;
+    const Eigen::MatrixXd skew = 0.5 * (B - B.transpose());
+    const Eigen::MatrixXd rest = -(0.5 * (B + B.transpose()) + 0.5 * par.eps * par.Pinv);  // = L L' if feasible
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(rest);
+    const double floor = 1e-6 * std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());
+    const Eigen::MatrixXd psd = es.eigenvectors() * es.eigenvalues().cwiseMax(floor).asDiagonal() *
+                                es.eigenvectors().transpose();
+    const Eigen::MatrixXd L = Eigen::LLT<Eigen::MatrixXd>(0.5 * (psd + psd.transpose())).matrixL();
+    double* p = x.data() + par.offset[k];
+    if (!par.symmetric[k])
+      for (int a = 0; a < M; ++a)
+        for (int b = 0; b < a; ++b) *p++ = skew(a, b);
+    for (int a = 0; a < M; ++a)
+      for (int b = 0; b <= a; ++b) *p++ = L(a, b);
+  }
+
+  Eigen::MatrixXd A(M, K * M), S(M, M), L(M, M);
+  std::vector<Eigen::MatrixXd> Ss(K), Ls(K);
+  auto assemble = [&](const std::vector<double>& v) {
+    for (int k = 0; k < K; ++k) {
+      par.decode(v.data(), k, Ss[k], Ls[k]);
+      A.middleCols(k * M, M) = par.matrix_A(Ss[k], Ls[k]);
+    }
+  };
+  auto objective = [&](const std::vector<double>& v, std::vector<double>& grad) {
+    assemble(v);
+    if (!grad.empty()) {
+      const Eigen::MatrixXd G = gram.gradient(A);
+      for (int k = 0; k < K; ++k) {
+        // dA = T^-1 dB T  =>  dJ/dB = T^-1 G_A T (T symmetric); dB = dS - dL L' - L dL'.
+        const Eigen::MatrixXd GB = par.Ti * G.middleCols(k * M, M) * par.T;
+        const Eigen::MatrixXd GL = -(GB + GB.transpose()) * Ls[k];
+        double* g = grad.data() + par.offset[k];
+        if (!par.symmetric[k])
+          for (int a = 0; a < M; ++a)
+            for (int b = 0; b < a; ++b) *g++ = GB(a, b) - GB(b, a);
+        for (int a = 0; a < M; ++a)
+          for (int b = 0; b <= a; ++b) *g++ = GL(a, b);
+      }
+    }
+    return gram.value(A);
+  };
+  // The optimiser sees J / mean |xdot|^2, of order 1 whatever the units.
+  const double unit = gram.c > 0 ? gram.c / gram.N : 1.0;
+  auto scaled = [&](const std::vector<double>& v, std::vector<double>& grad) {
+    const double J = objective(v, grad);
+    for (double& g : grad) g /= unit;
+    return J / unit;
+  };
+  std::vector<double> none;
+  result.initial_objective = objective(x, none);
+  minimise(scaled, x, settings.max_evaluations, settings.relative_tolerance, result.evaluations, result.status);
+  assemble(x);
+  result.objective = gram.value(A);
+  result.margins.resize(K);
+  for (int k = 0; k < K; ++k) {
+    result.A.push_back(A.middleCols(k * M, M));
+    result.margins(k) = max_symmetric_eigenvalue(result.A[k].transpose() * P + P * result.A[k]);
+  }
+  return result;
+}
+
+LyapunovFitResult estimate_lyapunov_matrix(const Eigen::Ref<const LpvPoints>& X, const Eigen::Ref<const LpvPoints>& Xdot,
+                                           const Eigen::Ref<const Eigen::VectorXd>& attractor,
+                                           const LyapunovFitSettings& settings) {
+  const char* fn = "estimate_lyapunov_matrix";
+  check_inputs(fn, X, Xdot, attractor);
+  if (!(settings.negative_weight >= 0)) bad(fn, "negative_weight must be >= 0");
+  if (!(settings.conditioning > 0) || !(settings.conditioning < 1)) bad(fn, "conditioning must be in (0, 1)");
+  if (settings.max_evaluations < 1) bad(fn, "max_evaluations must be >= 1");
+  const int M = static_cast<int>(X.cols());
+  // Unit offsets and unit velocities: psi only depends on directions.
+  std::vector<Eigen::VectorXd> E, V;
+  for (Eigen::Index i = 0; i < X.rows(); ++i) {
+    const Eigen::VectorXd e = X.row(i).transpose() - attractor;
+    const Eigen::VectorXd v = Xdot.row(i).transpose();
+    if (e.norm() <= 1e-12 * (1.0 + attractor.norm()) || v.norm() == 0.0) continue;
+    E.push_back(e.normalized());
+    V.push_back(v.normalized());
+  }
+  if (E.empty()) bad(fn, "every point is at the attractor or has zero velocity");
+  const double w = settings.negative_weight, r = settings.conditioning;
+  auto build_P = [&](const Eigen::MatrixXd& L) {
+    Eigen::MatrixXd P = L * L.transpose();
+    P.diagonal().array() += r * L.squaredNorm() / M;
+    return P;
+  };
+  auto decode = [&](const std::vector<double>& v) {
+    Eigen::MatrixXd L = Eigen::MatrixXd::Zero(M, M);
+    int p = 0;
+    for (int a = 0; a < M; ++a)
+      for (int b = 0; b <= a; ++b) L(a, b) = v[p++];
+    return L;
+  };
+  int violating = 0;
+  auto cost = [&](const Eigen::MatrixXd& P, Eigen::MatrixXd* G) {
+    double J = 0.0;
+    violating = 0;
+    if (G) G->setZero(M, M);
+    for (size_t i = 0; i < E.size(); ++i) {
+      const Eigen::VectorXd Pe = P * E[i];
+      const double g = Pe.norm();
+      const double a = Pe.dot(V[i]);
+      const double psi = a / g;
+      const double weight = psi > 0 ? 1.0 : -w;
+      violating += psi > 0;
+      J += weight * psi * psi;
+      if (G) {
+        // d psi / dP = (V E') / g - a / g^3 (P E E')   (general-matrix gradient)
+        *G += (2.0 * weight * psi) * ((V[i] * E[i].transpose()) / g - (a / (g * g * g)) * (Pe * E[i].transpose()));
+      }
+    }
+    return J / static_cast<double>(E.size());
+  };
+  auto objective = [&](const std::vector<double>& v, std::vector<double>& grad) {
+    const Eigen::MatrixXd L = decode(v);
+    Eigen::MatrixXd G;
+    const double J = cost(build_P(L), grad.empty() ? nullptr : &G);
+    if (!grad.empty()) {
+      G /= static_cast<double>(E.size());
+      const Eigen::MatrixXd GL = (G + G.transpose()) * L + (2.0 * r / M) * G.trace() * L;
+      int p = 0;
+      for (int a = 0; a < M; ++a)
+        for (int b = 0; b <= a; ++b) grad[p++] = GL(a, b);
+    }
+    return J;
+  };
+  LyapunovFitResult result;
+  std::vector<double> x(M * (M + 1) / 2, 0.0);
+  {
+    int p = 0;
+    for (int a = 0; a < M; ++a)
+      for (int b = 0; b <= a; ++b) x[p++] = a == b ? 1.0 : 0.0;
+  }
+  std::vector<double> none;
+  result.objective_identity = objective(x, none);
+  minimise(objective, x, settings.max_evaluations, settings.relative_tolerance, result.evaluations, result.status);
+  Eigen::MatrixXd P = build_P(decode(x));
+  P = 0.5 * (P + P.transpose()).eval();
+  P /= Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P).eigenvalues().maxCoeff();
+  result.objective = cost(P, nullptr);
+  result.violating_fraction = static_cast<double>(violating) / static_cast<double>(E.size());
+  result.P = P;
+  return result;
+}
+
+}  // namespace dshumanoid
