@@ -184,7 +184,7 @@ void bind_learn(py::module_& m) {
         return out;
       },
       py::arg("positions"), py::arg("velocities"), py::arg("attractor"), py::kw_only(),
-      py::arg("negative_weight") = 1e-4, py::arg("conditioning") = 0.02, py::arg("max_evaluations") = 2000,
+      py::arg("negative_weight") = 1e-6, py::arg("conditioning") = 0.02, py::arg("max_evaluations") = 2000,
       py::arg("relative_tolerance") = 1e-10,
       "Lyapunov matrix P (M, M) of V = (x - x*)' P (x - x*) from demonstrations (Khansari-Zadeh & Billard 2014\n"
       "control-Lyapunov objective). Returns a dict: P (max eigenvalue 1), objective, objective_identity,\n"

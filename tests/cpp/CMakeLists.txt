@@ -34,3 +34,5 @@ target_compile_definitions(test_lpv_ds PRIVATE DSH_SHARED_DATA_DIR="${DSH_SHARED
 dsh_add_test(test_self_collision ALLOCATION_COUNTER collision/test_self_collision.cpp)
 dsh_add_test(test_whole_body_ik ik/test_whole_body_ik.cpp)
 dsh_add_test(test_trajectory_metrics learn/test_trajectory_metrics.cpp)
+dsh_add_test(test_pc_gmm learn/test_pc_gmm.cpp)
+dsh_add_test(test_lpvds_fit learn/test_lpvds_fit.cpp)

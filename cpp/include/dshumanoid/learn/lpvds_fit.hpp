@@ -62,7 +62,7 @@ double lpv_velocity_objective(const Eigen::Ref<const LpvPoints>& X, const Eigen:
                               const Eigen::Ref<const Eigen::VectorXd>& attractor, const std::vector<Eigen::MatrixXd>& A);
 
 struct LyapunovFitSettings {
-  double negative_weight = 1e-4;   // w: reward for psi < 0 (Khansari's w-bar)
+  double negative_weight = 1e-6;   // w: reward for psi < 0 (small: it must not outweigh violations)
   double conditioning = 0.02;      // r: P >= r |L|_F^2 / M I
   int max_evaluations = 2000;
   double relative_tolerance = 1e-10;
