@@ -29,7 +29,7 @@ from ._core.model import (
     integrate,
     update_frame_placements,
 )
-from . import ds, models
+from . import ds, learn, models
 from ._core import collision, ik
 
 __version__ = "0.1.0"
@@ -48,6 +48,7 @@ __all__ = [
     "ik",
     "integrate",
     "ds",
+    "learn",
     "models",
     "quat_angular_velocity",
     "quat_conjugate",

@@ -5,6 +5,8 @@ and the metrics of the reference literature. The C++ parts are in dshumanoid._co
 - preprocess: validation, velocity estimation (Savitzky-Golay + central differences),
   subsampling, alignment of the demonstrations' ends to the attractor.
 - metrics: velocity RMSE, e_dot, DTW distance, rollouts (ds-opt protocol) and final distances.
+- fit: fit_lpvds, the whole pipeline (PC-GMM clustering, Lyapunov matrix, stability-constrained A_k).
+- plots: plot_lpvds, Fig. 6-style figures (clusters, Gaussians, streamlines, rollouts).
 """
 from .lasa import (
     LASA_MULTI_MODEL_NAMES,
@@ -25,6 +27,8 @@ from .metrics import (
     velocity_errors,
     velocity_rmse,
 )
+from .fit import LpvDsFit, fit_lpvds
+from .plots import plot_lpvds
 from .preprocess import align_to_attractor, estimate_velocities, subsample, validate_demonstrations
 
 __all__ = [
@@ -32,14 +36,17 @@ __all__ = [
     "LASA_SHAPE_NAMES",
     "LasaDemo",
     "LasaShape",
+    "LpvDsFit",
     "align_to_attractor",
     "dtw_distance",
     "dtw_distances",
     "estimate_velocities",
     "evaluate_rollouts",
     "final_distances",
+    "fit_lpvds",
     "lasa_shape_names",
     "load_lasa_shape",
+    "plot_lpvds",
     "rollout",
     "rollouts_from_demos",
     "subsample",

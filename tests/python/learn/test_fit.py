@@ -1,0 +1,188 @@
+"""fit_lpvds (Section IV, eqs. 19-20): recovery of a known stable LPV-DS, stability and convergence
+of every fit, reproducibility, degenerate input, the A-step against an SDP solved by cvxpy, model
+files of the learned DS."""
+import numpy as np
+import pytest
+
+from dshumanoid import learn
+from dshumanoid._core import learn as core_learn
+from dshumanoid.ds import LpvDS
+
+ROLLOUT = dict(dt=0.01, max_steps=3000, tolerance=1e-3)
+
+
+def known_lpvds(M, seed=0):
+    """A stable LPV-DS (P = I) with K = 3 Gaussians spread along the way to the attractor at 0."""
+    rng = np.random.default_rng(seed)
+    K = 3
+    mu = np.array([[4.0, 3.0, 0, 0][:M], [2.0, -2.0, 1, 0][:M], [0.5, 0.5, -0.5, 0][:M]])
+    sigma = np.array([np.eye(M) * s for s in (2.0, 1.5, 0.8)])
+    A = []
+    for _ in range(K):
+        S = rng.normal(size=(M, M)) * 0.5
+        W = rng.normal(size=(M, M))
+        A.append(-(S @ S.T + 0.8 * np.eye(M)) + 1.5 * (W - W.T) / 2)
+    return LpvDS(np.full(K, 1 / K), mu, sigma, np.array(A), np.zeros(M))
+
+
+def demos_of(ds, starts, spacing=0.03):
+    """Rollouts resampled every `spacing` of arc length (a demonstrator's pace, rather than the
+    exponential crawl into the attractor that would put most points at x*), with f(x) as velocity."""
+    pos, vel = [], []
+    for x0 in starts:
+        r = ds.rollout(np.asarray(x0, float), 0.005, 20000, 1e-4)
+        keep, last = [0], r[0]
+        for i in range(1, len(r)):
+            if np.linalg.norm(r[i] - last) >= spacing:
+                keep.append(i)
+                last = r[i]
+        keep.append(len(r) - 1)
+        pos.append(r[keep])
+        vel.append(ds.velocity(r[keep]))
+    return pos, vel
+
+
+@pytest.mark.parametrize("M", [
+    pytest.param(2, marks=pytest.mark.xfail(strict=True, reason=(
+        "open in issue 6: in 2-D the PC-GMM gating puts a few stretches of the demonstrations under a "
+        "component fitted elsewhere; measured 2.7-6 % of the mean speed over seeds 0-4 (goal 2 %)"))),
+    3])
+def test_recovers_a_known_stable_lpvds(M):
+    true = known_lpvds(M)
+    starts = [[6, 4, 2][:M], [5, -3, -1][:M], [-3, 5, 1][:M], [6, 0, -2][:M], [2, 6, 0][:M]]
+    pos, vel = demos_of(true, starts)
+    fit = learn.fit_lpvds(pos, np.zeros(M), velocities=vel, seed=1)
+    pred = [fit.ds.velocity(p) for p in pos]
+    speed = np.mean(np.linalg.norm(np.vstack(vel), axis=1))
+    rmse = learn.velocity_rmse(pred, vel)
+    assert rmse < 0.02 * speed, f"RMSE {rmse:.4g} vs mean speed {speed:.4g}"
+    assert fit.ds.stable and np.all(fit.ds.stability_margins <= -1e-3 * (1 - 1e-9))
+    ro = learn.evaluate_rollouts(fit.ds, pos, start_index=0)
+    assert np.all(ro["converged"]), ro["final_distance"]
+
+
+def lasa(shared_data, name="Sshape"):
+    shape = learn.load_lasa_shape(name, shared_data / "lasa")
+    p = learn.subsample(shape.positions([0, 1, 2, 3]), 2, keep_last=False)
+    v = learn.subsample(shape.velocities([0, 1, 2, 3]), 2, keep_last=False)
+    return shape, p, v
+
+
+@pytest.mark.parametrize("name", ["Angle", "GShape", "Snake", "WShape"])
+def test_lasa_fits_are_certified_and_converge(shared_data, name):
+    shape, p, v = lasa(shared_data, name)
+    for lyapunov in ("estimate", "identity"):
+        fit = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=0, lyapunov=lyapunov)
+        P = fit.P
+        for A in fit.ds.A:
+            assert np.linalg.eigvalsh(A.T @ P + P @ A).max() < -1e-3 * (1 - 1e-9)
+        ro = learn.evaluate_rollouts(fit.ds, p)
+        assert np.all(ro["converged"]), (lyapunov, ro["final_distance"])
+        # dV/dt = 2 (x - x*)' P f(x) < 0 along every rollout and on the data (Proposition 2).
+        for r in ro["rollouts"] + p:
+            e = r - fit.attractor
+            e = e[np.linalg.norm(e, axis=1) > 1e-9]
+            vdot = 2 * np.einsum("ni,ij,nj->n", e, P, fit.ds.velocity(e + fit.attractor))
+            assert np.all(vdot < 0)
+
+
+def test_same_seed_same_model_other_seed_runs(shared_data):
+    shape, p, v = lasa(shared_data)
+    a = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=3)
+    b = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=3)
+    assert a.K == b.K
+    for la, lb in zip(a.labels, b.labels):
+        np.testing.assert_array_equal(la, lb)
+    np.testing.assert_array_equal(a.ds.A, b.ds.A)
+    c = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=4)
+    assert c.ds.stable and c.K >= 2
+
+
+def test_a_step_matches_a_cvxpy_sdp_within_one_percent(shared_data):
+    cp = pytest.importorskip("cvxpy", reason="cvxpy is a test dependency: install .[test]")
+    shape, p, v = lasa(shared_data, "NShape")
+    fit = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=0)  # estimated P
+    X, V = np.vstack(fit.positions), np.vstack(fit.velocities)
+    gamma = fit.ds.posteriors(X)
+    K, M = gamma.shape[1], X.shape[1]
+    A = [cp.Variable((M, M)) for _ in range(K)]
+    E = X - fit.attractor
+    pred = sum(cp.multiply(gamma[:, [k]], E @ A[k].T) for k in range(K))
+    cons = [A[k].T @ fit.P + fit.P @ A[k] << -1e-3 * np.eye(M) for k in range(K)]
+    problem = cp.Problem(cp.Minimize(cp.sum_squares(V - pred) / len(X)), cons)
+    problem.solve(solver="CLARABEL")
+    assert problem.status == "optimal"
+    ours = core_learn.lpv_velocity_objective(X, V, np.ascontiguousarray(gamma), fit.attractor, fit.ds.A)
+    assert ours == pytest.approx(fit.objective, rel=1e-9)
+    assert abs(ours - problem.value) <= 0.01 * problem.value, (ours, problem.value)
+    # The SDP's own solution satisfies the same constraint (within its tolerance) and is no better.
+    assert ours <= problem.value * (1 + 1e-4)
+
+
+def test_velocities_estimated_when_not_given(shared_data):
+    shape, _, _ = lasa(shared_data)
+    pos = shape.positions([0, 1, 2])
+    fit = learn.fit_lpvds(pos, dt=shape.dt, subsample=2, seed=0)
+    assert fit.ds.stable
+    vel = learn.subsample(shape.velocities([0, 1, 2]), 2)
+    pred = [fit.ds.velocity(p) for p in fit.positions]
+    speed = np.mean(np.linalg.norm(np.vstack(vel), axis=1))
+    assert learn.velocity_rmse(pred, vel) < 0.25 * speed
+
+
+def test_degenerate_input_gives_a_sane_model_or_a_clear_error():
+    t = np.linspace(0, 1, 200)[:, None]
+    line = np.hstack([1 - t, 2 * (1 - t)])  # one straight demonstration ending at 0
+    fit = learn.fit_lpvds(line, dt=0.01, seed=0)
+    assert fit.ds.stable and np.all(np.isfinite(fit.ds.A))
+    assert np.linalg.norm(fit.ds.rollout(line[0], 0.01, 5000, 1e-3)[-1]) < 1e-3
+    # repeated points (the demo pauses) are fine
+    paused = np.vstack([line[:50], np.repeat(line[50:51], 30, axis=0), line[50:]])
+    assert learn.fit_lpvds(paused, dt=0.01, seed=0).ds.stable
+    # demos ending away from the attractor: shifted (default) or fitted as they are
+    a = line + [0.3, -0.2]
+    b = np.hstack([1 - t, -(1 - t)]) + [0.1, 0.1]
+    for align in (True, False):
+        fit = learn.fit_lpvds([a, b], np.zeros(2), dt=0.01, seed=0, align_ends=align)
+        assert fit.ds.stable
+        np.testing.assert_array_equal(fit.attractor, [0.0, 0.0])
+        for p in fit.positions:
+            assert np.linalg.norm(fit.ds.rollout(p[0], 0.01, 5000, 1e-3)[-1]) < 1e-3
+    bad = line.copy()
+    bad[7, 1] = np.nan
+    with pytest.raises(ValueError, match="demo 0"):
+        learn.fit_lpvds(bad, dt=0.01)
+    with pytest.raises(ValueError, match="dt"):
+        learn.fit_lpvds(line)
+    with pytest.raises(ValueError, match="zero"):
+        learn.fit_lpvds(line, velocities=np.zeros_like(line))
+    with pytest.raises(ValueError, match="attractor"):
+        learn.fit_lpvds(line, [0.0, 0.0, 0.0], dt=0.01)
+    with pytest.raises(ValueError, match="lyapunov"):
+        learn.fit_lpvds(line, dt=0.01, lyapunov="cholesky")
+
+
+def test_learned_model_saves_loads_and_exports(shared_data, tmp_path):
+    shape, p, v = lasa(shared_data, "Angle")
+    fit = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=0, name="Angle")
+    fit.ds.save(tmp_path / "angle.yml")
+    back = LpvDS.load(tmp_path / "angle.yml")
+    X = np.vstack(p)
+    np.testing.assert_allclose(back.velocity(X), fit.ds.velocity(X), rtol=0, atol=1e-12)
+    fit.ds.export_text_folder(tmp_path / "angle_text")
+    text = LpvDS.from_text_folder(tmp_path / "angle_text", check_stability=False)
+    assert text.K == fit.K
+    # text files carry 6 decimals: agreement to that precision relative to the speed
+    assert np.max(np.abs(text.velocity(X) - fit.ds.velocity(X))) < 1e-3 * np.max(np.abs(fit.ds.velocity(X)))
+
+
+def test_plot_draws_clusters_and_streamlines(shared_data):
+    matplotlib = pytest.importorskip("matplotlib", reason="matplotlib is a test dependency: install .[test]")
+    matplotlib.use("Agg")
+    shape, p, v = lasa(shared_data, "Angle")
+    fit = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=0)
+    ax = learn.plot_lpvds(fit)
+    assert len(ax.patches) >= fit.K  # one ellipse per Gaussian (+ streamline arrows)
+    assert len(ax.lines) == len(p) + 1  # rollouts + attractor
+    with pytest.raises(ValueError, match="dims"):
+        learn.plot_lpvds(fit, dims=(0, 0))
