@@ -101,28 +101,80 @@ const char* to_string(QpStatus status) {
 }
 
 QpWorkspace::QpWorkspace(int n, int m_max)
-    : n_(n), m_max_(m_max), llt_(n), H_free_(n, n), Y_(n, std::max(1, m_max)),
-      S_(std::max(1, m_max), std::max(1, m_max)), rhs_(n), x_free_(n), lambda_(std::max(1, m_max)), grad_(n),
-      Ab_(std::max(1, m_max)), bound_state_(n, 0), J_(n, n), R_(n, n), d_(n), z_(n), r_(n), u_(n), slack_(2 * n),
-      is_active_(2 * n, 0) {
-  free_.reserve(n);
+    : n_(n), m_max_(m_max), row_count_(n), order_(n), position_(n), H_o_(n, n), A_o_(std::max(1, m_max), n), g_o_(n),
+      lower_o_(n), upper_o_(n), x_o_(n), L_(n, n), Y_eq_(n, std::max(1, m_max)), S_eq_(std::max(1, m_max), std::max(1, m_max)),
+      K_(n, n), T_(std::max(1, m_max), n), G_(n, n), u0_(n), x_e_(n), v_(n), nu_(n), lambda_(std::max(1, m_max)),
+      bound_state_(n, 0), k_ready_(n, 0), J_(n, n), R_(n, n), d_(n), z_(n), r_(n), u_(n), is_active_(2 * n, 0) {
   if (n < 1 || m_max < 0) throw std::invalid_argument("QpWorkspace: need n >= 1 and m_max >= 0");
+  bounds_.reserve(n);
   active.reserve(n);
   warm_.reserve(2 * n);
+  warm_o_.reserve(2 * n);
   multipliers.resize(n);
 }
 
-// Primal-dual active set on the bounds: fix the guessed bounds, solve the equality-constrained
-// KKT system for the free variables by a Schur complement, update the guess from the primal and
-// dual violations; true (with x, active set and multipliers filled) only when KKT holds.
-bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
-                            const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
-                            const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
-                            QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
-  constexpr int kMaxGuesses = 4;
+namespace {
+
+// Finite check that vectorises (Eigen's allFinite() does not): x * 0 is NaN exactly for NaN/Inf.
+bool all_finite(const Eigen::Ref<const Eigen::MatrixXd>& M) { return std::isfinite((M.array() * 0.0).sum()); }
+
+// Left-looking Cholesky H = L L' into the lower triangle of L: column j is
+// H(j:, j) - L(j:, 0:j) L(j, 0:j)', one matrix-vector product per column. ~2x faster than
+// Eigen's blocked LLT at n = 38 (2.2 vs 4.1 us measured), whose blocking pays only for large n.
+bool cholesky_lower(const Eigen::Ref<const Eigen::MatrixXd>& H, Eigen::MatrixXd& L) {
+  const int n = static_cast<int>(H.rows());
+  for (int j = 0; j < n; ++j) {
+    L.col(j).tail(n - j) = H.col(j).tail(n - j);
+    if (j > 0) L.col(j).tail(n - j).noalias() -= L.block(j, 0, n - j, j) * L.row(j).head(j).transpose();
+    const double pivot = L(j, j);
+    if (!(pivot > 0.0)) return false;
+    const double d = std::sqrt(pivot);
+    L(j, j) = d;
+    L.col(j).tail(n - j - 1) /= d;
+  }
+  return true;
+}
+
+// Solves L y = y in place for the rows from `first` on (y above them is zero): one axpy per
+// column, skipping zeros; Eigen's blocked triangular solvers cost ~1.5x more at these sizes.
+void forward_solve(const Eigen::MatrixXd& L, Eigen::Ref<Eigen::VectorXd> y, int first) {
+  const int n = static_cast<int>(L.rows());
+  for (int j = first; j < n; ++j) {
+    const double yj = y(j) /= L(j, j);
+    if (yj != 0.0) y.tail(n - j - 1) -= yj * L.col(j).tail(n - j - 1);
+  }
+}
+
+// Solves L'x = x in place: one dot product per row (Eigen's row-major view of L' solves slower).
+void back_solve(const Eigen::MatrixXd& L, Eigen::Ref<Eigen::VectorXd> x) {
+  const int n = static_cast<int>(L.rows());
+  for (int j = n - 1; j >= 0; --j) x(j) = (x(j) - L.col(j).tail(n - j - 1).dot(x.tail(n - j - 1))) / L(j, j);
+}
+
+}  // namespace
+
+// Bound guesses in range-space form (Nocedal & Wright, Numerical Optimization, 2nd ed., 16.2).
+// With H = L L', Y = L^-1 A', S = Y'Y = A H^-1 A': the equality-only minimum is x_e, and fixing
+// the bounds W at their values beta_W gives x = x_e - K_W G^-1 (x_e,W - beta_W), where
+// K = H^-1 - H^-1 A' S^-1 A H^-1 is the reduced inverse Hessian, K_W its columns for W and
+// G = K_WW (an entry gather); nu = G^-1 (...) are the bound multipliers. A column of K costs
+// O(n^2) once per QP, a guess only a gather and a k x k Cholesky.
+// The guesses follow the block principal pivoting of Judice & Pires (Comput. Oper. Res. 21(5),
+// 1994): flip every infeasible variable (a free one outside its bounds, a fixed one whose
+// multiplier has the wrong sign) while the number of infeasibilities falls, at most 3 times
+// without a new best, then flip only the infeasible variable of largest index (Murty's single
+// pivot, finite on P-matrices) until it does. True (x, active set, multipliers filled) only when
+// the KKT conditions hold.
+bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                            const Eigen::Ref<const Eigen::VectorXd>& g, const Eigen::Ref<const Eigen::VectorXd>& lower,
+                            const Eigen::Ref<const Eigen::VectorXd>& upper, QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x,
+                            const std::vector<int>* warm_start) {
+  constexpr int kBlockTries = 3;  // block pivots allowed without a new fewest-infeasibilities count
   constexpr double kTol = 1e-10;
   const int n = w.n_;
   const int m = static_cast<int>(A.rows());
+  const int max_guesses = 2 * n + 10;  // a guess costs ~0.3 us; the dual method is the fallback
+  const auto U = w.L_.transpose().triangularView<Eigen::Upper>();
   std::fill(w.bound_state_.begin(), w.bound_state_.end(), 0);
   if (warm_start)
     for (int c : *warm_start)
@@ -130,121 +182,148 @@ bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>& H, const Ei
         const int i = (c - m) / 2;
         if (!std::isinf((c - m) % 2 == 0 ? lower(i) : upper(i))) w.bound_state_[i] = (c - m) % 2 == 0 ? -1 : 1;
       }
-  for (int guess = 0; guess < kMaxGuesses; ++guess) {
-    w.active_set_iterations = guess + 1;
-    w.free_.clear();
-    for (int i = 0; i < n; ++i) {
-      if (w.bound_state_[i] == 0) w.free_.push_back(i);
-      else x(i) = w.bound_state_[i] < 0 ? lower(i) : upper(i);
+  // Once per QP: u0 = L^-1 g; Y, S = Y'Y factored; lambda_e = S^-1 (A x0 - b) with the
+  // unconstrained minimum's A x0 = -Y'u0; x_e = -L^-T (u0 + Y lambda_e).
+  w.u0_ = g;
+  forward_solve(w.L_, w.u0_, 0);
+  auto Y = w.Y_eq_.leftCols(m);
+  auto S = w.S_eq_.topLeftCorner(m, m);
+  Eigen::Ref<Eigen::MatrixXd> S_ref(S);
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt_eq(S_ref);  // factors in place in compute()
+  auto lambda = w.lambda_.head(m);
+  w.v_ = w.u0_;
+  if (m > 0) {
+    for (int e = 0; e < m; ++e) {
+      int first = 0;
+      while (first < n && A(e, first) == 0.0) ++first;
+      Y.col(e).head(first).setZero();
+      Y.col(e).tail(n - first) = A.row(e).tail(n - first).transpose();
+      forward_solve(w.L_, Y.col(e), first);
     }
-    const int nf = static_cast<int>(w.free_.size());
-    if (nf < m) return false;
-    // H_FF and rhs = -(g_F + H_FB x_B); A_F; b' = b - A_B x_B.
-    auto Hff = w.H_free_.topLeftCorner(nf, nf);
-    auto rhs = w.rhs_.head(nf);
-    for (int a = 0; a < nf; ++a) {
-      const int ia = w.free_[a];
-      double r = -g(ia);
-      for (int j = 0; j < n; ++j)
-        if (w.bound_state_[j] != 0) r -= H(ia, j) * x(j);
-      rhs(a) = r;
-      for (int c = 0; c < nf; ++c) Hff(a, c) = H(ia, w.free_[c]);
-    }
-    // In-place factorisations on the workspace blocks: no allocation when nf changes.
-    Eigen::Ref<Eigen::MatrixXd> Hff_ref(Hff);
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt_free(Hff_ref);
-    if (llt_free.info() != Eigen::Success) return false;
-    auto xf = w.x_free_.head(nf);
-    if (m > 0) {
-      auto Y = w.Y_.topLeftCorner(nf, m);
-      auto bp = w.Ab_.head(m);
-      for (int k = 0; k < m; ++k) {
-        double r = b(k);
-        for (int j = 0; j < n; ++j)
-          if (w.bound_state_[j] != 0) r -= A(k, j) * x(j);
-        bp(k) = r;
-        for (int a = 0; a < nf; ++a) Y(a, k) = A(k, w.free_[a]);
+    S.triangularView<Eigen::Lower>() = Y.transpose().lazyProduct(Y);
+    const double S_max = S.diagonal().maxCoeff();
+    llt_eq.compute(S);
+    if (llt_eq.info() != Eigen::Success) return false;
+    // Equalities nearly dependent (pivot^2 below 1e-12 of the largest): the dual method decides.
+    if (S.diagonal().cwiseAbs2().minCoeff() <= 1e-12 * S_max) return false;
+    lambda.noalias() = -Y.transpose() * w.u0_;
+    lambda -= b;
+    llt_eq.solveInPlace(lambda);
+    w.v_.noalias() += Y * lambda;
+  }
+  back_solve(w.L_, w.v_);
+  w.x_e_ = -w.v_;
+  std::fill(w.k_ready_.begin(), w.k_ready_.end(), 0);
+  int best_infeasible = n + 1, block_tries = kBlockTries;
+  for (int guess = 0; guess < max_guesses; ++guess) {
+    w.bounds_.clear();
+    for (int i = 0; i < n; ++i)
+      if (w.bound_state_[i] != 0) w.bounds_.push_back(i);
+    const int k = static_cast<int>(w.bounds_.size());
+    if (m + k > n) return false;  // degenerate: leave it to the dual method
+    // Columns of K for the guessed bounds: K e_i = L^-T (y - Y t), y = L^-1 e_i (zero above row
+    // i), t = S^-1 Y'y (kept for the equality multipliers).
+    for (int i : w.bounds_) {
+      if (w.k_ready_[i]) continue;
+      w.v_.head(i).setZero();
+      auto y = w.v_.tail(n - i);
+      y.setZero();
+      y(0) = 1.0;
+      forward_solve(w.L_, w.v_, i);
+      if (m > 0) {
+        auto t = w.T_.col(i).head(m);
+        t.noalias() = Y.bottomRows(n - i).transpose() * y;
+        llt_eq.solveInPlace(t);
+        w.v_.noalias() -= Y * t;
       }
-      // Y = L^-1 A_F', S = Y'Y = A_F H_FF^-1 A_F'.
-      llt_free.matrixL().solveInPlace(Y);
-      auto S = w.S_.topLeftCorner(m, m);
-      S.noalias() = Y.transpose() * Y;
-      Eigen::Ref<Eigen::MatrixXd> S_ref(S);
-      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt_schur(S_ref);
-      if (llt_schur.info() != Eigen::Success) return false;
-      // lambda = S^-1 (A_F H^-1 rhs - b'); x_F = H^-1 (rhs - A_F' lambda).
-      xf = rhs;
-      llt_free.matrixL().solveInPlace(xf);  // L^-1 rhs
-      auto lambda = w.lambda_.head(m);
-      lambda.noalias() = Y.transpose() * xf;
-      lambda -= bp;
-      llt_schur.solveInPlace(lambda);
-      xf.noalias() -= Y * lambda;
-      llt_free.matrixU().solveInPlace(xf);
-    } else {
-      xf = rhs;
-      llt_free.solveInPlace(xf);
+      back_solve(w.L_, w.v_);
+      w.K_.col(i) = w.v_;
+      w.k_ready_[i] = 1;
     }
-    for (int a = 0; a < nf; ++a) x(w.free_[a]) = xf(a);
-    // Gradient of the Lagrangian without the bound terms: r = H x + g + A' lambda.
-    w.grad_.noalias() = H * x;
-    w.grad_ += g;
-    if (m > 0) w.grad_.noalias() += A.transpose() * w.lambda_.head(m);
-    bool optimal = true;
-    for (int i = 0; i < n; ++i) {
-      const double scale = 1.0 + std::abs(g(i));
-      if (w.bound_state_[i] == 0) {
-        if (x(i) < lower(i) - kTol * (1.0 + std::abs(lower(i)))) w.bound_state_[i] = -1, optimal = false;
-        else if (x(i) > upper(i) + kTol * (1.0 + std::abs(upper(i)))) w.bound_state_[i] = 1, optimal = false;
-      } else if (w.bound_state_[i] * w.grad_(i) > kTol * scale) {  // multiplier of the wrong sign
-        w.bound_state_[i] = 0;
-        optimal = false;
+    // nu = G^-1 (x_e,W - beta_W), x = x_e - K_W nu.
+    auto nu = w.nu_.head(k);
+    x = w.x_e_;
+    if (k > 0) {
+      auto G = w.G_.topLeftCorner(k, k);
+      for (int c = 0; c < k; ++c) {
+        const int j = w.bounds_[c];
+        for (int a = c; a < k; ++a) G(a, c) = w.K_(w.bounds_[a], j);
+        nu(c) = w.x_e_(j) - (w.bound_state_[j] < 0 ? lower(j) : upper(j));
       }
+      const double G_max = G.diagonal().maxCoeff();
+      Eigen::Ref<Eigen::MatrixXd> G_ref(G);
+      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt_bounds(G_ref);
+      if (llt_bounds.info() != Eigen::Success) return false;
+      if (G.diagonal().cwiseAbs2().minCoeff() <= 1e-12 * G_max) return false;  // bounds dependent on A
+      llt_bounds.solveInPlace(nu);
+      for (int c = 0; c < k; ++c) x.noalias() -= nu(c) * w.K_.col(w.bounds_[c]);
     }
-    if (!optimal) continue;
-    // KKT holds: report like the dual method (equalities first, multipliers u with H x + g = sum u n).
-    int bounds = 0;
-    for (int i = 0; i < n; ++i) bounds += w.bound_state_[i] != 0;
-    if (m + bounds > n) return false;  // degenerate: leave it to the dual method
-    w.active.clear();
-    int q = 0;
-    for (int k = 0; k < m; ++k) {
-      w.active.push_back(k);
-      w.multipliers(q++) = -w.lambda_(k);
+    // Infeasible variables: free ones outside their bounds, fixed ones with a multiplier of the
+    // wrong sign (H x + g + A'lambda + nu_i e_i = 0: fixed at lower needs nu <= 0, at upper >= 0).
+    auto wrong_sign = [&](int c) {
+      const int i = w.bounds_[c];
+      return w.bound_state_[i] * nu(c) < -kTol * (1.0 + std::abs(g(i)));
+    };
+    auto outside = [&](int i) {
+      return x(i) < lower(i) - kTol * (1.0 + std::abs(lower(i))) || x(i) > upper(i) + kTol * (1.0 + std::abs(upper(i)));
+    };
+    int infeasible = 0, last = -1;
+    for (int c = 0; c < k; ++c) {
+      const int i = w.bounds_[c];
+      x(i) = w.bound_state_[i] < 0 ? lower(i) : upper(i);  // exact, not up to round-off
+      if (wrong_sign(c)) ++infeasible, last = std::max(last, i);
     }
+    for (int i = 0; i < n; ++i)
+      if (w.bound_state_[i] == 0 && outside(i)) ++infeasible, last = std::max(last, i);
+    if (infeasible == 0) {
+      // Round-off check of the equalities (the range-space form squares H's condition number).
+      for (int e = 0; e < m; ++e)
+        if (std::abs(A.row(e).dot(x) - b(e)) > 1e-9 * (1.0 + std::abs(b(e)))) return false;
+      // KKT holds: report like the dual method (equalities first, multipliers u with
+      // H x + g = sum u n): lambda = lambda_e - T_W nu.
+      for (int c = 0; c < k; ++c) lambda.noalias() -= nu(c) * w.T_.col(w.bounds_[c]).head(m);
+      w.active.clear();
+      for (int e = 0; e < m; ++e) {
+        w.active.push_back(e);
+        w.multipliers(e) = -lambda(e);
+      }
+      for (int c = 0; c < k; ++c) {
+        const int i = w.bounds_[c];
+        w.active.push_back(m + 2 * i + (w.bound_state_[i] < 0 ? 0 : 1));
+        w.multipliers(m + c) = w.bound_state_[i] * nu(c);
+      }
+      w.v_.noalias() = U * x;  // L'x: x'Hx = |L'x|^2
+      w.objective = 0.5 * w.v_.squaredNorm() + g.dot(x);
+      w.iterations = guess + 1;
+      return true;
+    }
+    // Next guess: a block pivot (all infeasible variables), or the single pivot on the last one.
+    if (infeasible < best_infeasible) best_infeasible = infeasible, block_tries = kBlockTries + 1;
+    const bool block = --block_tries >= 0;
+    for (int c = 0; c < k; ++c)
+      if ((block || w.bounds_[c] == last) && wrong_sign(c)) w.bound_state_[w.bounds_[c]] = 0;
     for (int i = 0; i < n; ++i) {
-      if (w.bound_state_[i] == 0) continue;
-      w.active.push_back(m + 2 * i + (w.bound_state_[i] < 0 ? 0 : 1));
-      w.multipliers(q++) = w.bound_state_[i] < 0 ? w.grad_(i) : -w.grad_(i);
+      if (!(block || i == last) || std::binary_search(w.bounds_.begin(), w.bounds_.end(), i)) continue;
+      if (x(i) < lower(i) - kTol * (1.0 + std::abs(lower(i)))) w.bound_state_[i] = -1;
+      else if (x(i) > upper(i) + kTol * (1.0 + std::abs(upper(i)))) w.bound_state_[i] = 1;
     }
-    w.d_.noalias() = H * x;
-    w.objective = 0.5 * x.dot(w.d_) + g.dot(x);
-    w.iterations = guess + 1;
-    return true;
   }
   return false;
 }
 
-QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
-                  const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
-                  const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
-                  QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
+// The two passes on a problem whose variables are already ordered (see solve_qp).
+QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                          const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                          const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
+                          QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
   const int n = w.n_;
   const int m = static_cast<int>(A.rows());
-  if (H.rows() != n || H.cols() != n || g.size() != n || x.size() != n || lower.size() != n || upper.size() != n)
-    throw std::invalid_argument("solve_qp: H (n x n), g, lower, upper, x (n) must match the workspace size n = " +
-                                std::to_string(n));
-  if (m > w.m_max_ || (m > 0 && A.cols() != n) || b.size() != m)
-    throw std::invalid_argument("solve_qp: A must be m x n and b (m) with m <= m_max = " + std::to_string(w.m_max_));
-  if (!H.allFinite() || !g.allFinite() || !A.allFinite() || !b.allFinite())
-    throw std::invalid_argument("solve_qp: H, g, A, b must be finite");
-  for (int i = 0; i < n; ++i)
-    if (std::isnan(lower(i)) || std::isnan(upper(i)) || lower(i) > upper(i))
-      throw std::invalid_argument("solve_qp: bounds of variable " + std::to_string(i) + " are invalid");
   if (m > n) return QpStatus::Infeasible;
-  // Guess the bound set first (the warm start's, else none): in an IK loop it is usually right,
-  // and the dual method below remains the exact fallback.
-  w.solved_by_guess = solve_with_bound_guess(H, g, A, b, lower, upper, w, x, warm_start);
+  // One Cholesky factor serves both passes.
+  if (!cholesky_lower(H, w.L_)) return QpStatus::NotConvex;
+  // Guess the bound set first (the warm start's, else none, then the violated ones): in an IK
+  // loop it is usually right, and the dual method below remains the exact fallback.
+  w.solved_by_guess = solve_with_bound_guess(A, b, g, lower, upper, w, x, warm_start);
   if (w.solved_by_guess) return QpStatus::Optimal;
 
   Eigen::MatrixXd& J = w.J_;
@@ -254,12 +333,9 @@ QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<c
   active.assign(n, -1);
   std::fill(w.is_active_.begin(), w.is_active_.end(), 0);
   w.iterations = 0;
-
-  w.llt_.compute(H);
-  if (w.llt_.info() != Eigen::Success) return QpStatus::NotConvex;
   // J = L^-T, so that J J' = H^-1.
   J.setIdentity();
-  w.llt_.matrixU().solveInPlace(J);
+  w.L_.transpose().triangularView<Eigen::Upper>().solveInPlace(J);
   R.setZero();
   u.setZero();
   double R_norm = 1.0;
@@ -369,6 +445,58 @@ QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<c
   w.multipliers.head(q) = u.head(q);
   w.objective = f;
   return QpStatus::Optimal;
+}
+
+QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                  const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                  const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
+                  QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
+  const int n = w.n_;
+  const int m = static_cast<int>(A.rows());
+  if (H.rows() != n || H.cols() != n || g.size() != n || x.size() != n || lower.size() != n || upper.size() != n)
+    throw std::invalid_argument("solve_qp: H (n x n), g, lower, upper, x (n) must match the workspace size n = " +
+                                std::to_string(n));
+  if (m > w.m_max_ || (m > 0 && A.cols() != n) || b.size() != m)
+    throw std::invalid_argument("solve_qp: A must be m x n and b (m) with m <= m_max = " + std::to_string(w.m_max_));
+  if (!all_finite(H) || !all_finite(g) || !all_finite(A) || !all_finite(b))
+    throw std::invalid_argument("solve_qp: H, g, A, b must be finite");
+  for (int i = 0; i < n; ++i)
+    if (std::isnan(lower(i)) || std::isnan(upper(i)) || lower(i) > upper(i))
+      throw std::invalid_argument("solve_qp: bounds of variable " + std::to_string(i) + " are invalid");
+  // Variables touched by fewer equality rows first (stable): a row of A then starts late in
+  // this order and its forward solve L^-1 a' skips the leading zeros (IK: the feet rows touch
+  // only the base and the legs, 18 of 38 variables: Y = L^-1 A' costs a third). Exactness does
+  // not depend on the order; x, the active set and the warm start are mapped back and forth.
+  for (int i = 0; i < n; ++i) {
+    int count = 0;
+    for (int k = 0; k < m; ++k) count += A(k, i) != 0.0;
+    w.row_count_[i] = count;
+    w.order_[i] = i;
+  }
+  for (int i = 1; i < n; ++i)  // stable insertion sort: std::stable_sort would allocate
+    for (int j = i; j > 0 && w.row_count_[w.order_[j - 1]] > w.row_count_[w.order_[j]]; --j)
+      std::swap(w.order_[j - 1], w.order_[j]);
+  for (int i = 0; i < n; ++i) w.position_[w.order_[i]] = i;
+  for (int c = 0; c < n; ++c) {
+    const int oc = w.order_[c];
+    for (int r = 0; r < n; ++r) w.H_o_(r, c) = H(w.order_[r], oc);
+    w.g_o_(c) = g(oc);
+    w.lower_o_(c) = lower(oc);
+    w.upper_o_(c) = upper(oc);
+    for (int k = 0; k < m; ++k) w.A_o_(k, c) = A(k, oc);
+  }
+  const std::vector<int>* warm = nullptr;
+  if (warm_start) {
+    w.warm_o_.clear();
+    for (int c : *warm_start)
+      if (c >= m && c < m + 2 * n) w.warm_o_.push_back(m + 2 * w.position_[(c - m) / 2] + (c - m) % 2);
+    warm = &w.warm_o_;
+  }
+  const QpStatus status = solve_qp_ordered(w.H_o_, w.g_o_, w.A_o_.topRows(m), b, w.lower_o_, w.upper_o_, w, w.x_o_, warm);
+  for (int i = 0; i < n; ++i) x(w.order_[i]) = w.x_o_(i);
+  for (int& c : w.active)
+    if (c >= m) c = m + 2 * w.order_[(c - m) / 2] + (c - m) % 2;
+  return status;
 }
 
 }  // namespace dshumanoid

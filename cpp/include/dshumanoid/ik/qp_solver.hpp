@@ -4,11 +4,11 @@
 //   min 1/2 x' H x + g' x   s.t.   A x = b (m rows),   lower <= x <= upper (+-inf disables).
 // Why this method: it needs no feasible starting point (it starts at the unconstrained
 // minimum), detects infeasibility, and bounds cost O(n) each since their normals are unit
-// vectors. Before it, a warm-started primal-dual active-set pass (Hintermueller, Ito & Kunisch,
-// SIAM J. Optim. 2002) guesses the bound set, solves the equality-constrained KKT system by a
-// Schur complement and accepts the result only when the KKT conditions hold, so it is exact; in
-// an IK loop the previous tick's bounds are usually right and one factorisation suffices
-// (~2-3x faster than the dual method here). Measured times: docs/benchmarks.md.
+// vectors. Before it, a primal-dual pass guesses the bound set (the warm start's, else none,
+// then block principal pivoting, Judice & Pires 1994) and solves each guess in range-space form
+// on the one Cholesky factor of H (a guess costs a gather and a small Cholesky), accepting the
+// result only when the KKT conditions hold, so it is exact; the dual method is the fallback
+// (cycling, degenerate sets: 1 of 60 cold IK QPs). Measured times: docs/benchmarks.md.
 // All memory lives in QpWorkspace; solve() allocates nothing.
 
 #include <Eigen/Core>
@@ -40,19 +40,31 @@ class QpWorkspace {
                            const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                            const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                            QpWorkspace&, Eigen::Ref<Eigen::VectorXd>, const std::vector<int>*);
-  int n_, m_max_;
-  Eigen::LLT<Eigen::MatrixXd> llt_;
-  Eigen::MatrixXd H_free_, Y_, S_;
-  Eigen::VectorXd rhs_, x_free_, lambda_, grad_, Ab_;
-  std::vector<signed char> bound_state_;  // -1 at lower, +1 at upper, 0 free
-  std::vector<int> free_;
-  int active_set_iterations = 0;
+  friend QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                   const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                   const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                   QpWorkspace&, Eigen::Ref<Eigen::VectorXd>, const std::vector<int>*);
   friend bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
-                                     const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                                      const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
-                                     QpWorkspace&, Eigen::Ref<Eigen::VectorXd>, const std::vector<int>*);
+                                     const Eigen::Ref<const Eigen::VectorXd>&, QpWorkspace&, Eigen::Ref<Eigen::VectorXd>,
+                                     const std::vector<int>*);
+  int n_, m_max_;
+  // the problem with its variables reordered (fewest equality rows first): order_[new] = old
+  std::vector<int> row_count_, order_, position_, warm_o_;
+  Eigen::MatrixXd H_o_, A_o_;
+  Eigen::VectorXd g_o_, lower_o_, upper_o_, x_o_;
+  Eigen::MatrixXd L_;  // H = L L' (lower triangle), shared by both passes
+  // bound guesses (range space): Y_eq = L^-1 A' (n x m), S_eq = Y_eq'Y_eq factored, columns i of
+  // K (reduced inverse Hessian) and T (S^-1 Y_eq' L^-1 e_i) filled on demand, G = K_WW factored,
+  // u0 = L^-1 g, x_e = equality-only minimum, nu = bound multipliers
+  Eigen::MatrixXd Y_eq_, S_eq_, K_, T_, G_;
+  Eigen::VectorXd u0_, x_e_, v_, nu_, lambda_;
+  std::vector<signed char> bound_state_;  // -1 fixed at lower, +1 at upper, 0 free
+  std::vector<signed char> k_ready_;      // K_/T_ column i computed for this QP
+  std::vector<int> bounds_;               // guessed bounds, ascending variable index
+  // dual method: J = L^-T Q, R upper triangular, as in Goldfarb & Idnani
   Eigen::MatrixXd J_, R_;
-  Eigen::VectorXd d_, z_, r_, u_, slack_;
+  Eigen::VectorXd d_, z_, r_, u_;
   std::vector<char> is_active_;
   std::vector<int> warm_;
 };
