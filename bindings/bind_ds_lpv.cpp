@@ -22,6 +22,7 @@ namespace {
 
 using dshumanoid_bindings::Array;
 using dshumanoid_bindings::shape_of;
+using dshumanoid_bindings::stack_square;
 
 std::string dims(std::initializer_list<long> d, const char* names) {
   std::string s = std::string(names) + " = (";
@@ -85,13 +86,6 @@ LpvDS make_lpv_ds(const Array& priors, const Array& mu, const Array& sigma, cons
     }
   }
   return LpvDS(std::move(p), check_stability);
-}
-
-Array stack(const std::vector<Eigen::MatrixXd>& mats, long M) {
-  Array out({static_cast<py::ssize_t>(mats.size()), static_cast<py::ssize_t>(M), static_cast<py::ssize_t>(M)});
-  for (size_t k = 0; k < mats.size(); ++k)
-    Eigen::Map<LpvPoints>(out.mutable_data() + k * M * M, M, M) = mats[k];
-  return out;
 }
 
 [[noreturn]] void bad_points(const LpvDS& ds, const Array& x, const char* what) {
@@ -227,9 +221,9 @@ void bind_ds_lpv(py::module_& m) {
                              "pi (K,), summing to 1.")
       .def_property_readonly("mu", [](const LpvDS& ds) { return LpvPoints(ds.mu().transpose()); },
                              "Gaussian means (K, M), one row per component.")
-      .def_property_readonly("sigma", [](const LpvDS& ds) { return stack(ds.sigma(), ds.M()); },
+      .def_property_readonly("sigma", [](const LpvDS& ds) { return stack_square(ds.sigma(), ds.M()); },
                              "Covariances (K, M, M).")
-      .def_property_readonly("A", [](const LpvDS& ds) { return stack(ds.A(), ds.M()); },
+      .def_property_readonly("A", [](const LpvDS& ds) { return stack_square(ds.A(), ds.M()); },
                              "System matrices (K, M, M).")
       .def_property_readonly("b", [](const LpvDS& ds) { return LpvPoints(ds.b().transpose()); },
                              "b_k = -A_k x*, (K, M), one row per component.")

@@ -19,6 +19,7 @@ namespace {
 
 using dshumanoid_bindings::Array;
 using dshumanoid_bindings::shape_of;
+using dshumanoid_bindings::stack_square;
 
 Eigen::Map<const LpvPoints> points(const Array& a, const std::string& fn, const char* name, long cols = -1) {
   if (a.ndim() != 2 || (cols >= 0 && a.shape(1) != cols))
@@ -32,12 +33,6 @@ Eigen::Map<const Eigen::VectorXd> vector(const Array& a, const std::string& fn, 
     throw std::invalid_argument(fn + ": " + name + " must have shape (" + std::to_string(size) + ",), got " +
                                 shape_of(a));
   return Eigen::Map<const Eigen::VectorXd>(a.data(), size);
-}
-
-Array stack(const std::vector<Eigen::MatrixXd>& mats, long M) {
-  Array out({static_cast<py::ssize_t>(mats.size()), static_cast<py::ssize_t>(M), static_cast<py::ssize_t>(M)});
-  for (size_t k = 0; k < mats.size(); ++k) Eigen::Map<LpvPoints>(out.mutable_data() + k * M * M, M, M) = mats[k];
-  return out;
 }
 
 std::vector<Eigen::MatrixXd> unstack(const Array& A, const std::string& fn, long K, long M) {
@@ -88,7 +83,7 @@ void bind_learn(py::module_& m) {
         out["K"] = r.K;
         out["priors"] = r.priors;
         out["mu"] = Eigen::MatrixXd(r.mu.transpose());
-        out["sigma"] = stack(r.sigma, static_cast<long>(x.cols()));
+        out["sigma"] = stack_square(r.sigma, static_cast<long>(x.cols()));
         out["log_posterior"] = r.log_posterior;
         out["best_sweep"] = r.best_sweep;
         out["length_scale"] = r.length_scale;
@@ -125,7 +120,7 @@ void bind_learn(py::module_& m) {
           r = fit_lpv_dynamics(x, v, g, a, Pm, s);
         }
         py::dict out;
-        out["A"] = stack(r.A, M);
+        out["A"] = stack_square(r.A, M);
         out["margins"] = r.margins;
         out["objective"] = r.objective;
         out["least_squares_objective"] = r.least_squares_objective;

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace dshumanoid_bindings {
 
@@ -38,6 +39,13 @@ inline Rows as_rows(const Array& a, Eigen::Index cols, const std::string& name) 
 inline Array like_rows(const Rows& rows, Eigen::Index cols) {
   if (!rows.batched) return Array({static_cast<py::ssize_t>(cols)});
   return Array({static_cast<py::ssize_t>(rows.view.rows()), static_cast<py::ssize_t>(cols)});
+}
+
+/// K matrices (M x M) as one (K, M, M) array.
+inline Array stack_square(const std::vector<Eigen::MatrixXd>& mats, Eigen::Index M) {
+  Array out({static_cast<py::ssize_t>(mats.size()), static_cast<py::ssize_t>(M), static_cast<py::ssize_t>(M)});
+  for (size_t k = 0; k < mats.size(); ++k) Eigen::Map<RowMatrix>(out.mutable_data() + k * M * M, M, M) = mats[k];
+  return out;
 }
 
 }  // namespace dshumanoid_bindings
