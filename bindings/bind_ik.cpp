@@ -167,16 +167,20 @@ void bind_ik(py::module_& m) {
             check_configuration(ik.model(), q);
             ik.build_qp(data, q, hard_as_soft);
             py::dict out;
-            out["H"] = data.H;
-            out["g"] = data.g;
-            out["A"] = Eigen::MatrixXd(data.A.topRows(data.hard_rows));
+            const int n = data.qp_variables;
+            out["H"] = Eigen::MatrixXd(data.H.topLeftCorner(n, n));
+            out["g"] = Eigen::VectorXd(data.g.head(n));
+            out["A"] = Eigen::MatrixXd(data.A.topLeftCorner(data.hard_rows, n));
             out["b"] = Eigen::VectorXd(data.b.head(data.hard_rows));
-            out["lower"] = data.lower;
-            out["upper"] = data.upper;
+            out["lower"] = Eigen::VectorXd(data.lower.head(n));
+            out["upper"] = Eigen::VectorXd(data.upper.head(n));
+            out["base_eliminated"] = data.base_eliminated;
             return out;
           },
           py::arg("data"), py::arg("q"), py::arg("hard_as_soft") = false,
-          "The QP of one Gauss-Newton step at q: min 1/2 dq'H dq + g'dq s.t. A dq = b, lower <= dq <= upper.");
+          "The QP of one Gauss-Newton step at q: min 1/2 x'H x + g'x s.t. A x = b, lower <= x <= upper, where x is\n"
+          "dq (nv,) or, when base_eliminated (a hard frame pose, e.g. a foot, solved exactly for the base velocity),\n"
+          "dq's joint part (njoints,). Returns a dict H, g, A, b, lower, upper, base_eliminated.");
 
   m.def(
       "solve_qp",

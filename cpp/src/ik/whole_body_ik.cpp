@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <Eigen/LU>
+
 #include "dshumanoid/model/kinematics.hpp"
 
 namespace dshumanoid {
@@ -83,6 +85,29 @@ WholeBodyIk::WholeBodyIk(const RobotModel& model, std::vector<TaskSpec> tasks, I
   if (!(settings_.max_step > 0.0)) throw std::invalid_argument("IK settings: max_step must be > 0");
   if (settings_.max_iterations < 1) throw std::invalid_argument("IK settings: max_iterations must be >= 1");
   if (settings_.velocity_limits && !(settings_.dt > 0.0)) throw std::invalid_argument("IK settings: dt must be > 0");
+  // The base is unbounded and moves every frame rigidly (its 6 x 6 Jacobian block is
+  // [I, -S(p - p_base); 0, I], det 1), so a hard frame pose fixes the base velocity given the
+  // joint velocities exactly: the QP loses 6 variables and 6 equality rows (cold QP 28 -> 18 us,
+  // docs/benchmarks.md).
+  for (size_t t = 0; t < tasks_.size() && base_task_ < 0; ++t)
+    if (tasks_[t].type == TaskType::FramePose && std::count(tasks_[t].hard.begin(), tasks_[t].hard.end(), true) == 6)
+      base_task_ = static_cast<int>(t);
+  if (base_task_ >= 0)
+    for (int c : model_.jacobian_columns(frames_[base_task_]))
+      if (c >= 6) base_task_joints_.push_back(c - 6);
+  joint_qp_columns_.resize(tasks_.size());
+  for (size_t t = 0; t < tasks_.size(); ++t) {
+    std::vector<int>& columns = joint_qp_columns_[t];
+    if (!is_frame_task(tasks_[t].type)) {
+      for (int j = 0; j < model_.njoints; ++j) columns.push_back(j);
+      continue;
+    }
+    for (int c : model_.jacobian_columns(frames_[t]))
+      if (c >= 6) columns.push_back(c - 6);
+    columns.insert(columns.end(), base_task_joints_.begin(), base_task_joints_.end());
+    std::sort(columns.begin(), columns.end());
+    columns.erase(std::unique(columns.begin(), columns.end()), columns.end());
+  }
   lower_ = settings_.lower_limits.size() ? settings_.lower_limits : model_.lower_limits;
   upper_ = settings_.upper_limits.size() ? settings_.upper_limits : model_.upper_limits;
   if (lower_.size() != model_.njoints || upper_.size() != model_.njoints)
@@ -107,17 +132,21 @@ IkData::IkData(const WholeBodyIk& ik)
       target_posture(Eigen::VectorXd::Zero(ik.model().njoints)),
       robot(ik.model().create_data()),
       qp(ik.model().nv, std::max(1, ik.total_hard_rows())),
+      qp_joints(ik.base_elimination_task() >= 0 ? ik.model().njoints : 1, std::max(1, ik.total_hard_rows() - 6)),
       H(ik.model().nv, ik.model().nv),
       A(qp.m_max(), ik.model().nv),
       g(ik.model().nv),
       b(qp.m_max()),
       lower(ik.model().nv),
       upper(ik.model().nv),
+      x_qp(ik.model().nv),
       dq(ik.model().nv),
       q(ik.model().nq),
       q_start(ik.model().nq),
       q_trial(ik.model().nq),
       error(ik.model().njoints + 6),
+      base_from_joints(6, ik.model().njoints),
+      task_row(ik.model().nv),
       J(6, ik.model().nv),
       J_com(3, ik.model().nv) {
   previous_active.reserve(2 * ik.model().nv);
@@ -178,25 +207,47 @@ void WholeBodyIk::task_error(const IkData& data, int t, Eigen::Ref<Eigen::Vector
 }
 
 void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, bool hard_as_soft) const {
-  const int nv = model_.nv;
+  const int nv = model_.nv, nj = model_.njoints;
   forward_kinematics(model_, data.robot, q);
   center_of_mass(model_, data.robot);
-  data.H.setZero();
-  data.g.setZero();
+  // Base elimination (exact: the base has no bounds): the hard pose rows J_b dq_b + J_j dq_j = e
+  // of base_task_ give dq_b = base_offset + base_from_joints dq_j with base_offset = J_b^-1 e,
+  // base_from_joints = -J_b^-1 J_j; every other row a_b dq_b + a_j dq_j - e becomes
+  // (a_j + a_b base_from_joints) dq_j - (e - a_b base_offset), a row over the joints alone.
+  const bool eliminate = base_task_ >= 0 && !hard_as_soft;
+  data.base_eliminated = eliminate;
+  const int n = eliminate ? nj : nv;
+  const int first_joint = eliminate ? 0 : 6;  // QP variable of joint 0
+  data.qp_variables = n;
+  if (eliminate) {
+    auto e = data.error.head<6>();
+    task_error(data, base_task_, e);
+    frame_jacobian(model_, data.robot, frames_[base_task_], data.J);
+    const Eigen::Matrix<double, 6, 6> J_base = data.J.leftCols<6>();
+    const Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>> base_lu(J_base);  // fixed size: no allocation
+    data.base_offset = base_lu.solve(Eigen::Matrix<double, 6, 1>(e));
+    data.base_from_joints.setZero();
+    for (int j : base_task_joints_) data.base_from_joints.col(j) = -base_lu.solve(data.J.col(6 + j));
+  }
+  auto H = data.H.topLeftCorner(n, n);
+  auto g = data.g.head(n);
+  H.setZero();
+  g.setZero();
   int h = 0;
   for (size_t t = 0; t < tasks_.size(); ++t) {
     const TaskSpec& task = tasks_[t];
     const int rows = rows_[t];
+    if (eliminate && static_cast<int>(t) == base_task_) continue;  // met exactly by dq_b
     auto e = data.error.head(rows);
     task_error(data, static_cast<int>(t), e);
     if (task.type == TaskType::Posture) {
       for (int j = 0; j < rows; ++j) {
-        data.H(6 + j, 6 + j) += task.weight[j];
-        data.g(6 + j) -= task.weight[j] * e[j];
+        H(first_joint + j, first_joint + j) += task.weight[j];
+        g(first_joint + j) -= task.weight[j] * e[j];
       }
       continue;
     }
-    // Jacobian rows of this task and the columns they can touch.
+    // Jacobian rows of this task and the QP variables they can touch.
     const double* J_rows;
     int row_offset = 0, stride = 0;
     const std::vector<int>* columns = nullptr;
@@ -209,45 +260,76 @@ void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>
       J_rows = data.J.data();
       stride = 6;
       row_offset = task.type == TaskType::FrameOrientation ? 3 : 0;
-      columns = &model_.jacobian_columns(frames_[t]);
+      columns = eliminate ? &joint_qp_columns_[t] : &model_.jacobian_columns(frames_[t]);
     }
     auto Jrc = [&](int r, int c) { return J_rows[static_cast<size_t>(c) * stride + row_offset + r]; };
-    const int ncols = columns ? static_cast<int>(columns->size()) : nv;
+    const int ncols = columns ? static_cast<int>(columns->size()) : n;
     auto col = [&](int k) { return columns ? (*columns)[k] : k; };
+    auto a = data.task_row.head(n);  // the row in QP variables (only its `columns` are used)
     for (int r = 0; r < rows; ++r) {
+      double e_r = e[r];
+      if (eliminate) {
+        Eigen::Matrix<double, 6, 1> a_base;
+        for (int k = 0; k < 6; ++k) a_base(k) = Jrc(r, k);
+        for (int k = 0; k < ncols; ++k) a(col(k)) = Jrc(r, 6 + col(k));
+        for (int j : base_task_joints_) a(j) += a_base.dot(data.base_from_joints.col(j));
+        e_r -= a_base.dot(data.base_offset);
+      } else {
+        for (int k = 0; k < ncols; ++k) a(col(k)) = Jrc(r, col(k));
+      }
       if (task.hard[r] && !hard_as_soft) {
-        for (int c = 0; c < nv; ++c) data.A(h, c) = 0.0;
-        for (int k = 0; k < ncols; ++k) data.A(h, col(k)) = Jrc(r, col(k));
-        data.b(h) = e[r];
+        for (int c = 0; c < n; ++c) data.A(h, c) = 0.0;
+        for (int k = 0; k < ncols; ++k) data.A(h, col(k)) = a(col(k));
+        data.b(h) = e_r;
         ++h;
         continue;
       }
       const double w = task.hard[r] ? settings_.hard_weight_fallback : task.weight[r];
       if (w == 0.0) continue;
-      for (int a = 0; a < ncols; ++a) {
-        const int ca = col(a);
-        const double wJa = w * Jrc(r, ca);
-        if (wJa == 0.0) continue;
-        data.g(ca) -= wJa * e[r];
-        for (int k = 0; k < ncols; ++k) data.H(col(k), ca) += wJa * Jrc(r, col(k));
+      for (int k1 = 0; k1 < ncols; ++k1) {
+        const int c1 = col(k1);
+        const double wa = w * a(c1);
+        if (wa == 0.0) continue;
+        g(c1) -= wa * e_r;
+        for (int k = 0; k < ncols; ++k) H(col(k), c1) += wa * a(col(k));
       }
     }
   }
   data.hard_rows = h;
-  data.H.diagonal().array() += data.damping;
-  data.lower.head<6>().setConstant(-std::numeric_limits<double>::infinity());
-  data.upper.head<6>().setConstant(std::numeric_limits<double>::infinity());
-  for (int j = 0; j < model_.njoints; ++j) {
+  H.diagonal().array() += data.damping;
+  if (eliminate) {
+    // The base's damping |dq_b|^2 = |base_offset + base_from_joints dq_j|^2, on the joints it
+    // depends on (those of base_task_).
+    for (int j1 : base_task_joints_) {
+      const auto d1 = data.base_from_joints.col(j1);
+      g(j1) += data.damping * d1.dot(data.base_offset);
+      for (int j2 : base_task_joints_) H(j2, j1) += data.damping * data.base_from_joints.col(j2).dot(d1);
+    }
+  } else {
+    data.lower.head<6>().setConstant(-std::numeric_limits<double>::infinity());
+    data.upper.head<6>().setConstant(std::numeric_limits<double>::infinity());
+  }
+  for (int j = 0; j < nj; ++j) {
     double lo = lower_[j], hi = upper_[j];
     if (settings_.velocity_limits) {
       const double reach = model_.velocity_limits[j] * settings_.dt;
       lo = std::max(lo, data.q_start[7 + j] - reach);
       hi = std::min(hi, data.q_start[7 + j] + reach);
     }
-    data.lower[6 + j] = std::min(0.0, lo - q[7 + j]);
-    data.upper[6 + j] = std::max(0.0, hi - q[7 + j]);
+    data.lower[first_joint + j] = std::min(0.0, lo - q[7 + j]);
+    data.upper[first_joint + j] = std::max(0.0, hi - q[7 + j]);
   }
-  (void)nv;
+}
+
+void WholeBodyIk::expand_qp_solution(IkData& data) const {
+  const int nj = model_.njoints;
+  if (data.base_eliminated) {
+    data.dq.tail(nj) = data.x_qp.head(nj);
+    data.dq.head<6>() = data.base_offset;
+    for (int j : base_task_joints_) data.dq.head<6>() += data.x_qp(j) * data.base_from_joints.col(j);
+  } else {
+    data.dq = data.x_qp;
+  }
 }
 
 double WholeBodyIk::merit(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const {
@@ -299,9 +381,18 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
   double current_merit = merit(data, data.q);
   for (int it = 0; it < settings_.max_iterations; ++it) {
     build_qp(data, data.q, relaxed);
+    int qp_iterations = 0;
     auto solve_once = [&] {
-      return solve_qp(data.H, data.g, data.A.topRows(data.hard_rows), data.b.head(data.hard_rows), data.lower, data.upper,
-                      data.qp, data.dq, &data.previous_active);
+      const int n = data.qp_variables, h = data.hard_rows;
+      // A warm start indexes the variables of the QP it came from.
+      if (data.previous_base_eliminated != data.base_eliminated) data.previous_active.clear();
+      data.previous_base_eliminated = data.base_eliminated;
+      QpWorkspace& workspace = data.base_eliminated ? data.qp_joints : data.qp;
+      const QpStatus s = solve_qp(data.H.topLeftCorner(n, n), data.g.head(n), data.A.topLeftCorner(h, n), data.b.head(h),
+                                  data.lower.head(n), data.upper.head(n), workspace, data.x_qp.head(n), &data.previous_active);
+      qp_iterations = workspace.iterations;
+      if (s == QpStatus::Optimal) data.previous_active = workspace.active;
+      return s;
     };
     QpStatus status = solve_once();
     if (status == QpStatus::Infeasible && !relaxed) {
@@ -309,15 +400,15 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
       build_qp(data, data.q, relaxed);
       status = solve_once();
     }
-    result.qp_iterations += data.qp.iterations;
+    result.qp_iterations += qp_iterations;
     ++result.iterations;
+    if (status == QpStatus::Optimal) expand_qp_solution(data);
     if (status != QpStatus::Optimal || !data.dq.allFinite()) {
       result.status = IkStatus::Failed;
       q_out = data.q_start;  // safe, known posture: where we started, within limits
       residuals(data, q_out, result);
       return result;
     }
-    data.previous_active = data.qp.active;
     // Trust region by scaling (not by bounds, which would make most of them active and the QP
     // slow): the bounds contain 0, so a shortened step stays within the joint limits.
     double step = data.dq.cwiseAbs().maxCoeff();

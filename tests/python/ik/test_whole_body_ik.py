@@ -123,6 +123,37 @@ def test_each_ik_qp_equals_quadprogs_solution(setup, rng):
         np.testing.assert_allclose(ours["x"], x_ref, atol=1e-6)
 
 
+def test_base_elimination_gives_the_full_qps_step(setup, rng):
+    """The hard feet solved for the base (32 joint variables) against the same tasks with each
+    foot split into hard position + orientation tasks (no 6-row pose task: the full nv QP)."""
+    model, ik, _, q0 = setup
+    data = ik.create_data()  # fresh, as data_full: build_qp uses the damping left by the last solve
+    split = []
+    for t in dik.default_humanoid_tasks():
+        if t.name.endswith("_foot"):
+            split += [dik.Task(t.name + "_position", "frame_position", t.frame, hard=[True]),
+                      dik.Task(t.name + "_orientation", "frame_orientation", t.frame, hard=[True])]
+        else:
+            split.append(t)
+    ik_full = dik.WholeBodyIK(model, split)
+    data_full = ik_full.create_data()
+    for _ in range(20):
+        q_target = random_upper_body(model, q0, rng)
+        q = random_upper_body(model, q0, rng, spread=0.2)
+        ik.set_targets_from_configuration(data, q_target)
+        ik_full.set_targets_from_configuration(data_full, q_target)
+        qp, qp_full = ik.build_qp(data, q), ik_full.build_qp(data_full, q)
+        assert qp["base_eliminated"] and not qp_full["base_eliminated"]
+        assert len(qp["g"]) == model.njoints and len(qp["b"]) == len(qp_full["b"]) - 6
+        x = dik.solve_qp(qp["H"], qp["g"], qp["A"], qp["b"], qp["lower"], qp["upper"])["x"]
+        x_full = dik.solve_qp(qp_full["H"], qp_full["g"], qp_full["A"], qp_full["b"], qp_full["lower"],
+                              qp_full["upper"])["x"]
+        np.testing.assert_allclose(x, x_full[6:], atol=1e-9)
+        r, r_full = ik.solve(data, q), ik_full.solve(data_full, q)
+        assert r["status"] == r_full["status"] == "converged"
+        np.testing.assert_allclose(r["q"], r_full["q"], atol=1e-9)
+
+
 def test_velocity_limits_bound_the_motion_per_tick(setup, rng):
     model, _, _, q0 = setup
     ik = dik.WholeBodyIK(model, velocity_limits=True, dt=0.01)

@@ -75,12 +75,23 @@ class IkData {
   RobotData robot;
 
   // work memory
-  QpWorkspace qp;
+  QpWorkspace qp;                // QPs over all nv velocities (hard tasks relaxed, no hard foot)
+  QpWorkspace qp_joints;         // QPs over the njoints joint velocities (base eliminated)
+  // The QP of the last build_qp: its leading qp_variables x qp_variables block of H, head of g,
+  // lower, upper and hard_rows x qp_variables block of A / head of b; the variables are dq
+  // (nv) or, with base_eliminated, dq's joint part (njoints) with the base velocity
+  // dq_base = base_offset + base_from_joints dq_joints solving the eliminated foot's rows.
   Eigen::MatrixXd H, A;
-  Eigen::VectorXd g, b, lower, upper, dq, q, q_start, q_trial, error;
+  Eigen::VectorXd g, b, lower, upper, x_qp, dq, q, q_start, q_trial, error;
+  int qp_variables = 0;
+  bool base_eliminated = false;
+  Eigen::Matrix<double, 6, 1> base_offset;                    // [m, rad]
+  Eigen::Matrix<double, 6, Eigen::Dynamic> base_from_joints;  // 6 x njoints
+  Eigen::VectorXd task_row;                                   // one task row in QP variables
   Eigen::Matrix<double, 6, Eigen::Dynamic> J;
   Eigen::Matrix<double, 3, Eigen::Dynamic> J_com;
   std::vector<int> previous_active;
+  bool previous_base_eliminated = false;  // previous_active indexes that QP's variables
   int hard_rows = 0;
   double damping = 0.0;  // current Levenberg-Marquardt damping
   IkResult result;  // of the last solve()
@@ -98,6 +109,9 @@ class WholeBodyIk {
   int task_id(const std::string& name) const;
   int task_rows(int task) const { return rows_[task]; }
   int total_hard_rows() const { return total_hard_rows_; }
+  /// The task (a frame pose with all 6 rows hard, e.g. a foot) whose rows build_qp solves for
+  /// the base velocity, or -1 when there is none.
+  int base_elimination_task() const { return base_task_; }
   IkData create_data() const { return IkData(*this); }
 
   /// Sets the target of a frame/CoM task; validates finiteness and the unit quaternion.
@@ -113,7 +127,10 @@ class WholeBodyIk {
                         Eigen::Ref<Eigen::VectorXd> q_out) const;
 
   /// The QP of one Gauss-Newton step at configuration q (runs forward kinematics on data.robot):
-  /// fills data.H, g, A (hard rows), b, lower, upper for dq. Exposed for cross-checks.
+  /// fills data.H, g, A (hard rows), b, lower, upper (see IkData for the blocks used). Unless
+  /// hard_as_soft, the hard rows of base_elimination_task() are solved exactly for the
+  /// unbounded base velocity and substituted (data.base_eliminated): a QP over the joints only,
+  /// 6 variables and 6 equality rows smaller, with the same solution. Exposed for cross-checks.
   void build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, bool hard_as_soft = false) const;
 
  private:
@@ -122,12 +139,18 @@ class WholeBodyIk {
   IkSettings settings_;
   std::vector<int> rows_, frames_;
   int total_hard_rows_ = 0;
+  int base_task_ = -1;
+  std::vector<int> base_task_joints_;                // joints the base-eliminating task moves
+  std::vector<std::vector<int>> joint_qp_columns_;   // per task: joints its rows touch after
+                                                     // the base elimination (sorted)
   Eigen::VectorXd lower_, upper_;
   // Fills the error of task t (rows_[t]) into e and its Jacobian rows into data (J or J_com).
   void task_error(const IkData& data, int t, Eigen::Ref<Eigen::VectorXd> e) const;
   void residuals(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, IkResult& result) const;
   // Soft energy sum w e^2 plus 1e3 * |hard errors|_1 at q (runs FK).
   double merit(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  // data.dq (nv) from the QP solution data.x_qp of the last build_qp.
+  void expand_qp_solution(IkData& data) const;
 };
 
 /// The reference task set (hard CoM x/y and feet; 0.01 CoM z, pelvis, torso, head; 1.0 hands)

@@ -1,0 +1,70 @@
+// whole_body_ik.hpp and qp_solver.hpp promise no allocation in a tick after the first: this
+// binary links support/allocation_counter.cpp (counting operator new and, on glibc, malloc).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include "dshumanoid/ik/whole_body_ik.hpp"
+#include "dshumanoid/model/urdf_loader.hpp"
+#include "support/allocation_counter.hpp"
+
+using namespace dshumanoid;
+using dsh_test::AllocationWindow;
+
+namespace {
+
+// The standing posture of test_whole_body_ik.cpp (knees bent, arms away from the body).
+Eigen::VectorXd standing_posture(const RobotModel& model) {
+  Eigen::VectorXd q = model.neutral();
+  q.segment<4>(3) = Eigen::Vector4d(0, 0, 0, 1);
+  for (auto [name, value] : {std::pair<const char*, double>{"l_hip_pitch", 0.35}, {"r_hip_pitch", 0.35}, {"l_knee", -0.7},
+                             {"r_knee", -0.7}, {"l_ankle_pitch", -0.35}, {"r_ankle_pitch", -0.35}, {"l_elbow", 0.8},
+                             {"r_elbow", 0.8}, {"l_shoulder_roll", 0.4}, {"r_shoulder_roll", 0.4}})
+    q[7 + model.joint_id(name)] = value;
+  return q;
+}
+
+}  // namespace
+
+// Both QP forms: the default tasks (base eliminated through the left foot) and hard tasks
+// relaxed by an unreachable foot target (the full nv QP), each after a first solve.
+TEST(IkNoAllocation, SolveAllocatesNothingAfterTheFirstCall) {
+  const std::string path = DSH_ICUB_URDF;
+  ASSERT_TRUE(!path.empty() && std::filesystem::is_regular_file(path)) << "DSH_ICUB_URDF = '" << path << "'";
+  const RobotModel model = load_urdf_file(path);
+  const Eigen::VectorXd standing = standing_posture(model);
+  WholeBodyIk ik(model, default_humanoid_tasks());
+  ASSERT_GE(ik.base_elimination_task(), 0);
+  IkData data = ik.create_data();
+  Eigen::VectorXd target = standing, out(model.nq);
+  std::mt19937 gen(3);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  for (int j = 0; j < model.njoints; ++j)
+    if (model.joint_names[j].find("shoulder") != std::string::npos || model.joint_names[j].find("elbow") != std::string::npos)
+      target[7 + j] += u(gen);
+  ik.set_targets_from_configuration(data, target);
+  ik.solve(data, standing, out);
+  long allocations = 0;
+  {
+    AllocationWindow window;
+    const IkResult& r = ik.solve(data, standing, out);
+    window.stop();
+    allocations = window.total();
+    EXPECT_EQ(r.status, IkStatus::Converged);
+  }
+  EXPECT_EQ(allocations, 0) << "allocations in one IK solve with the base eliminated";
+
+  const int foot = ik.task_id("left_foot");
+  ik.set_position_target(data, foot, data.target_position[foot] + Eigen::Vector3d(0.0, 1.5, 0.0));  // no leg reaches it
+  ik.solve(data, standing, out);
+  {
+    AllocationWindow window;
+    const IkResult& r = ik.solve(data, standing, out);
+    window.stop();
+    allocations = window.total();
+    EXPECT_EQ(r.status, IkStatus::HardTasksRelaxed);
+  }
+  EXPECT_EQ(allocations, 0) << "allocations in one IK solve with the hard tasks relaxed";
+}
