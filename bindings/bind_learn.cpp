@@ -59,7 +59,7 @@ void bind_learn(py::module_& m) {
   m.def(
       "fit_pc_gmm",
       [](const Array& X, const Array& Xdot, double alpha, double length_scale, int neighbours, int sweeps,
-         std::uint64_t seed, double kappa0, double nu0, double prior_spread, int min_cluster_size, int max_points) {
+         std::uint64_t seed, double kappa0, double nu0, double prior_spread, int min_cluster_size, int max_points, double direction_weight) {
         const auto x = points(X, "fit_pc_gmm", "positions");
         const auto v = points(Xdot, "fit_pc_gmm", "velocities");
         PcGmmSettings s;
@@ -73,6 +73,7 @@ void bind_learn(py::module_& m) {
         s.prior_spread = prior_spread;
         s.min_cluster_size = min_cluster_size;
         s.max_points = max_points;
+        s.direction_weight = direction_weight;
         PcGmmResult r;
         {
           py::gil_scoped_release release;
@@ -93,7 +94,7 @@ void bind_learn(py::module_& m) {
       py::arg("positions"), py::arg("velocities"), py::kw_only(), py::arg("alpha") = 2.0,
       py::arg("length_scale") = 0.0, py::arg("neighbours") = 12, py::arg("sweeps") = 30, py::arg("seed") = 0,
       py::arg("kappa0") = 1.0, py::arg("nu0") = 0.0, py::arg("prior_spread") = 0.3, py::arg("min_cluster_size") = 0,
-      py::arg("max_points") = 1000,
+      py::arg("max_points") = 1000, py::arg("direction_weight") = 1.0,
       "Physically-consistent GMM clustering (ddCRP + NIW, collapsed Gibbs) of positions (N, M) with\n"
       "velocities (N, M). Returns a dict: labels (N,) int, K, priors (K,), mu (K, M), sigma (K, M, M),\n"
       "log_posterior (sweeps,), best_sweep, length_scale [1/unit], clusters_per_sweep.");

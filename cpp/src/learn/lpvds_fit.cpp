@@ -57,6 +57,7 @@ template <typename F>
 void minimise(F& f, std::vector<double>& x, int max_evaluations, double ftol_rel, int& evaluations,
               std::string& status) {
   constexpr int kRestarts = 5;
+  constexpr unsigned kLbfgsMemory = 40;  // NLopt's default (10) needed ~3x the evaluations on LASA fits
   struct Context {
     F* f;
     int count = 0;
@@ -79,6 +80,7 @@ void minimise(F& f, std::vector<double>& x, int max_evaluations, double ftol_rel
     opt.set_min_objective(trampoline, &ctx);
     opt.set_ftol_rel(ftol_rel);
     opt.set_maxeval(max_evaluations - ctx.count);
+    opt.set_vector_storage(kLbfgsMemory);
     double value = 0.0;
     bool stalled = false;
     try {
@@ -223,12 +225,14 @@ LpvFitResult fit_lpv_dynamics(const Eigen::Ref<const LpvPoints>& X, const Eigen:
   par.Pinv = P.inverse();
 
   const Gram gram = build_gram(X, Xdot, gamma, attractor);
+  // The optimiser minimises J + rho sum |A_k|_F^2 with rho = 1e-7 x the mean diagonal of S / N: A_k
+  // directions the data never excite (e.g. across a straight-line demonstration) then stay small
+  // instead of drifting to stiff values the flat objective does not see. J changes by ~1e-7.
+  Gram fit_gram = gram;
+  fit_gram.S.diagonal().array() += 1e-7 * std::max(gram.S.diagonal().mean(), 1e-300);
   LpvFitResult result;
   // Unconstrained least squares: A S = R (ridge for components with no weight).
-  const double ridge = 1e-10 * std::max(gram.S.diagonal().maxCoeff(), 1e-300);
-  Eigen::MatrixXd S_reg = gram.S;
-  S_reg.diagonal().array() += ridge;
-  const Eigen::MatrixXd A_ls = S_reg.ldlt().solve(gram.R.transpose()).transpose();
+  const Eigen::MatrixXd A_ls = fit_gram.S.ldlt().solve(gram.R.transpose()).transpose();
   result.least_squares_objective = gram.value(A_ls);
 
   // Start: B = T A_ls T^-1 split into skew and symmetric parts; the symmetric part clipped to the
@@ -262,7 +266,7 @@ LpvFitResult fit_lpv_dynamics(const Eigen::Ref<const LpvPoints>& X, const Eigen:
   auto objective = [&](const std::vector<double>& v, std::vector<double>& grad) {
     assemble(v);
     if (!grad.empty()) {
-      const Eigen::MatrixXd G = gram.gradient(A);
+      const Eigen::MatrixXd G = fit_gram.gradient(A);
       for (int k = 0; k < K; ++k) {
         // dA = T^-1 dB T  =>  dJ/dB = T^-1 G_A T (T symmetric); dB = dS - dL L' - L dL'.
         const Eigen::MatrixXd GB = par.Ti * G.middleCols(k * M, M) * par.T;
@@ -275,7 +279,7 @@ LpvFitResult fit_lpv_dynamics(const Eigen::Ref<const LpvPoints>& X, const Eigen:
           for (int b = 0; b <= a; ++b) *g++ = GL(a, b);
       }
     }
-    return gram.value(A);
+    return fit_gram.value(A);
   };
   // The optimiser sees J / mean |xdot|^2, of order 1 whatever the units.
   const double unit = gram.c > 0 ? gram.c / gram.N : 1.0;

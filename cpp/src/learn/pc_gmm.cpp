@@ -404,6 +404,10 @@ PcGmmResult fit_pc_gmm(const Eigen::Ref<const LpvPoints>& X, const Eigen::Ref<co
   if (s.min_cluster_size < 0) bad("min_cluster_size must be >= 0, got " + std::to_string(s.min_cluster_size));
 
   if (s.max_points < 0) bad("max_points must be >= 0 (0 = all), got " + std::to_string(s.max_points));
+  if (!(s.direction_weight >= 0) || !std::isfinite(s.direction_weight))
+    bad("direction_weight must be >= 0, got " + std::to_string(s.direction_weight));
+  if (s.direction_weight > 0 && 2 * M > kMaxDim)
+    bad("direction_weight > 0 needs M <= 4 (the sampler's features are 2 M <= 8), got M = " + std::to_string(M));
 
   // Centre and scale by one factor: tr(cov Y) / M = 1.
   const Eigen::RowVectorXd centre = X.colwise().mean();
@@ -446,11 +450,16 @@ PcGmmResult fit_pc_gmm(const Eigen::Ref<const LpvPoints>& X, const Eigen::Ref<co
       if (direction > 1e-12) log_f[e] = -l_y * dist[e] + std::log(direction);
     }
 
-  const double nu0 = s.nu0 == 0.0 ? std::max(M + 2.0, n / 10.0) : s.nu0;
-  const NiwPrior prior = make_prior(Eigen::VectorXd::Zero(M), s.kappa0, nu0,
-                                    Eigen::MatrixXd::Identity(M, M) *
-                                        (s.prior_spread * s.prior_spread * (nu0 - M - 1 > 0 ? nu0 - M - 1 : 1.0)));
-  DdcrpSampler sampler(Y, nbr, log_f, k, std::log(s.alpha), prior);
+  // Likelihood features: positions, and with direction_weight > 0 also the scaled unit velocities.
+  const int D = s.direction_weight > 0 ? 2 * M : M;
+  LpvPoints F(n, D);
+  F.leftCols(M) = Y;
+  if (D > M) F.rightCols(M) = s.direction_weight * U;
+  const double nu0 = s.nu0 == 0.0 ? std::max(D + 2.0, n / 10.0) : s.nu0;
+  const NiwPrior prior = make_prior(Eigen::VectorXd::Zero(D), s.kappa0, nu0,
+                                    Eigen::MatrixXd::Identity(D, D) *
+                                        (s.prior_spread * s.prior_spread * (nu0 - D - 1 > 0 ? nu0 - D - 1 : 1.0)));
+  DdcrpSampler sampler(F, nbr, log_f, k, std::log(s.alpha), prior);
   std::mt19937_64 rng(s.seed);
   std::vector<int> order(n);
   for (int i = 0; i < n; ++i) order[i] = i;

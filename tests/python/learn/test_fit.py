@@ -44,8 +44,9 @@ def demos_of(ds, starts, spacing=0.03):
 
 @pytest.mark.parametrize("M", [
     pytest.param(2, marks=pytest.mark.xfail(strict=True, reason=(
-        "open in issue 6: in 2-D the PC-GMM gating puts a few stretches of the demonstrations under a "
-        "component fitted elsewhere; measured 2.7-6 % of the mean speed over seeds 0-4 (goal 2 %)"))),
+        "open in issue 6: in 2-D the fixed GMM gating cannot follow the sharp turns of these demonstrations "
+        "(the unconstrained least-squares A_k on the same gating are no better); measured 3.0-3.3 % of the "
+        "mean speed over seeds 0-4 (goal 2 %; M = 3: 1.1-1.3 %)"))),
     3])
 def test_recovers_a_known_stable_lpvds(M):
     true = known_lpvds(M)

@@ -10,7 +10,8 @@
 //  - the similarity combines position and velocity direction (CoRL 2018 eq. 6):
 //        f_ij = exp(-l |x_i - x_j|) (1 + cos angle(xdot_i, xdot_j)) / 2,
 //    so points moving in opposite directions never link;
-//  - a normal-inverse-Wishart (NIW) prior on each cluster's Gaussian over positions, integrated
+//  - a normal-inverse-Wishart (NIW) prior on each cluster's Gaussian over positions (by default also
+//    over the scaled velocity directions, see direction_weight), integrated
 //    out (collapsed Gibbs sampling over the links, Blei & Frazier 2011 Section 3; the NIW marginal
 //    likelihood from Murphy 2007, "Conjugate Bayesian analysis of the Gaussian distribution", eq. 266).
 //
@@ -52,6 +53,11 @@ struct PcGmmSettings {
                                // spread as a fraction of the data's spread, > 0
   int max_points = 1000;       // the sampler sees at most this many points (every ceil(N / max_points)-th
                                // row); the others take the label of their nearest sampled point. 0 = all
+  double direction_weight = 1.0;  // > 0: the NIW likelihood also covers direction_weight * (unit velocity),
+                               // so clusters are compact in direction too (the idea of DAMM, Sun et al. 2024,
+                               // "Directionality-aware mixture model"); 0 = positions only, as PC-GMM. On the
+                               // 26 LASA shapes (seed 1) 1.0 gave test RMSE 5.67 / e_dot 0.058 / DTWD 2589, K 17,
+                               // against 6.18 / 0.063 / 2703, K 20 with 0
   int min_cluster_size = 0;    // 0 = max(M + 2, N / 100)
 };
 
