@@ -83,8 +83,8 @@ def fit_lpvds(trajectories: Sequence[np.ndarray] | np.ndarray, attractor=None, *
     align_ends: translate each demonstration so that it ends at the attractor (ds-opt's practice;
         with False, demos that end elsewhere are fitted as they are and still converge to x*).
     lyapunov: "estimate" (from the data first, as ds-opt does for LASA; on the 26 LASA shapes it
-        cut the test DTWD from 3781 to 2709 mm against P = I), "identity" (P = I) or an (M, M)
-        SPD array.
+        gave test e_dot 0.058 and DTWD 2589 mm against 0.083 and 3690 with P = I, at a test RMSE
+        of 5.60 against 5.29 mm/s), "identity" (P = I) or an (M, M) SPD array.
     eps: stability margin: A_k' P + P A_k <= -eps I [1/s].
     covariance_floor: covariance dilation, eigenvalues floored at this fraction of the largest
         (0 = none).
