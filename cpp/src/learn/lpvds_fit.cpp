@@ -162,9 +162,6 @@ struct Parametrisation {
     for (int a = 0; a < M; ++a)
       for (int b = 0; b <= a; ++b) L(a, b) = *p++;
   }
-  Eigen::MatrixXd matrix_A(const Eigen::MatrixXd& S, const Eigen::MatrixXd& L) const {
-    return Ti * (S - L * L.transpose() - 0.5 * eps * Pinv) * T;
-  }
 };
 
 }  // namespace
@@ -255,22 +252,30 @@ LpvFitResult fit_lpv_dynamics(const Eigen::Ref<const LpvPoints>& X, const Eigen:
       for (int b = 0; b <= a; ++b) *p++ = L(a, b);
   }
 
-  Eigen::MatrixXd A(M, K * M), S(M, M), L(M, M);
+  // Buffers reused by every evaluation (the objective runs thousands of times; no allocation inside).
+  Eigen::MatrixXd A(M, K * M), AS(M, K * M), G(M, K * M), B(M, M), tmp(M, M), GB(M, M), GL(M, M);
+  const Eigen::MatrixXd shift = 0.5 * par.eps * par.Pinv;
   std::vector<Eigen::MatrixXd> Ss(K), Ls(K);
   auto assemble = [&](const std::vector<double>& v) {
     for (int k = 0; k < K; ++k) {
       par.decode(v.data(), k, Ss[k], Ls[k]);
-      A.middleCols(k * M, M) = par.matrix_A(Ss[k], Ls[k]);
+      B = Ss[k] - shift;
+      B.noalias() -= Ls[k] * Ls[k].transpose();
+      tmp.noalias() = B * par.T;
+      A.middleCols(k * M, M).noalias() = par.Ti * tmp;
     }
+    AS.noalias() = A * fit_gram.S;
   };
   auto objective = [&](const std::vector<double>& v, std::vector<double>& grad) {
     assemble(v);
     if (!grad.empty()) {
-      const Eigen::MatrixXd G = fit_gram.gradient(A);
+      G = (2.0 / fit_gram.N) * (AS - fit_gram.R);
       for (int k = 0; k < K; ++k) {
         // dA = T^-1 dB T  =>  dJ/dB = T^-1 G_A T (T symmetric); dB = dS - dL L' - L dL'.
-        const Eigen::MatrixXd GB = par.Ti * G.middleCols(k * M, M) * par.T;
-        const Eigen::MatrixXd GL = -(GB + GB.transpose()) * Ls[k];
+        tmp.noalias() = G.middleCols(k * M, M) * par.T;
+        GB.noalias() = par.Ti * tmp;
+        tmp = GB + GB.transpose();
+        GL.noalias() = -tmp * Ls[k];
         double* g = grad.data() + par.offset[k];
         if (!par.symmetric[k])
           for (int a = 0; a < M; ++a)
@@ -279,7 +284,7 @@ LpvFitResult fit_lpv_dynamics(const Eigen::Ref<const LpvPoints>& X, const Eigen:
           for (int b = 0; b <= a; ++b) *g++ = GL(a, b);
       }
     }
-    return fit_gram.value(A);
+    return (AS.cwiseProduct(A).sum() - 2.0 * A.cwiseProduct(fit_gram.R).sum() + fit_gram.c) / fit_gram.N;
   };
   // The optimiser sees J / mean |xdot|^2, of order 1 whatever the units.
   const double unit = gram.c > 0 ? gram.c / gram.N : 1.0;
