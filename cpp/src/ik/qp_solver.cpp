@@ -101,7 +101,7 @@ const char* to_string(QpStatus status) {
 }
 
 QpWorkspace::QpWorkspace(int n, int m_max)
-    : n_(n), m_max_(m_max), row_count_(n), order_(n), position_(n), H_o_(n, n), A_o_(std::max(1, m_max), n), g_o_(n),
+    : n_(n), m_max_(m_max), row_count_(n), order_(n), position_(n), bucket_(std::max(0, m_max) + 2), A_o_(std::max(1, m_max), n), g_o_(n),
       lower_o_(n), upper_o_(n), x_o_(n), L_(n, n), Y_eq_(n, std::max(1, m_max)), S_eq_(std::max(1, m_max), std::max(1, m_max)),
       K_(n, n), T_(std::max(1, m_max), n), G_(n, n), u0_(n), x_e_(n), v_(n), nu_(n), lambda_(std::max(1, m_max)),
       bound_state_(n, 0), k_ready_(n, 0), J_(n, n), R_(n, n), d_(n), z_(n), r_(n), u_(n), is_active_(2 * n, 0) {
@@ -118,13 +118,15 @@ namespace {
 // Finite check that vectorises (Eigen's allFinite() does not): x * 0 is NaN exactly for NaN/Inf.
 bool all_finite(const Eigen::Ref<const Eigen::MatrixXd>& M) { return std::isfinite((M.array() * 0.0).sum()); }
 
-// Left-looking Cholesky H = L L' into the lower triangle of L: column j is
-// H(j:, j) - L(j:, 0:j) L(j, 0:j)', one matrix-vector product per column. ~2x faster than
+// Left-looking Cholesky P'HP = L L' into the lower triangle of L, P the permutation order
+// (row i of P'HP is row order[i] of H, gathered here instead of in a copy of H): column j is
+// (P'HP)(j:, j) - L(j:, 0:j) L(j, 0:j)', one matrix-vector product per column. ~2x faster than
 // Eigen's blocked LLT at n = 38 (2.2 vs 4.1 us measured), whose blocking pays only for large n.
-bool cholesky_lower(const Eigen::Ref<const Eigen::MatrixXd>& H, Eigen::MatrixXd& L) {
+bool cholesky_lower(const Eigen::Ref<const Eigen::MatrixXd>& H, const std::vector<int>& order, Eigen::MatrixXd& L) {
   const int n = static_cast<int>(H.rows());
   for (int j = 0; j < n; ++j) {
-    L.col(j).tail(n - j) = H.col(j).tail(n - j);
+    const auto H_col = H.col(order[j]);
+    for (int i = j; i < n; ++i) L(i, j) = H_col(order[i]);
     if (j > 0) L.col(j).tail(n - j).noalias() -= L.block(j, 0, n - j, j) * L.row(j).head(j).transpose();
     const double pivot = L(j, j);
     if (!(pivot > 0.0)) return false;
@@ -311,16 +313,15 @@ bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>& A, const Ei
   return false;
 }
 
-// The two passes on a problem whose variables are already ordered (see solve_qp).
-QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
-                          const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
-                          const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
-                          QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
+// The two passes on a problem whose variables are already ordered and whose Hessian is
+// factored into w.L_ (see solve_qp).
+QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eigen::Ref<const Eigen::MatrixXd>& A,
+                          const Eigen::Ref<const Eigen::VectorXd>& b, const Eigen::Ref<const Eigen::VectorXd>& lower,
+                          const Eigen::Ref<const Eigen::VectorXd>& upper, QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x,
+                          const std::vector<int>* warm_start) {
   const int n = w.n_;
   const int m = static_cast<int>(A.rows());
   if (m > n) return QpStatus::Infeasible;
-  // One Cholesky factor serves both passes.
-  if (!cholesky_lower(H, w.L_)) return QpStatus::NotConvex;
   // Guess the bound set first (the warm start's, else none, then the violated ones): in an IK
   // loop it is usually right, and the dual method below remains the exact fallback.
   w.solved_by_guess = solve_with_bound_guess(A, b, g, lower, upper, w, x, warm_start);
@@ -467,19 +468,22 @@ QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<c
   // this order and its forward solve L^-1 a' skips the leading zeros (IK: the feet rows touch
   // only the base and the legs, 18 of 38 variables: Y = L^-1 A' costs a third). Exactness does
   // not depend on the order; x, the active set and the warm start are mapped back and forth.
+  // Stable counting sort by row count (O(n + m); an insertion sort cost ~1.5 us on the iCub,
+  // whose legs, the most-touched joints, come first).
+  std::fill(w.bucket_.begin(), w.bucket_.begin() + m + 2, 0);
   for (int i = 0; i < n; ++i) {
     int count = 0;
     for (int k = 0; k < m; ++k) count += A(k, i) != 0.0;
     w.row_count_[i] = count;
-    w.order_[i] = i;
+    ++w.bucket_[count + 1];
   }
-  for (int i = 1; i < n; ++i)  // stable insertion sort: std::stable_sort would allocate
-    for (int j = i; j > 0 && w.row_count_[w.order_[j - 1]] > w.row_count_[w.order_[j]]; --j)
-      std::swap(w.order_[j - 1], w.order_[j]);
+  for (int c = 1; c <= m + 1; ++c) w.bucket_[c] += w.bucket_[c - 1];  // first position per count
+  for (int i = 0; i < n; ++i) w.order_[w.bucket_[w.row_count_[i]]++] = i;
   for (int i = 0; i < n; ++i) w.position_[w.order_[i]] = i;
+  // One Cholesky factor of the reordered H serves both passes.
+  if (!cholesky_lower(H, w.order_, w.L_)) return QpStatus::NotConvex;
   for (int c = 0; c < n; ++c) {
     const int oc = w.order_[c];
-    for (int r = 0; r < n; ++r) w.H_o_(r, c) = H(w.order_[r], oc);
     w.g_o_(c) = g(oc);
     w.lower_o_(c) = lower(oc);
     w.upper_o_(c) = upper(oc);
@@ -492,7 +496,7 @@ QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<c
       if (c >= m && c < m + 2 * n) w.warm_o_.push_back(m + 2 * w.position_[(c - m) / 2] + (c - m) % 2);
     warm = &w.warm_o_;
   }
-  const QpStatus status = solve_qp_ordered(w.H_o_, w.g_o_, w.A_o_.topRows(m), b, w.lower_o_, w.upper_o_, w, w.x_o_, warm);
+  const QpStatus status = solve_qp_ordered(w.g_o_, w.A_o_.topRows(m), b, w.lower_o_, w.upper_o_, w, w.x_o_, warm);
   for (int i = 0; i < n; ++i) x(w.order_[i]) = w.x_o_(i);
   for (int& c : w.active)
     if (c >= m) c = m + 2 * w.order_[(c - m) / 2] + (c - m) % 2;

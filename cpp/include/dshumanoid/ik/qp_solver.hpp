@@ -40,18 +40,19 @@ class QpWorkspace {
                            const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                            const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                            QpWorkspace&, Eigen::Ref<Eigen::VectorXd>, const std::vector<int>*);
-  friend QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
-                                   const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+  friend QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
                                    const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
-                                   QpWorkspace&, Eigen::Ref<Eigen::VectorXd>, const std::vector<int>*);
+                                   const Eigen::Ref<const Eigen::VectorXd>&, QpWorkspace&, Eigen::Ref<Eigen::VectorXd>,
+                                   const std::vector<int>*);
   friend bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                                      const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                                      const Eigen::Ref<const Eigen::VectorXd>&, QpWorkspace&, Eigen::Ref<Eigen::VectorXd>,
                                      const std::vector<int>*);
   int n_, m_max_;
-  // the problem with its variables reordered (fewest equality rows first): order_[new] = old
-  std::vector<int> row_count_, order_, position_, warm_o_;
-  Eigen::MatrixXd H_o_, A_o_;
+  // the problem with its variables reordered (fewest equality rows first): order_[new] = old;
+  // H is not copied (the Cholesky gathers it)
+  std::vector<int> row_count_, order_, position_, bucket_, warm_o_;
+  Eigen::MatrixXd A_o_;
   Eigen::VectorXd g_o_, lower_o_, upper_o_, x_o_;
   Eigen::MatrixXd L_;  // H = L L' (lower triangle), shared by both passes
   // bound guesses (range space): Y_eq = L^-1 A' (n x m), S_eq = Y_eq'Y_eq factored, columns i of
