@@ -15,6 +15,9 @@ namespace dshumanoid {
 
 namespace {
 
+constexpr int kAdmmIterations = 3000;   // ADMM start of the A-step: at most this many iterations,
+constexpr double kAdmmTolerance = 1e-9;  // until primal and dual residuals are this small (relative)
+
 [[noreturn]] void bad(const char* fn, const std::string& message) {
   throw std::invalid_argument(std::string(fn) + ": " + message);
 }
@@ -164,6 +167,63 @@ struct Parametrisation {
   }
 };
 
+// Projection onto the feasible set in B coordinates (Frobenius): the skew part stays (0 for a
+// symmetric component), the symmetric part Y is clipped so that Y + shift <= 0 (eigenvalues).
+void project_feasible(const Eigen::MatrixXd& X, const Eigen::MatrixXd& shift, bool symmetric, Eigen::MatrixXd& out) {
+  const Eigen::MatrixXd Y = 0.5 * (X + X.transpose()) + shift;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Y);
+  out = es.eigenvectors() * es.eigenvalues().cwiseMin(0.0).asDiagonal() * es.eigenvectors().transpose() - shift;
+  out = 0.5 * (out + out.transpose()).eval();
+  if (!symmetric) out += 0.5 * (X - X.transpose());
+}
+
+// ADMM (Boyd et al. 2011, "Distributed optimization and statistical learning via the alternating
+// direction method of multipliers", sec. 5) on min J(B) s.t. B_k feasible, in B coordinates where
+// the Hessian is the Kronecker product (T S T) (x) P^-1: the B-update is a diagonal solve in the
+// eigenbases of both factors (any rho, no refactorisation), the Z-update the projection above.
+// Returns the feasible Z = [B_0 .. B_K-1] (M x KM): the start of the L-BFGS polish.
+Eigen::MatrixXd admm_feasible_start(const Gram& gram, const Parametrisation& par, const Eigen::MatrixXd& shift,
+                                    int max_iterations, double tolerance) {
+  const int M = par.M, K = par.K, n = K * M;
+  Eigen::MatrixXd Tbig = Eigen::MatrixXd::Zero(n, n);
+  for (int k = 0; k < K; ++k) Tbig.block(k * M, k * M, M, M) = par.T;
+  const Eigen::MatrixXd St = Tbig * gram.S * Tbig;
+  Eigen::MatrixXd RB(M, n);  // blocks T^-1 R_k T
+  for (int k = 0; k < K; ++k) RB.middleCols(k * M, M) = par.Ti * gram.R.middleCols(k * M, M) * par.T;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eS(0.5 * (St + St.transpose())), eP(par.Pinv);
+  const Eigen::MatrixXd& Q = eS.eigenvectors();
+  const Eigen::MatrixXd& W = eP.eigenvectors();
+  const Eigen::VectorXd lambda = eS.eigenvalues().cwiseMax(0.0), omega = eP.eigenvalues();
+  const double h = 2.0 / gram.N;
+  Eigen::MatrixXd curvature = h * omega * lambda.transpose();  // (M x n) Hessian eigenvalues
+  double rho = std::max(curvature.mean(), 1e-300);
+  Eigen::MatrixXd B(M, n), Z = Eigen::MatrixXd::Zero(M, n), U = Eigen::MatrixXd::Zero(M, n), Zold(M, n), blk(M, M);
+  const double scale = std::max(RB.norm() * h, 1e-300);
+  for (int it = 0; it < max_iterations; ++it) {
+    const Eigen::MatrixXd rhs = h * RB + rho * (Z - U);
+    Eigen::MatrixXd Y = W.transpose() * rhs * Q;
+    Y.array() /= (curvature.array() + rho);
+    B.noalias() = W * Y * Q.transpose();
+    Zold = Z;
+    for (int k = 0; k < K; ++k) {
+      project_feasible(B.middleCols(k * M, M) + U.middleCols(k * M, M), shift, par.symmetric[k], blk);
+      Z.middleCols(k * M, M) = blk;
+    }
+    U += B - Z;
+    // Relative residuals; rho rebalanced when one is 10x the other (Boyd et al. sec. 3.4.1).
+    const double primal = (B - Z).norm() / std::max(1.0, Z.norm()), dual = rho * (Z - Zold).norm() / scale;
+    if (primal <= tolerance && dual <= tolerance) break;
+    if (primal > 10 * dual) {
+      rho *= 2;
+      U /= 2;
+    } else if (dual > 10 * primal) {
+      rho /= 2;
+      U *= 2;
+    }
+  }
+  return Z;
+}
+
 }  // namespace
 
 double lpv_velocity_objective(const Eigen::Ref<const LpvPoints>& X, const Eigen::Ref<const LpvPoints>& Xdot,
@@ -232,15 +292,17 @@ LpvFitResult fit_lpv_dynamics(const Eigen::Ref<const LpvPoints>& X, const Eigen:
   const Eigen::MatrixXd A_ls = fit_gram.S.ldlt().solve(gram.R.transpose()).transpose();
   result.least_squares_objective = gram.value(A_ls);
 
-  // Start: B = T A_ls T^-1 split into skew and symmetric parts; the symmetric part clipped to the
-  // feasible set through its eigenvalues, then factored (L L' = PSD remainder + a small floor).
+  // Start: the ADMM solution (feasible), split into skew and symmetric parts; the symmetric
+  // remainder factored (L L' = PSD remainder + a small floor) for the L-BFGS polish.
+  const Eigen::MatrixXd shift = 0.5 * par.eps * par.Pinv;
+  const Eigen::MatrixXd B0 = admm_feasible_start(fit_gram, par, shift, kAdmmIterations, kAdmmTolerance);
   std::vector<double> x(par.size, 0.0);
   for (int k = 0; k < K; ++k) {
-    const Eigen::MatrixXd B = par.T * A_ls.middleCols(k * M, M) * par.Ti;
+    const Eigen::MatrixXd B = B0.middleCols(k * M, M);
     const Eigen::MatrixXd skew = 0.5 * (B - B.transpose());
-    const Eigen::MatrixXd rest = -(0.5 * (B + B.transpose()) + 0.5 * par.eps * par.Pinv);  // = L L' if feasible
+    const Eigen::MatrixXd rest = -(0.5 * (B + B.transpose()) + shift);  // = L L' (PSD after the projection)
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(rest);
-    const double floor = 1e-6 * std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());
+    const double floor = 1e-9 * std::max(1e-12, es.eigenvalues().cwiseAbs().maxCoeff());
     const Eigen::MatrixXd psd = es.eigenvectors() * es.eigenvalues().cwiseMax(floor).asDiagonal() *
                                 es.eigenvectors().transpose();
     const Eigen::MatrixXd L = Eigen::LLT<Eigen::MatrixXd>(0.5 * (psd + psd.transpose())).matrixL();
@@ -254,7 +316,6 @@ LpvFitResult fit_lpv_dynamics(const Eigen::Ref<const LpvPoints>& X, const Eigen:
 
   // Buffers reused by every evaluation (the objective runs thousands of times; no allocation inside).
   Eigen::MatrixXd A(M, K * M), AS(M, K * M), G(M, K * M), B(M, M), tmp(M, M), GB(M, M), GL(M, M);
-  const Eigen::MatrixXd shift = 0.5 * par.eps * par.Pinv;
   std::vector<Eigen::MatrixXd> Ss(K), Ls(K);
   auto assemble = [&](const std::vector<double>& v) {
     for (int k = 0; k < K; ++k) {
