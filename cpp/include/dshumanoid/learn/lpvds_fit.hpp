@@ -13,8 +13,10 @@
 // gives A_k' P + P A_k = T (B_k + B_k') T = -2 T L_k L_k' T - eps I <= -eps I, and every A_k that
 // satisfies the constraint has such a (S_k, L_k) (Cholesky of the PSD remainder), so nothing is
 // lost. The objective is the Gram-reduced quadratic J = tr(A S A') - 2 tr(A R') + c with
-// A = [A_0 .. A_K-1] (M x KM), built once in O(N K^2 M^2); NLopt's L-BFGS minimises it over
-// (S_k, L_k) from the least-squares solution projected onto the feasible set.
+// A = [A_0 .. A_K-1] (M x KM), built once in O(N K^2 M^2). ADMM in the B coordinates (exact
+// projection onto the feasible set, a diagonal solve in the Kronecker eigenbases of the Hessian)
+// gives a feasible start; NLopt's L-BFGS then polishes it over (S_k, L_k). A ridge of 1e-7 x the
+// mean diagonal of S keeps the A_k directions the data never excite small.
 //
 // The Lyapunov matrix P is the identity or estimated first (estimate_lyapunov_matrix) with the
 // control-Lyapunov objective of Khansari-Zadeh & Billard 2014 (RAS, "Learning control Lyapunov
