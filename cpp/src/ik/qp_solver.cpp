@@ -102,7 +102,7 @@ const char* to_string(QpStatus status) {
 
 QpWorkspace::QpWorkspace(int n, int m_max)
     : n_(n), m_max_(m_max), row_count_(n), order_(n), position_(n), bucket_(std::max(0, m_max) + 2), A_o_(std::max(1, m_max), n), g_o_(n),
-      lower_o_(n), upper_o_(n), x_o_(n), L_(n, n), Y_eq_(n, std::max(1, m_max)), S_eq_(std::max(1, m_max), std::max(1, m_max)),
+      lower_o_(n), upper_o_(n), x_o_(n), L_(n, n), U_(n, n), Y_eq_(n, std::max(1, m_max)), S_eq_(std::max(1, m_max), std::max(1, m_max)),
       K_(n, n), T_(std::max(1, m_max), n), G_(n, n), u0_(n), x_e_(n), v_(n), nu_(n), lambda_(std::max(1, m_max)),
       bound_state_(n, 0), k_ready_(n, 0), J_(n, n), R_(n, n), d_(n), z_(n), r_(n), u_(n), is_active_(2 * n, 0) {
   if (n < 1 || m_max < 0) throw std::invalid_argument("QpWorkspace: need n >= 1 and m_max >= 0");
@@ -147,10 +147,14 @@ void forward_solve(const Eigen::MatrixXd& L, Eigen::Ref<Eigen::VectorXd> y, int 
   }
 }
 
-// Solves L'x = x in place: one dot product per row (Eigen's row-major view of L' solves slower).
-void back_solve(const Eigen::MatrixXd& L, Eigen::Ref<Eigen::VectorXd> x) {
-  const int n = static_cast<int>(L.rows());
-  for (int j = n - 1; j >= 0; --j) x(j) = (x(j) - L.col(j).tail(n - j - 1).dot(x.tail(n - j - 1))) / L(j, j);
+// Solves U x = x in place for U = L' stored as its own upper triangle: one axpy per column,
+// skipping zeros (the dot-product form on L's columns is bound by the reductions' latency).
+// Eigen's row-major view of L' solves slower still.
+void back_solve(const Eigen::MatrixXd& U, Eigen::Ref<Eigen::VectorXd> x) {
+  for (int j = static_cast<int>(U.rows()) - 1; j >= 0; --j) {
+    const double xj = x(j) /= U(j, j);
+    if (xj != 0.0) x.head(j) -= xj * U.col(j).head(j);
+  }
 }
 
 }  // namespace
@@ -176,7 +180,9 @@ bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>& A, const Ei
   const int n = w.n_;
   const int m = static_cast<int>(A.rows());
   const int max_guesses = 2 * n + 10;  // a guess costs ~0.3 us; the dual method is the fallback
-  const auto U = w.L_.transpose().triangularView<Eigen::Upper>();
+  for (int j = 0; j < n; ++j)  // U = L' for the back solves: O(n^2) once, cheaper than one solve
+    for (int i = j; i < n; ++i) w.U_(j, i) = w.L_(i, j);
+  const auto U = w.U_.triangularView<Eigen::Upper>();
   std::fill(w.bound_state_.begin(), w.bound_state_.end(), 0);
   if (warm_start)
     for (int c : *warm_start)
@@ -213,7 +219,7 @@ bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>& A, const Ei
     llt_eq.solveInPlace(lambda);
     w.v_.noalias() += Y * lambda;
   }
-  back_solve(w.L_, w.v_);
+  back_solve(w.U_, w.v_);
   w.x_e_ = -w.v_;
   std::fill(w.k_ready_.begin(), w.k_ready_.end(), 0);
   int best_infeasible = n + 1, block_tries = kBlockTries;
@@ -238,7 +244,7 @@ bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>& A, const Ei
         llt_eq.solveInPlace(t);
         w.v_.noalias() -= Y * t;
       }
-      back_solve(w.L_, w.v_);
+      back_solve(w.U_, w.v_);
       w.K_.col(i) = w.v_;
       w.k_ready_[i] = 1;
     }

@@ -55,6 +55,7 @@ class QpWorkspace {
   Eigen::MatrixXd A_o_;
   Eigen::VectorXd g_o_, lower_o_, upper_o_, x_o_;
   Eigen::MatrixXd L_;  // H = L L' (lower triangle), shared by both passes
+  Eigen::MatrixXd U_;  // L' (upper triangle) for the column-oriented back solves of the guesses
   // bound guesses (range space): Y_eq = L^-1 A' (n x m), S_eq = Y_eq'Y_eq factored, columns i of
   // K (reduced inverse Hessian) and T (S^-1 Y_eq' L^-1 e_i) filled on demand, G = K_WW factored,
   // u0 = L^-1 g, x_e = equality-only minimum, nu = bound multipliers
