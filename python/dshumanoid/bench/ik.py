@@ -4,7 +4,10 @@ and against pink (Pinocchio + DAQP, its fastest solver here) for the full IK to 
 
 Targets: the placements of random upper-body postures (arms, torso, neck halfway to a uniform
 sample within limits), so every task is exactly reachable. One QP = the first Gauss-Newton step
-from the standing posture. Pink solves the same tasks with its soft costs (weights squared:
+from the standing posture, as the IK builds it: over the joints, with the base velocity solved
+exactly from the hard left foot (`build_qp`'s base elimination); the full QP over all nv
+velocities (each foot as hard position + orientation tasks, which keeps the base) is timed too,
+in C++. Pink solves the same tasks with its soft costs (weights squared:
 pink's cost multiplies the error) and the feet as equality constraints; its CoM x/y get cost
 1e3 since pink has no per-row hard CoM."""
 from __future__ import annotations
@@ -65,6 +68,19 @@ def _pink_solver(urdf, q_targets_pin, q0_pin):
     return solve
 
 
+def _tasks_without_base_elimination():
+    """The default tasks with each foot as hard position + orientation tasks: the same QP without
+    the base elimination (which needs one 6-row hard pose task)."""
+    tasks = []
+    for t in dik.default_humanoid_tasks():
+        if t.name.endswith("_foot"):
+            tasks += [dik.Task(t.name + "_position", "frame_position", t.frame, hard=[True]),
+                      dik.Task(t.name + "_orientation", "frame_orientation", t.frame, hard=[True])]
+        else:
+            tasks.append(t)
+    return tasks
+
+
 def run(samples: int = 100, seed: int = 0, repeats: int = 5) -> dict:
     import qpsolvers
 
@@ -101,17 +117,24 @@ def run(samples: int = 100, seed: int = 0, repeats: int = 5) -> dict:
         pink_hand_errors.append(err)
     from .._core import bench as core_bench
 
-    cpp_qp, cpp_qp_warm = [], []
+    ik_full = dik.WholeBodyIK(model, _tasks_without_base_elimination())
+    data_full = ik_full.create_data()
+    cpp_qp, cpp_qp_warm, cpp_qp_full = [], [], []
     for q_target in targets[: min(samples, 50)]:
         ik.set_targets_from_configuration(data, q_target)
         qp = ik.build_qp(data, q0)
         args = (qp["H"], qp["g"], qp["A"], qp["b"], qp["lower"], qp["upper"], 200)
         cpp_qp.append(core_bench.time_qp(*args))
         cpp_qp_warm.append(core_bench.time_qp(*args, warm=True))
+        ik_full.set_targets_from_configuration(data_full, q_target)
+        qp = ik_full.build_qp(data_full, q0)
+        cpp_qp_full.append(core_bench.time_qp(qp["H"], qp["g"], qp["A"], qp["b"], qp["lower"], qp["upper"], 200))
+        full_size = (len(qp["g"]), len(qp["b"]))
     result = {"benchmark": "ik", "robot": model.name, "nv": model.nv, "samples": samples, "seed": seed,
-              "hard_rows": int(len(b)), "machine": platform.machine(), "python": platform.python_version(),
+              "hard_rows": int(len(b)), "qp_variables": int(len(g)), "full_qp_variables": full_size[0],
+              "full_qp_hard_rows": full_size[1], "machine": platform.machine(), "python": platform.python_version(),
               "max_abs_diff_qp_vs_daqp": agree_qp, "ours_cpp_qp": stats_us(cpp_qp),
-              "ours_cpp_qp_warm": stats_us(cpp_qp_warm),
+              "ours_cpp_qp_warm": stats_us(cpp_qp_warm), "ours_cpp_qp_full": stats_us(cpp_qp_full),
               "ours_iterations_median": float(np.median(iterations)),
               "pink_iterations_median": float(np.median(pink_iterations)),
               "ours_max_hand_error": float(np.max(hand_errors)), "pink_max_hand_error": float(np.max(pink_hand_errors))}
@@ -123,10 +146,13 @@ def run(samples: int = 100, seed: int = 0, repeats: int = 5) -> dict:
 
 
 def format_table(r: dict) -> str:
-    lines = [f"whole-body IK benchmark: {r['robot']} (nv={r['nv']}, {r['hard_rows']} hard rows), {r['samples']} reachable targets",
+    lines = [f"whole-body IK benchmark: {r['robot']} (nv={r['nv']}; QP over {r['qp_variables']} variables with {r['hard_rows']} "
+             f"equality rows, base eliminated), {r['samples']} reachable targets",
              f"{'case':<52}{'median us':>10}{'p95 us':>10}"]
     rows = [("one QP, ours (C++, timed in C++)", "ours_cpp_qp"),
-            ("one QP, ours, warm-started (C++), as in the IK loop", "ours_cpp_qp_warm"), ("one QP, ours (from Python)", "ours_qp"),
+            ("one QP, ours, warm-started (C++), as in the IK loop", "ours_cpp_qp_warm"),
+            (f"one full QP ({r['full_qp_variables']} var., {r['full_qp_hard_rows']} eq.), ours (C++)", "ours_cpp_qp_full"),
+            ("one QP, ours (from Python)", "ours_qp"),
             ("one QP, DAQP (qpsolvers, Python)", "daqp_qp"), ("one QP, quadprog (qpsolvers, Python)", "quadprog_qp"),
             ("full IK to convergence, ours (one Python call)", "ours_ik"), ("full IK to convergence, pink + DAQP", "pink_ik")]
     for label, key in rows:
