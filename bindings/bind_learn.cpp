@@ -92,7 +92,7 @@ void bind_learn(py::module_& m) {
         return out;
       },
       py::arg("positions"), py::arg("velocities"), py::kw_only(), py::arg("alpha") = 2.0,
-      py::arg("length_scale") = 0.0, py::arg("neighbours") = 12, py::arg("sweeps") = 30, py::arg("seed") = 0,
+      py::arg("length_scale") = 0.0, py::arg("neighbours") = 8, py::arg("sweeps") = 30, py::arg("seed") = 0,
       py::arg("kappa0") = 1.0, py::arg("nu0") = 0.0, py::arg("prior_spread") = 0.3, py::arg("min_cluster_size") = 0,
       py::arg("max_points") = 1000, py::arg("direction_weight") = 1.0,
       "Physically-consistent GMM clustering (ddCRP + NIW, collapsed Gibbs) of positions (N, M) with\n"

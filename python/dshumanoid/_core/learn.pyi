@@ -29,7 +29,7 @@ def evaluate_rollouts(ds: LpvDS, demos: Sequence[ArrayLike], *, dt: float = 0.01
 # ---------------------------------------------------------------- clustering and fit (pc_gmm.hpp, lpvds_fit.hpp)
 
 def fit_pc_gmm(positions: NDArray[np.float64], velocities: NDArray[np.float64], *, alpha: float = 2.0,
-               length_scale: float = 0.0, neighbours: int = 12, sweeps: int = 30, seed: int = 0, kappa0: float = 1.0,
+               length_scale: float = 0.0, neighbours: int = 8, sweeps: int = 30, seed: int = 0, kappa0: float = 1.0,
                nu0: float = 0.0, prior_spread: float = 0.3, min_cluster_size: int = 0,
                max_points: int = 1000, direction_weight: float = 1.0) -> dict[str, Any]:
     """PC-GMM (ddCRP + NIW, collapsed Gibbs) of positions (N, M) with velocities (N, M): labels (N,),

@@ -42,12 +42,7 @@ def demos_of(ds, starts, spacing=0.03):
     return pos, vel
 
 
-@pytest.mark.parametrize("M", [
-    pytest.param(2, marks=pytest.mark.xfail(strict=True, reason=(
-        "open in issue 6: in 2-D the fixed GMM gating cannot follow the sharp turns of these demonstrations "
-        "(the unconstrained least-squares A_k on the same gating are no better); measured 2.4-2.5 % of the "
-        "mean speed over seeds 0-4 (goal 2 %; M = 3: 0.6-0.9 %)"))),
-    3])
+@pytest.mark.parametrize("M", [2, 3])
 def test_recovers_a_known_stable_lpvds(M):
     true = known_lpvds(M)
     starts = [[6, 4, 2][:M], [5, -3, -1][:M], [-3, 5, 1][:M], [6, 0, -2][:M], [2, 6, 0][:M]]

@@ -43,7 +43,9 @@ struct PcGmmSettings {
   double alpha = 2.0;          // ddCRP self-link weight (facts file: alpha 2)
   double length_scale = 0.0;   // l of exp(-l |x_i - x_j|) [1/unit of x]; 0 = auto: 1 / (mean distance of each
                                // point to its candidate neighbours), i.e. neighbours weigh exp(-1) on average
-  int neighbours = 12;         // candidate links of each point (nearest in position), >= 1
+  int neighbours = 8;          // candidate links of each point (nearest in position), >= 1. 8 against 12:
+                               // known-DS recovery 2.4-2.5 % -> 1.3-1.8 % of the speed (M = 2), LASA test
+                               // RMSE 5.19 -> 5.10, DTWD 2327 -> 2431 (seed 1)
   int sweeps = 30;             // Gibbs sweeps over all points (facts file: 20-50)
   std::uint64_t seed = 0;
   double kappa0 = 1.0;         // NIW: prior strength of the cluster mean (in points), > 0
