@@ -14,7 +14,8 @@ def test_bench_ik_json():
                           capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr
     r = json.loads(proc.stdout)
-    for key in ("ours_cpp_qp", "ours_cpp_qp_warm", "ours_cpp_qp_full", "ours_qp", "daqp_qp", "quadprog_qp", "ours_ik", "pink_ik"):
+    for key in ("ours_cpp_qp", "ours_cpp_qp_warm", "ours_cpp_qp_full", "ours_qp", "daqp_qp", "quadprog_qp", "ours_ik",
+                "pink_ik"):
         assert 0 < r[key]["median_us"] <= r[key]["p95_us"]
     assert r["max_abs_diff_qp_vs_daqp"] < 1e-5
     assert r["ours_max_hand_error"] < 1e-6 and r["pink_max_hand_error"] < 1e-3
