@@ -398,7 +398,6 @@ PcGmmResult fit_pc_gmm(const Eigen::Ref<const LpvPoints>& X, const Eigen::Ref<co
   if (s.neighbours < 1) bad("neighbours must be >= 1, got " + std::to_string(s.neighbours));
   if (s.sweeps < 1) bad("sweeps must be >= 1, got " + std::to_string(s.sweeps));
   if (!(s.kappa0 > 0)) bad("kappa0 must be > 0, got " + std::to_string(s.kappa0));
-  if (s.nu0 != 0.0 && !(s.nu0 > M - 1)) bad("nu0 must be > M - 1 (or 0 = M + 2), got " + std::to_string(s.nu0));
   if (!(s.prior_spread > 0) || !std::isfinite(s.prior_spread))
     bad("prior_spread must be > 0, got " + std::to_string(s.prior_spread));
   if (s.min_cluster_size < 0) bad("min_cluster_size must be >= 0, got " + std::to_string(s.min_cluster_size));
@@ -452,6 +451,9 @@ PcGmmResult fit_pc_gmm(const Eigen::Ref<const LpvPoints>& X, const Eigen::Ref<co
 
   // Likelihood features: positions, and with direction_weight > 0 also the scaled unit velocities.
   const int D = s.direction_weight > 0 ? 2 * M : M;
+  if (s.nu0 != 0.0 && !(s.nu0 > D - 1))
+    bad("nu0 must be > D - 1 = " + std::to_string(D - 1) + " (D = " + std::to_string(D) +
+        " features: M, or 2 M with direction_weight > 0) or 0 = auto, got " + std::to_string(s.nu0));
   LpvPoints F(n, D);
   F.leftCols(M) = Y;
   if (D > M) F.rightCols(M) = s.direction_weight * U;

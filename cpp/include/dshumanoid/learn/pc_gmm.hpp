@@ -49,8 +49,9 @@ struct PcGmmSettings {
   int sweeps = 30;             // Gibbs sweeps over all points (facts file: 20-50)
   std::uint64_t seed = 0;
   double kappa0 = 1.0;         // NIW: prior strength of the cluster mean (in points), > 0
-  double nu0 = 0.0;            // NIW degrees of freedom, > M - 1; 0 = auto: max(M + 2, n / 10) for n sampled
-                               // points (a prior worth a tenth of the data keeps K from growing with n)
+  double nu0 = 0.0;            // NIW degrees of freedom, > D - 1 for D features (M, or 2 M with direction_weight);
+                               // 0 = auto: max(D + 2, n / 10) for n sampled points (a prior worth a tenth of
+                               // the data keeps K from growing with n)
   double prior_spread = 0.3;   // NIW: E[Sigma] = (prior_spread^2 tr(cov X) / M) I, the expected cluster
                                // spread as a fraction of the data's spread, > 0
   int max_points = 1000;       // the sampler sees at most this many points (every ceil(N / max_points)-th
