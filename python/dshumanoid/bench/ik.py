@@ -68,7 +68,7 @@ def _pink_solver(urdf, q_targets_pin, q0_pin):
     return solve
 
 
-def _tasks_without_base_elimination():
+def tasks_without_base_elimination():
     """The default tasks with each foot as hard position + orientation tasks: the same QP without
     the base elimination (which needs one 6-row hard pose task)."""
     tasks = []
@@ -117,7 +117,7 @@ def run(samples: int = 100, seed: int = 0, repeats: int = 5) -> dict:
         pink_hand_errors.append(err)
     from .._core import bench as core_bench
 
-    ik_full = dik.WholeBodyIK(model, _tasks_without_base_elimination())
+    ik_full = dik.WholeBodyIK(model, tasks_without_base_elimination())
     data_full = ik_full.create_data()
     cpp_qp, cpp_qp_warm, cpp_qp_full = [], [], []
     for q_target in targets[: min(samples, 50)]:

@@ -6,6 +6,7 @@ import pytest
 import dshumanoid as dsh
 from dshumanoid import models
 from dshumanoid._core import ik as dik
+from dshumanoid.bench.ik import tasks_without_base_elimination
 
 quadprog = pytest.importorskip("quadprog", reason="quadprog (PyPI) is a test dependency: install .[test]")
 
@@ -128,14 +129,7 @@ def test_base_elimination_gives_the_full_qps_step(setup, rng):
     foot split into hard position + orientation tasks (no 6-row pose task: the full nv QP)."""
     model, ik, _, q0 = setup
     data = ik.create_data()  # fresh, as data_full: build_qp uses the damping left by the last solve
-    split = []
-    for t in dik.default_humanoid_tasks():
-        if t.name.endswith("_foot"):
-            split += [dik.Task(t.name + "_position", "frame_position", t.frame, hard=[True]),
-                      dik.Task(t.name + "_orientation", "frame_orientation", t.frame, hard=[True])]
-        else:
-            split.append(t)
-    ik_full = dik.WholeBodyIK(model, split)
+    ik_full = dik.WholeBodyIK(model, tasks_without_base_elimination())
     data_full = ik_full.create_data()
     for _ in range(20):
         q_target = random_upper_body(model, q0, rng)
