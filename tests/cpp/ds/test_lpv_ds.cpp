@@ -26,6 +26,7 @@
 #include "dshumanoid/ds/lpv_ds.hpp"
 #include "dshumanoid/ds/lpv_ds_io.hpp"
 #include "support/allocation_counter.hpp"
+#include "support/expect_error.hpp"
 
 namespace {
 
@@ -51,19 +52,6 @@ fs::path models_dir() {
 }
 
 std::string model_path(const std::string& name) { return (models_dir() / name).string(); }
-
-// Runs fn, expects std::invalid_argument (or E) whose message contains every piece.
-template <typename E = std::invalid_argument>
-void expect_error(const std::function<void()>& fn, std::initializer_list<std::string> pieces) {
-  try {
-    fn();
-    ADD_FAILURE() << "no exception thrown; expected one containing '" << *pieces.begin() << "'";
-  } catch (const E& e) {
-    const std::string what = e.what();
-    for (const auto& piece : pieces)
-      EXPECT_NE(what.find(piece), std::string::npos) << "message lacks '" << piece << "':\n  " << what;
-  }
-}
 
 MatrixXd randn(int r, int c, std::mt19937_64& rng) {
   std::normal_distribution<double> n(0.0, 1.0);

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "dshumanoid/learn/lpvds_fit.hpp"
+#include "support/expect_error.hpp"
 
 using namespace dshumanoid;
 
@@ -112,12 +113,7 @@ TEST(LpvFit, BadInputIsNamed) {
   EXPECT_THROW(fit_lpv_dynamics(p.X, p.V, p.G, Eigen::VectorXd::Zero(3), Eigen::MatrixXd()), std::invalid_argument);
   LpvPoints G = p.G;
   G(4, 1) = std::nan("");
-  try {
-    fit_lpv_dynamics(p.X, p.V, G, p.attractor, Eigen::MatrixXd());
-    FAIL() << "NaN gamma accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("gamma"), std::string::npos) << e.what();
-  }
+  expect_error([&] { fit_lpv_dynamics(p.X, p.V, G, p.attractor, Eigen::MatrixXd()); }, {"gamma"});
   LpvFitSettings s;
   s.eps = 0;
   EXPECT_THROW(fit_lpv_dynamics(p.X, p.V, p.G, p.attractor, Eigen::MatrixXd(), s), std::invalid_argument);

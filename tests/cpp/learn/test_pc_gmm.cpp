@@ -9,6 +9,7 @@
 #include <random>
 
 #include "dshumanoid/learn/pc_gmm.hpp"
+#include "support/expect_error.hpp"
 
 using namespace dshumanoid;
 
@@ -114,19 +115,9 @@ TEST(PcGmm, BadInputIsNamed) {
   LpvPoints one = LpvPoints::Random(1, 2);
   EXPECT_THROW(fit_pc_gmm(one, one), std::invalid_argument);
   X(3, 1) = std::nan("");
-  try {
-    fit_pc_gmm(X, V);
-    FAIL() << "NaN accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("positions"), std::string::npos) << e.what();
-  }
+  expect_error([&] { fit_pc_gmm(X, V); }, {"positions"});
   X(3, 1) = 0.0;
   PcGmmSettings s;
   s.alpha = -1;
-  try {
-    fit_pc_gmm(X, V, s);
-    FAIL() << "alpha < 0 accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("alpha"), std::string::npos) << e.what();
-  }
+  expect_error([&] { fit_pc_gmm(X, V, s); }, {"alpha"});
 }

@@ -15,6 +15,7 @@
 
 #include "dshumanoid/ds/lpv_ds.hpp"
 #include "dshumanoid/learn/trajectory_metrics.hpp"
+#include "support/expect_error.hpp"
 
 namespace {
 
@@ -28,16 +29,6 @@ using Eigen::VectorXd;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-template <typename E = std::invalid_argument>
-void expect_error(const std::function<void()>& fn, std::initializer_list<std::string> pieces) {
-  try {
-    fn();
-    ADD_FAILURE() << "no exception thrown; expected one containing '" << *pieces.begin() << "'";
-  } catch (const E& e) {
-    const std::string msg = e.what();
-    for (const auto& p : pieces) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
-  }
-}
 
 LpvPoints random_points(std::mt19937& gen, int n, int m) {
   std::normal_distribution<double> normal(0.0, 1.0);
