@@ -311,13 +311,19 @@ struct Narrow {
     r = obj.size.x();
   }
 
+  // Closest points c1, c2 of the axes of capsules a and b, and their radii.
+  void capsule_axes_closest(int a, int b, Eigen::Vector3d& c1, Eigen::Vector3d& c2, double& r1, double& r2) const {
+    Eigen::Vector3d p1, q1, p2, q2;
+    capsule_segment(a, p1, q1, r1);
+    capsule_segment(b, p2, q2, r2);
+    closest_segment_points(p1, q1, p2, q2, c1, c2);
+  }
+
   bool collide(int a, int b) const {
     if (capsules(a, b)) {
-      Eigen::Vector3d p1, q1, p2, q2, c1, c2;
+      Eigen::Vector3d c1, c2;
       double r1, r2;
-      capsule_segment(a, p1, q1, r1);
-      capsule_segment(b, p2, q2, r2);
-      closest_segment_points(p1, q1, p2, q2, c1, c2);
+      capsule_axes_closest(a, b, c1, c2, r1, r2);
       return (c1 - c2).squaredNorm() <= (r1 + r2) * (r1 + r2);
     }
     CcdObject oa{&model, &data, a}, ob{&model, &data, b};
@@ -329,11 +335,9 @@ struct Narrow {
   // may_penetrate = false skips the penetration test (bounding spheres apart).
   void distance(int a, int b, PairDistance& out, bool may_penetrate = true) const {
     if (capsules(a, b)) {
-      Eigen::Vector3d p1, q1, p2, q2, c1, c2;
+      Eigen::Vector3d c1, c2;
       double r1, r2;
-      capsule_segment(a, p1, q1, r1);
-      capsule_segment(b, p2, q2, r2);
-      closest_segment_points(p1, q1, p2, q2, c1, c2);
+      capsule_axes_closest(a, b, c1, c2, r1, r2);
       const Eigen::Vector3d d = c2 - c1;
       const double len = d.norm();
       const Eigen::Vector3d n = len > 1e-15 ? Eigen::Vector3d(d / len) : Eigen::Vector3d::UnitZ();
