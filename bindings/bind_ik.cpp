@@ -21,24 +21,11 @@ using namespace dshumanoid;
 namespace {
 
 TaskType task_type(const std::string& name) {
-  if (name == "frame_pose") return TaskType::FramePose;
-  if (name == "frame_position") return TaskType::FramePosition;
-  if (name == "frame_orientation") return TaskType::FrameOrientation;
-  if (name == "com") return TaskType::CenterOfMass;
-  if (name == "posture") return TaskType::Posture;
+  for (TaskType t : {TaskType::FramePose, TaskType::FramePosition, TaskType::FrameOrientation, TaskType::CenterOfMass,
+                     TaskType::CenterOfMassVelocity, TaskType::RelativePose, TaskType::Posture})
+    if (name == to_string(t)) return t;
   throw std::invalid_argument("unknown IK task type '" + name +
-                              "' (frame_pose, frame_position, frame_orientation, com, posture)");
-}
-
-const char* task_type_name(TaskType t) {
-  switch (t) {
-    case TaskType::FramePose: return "frame_pose";
-    case TaskType::FramePosition: return "frame_position";
-    case TaskType::FrameOrientation: return "frame_orientation";
-    case TaskType::CenterOfMass: return "com";
-    case TaskType::Posture: return "posture";
-  }
-  return "unknown";
+                              "' (frame_pose, frame_position, frame_orientation, com, com_velocity, relative_pose, posture)");
 }
 
 int task_of(const WholeBodyIk& ik, const py::object& task) {
@@ -71,29 +58,36 @@ py::dict result_dict(const WholeBodyIk& ik, const IkResult& r, const Eigen::Vect
 void bind_ik(py::module_& m) {
   py::class_<TaskSpec>(m, "Task",
                        "An IK task. type: 'frame_pose' (6 rows: position [m]; orientation [rad]), 'frame_position',\n"
-                       "'frame_orientation' (3), 'com' (3), 'posture' (njoints). weight: scalar or one per row;\n"
-                       "hard: bool or one per row (hard rows are equality constraints). tolerance [m or rad]: residual\n"
-                       "above which the task is reported unmet.")
+                       "'frame_orientation' (3), 'com' (3), 'com_velocity' (3: the CoM moves target velocity [m/s] x dt\n"
+                       "from the solve's start), 'relative_pose' (6: frame placed at the target in reference_frame's axes,\n"
+                       "e.g. one hand relative to the other), 'posture' (njoints). weight: scalar or one per row;\n"
+                       "hard: bool or one per row (hard rows are equality constraints); active: initial runtime flag.\n"
+                       "tolerance [m or rad]: residual above which the task is reported unmet.")
       .def(py::init([](const std::string& name, const std::string& type, const std::string& frame, const Eigen::VectorXd& weight,
-                       const std::vector<bool>& hard, double tolerance) {
+                       const std::vector<bool>& hard, double tolerance, const std::string& reference_frame, bool active) {
              TaskSpec t;
              t.name = name;
              t.type = task_type(type);
              t.frame = frame;
+             t.reference_frame = reference_frame;
              t.weight = weight;
              t.hard = hard;
              t.tolerance = tolerance;
+             t.active = active;
              return t;
            }),
            py::arg("name"), py::arg("type"), py::arg("frame") = "", py::arg("weight") = Eigen::VectorXd::Ones(1),
-           py::arg("hard") = std::vector<bool>{false}, py::arg("tolerance") = 1e-3)
+           py::arg("hard") = std::vector<bool>{false}, py::arg("tolerance") = 1e-3, py::kw_only(),
+           py::arg("reference_frame") = "", py::arg("active") = true)
       .def_readonly("name", &TaskSpec::name)
-      .def_property_readonly("type", [](const TaskSpec& t) { return task_type_name(t.type); })
+      .def_readonly("reference_frame", &TaskSpec::reference_frame)
+      .def_readonly("active", &TaskSpec::active)
+      .def_property_readonly("type", [](const TaskSpec& t) { return to_string(t.type); })
       .def_readonly("frame", &TaskSpec::frame)
       .def_readonly("weight", &TaskSpec::weight)
       .def_readonly("hard", &TaskSpec::hard)
       .def_readonly("tolerance", &TaskSpec::tolerance)
-      .def("__repr__", [](const TaskSpec& t) { return "<Task '" + t.name + "' " + task_type_name(t.type) + " " + t.frame + ">"; });
+      .def("__repr__", [](const TaskSpec& t) { return "<Task '" + t.name + "' " + to_string(t.type) + " " + t.frame + ">"; });
 
   m.def("default_humanoid_tasks", &default_humanoid_tasks, py::arg("pelvis") = "root_link", py::arg("torso") = "chest",
         py::arg("head") = "head", py::arg("left_foot") = "l_sole", py::arg("right_foot") = "r_sole",
@@ -101,9 +95,22 @@ void bind_ik(py::module_& m) {
         "The reference task set: com (x, y hard; z 0.01), pelvis/torso/head orientation (0.01), feet pose (hard),\n"
         "hands pose (1.0), posture (posture_weight).");
 
-  py::class_<IkData>(m, "IKData", "Targets and work memory of a WholeBodyIK (create with ik.create_data()).")
+  py::class_<IkData>(m, "IKData",
+                     "The runtime task set (targets, weights, hard and active flags) and work memory of a WholeBodyIK\n"
+                     "(create with ik.create_data(); change it with the ik's setters).")
       .def_property_readonly("target_positions", [](const IkData& d) { return d.target_position; })
-      .def_property_readonly("target_orientations", [](const IkData& d) { return d.target_orientation; });
+      .def_property_readonly("target_orientations", [](const IkData& d) { return d.target_orientation; })
+      .def_property_readonly("target_velocities", [](const IkData& d) { return d.target_velocity; })
+      .def_property_readonly("weights", [](const IkData& d) { return d.weight; }, "per task, one per row")
+      .def_property_readonly("hard", [](const IkData& d) { return d.hard; }, "per task, one flag per row")
+      .def_property_readonly("active", [](const IkData& d) {
+        std::vector<bool> a;
+        for (char c : d.active) a.push_back(c != 0);
+        return a;
+      }, "per task")
+      .def_readonly("base_task", &IkData::base_task,
+                    "task whose hard pose gave the base velocity in the last QP (-1: none)")
+      .def_readonly("com_start", &IkData::com_start, "CoM at the last solve's start [m]");
 
   py::class_<WholeBodyIk>(m, "WholeBodyIK",
                           "Whole-body IK of eq. 17 (slack eliminated, Gauss-Newton, Goldfarb-Idnani QP).")
@@ -141,16 +148,64 @@ void bind_ik(py::module_& m) {
             const int t = task_of(ik, task);
             if (position) ik.set_position_target(data, t, *position);
             if (quaternion) ik.set_orientation_target(data, t, *quaternion);
-            if (posture) {
-              if (posture->size() != ik.model().njoints || !posture->allFinite())
-                throw std::invalid_argument("posture target must be finite with njoints entries");
-              data.target_posture = *posture;
-            }
+            if (posture) ik.set_posture_target(data, *posture);
           },
           py::arg("data"), py::arg("task"), py::kw_only(), py::arg("position") = py::none(), py::arg("quaternion") = py::none(),
           py::arg("posture") = py::none(), "Target of a task (name or index): position (3,) [m], quaternion (4,) (w,x,y,z).")
       .def("set_targets_from_configuration", &WholeBodyIk::set_targets_from_configuration, py::arg("data"), py::arg("q"),
            "Every task's target from the placements at configuration q (nq,).")
+      .def(
+          "set_weight",
+          [](const WholeBodyIk& ik, IkData& data, const py::object& task, const py::object& weight) {
+            const int t = task_of(ik, task);
+            if (py::isinstance<py::float_>(weight) || py::isinstance<py::int_>(weight))
+              return ik.set_weight(data, t, Eigen::VectorXd::Constant(1, weight.cast<double>()));
+            ik.set_weight(data, t, weight.cast<Eigen::VectorXd>());
+          },
+          py::arg("data"), py::arg("task"), py::arg("weight"), "Weight of a task's rows: one per row or one for all (>= 0).")
+      .def(
+          "set_hard",
+          [](const WholeBodyIk& ik, IkData& data, const py::object& task, const py::object& hard) {
+            const int t = task_of(ik, task);
+            if (py::isinstance<py::bool_>(hard)) return ik.set_hard(data, t, hard.cast<bool>());
+            const auto rows = hard.cast<std::vector<bool>>();
+            if (static_cast<int>(rows.size()) != ik.task_rows(t))
+              throw std::invalid_argument("IK task '" + ik.tasks()[t].name + "': hard has " + std::to_string(rows.size()) +
+                                          " entries, expected " + std::to_string(ik.task_rows(t)) + " (or one bool)");
+            for (size_t r = 0; r < rows.size(); ++r) ik.set_hard_row(data, t, static_cast<int>(r), rows[r]);
+          },
+          py::arg("data"), py::arg("task"), py::arg("hard"),
+          "Hard (equality) or soft rows of a task: one bool for all or one per row.")
+      .def(
+          "set_active",
+          [](const WholeBodyIk& ik, IkData& data, const py::object& task, bool active) {
+            ik.set_active(data, task_of(ik, task), active);
+          },
+          py::arg("data"), py::arg("task"), py::arg("active"))
+      .def(
+          "set_velocity_target",
+          [](const WholeBodyIk& ik, IkData& data, const py::object& task, const Eigen::Vector3d& v) {
+            ik.set_velocity_target(data, task_of(ik, task), v);
+          },
+          py::arg("data"), py::arg("task"), py::arg("velocity"), "Target of a com_velocity task (3,) [m/s].")
+      .def("base_elimination_task", &WholeBodyIk::base_elimination_task, py::arg("data"),
+           "Task whose hard pose rows give the base velocity with data's flags (the first active, all-hard frame pose), or -1.")
+      .def(
+          "task_error_jacobian",
+          [](const WholeBodyIk& ik, IkData& data, const py::object& task, const Eigen::VectorXd& q) {
+            const int t = task_of(ik, task);
+            check_configuration(ik.model(), q);
+            Eigen::VectorXd e(ik.task_rows(t));
+            Eigen::MatrixXd J(ik.task_rows(t), ik.model().nv);
+            ik.task_error_jacobian(data, t, q, e, J);
+            return py::make_tuple(e, J);
+          },
+          py::arg("data"), py::arg("task"), py::arg("q"),
+          "(error (rows,), Jacobian (rows, nv)) of a task at q (nq,): e(q (+) dq) = e(q) - J dq + O(dq^2).")
+      .def(
+          "start",
+          [](const WholeBodyIk& ik, IkData& data, const Eigen::VectorXd& q) { ik.start(data, q); }, py::arg("data"),
+          py::arg("q"), "Record q (nq,) as the solve's start (its CoM is the com_velocity tasks' origin), as solve() does.")
       .def(
           "solve",
           [](const WholeBodyIk& ik, IkData& data, const Eigen::VectorXd& q) {
@@ -164,7 +219,7 @@ void bind_ik(py::module_& m) {
       .def(
           "build_qp",
           [](const WholeBodyIk& ik, IkData& data, const Eigen::VectorXd& q, bool hard_as_soft) {
-            check_configuration(ik.model(), q);
+            ik.start(data, q);
             ik.build_qp(data, q, hard_as_soft);
             py::dict out;
             const int n = data.qp_variables;
@@ -175,6 +230,7 @@ void bind_ik(py::module_& m) {
             out["lower"] = Eigen::VectorXd(data.lower.head(n));
             out["upper"] = Eigen::VectorXd(data.upper.head(n));
             out["base_eliminated"] = data.base_eliminated;
+            out["base_task"] = data.base_task;
             return out;
           },
           py::arg("data"), py::arg("q"), py::arg("hard_as_soft") = false,

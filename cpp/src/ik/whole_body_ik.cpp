@@ -22,6 +22,7 @@ constexpr double kAlwaysAcceptStep = 1e-3;
 bool is_frame_task(TaskType t) {
   return t == TaskType::FramePose || t == TaskType::FramePosition || t == TaskType::FrameOrientation;
 }
+bool is_com_task(TaskType t) { return t == TaskType::CenterOfMass || t == TaskType::CenterOfMassVelocity; }
 
 }  // namespace
 
@@ -35,9 +36,23 @@ const char* to_string(IkStatus status) {
   return "unknown";
 }
 
+const char* to_string(TaskType type) {
+  switch (type) {
+    case TaskType::FramePose: return "frame_pose";
+    case TaskType::FramePosition: return "frame_position";
+    case TaskType::FrameOrientation: return "frame_orientation";
+    case TaskType::CenterOfMass: return "com";
+    case TaskType::CenterOfMassVelocity: return "com_velocity";
+    case TaskType::RelativePose: return "relative_pose";
+    case TaskType::Posture: return "posture";
+  }
+  return "unknown";
+}
+
 WholeBodyIk::WholeBodyIk(const RobotModel& model, std::vector<TaskSpec> tasks, IkSettings settings)
     : model_(model), tasks_(std::move(tasks)), settings_(std::move(settings)) {
   if (tasks_.empty()) throw std::invalid_argument("WholeBodyIk: no task given");
+  const int nv = model_.nv;
   for (size_t t = 0; t < tasks_.size(); ++t) {
     TaskSpec& task = tasks_[t];
     const std::string where = "IK task " + std::to_string(t) + " '" + task.name + "'";
@@ -45,19 +60,26 @@ WholeBodyIk::WholeBodyIk(const RobotModel& model, std::vector<TaskSpec> tasks, I
       if (tasks_[u].name == task.name) throw std::invalid_argument(where + ": duplicate task name");
     int rows = 0;
     switch (task.type) {
-      case TaskType::FramePose: rows = 6; break;
+      case TaskType::FramePose:
+      case TaskType::RelativePose: rows = 6; break;
       case TaskType::FramePosition:
       case TaskType::FrameOrientation:
-      case TaskType::CenterOfMass: rows = 3; break;
+      case TaskType::CenterOfMass:
+      case TaskType::CenterOfMassVelocity: rows = 3; break;
       case TaskType::Posture: rows = model_.njoints; break;
     }
-    int frame = -1;
-    if (is_frame_task(task.type)) {
+    auto frame_of = [&](const std::string& name, const char* field) {
       try {
-        frame = model_.frame_id(task.frame);
+        return model_.frame_id(name);
       } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument(where + ": " + e.what());
+        throw std::invalid_argument(where + ": " + field + ": " + e.what());
       }
+    };
+    int frame = -1, reference = -1;
+    if (is_frame_task(task.type) || task.type == TaskType::RelativePose) frame = frame_of(task.frame, "frame");
+    if (task.type == TaskType::RelativePose) {
+      reference = frame_of(task.reference_frame, "reference_frame");
+      if (reference == frame) throw std::invalid_argument(where + ": frame and reference_frame are the same");
     }
     if (task.weight.size() == 0) task.weight = Eigen::VectorXd::Ones(1);
     if (task.weight.size() == 1) task.weight = Eigen::VectorXd::Constant(rows, task.weight[0]);
@@ -78,35 +100,48 @@ WholeBodyIk::WholeBodyIk(const RobotModel& model, std::vector<TaskSpec> tasks, I
     if (!(task.tolerance > 0.0)) throw std::invalid_argument(where + ": tolerance must be positive");
     rows_.push_back(rows);
     frames_.push_back(frame);
-    total_hard_rows_ += static_cast<int>(std::count(task.hard.begin(), task.hard.end(), true));
+    reference_frames_.push_back(reference);
+    if (task.type != TaskType::Posture) max_hard_rows_ += rows;
+    // Velocity columns the task's rows can touch.
+    std::vector<int> columns;
+    if (frame >= 0) columns = model_.jacobian_columns(frame);
+    if (reference >= 0) {
+      const auto& c = model_.jacobian_columns(reference);
+      columns.insert(columns.end(), c.begin(), c.end());
+    }
+    if (is_com_task(task.type))
+      for (int c = 0; c < nv; ++c) columns.push_back(c);
+    std::sort(columns.begin(), columns.end());
+    columns.erase(std::unique(columns.begin(), columns.end()), columns.end());
+    columns_.push_back(std::move(columns));
   }
   if (!(settings_.damping > 0.0) || !(settings_.damping_min > 0.0))
     throw std::invalid_argument("IK settings: damping and damping_min must be > 0 (strictly convex QP)");
   if (!(settings_.max_step > 0.0)) throw std::invalid_argument("IK settings: max_step must be > 0");
   if (settings_.max_iterations < 1) throw std::invalid_argument("IK settings: max_iterations must be >= 1");
-  if (settings_.velocity_limits && !(settings_.dt > 0.0)) throw std::invalid_argument("IK settings: dt must be > 0");
+  if (!(settings_.dt > 0.0) || !std::isfinite(settings_.dt)) throw std::invalid_argument("IK settings: dt must be > 0");
   // The base is unbounded and moves every frame rigidly (its 6 x 6 Jacobian block is
   // [I, -S(p - p_base); 0, I], det 1), so a hard frame pose fixes the base velocity given the
   // joint velocities exactly: the QP loses 6 variables and 6 equality rows (cold QP 28 -> 18 us,
-  // docs/benchmarks.md).
-  for (size_t t = 0; t < tasks_.size() && base_task_ < 0; ++t)
-    if (tasks_[t].type == TaskType::FramePose && std::count(tasks_[t].hard.begin(), tasks_[t].hard.end(), true) == 6)
-      base_task_ = static_cast<int>(t);
-  if (base_task_ >= 0)
-    for (int c : model_.jacobian_columns(frames_[base_task_]))
-      if (c >= 6) base_task_joints_.push_back(c - 6);
-  joint_qp_columns_.resize(tasks_.size());
-  for (size_t t = 0; t < tasks_.size(); ++t) {
-    std::vector<int>& columns = joint_qp_columns_[t];
-    if (!is_frame_task(tasks_[t].type)) {
-      for (int j = 0; j < model_.njoints; ++j) columns.push_back(j);
-      continue;
+  // docs/benchmarks.md). Which pose does it is decided per build_qp from the runtime flags, so
+  // the columns are prepared here for every frame pose task.
+  const size_t T = tasks_.size();
+  base_task_joints_.assign(T, {});
+  joint_qp_columns_.assign(T, {});
+  for (size_t b = 0; b < T; ++b) {
+    if (tasks_[b].type != TaskType::FramePose) continue;
+    for (int c : model_.jacobian_columns(frames_[b]))
+      if (c >= 6) base_task_joints_[b].push_back(c - 6);
+    joint_qp_columns_[b].resize(T);
+    for (size_t t = 0; t < T; ++t) {
+      std::vector<int>& columns = joint_qp_columns_[b][t];
+      if (tasks_[t].type == TaskType::Posture) continue;
+      for (int c : columns_[t])
+        if (c >= 6) columns.push_back(c - 6);
+      columns.insert(columns.end(), base_task_joints_[b].begin(), base_task_joints_[b].end());
+      std::sort(columns.begin(), columns.end());
+      columns.erase(std::unique(columns.begin(), columns.end()), columns.end());
     }
-    for (int c : model_.jacobian_columns(frames_[t]))
-      if (c >= 6) columns.push_back(c - 6);
-    columns.insert(columns.end(), base_task_joints_.begin(), base_task_joints_.end());
-    std::sort(columns.begin(), columns.end());
-    columns.erase(std::unique(columns.begin(), columns.end()), columns.end());
   }
   lower_ = settings_.lower_limits.size() ? settings_.lower_limits : model_.lower_limits;
   upper_ = settings_.upper_limits.size() ? settings_.upper_limits : model_.upper_limits;
@@ -126,17 +161,34 @@ int WholeBodyIk::task_id(const std::string& name) const {
   throw std::invalid_argument("unknown IK task '" + name + "' (tasks: " + names + ")");
 }
 
+int WholeBodyIk::check_task(int task) const {
+  if (task < 0 || task >= static_cast<int>(tasks_.size()))
+    throw std::invalid_argument("IK task index " + std::to_string(task) + " out of range (0.." +
+                                std::to_string(tasks_.size() - 1) + ")");
+  return task;
+}
+
+int WholeBodyIk::base_elimination_task(const IkData& data) const {
+  for (size_t t = 0; t < tasks_.size(); ++t) {
+    if (tasks_[t].type != TaskType::FramePose || !data.active[t]) continue;
+    const auto& h = data.hard[t];
+    if (std::all_of(h.begin(), h.end(), [](bool x) { return x; })) return static_cast<int>(t);
+  }
+  return -1;
+}
+
 IkData::IkData(const WholeBodyIk& ik)
     : target_position(ik.tasks().size(), Eigen::Vector3d::Zero()),
       target_orientation(ik.tasks().size(), Quat(1.0, 0.0, 0.0, 0.0)),
+      target_velocity(ik.tasks().size(), Eigen::Vector3d::Zero()),
       target_posture(Eigen::VectorXd::Zero(ik.model().njoints)),
       robot(ik.model().create_data()),
-      qp(ik.model().nv, std::max(1, ik.total_hard_rows())),
-      qp_joints(ik.base_elimination_task() >= 0 ? ik.model().njoints : 1, std::max(1, ik.total_hard_rows() - 6)),
+      qp(ik.model().nv, std::max(1, ik.max_hard_rows())),
+      qp_joints(ik.model().njoints, std::max(1, ik.max_hard_rows() - 6)),
       H(ik.model().nv, ik.model().nv),
-      A(qp.m_max(), ik.model().nv),
+      A(std::max(1, ik.max_hard_rows()), ik.model().nv),
       g(ik.model().nv),
-      b(qp.m_max()),
+      b(std::max(1, ik.max_hard_rows())),
       lower(ik.model().nv),
       upper(ik.model().nv),
       x_qp(ik.model().nv),
@@ -144,12 +196,20 @@ IkData::IkData(const WholeBodyIk& ik)
       q(ik.model().nq),
       q_start(ik.model().nq),
       q_trial(ik.model().nq),
-      error(ik.model().njoints + 6),
+      error(std::max(ik.model().njoints, 6)),
       base_from_joints(6, ik.model().njoints),
       task_row(ik.model().nv),
       J(6, ik.model().nv),
+      J_reference(6, ik.model().nv),
+      J_task(6, ik.model().nv),
       J_com(3, ik.model().nv) {
-  previous_active.reserve(2 * ik.model().nv);
+  for (const TaskSpec& t : ik.tasks()) {
+    weight.push_back(t.weight);
+    hard.push_back(t.hard);
+    active.push_back(t.active ? 1 : 0);
+  }
+  q_start = ik.model().neutral();
+  previous_active.reserve(2 * ik.model().nv + ik.max_hard_rows());
   result.residuals = Eigen::VectorXd::Zero(ik.tasks().size());
   result.unmet_tasks.reserve(ik.tasks().size());
   result.active_limits.reserve(ik.model().njoints);
@@ -161,14 +221,14 @@ void WholeBodyIk::set_target(IkData& data, int task, const Eigen::Vector3d& posi
 }
 
 void WholeBodyIk::set_position_target(IkData& data, int task, const Eigen::Vector3d& position) const {
-  if (task < 0 || task >= static_cast<int>(tasks_.size())) throw std::invalid_argument("IK task index out of range");
+  check_task(task);
   if (!position.allFinite())
     throw std::invalid_argument("IK task '" + tasks_[task].name + "': position target is not finite");
   data.target_position[task] = position;
 }
 
 void WholeBodyIk::set_orientation_target(IkData& data, int task, const Quat& orientation) const {
-  if (task < 0 || task >= static_cast<int>(tasks_.size())) throw std::invalid_argument("IK task index out of range");
+  check_task(task);
   if (!orientation.allFinite() || std::abs(orientation.norm() - 1.0) > 1e-6)
     throw std::invalid_argument("IK task '" + tasks_[task].name +
                                 "': orientation target must be a finite unit quaternion (w, x, y, z), norm " +
@@ -176,22 +236,84 @@ void WholeBodyIk::set_orientation_target(IkData& data, int task, const Quat& ori
   data.target_orientation[task] = orientation / orientation.norm();
 }
 
+void WholeBodyIk::set_velocity_target(IkData& data, int task, const Eigen::Vector3d& velocity) const {
+  check_task(task);
+  if (tasks_[task].type != TaskType::CenterOfMassVelocity)
+    throw std::invalid_argument("IK task '" + tasks_[task].name + "': a velocity target needs a com_velocity task, not " +
+                                to_string(tasks_[task].type));
+  if (!velocity.allFinite()) throw std::invalid_argument("IK task '" + tasks_[task].name + "': velocity target is not finite");
+  data.target_velocity[task] = velocity;
+}
+
+void WholeBodyIk::set_posture_target(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& posture) const {
+  if (posture.size() != model_.njoints || !posture.allFinite())
+    throw std::invalid_argument("IK posture target must be finite with njoints = " + std::to_string(model_.njoints) +
+                                " entries, got " + std::to_string(posture.size()));
+  data.target_posture = posture;
+}
+
+void WholeBodyIk::set_weight(IkData& data, int task, const Eigen::Ref<const Eigen::VectorXd>& weight) const {
+  check_task(task);
+  const int rows = rows_[task];
+  auto where = [&] { return "IK task '" + tasks_[task].name + "': weight"; };  // built only on error: no allocation
+  if (weight.size() != 1 && weight.size() != rows)
+    throw std::invalid_argument(where() + " has " + std::to_string(weight.size()) + " entries, expected 1 or " +
+                                std::to_string(rows));
+  for (Eigen::Index r = 0; r < weight.size(); ++r)
+    if (!(weight[r] >= 0.0) || !std::isfinite(weight[r]))
+      throw std::invalid_argument(where() + "[" + std::to_string(r) + "] = " + std::to_string(weight[r]) +
+                                  " must be finite and >= 0");
+  if (weight.size() == 1) data.weight[task].setConstant(weight[0]);
+  else data.weight[task] = weight;
+}
+
+void WholeBodyIk::set_hard(IkData& data, int task, bool hard) const {
+  check_task(task);
+  for (int r = 0; r < rows_[task]; ++r) set_hard_row(data, task, r, hard);
+}
+
+void WholeBodyIk::set_hard_row(IkData& data, int task, int row, bool hard) const {
+  check_task(task);
+  if (row < 0 || row >= rows_[task])
+    throw std::invalid_argument("IK task '" + tasks_[task].name + "': row " + std::to_string(row) + " out of range (0.." +
+                                std::to_string(rows_[task] - 1) + ")");
+  if (hard && tasks_[task].type == TaskType::Posture)
+    throw std::invalid_argument("IK task '" + tasks_[task].name + "': a posture task cannot be hard");
+  data.hard[task][row] = hard;
+}
+
+void WholeBodyIk::set_active(IkData& data, int task, bool active) const {
+  check_task(task);
+  data.active[task] = active ? 1 : 0;
+}
+
 void WholeBodyIk::set_targets_from_configuration(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const {
   forward_kinematics(model_, data.robot, q);
+  const Eigen::Vector3d com = center_of_mass(model_, data.robot);
   for (size_t t = 0; t < tasks_.size(); ++t) {
-    if (is_frame_task(tasks_[t].type)) {
+    const TaskType type = tasks_[t].type;
+    if (is_frame_task(type)) {
       const Eigen::Isometry3d T = frame_placement(model_, data.robot, frames_[t]);
       data.target_position[t] = T.translation();
       data.target_orientation[t] = quat_from_matrix(T.linear());
-    } else if (tasks_[t].type == TaskType::CenterOfMass) {
-      data.target_position[t] = center_of_mass(model_, data.robot);
+    } else if (type == TaskType::RelativePose) {
+      const Eigen::Isometry3d T = frame_placement(model_, data.robot, frames_[t]);
+      const Eigen::Isometry3d T_ref = frame_placement(model_, data.robot, reference_frames_[t]);
+      const Eigen::Isometry3d rel = T_ref.inverse() * T;
+      data.target_position[t] = rel.translation();
+      data.target_orientation[t] = quat_from_matrix(rel.linear());
+    } else if (type == TaskType::CenterOfMass) {
+      data.target_position[t] = com;
+    } else if (type == TaskType::CenterOfMassVelocity) {
+      data.target_velocity[t].setZero();
     }
   }
   data.target_posture = q.tail(model_.njoints);
 }
 
-void WholeBodyIk::task_error(const IkData& data, int t, Eigen::Ref<Eigen::VectorXd> e) const {
+void WholeBodyIk::task_error(IkData& data, int t, Eigen::Ref<Eigen::VectorXd> e, bool J_rows) const {
   const TaskType type = tasks_[t].type;
+  auto& Jt = data.J_task;
   if (is_frame_task(type)) {
     const Eigen::Isometry3d T = frame_placement(model_, data.robot, frames_[t]);
     const Eigen::Vector3d dp = data.target_position[t] - T.translation();
@@ -199,11 +321,72 @@ void WholeBodyIk::task_error(const IkData& data, int t, Eigen::Ref<Eigen::Vector
     if (type == TaskType::FramePose) e << dp, dr;
     else if (type == TaskType::FramePosition) e = dp;
     else e = dr;
-  } else if (type == TaskType::CenterOfMass) {
-    e = data.target_position[t] - data.robot.com;
+    if (!J_rows) return;
+    frame_jacobian(model_, data.robot, frames_[t], data.J);
+    // log(R_t (exp(w) R)') = log(exp(e) exp(-w)) = e - Jr^-1(e) w: exact orientation rows.
+    const Eigen::Matrix3d Jr_inv = so3_right_jacobian_inverse(dr);
+    const int o = type == TaskType::FrameOrientation ? 0 : 3;  // first orientation row
+    for (int c : columns_[t]) {
+      if (type != TaskType::FrameOrientation) Jt.block<3, 1>(0, c) = data.J.block<3, 1>(0, c);
+      if (type != TaskType::FramePosition) Jt.block<3, 1>(o, c) = Jr_inv * data.J.block<3, 1>(3, c);
+    }
+  } else if (type == TaskType::RelativePose) {
+    const Eigen::Isometry3d T = frame_placement(model_, data.robot, frames_[t]);
+    const Eigen::Isometry3d T_ref = frame_placement(model_, data.robot, reference_frames_[t]);
+    const Eigen::Vector3d p_rel = T_ref.linear() * data.target_position[t];  // target offset, world axes
+    const Eigen::Vector3d dp = p_rel - (T.translation() - T_ref.translation());
+    const Eigen::Vector3d dr =
+        rotation_log(T_ref.linear() * quat_to_matrix(data.target_orientation[t]) * T.linear().transpose());
+    e << dp, dr;
+    if (!J_rows) return;
+    frame_jacobian(model_, data.robot, frames_[t], data.J);
+    frame_jacobian(model_, data.robot, reference_frames_[t], data.J_reference);
+    // log(exp(w_ref) exp(e) exp(-w)) = e + Jr^-1(-e) w_ref - Jr^-1(e) w; d(R_ref p) = w_ref x R_ref p.
+    const Eigen::Matrix3d Jr_inv = so3_right_jacobian_inverse(dr), Jl_inv = so3_right_jacobian_inverse(-dr);
+    const Eigen::Matrix3d S = skew(p_rel);
+    for (int c : columns_[t]) {
+      const auto& Ja = data.J.col(c);
+      const auto& Jb = data.J_reference.col(c);
+      Jt.block<3, 1>(0, c) = Ja.head<3>() - Jb.head<3>() + S * Jb.tail<3>();
+      Jt.block<3, 1>(3, c) = Jr_inv * Ja.tail<3>() - Jl_inv * Jb.tail<3>();
+    }
+  } else if (is_com_task(type)) {
+    if (type == TaskType::CenterOfMass) e = data.target_position[t] - data.robot.com;
+    else e = data.com_start + settings_.dt * data.target_velocity[t] - data.robot.com;
+    if (!J_rows) return;
+    com_jacobian(model_, data.robot, data.J_com);
+    Jt.topRows<3>() = data.J_com;
   } else {
-    e = data.target_posture - data.robot.q.tail(model_.njoints);
+    e = data.target_posture - data.robot.q.tail(model_.njoints);  // Jacobian [0 I], used directly
   }
+}
+
+void WholeBodyIk::task_error_jacobian(IkData& data, int task, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                      Eigen::Ref<Eigen::VectorXd> error, Eigen::Ref<Eigen::MatrixXd> jacobian) const {
+  check_task(task);
+  const int rows = rows_[task], nv = model_.nv;
+  if (error.size() != rows || jacobian.rows() != rows || jacobian.cols() != nv)
+    throw std::invalid_argument("task_error_jacobian: error must have " + std::to_string(rows) + " entries and jacobian " +
+                                std::to_string(rows) + " x " + std::to_string(nv));
+  forward_kinematics(model_, data.robot, q);
+  center_of_mass(model_, data.robot);
+  jacobian.setZero();
+  if (tasks_[task].type == TaskType::Posture) {
+    task_error(data, task, error, false);
+    jacobian.rightCols(model_.njoints).setIdentity();
+    return;
+  }
+  data.J_task.setZero();
+  task_error(data, task, error, true);
+  jacobian = data.J_task.topRows(rows);
+}
+
+void WholeBodyIk::start(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start) const {
+  check_configuration(model_, q_start);
+  data.q_start = q_start;
+  for (int j = 0; j < model_.njoints; ++j) data.q_start[7 + j] = std::clamp(data.q_start[7 + j], lower_[j], upper_[j]);
+  forward_kinematics(model_, data.robot, data.q_start);
+  data.com_start = center_of_mass(model_, data.robot);
 }
 
 void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, bool hard_as_soft) const {
@@ -211,23 +394,26 @@ void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>
   forward_kinematics(model_, data.robot, q);
   center_of_mass(model_, data.robot);
   // Base elimination (exact: the base has no bounds): the hard pose rows J_b dq_b + J_j dq_j = e
-  // of base_task_ give dq_b = base_offset + base_from_joints dq_j with base_offset = J_b^-1 e,
+  // of the base task give dq_b = base_offset + base_from_joints dq_j with base_offset = J_b^-1 e,
   // base_from_joints = -J_b^-1 J_j; every other row a_b dq_b + a_j dq_j - e becomes
   // (a_j + a_b base_from_joints) dq_j - (e - a_b base_offset), a row over the joints alone.
-  const bool eliminate = base_task_ >= 0 && !hard_as_soft;
+  const int base = hard_as_soft ? -1 : base_elimination_task(data);
+  const bool eliminate = base >= 0;
+  data.base_task = base;
   data.base_eliminated = eliminate;
   const int n = eliminate ? nj : nv;
   const int first_joint = eliminate ? 0 : 6;  // QP variable of joint 0
   data.qp_variables = n;
+  const std::vector<int> no_joints;
+  const std::vector<int>& base_joints = eliminate ? base_task_joints_[base] : no_joints;
   if (eliminate) {
     auto e = data.error.head<6>();
-    task_error(data, base_task_, e);
-    frame_jacobian(model_, data.robot, frames_[base_task_], data.J);
-    const Eigen::Matrix<double, 6, 6> J_base = data.J.leftCols<6>();
+    task_error(data, base, e, true);
+    const Eigen::Matrix<double, 6, 6> J_base = data.J_task.leftCols<6>();
     const Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>> base_lu(J_base);  // fixed size: no allocation
     data.base_offset = base_lu.solve(Eigen::Matrix<double, 6, 1>(e));
     data.base_from_joints.setZero();
-    for (int j : base_task_joints_) data.base_from_joints.col(j) = -base_lu.solve(data.J.col(6 + j));
+    for (int j : base_joints) data.base_from_joints.col(j) = -base_lu.solve(data.J_task.col(6 + j));
   }
   auto H = data.H.topLeftCorner(n, n);
   auto g = data.g.head(n);
@@ -236,62 +422,55 @@ void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>
   int h = 0;
   for (size_t t = 0; t < tasks_.size(); ++t) {
     const TaskSpec& task = tasks_[t];
+    if (!data.active[t]) continue;
     const int rows = rows_[t];
-    if (eliminate && static_cast<int>(t) == base_task_) continue;  // met exactly by dq_b
+    if (static_cast<int>(t) == base) continue;  // met exactly by dq_b
+    const Eigen::VectorXd& weight = data.weight[t];
+    const std::vector<bool>& hard = data.hard[t];
     auto e = data.error.head(rows);
-    task_error(data, static_cast<int>(t), e);
     if (task.type == TaskType::Posture) {
+      task_error(data, static_cast<int>(t), e, false);
       for (int j = 0; j < rows; ++j) {
-        H(first_joint + j, first_joint + j) += task.weight[j];
-        g(first_joint + j) -= task.weight[j] * e[j];
+        H(first_joint + j, first_joint + j) += weight[j];
+        g(first_joint + j) -= weight[j] * e[j];
       }
       continue;
     }
-    // Jacobian rows of this task and the QP variables they can touch.
-    const double* J_rows;
-    int row_offset = 0, stride = 0;
-    const std::vector<int>* columns = nullptr;
-    if (task.type == TaskType::CenterOfMass) {
-      com_jacobian(model_, data.robot, data.J_com);
-      J_rows = data.J_com.data();
-      stride = 3;
-    } else {
-      frame_jacobian(model_, data.robot, frames_[t], data.J);
-      J_rows = data.J.data();
-      stride = 6;
-      row_offset = task.type == TaskType::FrameOrientation ? 3 : 0;
-      columns = eliminate ? &joint_qp_columns_[t] : &model_.jacobian_columns(frames_[t]);
-    }
-    auto Jrc = [&](int r, int c) { return J_rows[static_cast<size_t>(c) * stride + row_offset + r]; };
-    const int ncols = columns ? static_cast<int>(columns->size()) : n;
-    auto col = [&](int k) { return columns ? (*columns)[k] : k; };
+    task_error(data, static_cast<int>(t), e, true);
+    // The QP variables the task's rows can touch.
+    const std::vector<int>& columns = eliminate ? joint_qp_columns_[base][t] : columns_[t];
+    const int ncols = static_cast<int>(columns.size());
+    const auto& Jt = data.J_task;
     auto a = data.task_row.head(n);  // the row in QP variables (only its `columns` are used)
     for (int r = 0; r < rows; ++r) {
       double e_r = e[r];
       if (eliminate) {
+        // a(j) = J(r, 6 + j) on the task's own joints (0 elsewhere), plus the base's share
+        for (int k = 0; k < ncols; ++k) a(columns[k]) = 0.0;
+        for (int c : columns_[t])
+          if (c >= 6) a(c - 6) = Jt(r, c);
         Eigen::Matrix<double, 6, 1> a_base;
-        for (int k = 0; k < 6; ++k) a_base(k) = Jrc(r, k);
-        for (int k = 0; k < ncols; ++k) a(col(k)) = Jrc(r, 6 + col(k));
-        for (int j : base_task_joints_) a(j) += a_base.dot(data.base_from_joints.col(j));
+        for (int k = 0; k < 6; ++k) a_base(k) = Jt(r, k);
+        for (int j : base_joints) a(j) += a_base.dot(data.base_from_joints.col(j));
         e_r -= a_base.dot(data.base_offset);
       } else {
-        for (int k = 0; k < ncols; ++k) a(col(k)) = Jrc(r, col(k));
+        for (int k = 0; k < ncols; ++k) a(columns[k]) = Jt(r, columns[k]);
       }
-      if (task.hard[r] && !hard_as_soft) {
+      if (hard[r] && !hard_as_soft) {
         for (int c = 0; c < n; ++c) data.A(h, c) = 0.0;
-        for (int k = 0; k < ncols; ++k) data.A(h, col(k)) = a(col(k));
+        for (int k = 0; k < ncols; ++k) data.A(h, columns[k]) = a(columns[k]);
         data.b(h) = e_r;
         ++h;
         continue;
       }
-      const double w = task.hard[r] ? settings_.hard_weight_fallback : task.weight[r];
+      const double w = hard[r] ? settings_.hard_weight_fallback : weight[r];
       if (w == 0.0) continue;
       for (int k1 = 0; k1 < ncols; ++k1) {
-        const int c1 = col(k1);
+        const int c1 = columns[k1];
         const double wa = w * a(c1);
         if (wa == 0.0) continue;
         g(c1) -= wa * e_r;
-        for (int k = 0; k < ncols; ++k) H(col(k), c1) += wa * a(col(k));
+        for (int k = 0; k < ncols; ++k) H(columns[k], c1) += wa * a(columns[k]);
       }
     }
   }
@@ -299,11 +478,11 @@ void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>
   H.diagonal().array() += data.damping;
   if (eliminate) {
     // The base's damping |dq_b|^2 = |base_offset + base_from_joints dq_j|^2, on the joints it
-    // depends on (those of base_task_).
-    for (int j1 : base_task_joints_) {
+    // depends on (those of the base task).
+    for (int j1 : base_joints) {
       const auto d1 = data.base_from_joints.col(j1);
       g(j1) += data.damping * d1.dot(data.base_offset);
-      for (int j2 : base_task_joints_) H(j2, j1) += data.damping * data.base_from_joints.col(j2).dot(d1);
+      for (int j2 : base_joints) H(j2, j1) += data.damping * data.base_from_joints.col(j2).dot(d1);
     }
   } else {
     data.lower.head<6>().setConstant(-std::numeric_limits<double>::infinity());
@@ -326,7 +505,7 @@ void WholeBodyIk::expand_qp_solution(IkData& data) const {
   if (data.base_eliminated) {
     data.dq.tail(nj) = data.x_qp.head(nj);
     data.dq.head<6>() = data.base_offset;
-    for (int j : base_task_joints_) data.dq.head<6>() += data.x_qp(j) * data.base_from_joints.col(j);
+    for (int j : base_task_joints_[data.base_task]) data.dq.head<6>() += data.x_qp(j) * data.base_from_joints.col(j);
   } else {
     data.dq = data.x_qp;
   }
@@ -337,10 +516,11 @@ double WholeBodyIk::merit(IkData& data, const Eigen::Ref<const Eigen::VectorXd>&
   center_of_mass(model_, data.robot);
   double m = 0.0;
   for (size_t t = 0; t < tasks_.size(); ++t) {
+    if (!data.active[t]) continue;
     auto e = data.error.head(rows_[t]);
-    task_error(data, static_cast<int>(t), e);
+    task_error(data, static_cast<int>(t), e, false);
     for (int r = 0; r < rows_[t]; ++r)
-      m += tasks_[t].hard[r] ? kHardPenalty * std::abs(e[r]) : tasks_[t].weight[r] * e[r] * e[r];
+      m += data.hard[t][r] ? kHardPenalty * std::abs(e[r]) : data.weight[t][r] * e[r] * e[r];
   }
   return m;
 }
@@ -352,11 +532,13 @@ void WholeBodyIk::residuals(IkData& data, const Eigen::Ref<const Eigen::VectorXd
   result.hard_residual = 0.0;
   result.unmet_tasks.clear();
   for (size_t t = 0; t < tasks_.size(); ++t) {
+    result.residuals[t] = 0.0;  // inactive tasks: 0, never unmet
+    if (!data.active[t]) continue;
     auto e = data.error.head(rows_[t]);
-    task_error(data, static_cast<int>(t), e);
+    task_error(data, static_cast<int>(t), e, false);
     result.residuals[t] = e.norm();
     for (int r = 0; r < rows_[t]; ++r)
-      if (tasks_[t].hard[r]) result.hard_residual = std::max(result.hard_residual, std::abs(e[r]));
+      if (data.hard[t][r]) result.hard_residual = std::max(result.hard_residual, std::abs(e[r]));
     if (result.hard_residual > kHardTolerance) result.hard_met = false;
     if (result.residuals[t] > tasks_[t].tolerance) result.unmet_tasks.push_back(static_cast<int>(t));
   }
@@ -367,15 +549,12 @@ void WholeBodyIk::residuals(IkData& data, const Eigen::Ref<const Eigen::VectorXd
 
 const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,
                                    Eigen::Ref<Eigen::VectorXd> q_out) const {
-  check_configuration(model_, q_start);
   if (q_out.size() != model_.nq) throw std::invalid_argument("IK solve: q_out must have size nq");
+  start(data, q_start);
   IkResult& result = data.result;
   result.iterations = 0;
   result.qp_iterations = 0;
-  data.q_start = q_start;
-  data.q = q_start;
-  for (int j = 0; j < model_.njoints; ++j) data.q[7 + j] = std::clamp(data.q[7 + j], lower_[j], upper_[j]);
-  data.q_start = data.q;
+  data.q = data.q_start;
   bool relaxed = false, converged = false;
   data.damping = settings_.damping;
   double current_merit = merit(data, data.q);
@@ -384,9 +563,10 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
     int qp_iterations = 0;
     auto solve_once = [&] {
       const int n = data.qp_variables, h = data.hard_rows;
-      // A warm start indexes the variables of the QP it came from.
-      if (data.previous_base_eliminated != data.base_eliminated) data.previous_active.clear();
-      data.previous_base_eliminated = data.base_eliminated;
+      // A warm start indexes the constraints of the QP it came from (base task, hard rows).
+      if (data.previous_base_task != data.base_task || data.previous_hard_rows != h) data.previous_active.clear();
+      data.previous_base_task = data.base_task;
+      data.previous_hard_rows = h;
       QpWorkspace& workspace = data.base_eliminated ? data.qp_joints : data.qp;
       const QpStatus s = solve_qp(data.H.topLeftCorner(n, n), data.g.head(n), data.A.topLeftCorner(h, n), data.b.head(h),
                                   data.lower.head(n), data.upper.head(n), workspace, data.x_qp.head(n), &data.previous_active);

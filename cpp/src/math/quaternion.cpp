@@ -1,5 +1,6 @@
 #include "dshumanoid/math/quaternion.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -79,6 +80,16 @@ Quat from_eigen(const Eigen::Quaterniond& q) { return Quat(q.w(), q.x(), q.y(), 
 
 Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R) {
   return 2.0 * quat_log(quat_from_matrix(R));
+}
+
+Eigen::Matrix3d so3_right_jacobian_inverse(const Eigen::Vector3d& phi) {
+  const double theta = phi.norm();
+  const Eigen::Matrix3d S = skew(phi);
+  // c(theta) = 1/theta^2 - (1 + cos theta) / (2 theta sin theta); its series below 1e-4 rad;
+  // held at its 3 rad value above 3 rad, where it grows without bound (singular at pi).
+  const double t = std::min(theta, 3.0);
+  const double c = t < 1e-4 ? 1.0 / 12.0 + t * t / 720.0 : 1.0 / (t * t) - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t));
+  return Eigen::Matrix3d::Identity() + 0.5 * S + c * S * S;
 }
 
 }  // namespace dshumanoid

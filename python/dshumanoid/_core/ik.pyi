@@ -13,11 +13,14 @@ def solve_qp(H: ArrayLike, g: ArrayLike, A: ArrayLike | None = None, b: ArrayLik
     """min 1/2 x'Hx + g'x s.t. A x = b, lower <= x <= upper: x, status, active, iterations, objective."""
 
 class Task:
+    """type: frame_pose, frame_position, frame_orientation, com, com_velocity, relative_pose, posture."""
     def __init__(self, name: str, type: str, frame: str = "", weight: ArrayLike = ..., hard: Sequence[bool] = ...,
-                 tolerance: float = 1e-3) -> None: ...
+                 tolerance: float = 1e-3, *, reference_frame: str = "", active: bool = True) -> None: ...
     name: str
     type: str
     frame: str
+    reference_frame: str
+    active: bool
     weight: NDArray[np.float64]
     hard: list[bool]
     tolerance: float
@@ -27,8 +30,15 @@ def default_humanoid_tasks(pelvis: str = "root_link", torso: str = "chest", head
                            posture_weight: float = 1e-4) -> list[Task]: ...
 
 class IKData:
+    """The runtime task set and work memory; change it with WholeBodyIK's setters."""
     target_positions: list[NDArray[np.float64]]
     target_orientations: list[NDArray[np.float64]]
+    target_velocities: list[NDArray[np.float64]]
+    weights: list[NDArray[np.float64]]
+    hard: list[list[bool]]
+    active: list[bool]
+    base_task: int
+    com_start: NDArray[np.float64]
 
 class WholeBodyIK:
     def __init__(self, model: RobotModel, tasks: Sequence[Task] | None = None, *, damping: float = 0.01,
@@ -41,6 +51,15 @@ class WholeBodyIK:
     def set_target(self, data: IKData, task: str | int, *, position: ArrayLike | None = None,
                    quaternion: ArrayLike | None = None, posture: ArrayLike | None = None) -> None: ...
     def set_targets_from_configuration(self, data: IKData, q: ArrayLike) -> None: ...
+    def set_weight(self, data: IKData, task: str | int, weight: float | ArrayLike) -> None: ...
+    def set_hard(self, data: IKData, task: str | int, hard: bool | Sequence[bool]) -> None: ...
+    def set_active(self, data: IKData, task: str | int, active: bool) -> None: ...
+    def set_velocity_target(self, data: IKData, task: str | int, velocity: ArrayLike) -> None:
+        """Target of a com_velocity task (3,) [m/s]."""
+    def base_elimination_task(self, data: IKData) -> int: ...
+    def task_error_jacobian(self, data: IKData, task: str | int, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(error (rows,), Jacobian (rows, nv)): e(q (+) dq) = e(q) - J dq + O(dq^2)."""
+    def start(self, data: IKData, q: ArrayLike) -> None: ...
     def solve(self, data: IKData, q: ArrayLike) -> dict[str, Any]:
         """q (nq,), status, iterations, qp_iterations, hard_met, residuals {task: norm}, unmet, active_limits"""
     def build_qp(self, data: IKData, q: ArrayLike, hard_as_soft: bool = False) -> dict[str, NDArray[np.float64] | bool]: ...

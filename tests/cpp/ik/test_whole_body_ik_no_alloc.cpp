@@ -36,8 +36,8 @@ TEST(IkNoAllocation, SolveAllocatesNothingAfterTheFirstCall) {
   const RobotModel model = load_urdf_file(path);
   const Eigen::VectorXd standing = standing_posture(model);
   WholeBodyIk ik(model, default_humanoid_tasks());
-  ASSERT_GE(ik.base_elimination_task(), 0);
   IkData data = ik.create_data();
+  ASSERT_GE(ik.base_elimination_task(data), 0);
   Eigen::VectorXd target = standing, out(model.nq);
   std::mt19937 gen(3);
   std::uniform_real_distribution<double> u(-0.3, 0.3);
@@ -67,4 +67,43 @@ TEST(IkNoAllocation, SolveAllocatesNothingAfterTheFirstCall) {
     EXPECT_EQ(r.status, IkStatus::HardTasksRelaxed);
   }
   EXPECT_EQ(allocations, 0) << "allocations in one IK solve with the hard tasks relaxed";
+}
+
+// Switching contacts (double -> left -> right -> double support) through the runtime flags and
+// solving after each switch allocates nothing: the workspaces are sized for every task hard.
+TEST(IkNoAllocation, ContactSwitchesAllocateNothing) {
+  const std::string path = DSH_ICUB_URDF;
+  ASSERT_TRUE(!path.empty() && std::filesystem::is_regular_file(path)) << "DSH_ICUB_URDF = '" << path << "'";
+  const RobotModel model = load_urdf_file(path);
+  const Eigen::VectorXd standing = standing_posture(model);
+  WholeBodyIk ik(model, default_humanoid_tasks());
+  IkData data = ik.create_data();
+  ik.set_targets_from_configuration(data, standing);
+  const int left = ik.task_id("left_foot"), right = ik.task_id("right_foot");
+  Eigen::VectorXd out(model.nq);
+  const Eigen::VectorXd ten = Eigen::VectorXd::Constant(1, 10.0);
+  auto cycle = [&] {
+    int bases = 0;
+    for (int phase = 0; phase < 4; ++phase) {
+      const bool left_hard = phase != 2, right_hard = phase != 1;
+      ik.set_hard(data, left, left_hard);
+      ik.set_hard(data, right, right_hard);
+      ik.set_weight(data, left, ten);
+      ik.set_active(data, ik.task_id("head"), phase % 2 == 0);
+      ik.solve(data, standing, out);
+      bases += data.base_task == (left_hard ? left : right);
+    }
+    return bases;
+  };
+  cycle();
+  long allocations = 0;
+  int bases = 0;
+  {
+    AllocationWindow window;
+    bases = cycle();
+    window.stop();
+    allocations = window.total();
+  }
+  EXPECT_EQ(bases, 4) << "the base is solved from the hard foot in each phase";
+  EXPECT_EQ(allocations, 0) << "allocations in four contact switches and solves";
 }

@@ -124,6 +124,70 @@ def test_each_ik_qp_equals_quadprogs_solution(setup, rng):
         np.testing.assert_allclose(ours["x"], x_ref, atol=1e-6)
 
 
+def quadprog_solution(qp):
+    """The QP of build_qp solved by quadprog (independent of our solver)."""
+    lo, hi = qp["lower"], qp["upper"]
+    fl, fh = np.isfinite(lo), np.isfinite(hi)
+    n = len(qp["g"])
+    C = np.hstack([qp["A"].T, np.eye(n)[:, fl], -np.eye(n)[:, fh]])
+    return quadprog.solve_qp(qp["H"], -qp["g"], C, np.concatenate([qp["b"], lo[fl], -hi[fh]]), len(qp["b"]))[0]
+
+
+@pytest.mark.parametrize("stance", ["left_foot", "right_foot", "both"])
+def test_qps_after_a_contact_switch_equal_quadprogs_solution(setup, rng, stance):
+    """Single support on either foot (the other foot a soft task moved 10 cm, CoM over the stance
+    foot) and double support: the base comes from the hard foot and the QP matches quadprog."""
+    model, _, _, q0 = setup
+    ik = dik.WholeBodyIK(model)
+    data = ik.create_data()
+    d = model.create_data()
+    dsh.forward_kinematics(model, d, q0)
+    for _ in range(20):
+        ik.set_targets_from_configuration(data, random_upper_body(model, q0, rng))
+        for foot, frame in (("left_foot", "l_sole"), ("right_foot", "r_sole")):
+            hard = stance in (foot, "both")
+            ik.set_hard(data, foot, hard)
+            if not hard:
+                ik.set_weight(data, foot, 10.0 * np.ones(6))
+                ik.set_target(data, foot, position=dsh.frame_placement(model, d, frame)[:3, 3] + [0.1, 0.0, 0.05])
+            elif stance != "both":
+                com = dsh.frame_placement(model, d, frame)[:3, 3]
+                ik.set_target(data, "com", position=[com[0], com[1], dsh.center_of_mass(model, d)[2]])
+        qp = ik.build_qp(data, random_upper_body(model, q0, rng, spread=0.2))
+        expected_base = "left_foot" if stance in ("left_foot", "both") else "right_foot"
+        assert ik.task_names[qp["base_task"]] == expected_base
+        assert len(qp["b"]) == (8 if stance == "both" else 2)  # the other foot (6) and CoM x/y (2)
+        ours = dik.solve_qp(qp["H"], qp["g"], qp["A"], qp["b"], qp["lower"], qp["upper"])
+        assert ours["status"] == "optimal"
+        np.testing.assert_allclose(ours["x"], quadprog_solution(qp), atol=1e-6)
+
+
+def test_task_jacobians_match_finite_differences(setup, rng):
+    """The Python view of every task's (error, Jacobian), at a random posture with random targets."""
+    model, _, _, q0 = setup
+    tasks = [dik.Task("pose", "frame_pose", "l_hand_dh_frame"), dik.Task("ori", "frame_orientation", "head"),
+             dik.Task("cv", "com_velocity"),
+             dik.Task("rel", "relative_pose", "l_hand_dh_frame", reference_frame="r_hand_dh_frame")]
+    ik = dik.WholeBodyIK(model, tasks)
+    data = ik.create_data()
+    ik.set_targets_from_configuration(data, random_upper_body(model, q0, rng))
+    ik.set_velocity_target(data, "cv", [0.2, 0.1, 0.0])
+    ik.start(data, q0)
+    q = random_upper_body(model, q0, rng, spread=0.3)
+    for t in ik.task_names:
+        e, J = ik.task_error_jacobian(data, t, q)
+        assert np.linalg.norm(e) > 1e-3
+        h = 1e-6
+        fd = np.empty_like(J)
+        for c in range(model.nv):
+            v = np.zeros(model.nv)
+            v[c] = h
+            ep = ik.task_error_jacobian(data, t, dsh.integrate(model, q, v, 1.0))[0]
+            em = ik.task_error_jacobian(data, t, dsh.integrate(model, q, -v, 1.0))[0]
+            fd[:, c] = -(ep - em) / (2 * h)
+        np.testing.assert_allclose(J, fd, atol=1e-6, err_msg=t)
+
+
 def test_base_elimination_gives_the_full_qps_step(setup, rng):
     """The hard feet solved for the base (32 joint variables) against the same tasks with each
     foot split into hard position + orientation tasks (no 6-row pose task: the full nv QP)."""

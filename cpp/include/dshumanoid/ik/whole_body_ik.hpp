@@ -15,18 +15,31 @@
 
 namespace dshumanoid {
 
-enum class TaskType { FramePose, FramePosition, FrameOrientation, CenterOfMass, Posture };
+enum class TaskType { FramePose, FramePosition, FrameOrientation, CenterOfMass, CenterOfMassVelocity, RelativePose, Posture };
+const char* to_string(TaskType type);
 
-/// One Cartesian (or posture) task. Rows: FramePose 6 [position; orientation], FramePosition 3,
-/// FrameOrientation 3, CenterOfMass 3, Posture njoints. Errors are world-aligned:
-/// position target - current [m], rotation_log(R_target R') [rad], posture target - q [rad].
+/// One task. Rows: FramePose 6 [position; orientation], FramePosition 3, FrameOrientation 3,
+/// CenterOfMass 3, CenterOfMassVelocity 3, RelativePose 6, Posture njoints. Errors e (world
+/// axes) and Jacobians J follow e(q (+) dq) = e(q) - J dq + O(dq^2) (exact Jacobians, tested
+/// against finite differences):
+///   FramePose/Position/Orientation: target position - p_frame [m]; log(R_target R') [rad]
+///   CenterOfMass: target - c [m]
+///   CenterOfMassVelocity: c(q_start) + v_target dt - c [m]: the CoM moves v_target [m/s] in
+///     one control period IkSettings::dt from the configuration the solve starts from
+///   RelativePose: `frame` placed at (target position [m], target orientation) in the axes of
+///     `reference_frame` (e.g. one hand relative to the other): R_ref p_target - (p - p_ref),
+///     log(R_ref R_target R')
+///   Posture: target - q_joints [rad]
+/// weight, hard and active are the initial values of the runtime task set (IkData).
 struct TaskSpec {
   std::string name;
   TaskType type = TaskType::FramePose;
-  std::string frame;          // frame tasks only
-  Eigen::VectorXd weight;     // per row, >= 0 (ignored on hard rows); size = rows or 1 (broadcast)
-  std::vector<bool> hard;     // per row; empty = all soft; size = rows or 1 (broadcast)
-  double tolerance = 1e-3;    // residual [m or rad] above which the task is reported unmet
+  std::string frame;            // frame and relative tasks
+  std::string reference_frame;  // relative tasks only
+  Eigen::VectorXd weight;       // per row, >= 0 (ignored on hard rows); size = rows or 1 (broadcast)
+  std::vector<bool> hard;       // per row; empty = all soft; size = rows or 1 (broadcast)
+  double tolerance = 1e-3;      // residual [m or rad] above which the task is reported unmet
+  bool active = true;           // inactive tasks are left out of the QP and of the residuals
 };
 
 struct IkSettings {
@@ -44,7 +57,7 @@ struct IkSettings {
   double step_tolerance = 1e-10;   // stop when max |dq| falls below [rad or m]
   double hard_weight_fallback = 1e6;  // hard rows become soft with this weight when infeasible
   bool velocity_limits = false;    // also bound |q - q_start| <= v_max dt per joint
-  double dt = 0.01;                // tick for the velocity limits [s]
+  double dt = 0.01;                // control period [s]: velocity limits, CoM velocity tasks
   Eigen::VectorXd lower_limits;    // joint limits used by the IK (empty: the model's)
   Eigen::VectorXd upper_limits;
 };
@@ -65,14 +78,25 @@ struct IkResult {
 
 class WholeBodyIk;
 
-/// Targets and work memory of one IK user (e.g. one robot, one thread).
+/// The runtime task set (targets, weights, hard/soft and active flags, set per tick through
+/// WholeBodyIk's setters, which validate) and all work memory of one IK user (e.g. one robot,
+/// one thread). Sized once for every task hard: switching contacts allocates nothing.
 class IkData {
  public:
   explicit IkData(const WholeBodyIk& ik);
-  std::vector<Eigen::Vector3d> target_position;  // per task (frame/CoM tasks) [m]
-  std::vector<Quat> target_orientation;          // per task (frame tasks), unit (w, x, y, z)
+  // ---- runtime task set (one entry per task; initial values from the TaskSpec)
+  std::vector<Eigen::Vector3d> target_position;  // frame, CoM, relative tasks [m]
+  std::vector<Quat> target_orientation;          // frame, relative tasks, unit (w, x, y, z)
+  std::vector<Eigen::Vector3d> target_velocity;  // CoM velocity tasks [m/s]
   Eigen::VectorXd target_posture;                // njoints [rad or m], for Posture tasks
+  std::vector<Eigen::VectorXd> weight;           // per task, one per row (>= 0)
+  std::vector<std::vector<bool>> hard;           // per task, one per row
+  std::vector<char> active;                      // per task (0/1)
   RobotData robot;
+
+  // ---- written by solve() / build_qp()
+  Eigen::Vector3d com_start = Eigen::Vector3d::Zero();  // CoM at q_start (CoM velocity tasks) [m]
+  int base_task = -1;  // task whose hard pose rows gave the base velocity in the last build_qp, or -1
 
   // work memory
   QpWorkspace qp;                // QPs over all nv velocities (hard tasks relaxed, no hard foot)
@@ -88,10 +112,11 @@ class IkData {
   Eigen::Matrix<double, 6, 1> base_offset;                    // [m, rad]
   Eigen::Matrix<double, 6, Eigen::Dynamic> base_from_joints;  // 6 x njoints
   Eigen::VectorXd task_row;                                   // one task row in QP variables
-  Eigen::Matrix<double, 6, Eigen::Dynamic> J;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J, J_reference;    // frame Jacobians (6 x nv)
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J_task;            // rows of one task (6 x nv)
   Eigen::Matrix<double, 3, Eigen::Dynamic> J_com;
   std::vector<int> previous_active;
-  bool previous_base_eliminated = false;  // previous_active indexes that QP's variables
+  int previous_base_task = -2, previous_hard_rows = -1;  // previous_active indexes that QP's constraints
   int hard_rows = 0;
   double damping = 0.0;  // current Levenberg-Marquardt damping
   IkResult result;  // of the last solve()
@@ -108,11 +133,30 @@ class WholeBodyIk {
   const IkSettings& settings() const { return settings_; }
   int task_id(const std::string& name) const;
   int task_rows(int task) const { return rows_[task]; }
-  int total_hard_rows() const { return total_hard_rows_; }
-  /// The task (a frame pose with all 6 rows hard, e.g. a foot) whose rows build_qp solves for
-  /// the base velocity, or -1 when there is none.
-  int base_elimination_task() const { return base_task_; }
+  /// Rows that can be hard at once (every task but the posture): the QP workspaces' size.
+  int max_hard_rows() const { return max_hard_rows_; }
+  /// The task whose rows build_qp solves for the base velocity with the runtime flags of data:
+  /// the first active frame pose with all 6 rows hard (e.g. the stance foot), or -1.
+  int base_elimination_task(const IkData& data) const;
   IkData create_data() const { return IkData(*this); }
+
+  // Runtime task set; each validates (std::invalid_argument naming the task) and allocates nothing.
+  /// weight: one entry per row or one for all, finite and >= 0.
+  void set_weight(IkData& data, int task, const Eigen::Ref<const Eigen::VectorXd>& weight) const;
+  /// All rows of a task hard (an equality constraint) or soft; posture tasks cannot be hard.
+  void set_hard(IkData& data, int task, bool hard) const;
+  void set_hard_row(IkData& data, int task, int row, bool hard) const;
+  void set_active(IkData& data, int task, bool active) const;
+  /// Target of a CoM velocity task [m/s].
+  void set_velocity_target(IkData& data, int task, const Eigen::Vector3d& velocity) const;
+  void set_posture_target(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& posture) const;
+  /// Error (rows) and Jacobian (rows x nv) of one task at q, as the QP sees them (see TaskSpec;
+  /// runs forward kinematics on data.robot; CoM velocity tasks use data.com_start).
+  void task_error_jacobian(IkData& data, int task, const Eigen::Ref<const Eigen::VectorXd>& q,
+                           Eigen::Ref<Eigen::VectorXd> error, Eigen::Ref<Eigen::MatrixXd> jacobian) const;
+  /// Records q_start (clamped into the limits) and its CoM in data, as solve() does first;
+  /// for build_qp called on its own.
+  void start(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start) const;
 
   /// Sets the target of a frame/CoM task; validates finiteness and the unit quaternion.
   void set_target(IkData& data, int task, const Eigen::Vector3d& position, const Quat& orientation) const;
@@ -128,7 +172,7 @@ class WholeBodyIk {
 
   /// The QP of one Gauss-Newton step at configuration q (runs forward kinematics on data.robot):
   /// fills data.H, g, A (hard rows), b, lower, upper (see IkData for the blocks used). Unless
-  /// hard_as_soft, the hard rows of base_elimination_task() are solved exactly for the
+  /// hard_as_soft, the hard rows of base_elimination_task(data) are solved exactly for the
   /// unbounded base velocity and substituted (data.base_eliminated): a QP over the joints only,
   /// 6 variables and 6 equality rows smaller, with the same solution. Exposed for cross-checks.
   void build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, bool hard_as_soft = false) const;
@@ -137,24 +181,26 @@ class WholeBodyIk {
   const RobotModel& model_;
   std::vector<TaskSpec> tasks_;
   IkSettings settings_;
-  std::vector<int> rows_, frames_;
-  int total_hard_rows_ = 0;
-  int base_task_ = -1;
-  std::vector<int> base_task_joints_;                // joints the base-eliminating task moves
-  std::vector<std::vector<int>> joint_qp_columns_;   // per task: joints its rows touch after
-                                                     // the base elimination (sorted)
+  std::vector<int> rows_, frames_, reference_frames_;
+  int max_hard_rows_ = 0;
+  std::vector<std::vector<int>> columns_;            // per task: velocity columns its rows touch (sorted)
+  std::vector<std::vector<int>> base_task_joints_;   // per frame pose task b: joints it moves
+  // joint_qp_columns_[b][t]: joints task t's rows touch once task b's pose gave the base (sorted)
+  std::vector<std::vector<std::vector<int>>> joint_qp_columns_;
   Eigen::VectorXd lower_, upper_;
-  // Fills the error of task t (rows_[t]) into e and its Jacobian rows into data (J or J_com).
-  void task_error(const IkData& data, int t, Eigen::Ref<Eigen::VectorXd> e) const;
+  int check_task(int task) const;
+  // Fills the error e (rows_[t]) of task t; with J_rows also its Jacobian rows into data.J_task.
+  void task_error(IkData& data, int t, Eigen::Ref<Eigen::VectorXd> e, bool J_rows) const;
   void residuals(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, IkResult& result) const;
-  // Soft energy sum w e^2 plus 1e3 * |hard errors|_1 at q (runs FK).
+  // Soft energy sum w e^2 plus 10 * |hard errors|_1 at q (runs FK).
   double merit(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const;
   // data.dq (nv) from the QP solution data.x_qp of the last build_qp.
   void expand_qp_solution(IkData& data) const;
 };
 
 /// The reference task set (hard CoM x/y and feet; 0.01 CoM z, pelvis, torso, head; 1.0 hands)
-/// for frame names of the iCub by default.
+/// for frame names of the iCub by default. Task names: com, pelvis, left_foot, right_foot,
+/// left_hand, right_hand, torso, head, posture.
 std::vector<TaskSpec> default_humanoid_tasks(const std::string& pelvis = "root_link", const std::string& torso = "chest",
                                              const std::string& head = "head", const std::string& left_foot = "l_sole",
                                              const std::string& right_foot = "r_sole", const std::string& left_hand = "l_hand",

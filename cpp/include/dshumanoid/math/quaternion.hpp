@@ -59,4 +59,9 @@ inline Eigen::Matrix3d skew(const Eigen::Vector3d& u) {
 /// orientation errors.
 Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R);
 
+/// Inverse of the right Jacobian of SO(3) at the rotation vector phi [rad]:
+/// log(exp(phi) exp(eps)) = phi + Jr^-1(phi) eps + O(eps^2). The left one is Jr^-1(-phi)
+/// (log(exp(eps) exp(phi)) = phi + Jr^-1(-phi) eps). Exact orientation-task Jacobians use it.
+Eigen::Matrix3d so3_right_jacobian_inverse(const Eigen::Vector3d& phi);
+
 }  // namespace dshumanoid

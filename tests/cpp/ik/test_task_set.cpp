@@ -1,0 +1,207 @@
+// The runtime task set of the whole-body IK: exact task Jacobians (against central finite
+// differences on the configuration manifold, every task type), contact switching (the floating
+// base solved from whichever foot is hard), runtime weights and active flags.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+#include <string>
+
+#include "dshumanoid/ik/whole_body_ik.hpp"
+#include "dshumanoid/model/kinematics.hpp"
+#include "dshumanoid/model/urdf_loader.hpp"
+#include "support/expect_error.hpp"
+
+using namespace dshumanoid;
+
+namespace {
+
+const RobotModel& icub() {
+  static const RobotModel model = [] {
+    const std::string path = DSH_ICUB_URDF;
+    if (path.empty() || !std::filesystem::is_regular_file(path))
+      throw std::runtime_error("DSH_ICUB_URDF = '" + path + "' is not a file");
+    return load_urdf_file(path);
+  }();
+  return model;
+}
+
+Eigen::VectorXd standing(const RobotModel& model) {
+  Eigen::VectorXd q = model.neutral();
+  q.segment<4>(3) = Eigen::Vector4d(0, 0, 0, 1);
+  for (auto [name, value] : {std::pair<const char*, double>{"l_hip_pitch", 0.35}, {"r_hip_pitch", 0.35}, {"l_knee", -0.7},
+                             {"r_knee", -0.7}, {"l_ankle_pitch", -0.35}, {"r_ankle_pitch", -0.35}, {"l_elbow", 0.8},
+                             {"r_elbow", 0.8}, {"l_shoulder_roll", 0.4}, {"r_shoulder_roll", 0.4}})
+    q[7 + model.joint_id(name)] = value;
+  return q;
+}
+
+// A random configuration near q: every joint and the base moved (the base by a twist).
+Eigen::VectorXd perturbed(const RobotModel& model, const Eigen::VectorXd& q, std::mt19937& gen, double spread) {
+  std::uniform_real_distribution<double> u(-spread, spread);
+  Eigen::VectorXd v = Eigen::VectorXd::NullaryExpr(model.nv, [&] { return u(gen); });
+  Eigen::VectorXd out(model.nq);
+  integrate(model, q, v, 1.0, out);
+  for (int j = 0; j < model.njoints; ++j)
+    out[7 + j] = std::clamp(out[7 + j], model.lower_limits[j] + 0.05, model.upper_limits[j] - 0.05);
+  return out;
+}
+
+TaskSpec task(std::string name, TaskType type, std::string frame = "", std::string reference = "") {
+  TaskSpec t;
+  t.name = std::move(name);
+  t.type = type;
+  t.frame = std::move(frame);
+  t.reference_frame = std::move(reference);
+  return t;
+}
+
+std::vector<TaskSpec> every_task_type() {
+  return {task("pose", TaskType::FramePose, "l_hand_dh_frame"),
+          task("position", TaskType::FramePosition, "r_sole"),
+          task("orientation", TaskType::FrameOrientation, "chest"),
+          task("com", TaskType::CenterOfMass),
+          task("com_velocity", TaskType::CenterOfMassVelocity),
+          task("hands", TaskType::RelativePose, "l_hand_dh_frame", "r_hand_dh_frame"),
+          task("posture", TaskType::Posture)};
+}
+
+}  // namespace
+
+// e(q (+) h v) - e(q (+) -h v) = -2 h J v for every task type, with targets far from the
+// current placement (orientation errors up to ~1.5 rad, where Jr^-1 differs from I).
+TEST(TaskSet, EveryTaskJacobianMatchesFiniteDifferences) {
+  const RobotModel& model = icub();
+  WholeBodyIk ik(model, every_task_type());
+  IkData data = ik.create_data();
+  std::mt19937 gen(5);
+  const Eigen::VectorXd q0 = standing(model);
+  for (int trial = 0; trial < 8; ++trial) {
+    ik.set_targets_from_configuration(data, perturbed(model, q0, gen, 0.6));
+    ik.set_velocity_target(data, ik.task_id("com_velocity"), Eigen::Vector3d(0.3, -0.2, 0.1));
+    ik.start(data, perturbed(model, q0, gen, 0.3));
+    const Eigen::VectorXd q = perturbed(model, q0, gen, 0.3);
+    for (int t = 0; t < static_cast<int>(ik.tasks().size()); ++t) {
+      const int rows = ik.task_rows(t);
+      Eigen::VectorXd e(rows), e_plus(rows), e_minus(rows);
+      Eigen::MatrixXd J(rows, model.nv), J_unused(rows, model.nv);
+      ik.task_error_jacobian(data, t, q, e, J);
+      EXPECT_GT(e.norm(), 1e-3) << ik.tasks()[t].name << ": the test needs a nonzero error";
+      const double h = 1e-6;
+      Eigen::VectorXd q_plus(model.nq), q_minus(model.nq);
+      for (int c = 0; c < model.nv; ++c) {
+        Eigen::VectorXd v = Eigen::VectorXd::Zero(model.nv);
+        v[c] = 1.0;
+        integrate(model, q, v, h, q_plus);
+        integrate(model, q, v, -h, q_minus);
+        ik.task_error_jacobian(data, t, q_plus, e_plus, J_unused);
+        ik.task_error_jacobian(data, t, q_minus, e_minus, J_unused);
+        const Eigen::VectorXd fd = -(e_plus - e_minus) / (2.0 * h);
+        ASSERT_LT((fd - J.col(c)).cwiseAbs().maxCoeff(), 1e-6)
+            << "task '" << ik.tasks()[t].name << "' column " << c << " trial " << trial << "\nfd " << fd.transpose()
+            << "\nJ  " << J.col(c).transpose();
+      }
+    }
+  }
+}
+
+// A relative task holds one hand's pose in the other's frame: moving the reference hand's target
+// moves the other hand with it.
+TEST(TaskSet, RelativeHandTaskIsMetAfterASolve) {
+  const RobotModel& model = icub();
+  std::vector<TaskSpec> tasks = default_humanoid_tasks("root_link", "chest", "head", "l_sole", "r_sole", "l_hand_dh_frame",
+                                                       "r_hand_dh_frame");
+  TaskSpec rel = task("hands", TaskType::RelativePose, "l_hand_dh_frame", "r_hand_dh_frame");
+  rel.weight = Eigen::VectorXd::Constant(1, 10.0);
+  tasks.push_back(rel);
+  WholeBodyIk ik(model, tasks);
+  IkData data = ik.create_data();
+  const Eigen::VectorXd q0 = standing(model);
+  ik.set_targets_from_configuration(data, q0);
+  ik.set_active(data, ik.task_id("left_hand"), false);  // only the relative task places the left hand
+  const int right = ik.task_id("right_hand"), hands = ik.task_id("hands");
+  const Eigen::Vector3d p_rel(0.0, 0.0, 0.25);  // 25 cm along the right hand's z axis
+  ik.set_position_target(data, hands, p_rel);
+  ik.set_position_target(data, right, data.target_position[right] + Eigen::Vector3d(0.05, 0.0, 0.03));
+  Eigen::VectorXd q(model.nq);
+  const IkResult& r = ik.solve(data, q0, q);
+  ASSERT_NE(r.status, IkStatus::Failed);
+  RobotData rd = model.create_data();
+  forward_kinematics(model, rd, q);
+  const Eigen::Isometry3d L = frame_placement(model, rd, model.frame_id("l_hand_dh_frame"));
+  const Eigen::Isometry3d R = frame_placement(model, rd, model.frame_id("r_hand_dh_frame"));
+  EXPECT_LT(((R.inverse() * L).translation() - p_rel).norm(), 2e-3);
+  EXPECT_LT((R.translation() - data.target_position[right]).norm(), 1e-2);  // soft, weight 1 against the posture tasks
+  EXPECT_EQ(r.residuals[ik.task_id("left_hand")], 0.0) << "inactive tasks report no residual";
+}
+
+// Contact switching: single support on either foot (the hard foot solved for the base, the other
+// foot a soft task moved 10 cm), and double support.
+TEST(TaskSet, TheHardFootStaysFixedWhileTheOtherMovesAsASoftTask) {
+  const RobotModel& model = icub();
+  WholeBodyIk ik(model, default_humanoid_tasks());
+  IkData data = ik.create_data();
+  const Eigen::VectorXd q0 = standing(model);
+  const int left = ik.task_id("left_foot"), right = ik.task_id("right_foot"), com = ik.task_id("com");
+  RobotData rd = model.create_data();
+  for (int stance : {right, left}) {
+    const int swing = stance == right ? left : right;
+    ik.set_targets_from_configuration(data, q0);
+    ik.set_hard(data, swing, false);
+    ik.set_weight(data, swing, Eigen::VectorXd::Constant(1, 10.0));
+    ik.set_hard(data, stance, true);
+    // CoM over the stance foot, the swing foot 10 cm forward and 5 cm up
+    forward_kinematics(model, rd, q0);
+    const Eigen::Vector3d stance_p = frame_placement(model, rd, model.frame_id(ik.tasks()[stance].frame)).translation();
+    ik.set_position_target(data, com, Eigen::Vector3d(stance_p.x(), stance_p.y(), data.target_position[com].z()));
+    ik.set_position_target(data, swing, data.target_position[swing] + Eigen::Vector3d(0.10, 0.0, 0.05));
+    EXPECT_EQ(ik.base_elimination_task(data), stance);
+    Eigen::VectorXd q(model.nq);
+    Eigen::VectorXd q_start = q0;
+    IkResult r;
+    for (int tick = 0; tick < 20; ++tick) {  // as the controller does: a few ticks from the last command
+      r = ik.solve(data, q_start, q);
+      q_start = q;
+    }
+    EXPECT_EQ(data.base_task, stance);
+    EXPECT_TRUE(r.hard_met) << "hard residual " << r.hard_residual;
+    forward_kinematics(model, rd, q);
+    const Eigen::Isometry3d S = frame_placement(model, rd, model.frame_id(ik.tasks()[stance].frame));
+    const Eigen::Isometry3d W = frame_placement(model, rd, model.frame_id(ik.tasks()[swing].frame));
+    EXPECT_LT((S.translation() - data.target_position[stance]).norm(), 1e-9) << ik.tasks()[stance].name;
+    EXPECT_LT(rotation_log(quat_to_matrix(data.target_orientation[stance]) * S.linear().transpose()).norm(), 1e-9);
+    EXPECT_LT((W.translation() - data.target_position[swing]).norm(), 1e-3) << ik.tasks()[swing].name << " (soft)";
+    EXPECT_LT((center_of_mass(model, rd).head<2>() - stance_p.head<2>()).norm(), 1e-9) << "CoM x/y hard";
+  }
+  // double support again: the base from the first hard foot (left), the right foot's rows hard
+  ik.set_targets_from_configuration(data, q0);
+  ik.set_hard(data, left, true);
+  ik.set_hard(data, right, true);
+  ik.set_weight(data, right, Eigen::VectorXd::Ones(1));
+  EXPECT_EQ(ik.base_elimination_task(data), left);
+  ik.set_active(data, left, false);
+  EXPECT_EQ(ik.base_elimination_task(data), right) << "an inactive foot does not give the base";
+  ik.set_active(data, left, true);
+  Eigen::VectorXd q(model.nq);
+  const IkResult& r = ik.solve(data, q0, q);
+  EXPECT_TRUE(r.hard_met);
+  EXPECT_EQ(data.hard_rows, 6 + 2) << "right foot (6) and CoM x/y (2) as equality rows";
+}
+
+TEST(TaskSet, SettersRejectBadInputNamingTheTask) {
+  const RobotModel& model = icub();
+  WholeBodyIk ik(model, every_task_type());
+  IkData data = ik.create_data();
+  expect_error<std::invalid_argument>([&] { ik.set_weight(data, 0, Eigen::Vector2d(1, 2)); }, {"'pose': weight has 2"});
+  expect_error<std::invalid_argument>(
+      [&] { ik.set_weight(data, 0, Eigen::VectorXd::Constant(1, -1.0)); }, {"must be finite and >= 0"});
+  expect_error<std::invalid_argument>([&] { ik.set_hard(data, ik.task_id("posture"), true); }, {"cannot be hard"});
+  expect_error<std::invalid_argument>([&] { ik.set_hard_row(data, 0, 6, true); }, {"row 6 out of range"});
+  expect_error<std::invalid_argument>([&] { ik.set_active(data, 99, true); }, {"index 99 out of range"});
+  expect_error<std::invalid_argument>(
+      [&] { ik.set_velocity_target(data, ik.task_id("com"), Eigen::Vector3d::Zero()); }, {"needs a com_velocity task"});
+  TaskSpec bad = task("rel", TaskType::RelativePose, "l_hand", "l_hand");
+  expect_error<std::invalid_argument>([&] { WholeBodyIk(model, {bad}); }, {"frame and reference_frame are the same"});
+  bad.reference_frame = "nope";
+  expect_error<std::invalid_argument>([&] { WholeBodyIk(model, {bad}); }, {"reference_frame"});
+}
