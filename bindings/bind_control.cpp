@@ -9,6 +9,7 @@
 
 #include "dshumanoid/collision/self_collision.hpp"
 #include "dshumanoid/control/controller.hpp"
+#include "dshumanoid/control/estimator.hpp"
 #include "dshumanoid/model/robot_model.hpp"
 
 namespace py = pybind11;
@@ -209,4 +210,60 @@ void bind_control(py::module_& m) {
             return d;
           },
           "What the last tick did (controller world; forces [N], positions (2, 3) rows left, right).");
+
+  py::class_<EstimatorSettings>(m, "EstimatorSettings",
+                                "Settings of StateEstimator (defaults: the iCub; see control/estimator.hpp).")
+      .def(py::init<>())
+      .def_readwrite("imu_frame", &EstimatorSettings::imu_frame, "the IMU's frame in the model")
+      .def_readwrite("foot_frames", &EstimatorSettings::foot_frames, "(left, right) sole frames: contact anchors")
+      .def_readwrite("foot_ft_frames", &EstimatorSettings::foot_ft_frames, "(left, right) ankle F/T sensor frames")
+      .def_readwrite("contact_on", &EstimatorSettings::contact_on, "normal force entering contact [N]")
+      .def_readwrite("contact_off", &EstimatorSettings::contact_off, "normal force leaving contact [N]");
+
+  py::class_<StateEstimator>(m, "StateEstimator",
+                             "Floating-base estimate from stance-leg kinematics (contacts from the ankle F/T sensors)\n"
+                             "fused with the IMU orientation: base pose and velocity, CoM and its velocity, world frame.")
+      .def(py::init([](const RobotModel& model, const EstimatorSettings* settings) {
+             return std::make_unique<StateEstimator>(model, settings ? *settings : EstimatorSettings{});
+           }),
+           py::arg("model"), py::arg("settings") = nullptr, py::keep_alive<1, 2>())
+      .def("reset", &StateEstimator::reset, py::arg("q"),
+           "Start over from configuration q (nq,) (the localisation fix: where the robot stands).")
+      .def(
+          "update",
+          [](StateEstimator& e, const py::dict& sensors) {
+            EstimatorInput in;
+            const int nj = e.estimate().q.size() - 7;
+            in.time = vec(sensors, "time", 1)(0);
+            in.q = vec(sensors, "q", -1);
+            in.dq = vec(sensors, "dq", -1);
+            if (in.q.size() != nj || in.dq.size() != nj)
+              throw std::invalid_argument("StateEstimator.update: sensors['q'] and sensors['dq'] must have " +
+                                          std::to_string(nj) + " entries");
+            in.imu_quat = vec(sensors, "imu_quat", 4).head<4>();
+            in.imu_gyro = vec(sensors, "imu_gyro", 3).head<3>();
+            in.foot_force[0] = vec(sensors, "l_ankle_wrench", 3).head<3>();
+            in.foot_force[1] = vec(sensors, "r_ankle_wrench", 3).head<3>();
+            const StateEstimate& s = e.update(in);
+            py::dict d;
+            d["time"] = s.time;
+            d["q"] = arr(s.q);
+            d["v"] = arr(s.v);
+            d["base_pos"] = arr(s.q.head<3>());
+            d["base_quat"] = arr(s.q.segment<4>(3));
+            d["base_lin_vel"] = arr(s.v.head<3>());
+            d["base_ang_vel"] = arr(s.v.segment<3>(3));
+            d["com"] = arr(s.com);
+            d["com_velocity"] = arr(s.com_velocity);
+            d["contact"] = py::make_tuple(s.contact[0], s.contact[1]);
+            d["normal_force"] = py::make_tuple(s.normal_force[0], s.normal_force[1]);
+            d["anchors"] = pair(s.anchor[0], s.anchor[1]);
+            d["contact_switches"] = s.contact_switches;
+            return d;
+          },
+          py::arg("sensors"),
+          "sensors: dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro (IMU axes), l_ankle_wrench,\n"
+          "r_ankle_wrench (sensor frame, force first), as the sim's robot ports give. Returns a dict: q (nq,),\n"
+          "v (nv,), base_pos, base_quat, base_lin_vel, base_ang_vel, com, com_velocity [m, m/s], contact (l, r),\n"
+          "normal_force (l, r) [N], anchors (2, 3) [m], contact_switches. ValueError on bad input.");
 }

@@ -30,6 +30,7 @@ add_library(dshumanoid_core STATIC
   src/ik/force_tracking.cpp
   src/ik/feasibility.cpp
   src/control/controller.cpp
+  src/control/estimator.cpp
   src/collision/mesh_io.cpp
   src/collision/self_collision.cpp
   src/learn/trajectory_metrics.cpp

@@ -102,3 +102,23 @@ class GraspController:
         seconds_ds (virtual object DS + grasp points + grasp-DS + force tracking),
         seconds_feasibility (reachability check; 0 on ticks without one), seconds_ik (control
         IK), seconds_collision (self-collision check of the IK result) and seconds_rest."""
+
+
+class EstimatorSettings:
+    """Settings of StateEstimator (defaults: the iCub)."""
+    def __init__(self) -> None: ...
+    imu_frame: str
+    foot_frames: tuple[str, str]
+    foot_ft_frames: tuple[str, str]
+    contact_on: float   # [N]
+    contact_off: float  # [N]
+
+
+class StateEstimator:
+    """Floating-base estimate from stance-leg kinematics (contacts from the ankle F/T sensors) and the IMU."""
+    def __init__(self, model: Any, settings: EstimatorSettings | None = None) -> None: ...
+    def reset(self, q: ArrayLike) -> None:
+        """Start over from configuration q (nq,): the localisation fix."""
+    def update(self, sensors: dict[str, Any]) -> dict[str, Any]:
+        """q (nq,), v (nv,), base_pos, base_quat, base_lin_vel, base_ang_vel, com, com_velocity, contact,
+        normal_force, anchors (2, 3), contact_switches."""
