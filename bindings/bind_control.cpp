@@ -39,6 +39,14 @@ GraspSensors parse(const py::dict& d, int njoints) {
   if (s.q.size() != njoints)
     throw std::invalid_argument("GraspController.step: sensors['q'] must have " + std::to_string(njoints) +
                                 " entries, got " + std::to_string(s.q.size()));
+  s.dq = vec(d, "dq", -1);
+  if (s.dq.size() != njoints)
+    throw std::invalid_argument("GraspController.step: sensors['dq'] must have " + std::to_string(njoints) +
+                                " entries, got " + std::to_string(s.dq.size()));
+  s.imu_quat = vec(d, "imu_quat", 4).head<4>();
+  s.imu_gyro = vec(d, "imu_gyro", 3).head<3>();
+  s.foot_force[0] = vec(d, "l_ankle_wrench", 3).head<3>();
+  s.foot_force[1] = vec(d, "r_ankle_wrench", 3).head<3>();
   s.base_pos = vec(d, "base_pos", 3).head<3>();
   s.base_quat = vec(d, "base_quat", 4).head<4>();
   s.left_wrist_force = vec(d, "l_wrist_wrench_world", 3).head<3>();
@@ -155,7 +163,8 @@ void bind_control(py::module_& m) {
             return arr(c.step(s));
           },
           py::arg("sensors"),
-          "sensors: dict with time, q (njoints), base_pos, base_quat (w,x,y,z), l_wrist_wrench_world, "
+          "sensors: dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, l_ankle_wrench, r_ankle_wrench "
+          "(state estimation), base_pos, base_quat (the localisation fix, first tick only), l_wrist_wrench_world, "
           "r_wrist_wrench_world, object_pos, object_quat, object_lin_vel (as MujocoBackend.read_sensors()). "
           "Returns the joint targets (njoints,). ValueError on bad input.")
       .def("reset", &GraspController::reset)
@@ -198,6 +207,13 @@ void bind_control(py::module_& m) {
             d["measured_force"] = pair(i.measured_force[0], i.measured_force[1]);
             d["com"] = arr(i.com);
             d["com_margin"] = i.com_margin;
+            d["measured_com"] = arr(i.measured_com);
+            d["measured_com_margin"] = i.measured_com_margin;
+            d["estimated_base_pos"] = arr(i.estimate.q.head<3>());
+            d["estimated_base_quat"] = arr(i.estimate.q.segment<4>(3));
+            d["estimated_com_velocity"] = arr(i.estimate.com_velocity);
+            d["contact"] = py::make_tuple(i.estimate.contact[0], i.estimate.contact[1]);
+            d["seconds_estimate"] = i.seconds_estimate;
             d["virtual_object"] = pose_dict(i.virtual_object);
             d["object"] = pose_dict(i.object);
             d["seconds"] = i.seconds;

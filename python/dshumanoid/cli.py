@@ -16,7 +16,7 @@ BENCHMARKS = {
     "ik": ("dshumanoid.bench.ik", "whole-body IK: one QP against DAQP/quadprog, full IK against pink"),
     "collision": ("dshumanoid.bench.collision", "self-collision: ours (C++, Python) against FCL C++ and python-fcl"),
     "scenario-grasp": ("dshumanoid.bench.scenario_grasp",
-                       "grasp scenario without video: real-time factor, controller tick (DS / feasibility / IK / collision / rest)"),
+                       "grasp scenario without video: real-time factor, controller tick (estimate / DS / feasibility / IK / collision / rest)"),
     "lpvds": ("dshumanoid.bench.lpvds",
               "LPV-DS learning on the 26 LASA shapes (--data folder): errors, DTWD, stability, fit time; A-step vs cvxpy SDP"),
     "ds": ("dshumanoid.bench.ds", "LPV-DS evaluation (K=8, M=2,3) against NumPy; one grasp-DS step"),

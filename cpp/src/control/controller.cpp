@@ -60,6 +60,7 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
     : model_(model),
       collision_(collision),
       s_(std::move(settings)),
+      estimator_(model),
       vo_ds_(s_.virtual_object),
       grasp_ds_(s_.grasp_ds),
       force_(s_.force) {
@@ -179,6 +180,13 @@ const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
     throw std::invalid_argument("GraspController.step: q must have " + std::to_string(model_.njoints) + " joint positions, got " +
                                 std::to_string(in.q.size()));
   if (!finite(in.q)) throw std::invalid_argument("GraspController.step: q must be finite");
+  if (in.dq.size() != model_.njoints || !finite(in.dq))
+    throw std::invalid_argument("GraspController.step: dq must be finite with " + std::to_string(model_.njoints) +
+                                " joint velocities, got " + std::to_string(in.dq.size()));
+  check_quat(in.imu_quat, "imu_quat");
+  check_vec(in.imu_gyro, "imu_gyro");
+  check_vec(in.foot_force[0], "l_ankle force");
+  check_vec(in.foot_force[1], "r_ankle force");
   check_vec(in.base_pos, "base_pos");
   check_quat(in.base_quat, "base_quat");
   check_vec(in.left_wrist_force, "l_wrist force");
@@ -190,7 +198,7 @@ const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
   const double dt = s_.dt;
   const double t = in.time;
   info_.error.clear();
-  info_.seconds_ds = info_.seconds_feasibility = info_.seconds_ik = info_.seconds_collision = 0.0;
+  info_.seconds_estimate = info_.seconds_ds = info_.seconds_feasibility = info_.seconds_ik = info_.seconds_collision = 0.0;
   try {
     // 2. sensor world -> controller world
     if (!initialised_) {
@@ -201,7 +209,26 @@ const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
       force_bias_[kLeft] = in.left_wrist_force;
       force_bias_[kRight] = in.right_wrist_force;
       phase_start_ = t;
+      q_new_ = q_standing_;  // the estimator's localisation fix: the measured base pose and joints
+      q_new_.head<3>() = in.base_pos;
+      q_new_.segment<4>(3) = quat_normalize(in.base_quat);
+      q_new_.tail(model_.njoints) = in.q;
+      for (int j = 0; j < model_.njoints; ++j)
+        q_new_[7 + j] = std::clamp(q_new_[7 + j], model_.lower_limits[j], model_.upper_limits[j]);
+      estimator_.reset(q_new_);
     }
+    // 2b. state estimate (sensor world)
+    const auto te = Clock::now();
+    EstimatorInput& ei = estimator_input_;
+    ei.time = t;
+    ei.q = in.q;
+    ei.dq = in.dq;
+    ei.imu_quat = in.imu_quat;
+    ei.imu_gyro = in.imu_gyro;
+    ei.foot_force = in.foot_force;
+    const StateEstimate& est = estimator_.update(ei);
+    info_.measured_com = R_w_ * est.com + p_w_;
+    info_.seconds_estimate = since(te);
     Pose object;
     object.x = R_w_ * in.object_pos + p_w_;
     object.q = quat_normalize(quat_multiply(quat_from_matrix(R_w_), quat_normalize(in.object_quat)));
@@ -366,6 +393,13 @@ const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
     }
     info_.com = center_of_mass(model_, *robot_);
     info_.com_margin = checker_->com_margin(*feas_data_, *robot_);
+    // the measured CoM against the commanded feet of the contacts the estimator sees
+    const unsigned contacts = (est.contact[0] ? 1u : 0u) | (est.contact[1] ? 2u : 0u);
+    info_.estimate = est;
+    info_.measured_com_margin =
+        (contacts & 1u) || (contacts & 2u)
+            ? checker_->support_margin(*feas_data_, *robot_, info_.measured_com.head<2>(), contacts)
+            : -1.0;
     info_.phase = phase_;
     info_.reachable = reachable_;
     info_.tau_x = ds_state_.tau_x.tau;
@@ -386,8 +420,8 @@ const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
   }
   last_time_ = t;
   info_.seconds = since(t0);
-  info_.seconds_rest = std::max(0.0, info_.seconds - info_.seconds_ds - info_.seconds_feasibility - info_.seconds_ik -
-                                         info_.seconds_collision);
+  info_.seconds_rest = std::max(0.0, info_.seconds - info_.seconds_estimate - info_.seconds_ds - info_.seconds_feasibility -
+                                         info_.seconds_ik - info_.seconds_collision);
   return joints_out_;
 }
 

@@ -84,12 +84,19 @@ FeasibilityChecker::FeasibilityChecker(const WholeBodyIk& ik, std::vector<FootPa
 }
 
 double FeasibilityChecker::com_margin(FeasibilityData& data, RobotData& robot) const {
+  const Eigen::Vector2d com = center_of_mass(ik_.model(), robot).head<2>();
+  return support_margin(data, robot, com);
+}
+
+double FeasibilityChecker::support_margin(FeasibilityData& data, const RobotData& robot, const Eigen::Vector2d& point,
+                                          unsigned contact_mask) const {
   data.points.clear();
   for (size_t f = 0; f < feet_.size(); ++f) {
+    if (!(contact_mask & (1u << f))) continue;
     const Eigen::Isometry3d T = frame_placement(ik_.model(), robot, foot_frames_[f]);
     for (const auto& c : feet_[f].corners) data.points.push_back((T * c).head<2>());
   }
-  return convex_hull_margin(data.points, center_of_mass(ik_.model(), robot).head<2>(), data.hull);
+  return convex_hull_margin(data.points, point, data.hull);
 }
 
 const FeasibilityResult& FeasibilityChecker::check(FeasibilityData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,

@@ -11,7 +11,8 @@ Reported:
   also the simulation alone and the controller alone (summed tick times), on one core (MuJoCo and
   the controller are single-threaded);
 - the controller tick (GraspController::step, std::chrono::steady_clock inside C++): median,
-  p95, mean, max over all ticks, broken into DS (virtual object DS + grasp points + grasp-DS +
+  p95, mean, max over all ticks, broken into estimate (the state estimator: base, CoM and
+  contacts from stance-leg kinematics + IMU), DS (virtual object DS + grasp points + grasp-DS +
   force tracking), feasibility (the reachability check, every check_period = 10 ticks),
   IK (control IK), collision (self-collision check of the IK result) and rest; plus the ticks
   with and without a feasibility check separately.
@@ -28,7 +29,7 @@ import numpy as np
 PAPER_TICK_MS = (6.0, 7.0)
 GOAL_TICK_MS = 0.5
 GOAL_RTF = 4.0
-PARTS = ("ds", "feasibility", "ik", "collision", "rest")
+PARTS = ("estimate", "ds", "feasibility", "ik", "collision", "rest")
 
 
 def _stats_ms(a) -> dict:
@@ -124,7 +125,7 @@ def format_table(r: dict) -> str:
         return f"{label:<40}{s['median_ms']:10.3f}{s['p95_ms']:10.3f}{s['mean_ms']:10.3f}{s['max_ms']:10.3f}{sh:>8}"
 
     lines.append(row("  total", r["tick"], 1.0))
-    labels = {"ds": "DS (VO, grasp pts, grasp-DS, force)", "feasibility": "feasibility (every 10th tick)",
+    labels = {"estimate": "state estimation", "ds": "DS (VO, grasp pts, grasp-DS, force)", "feasibility": "feasibility (every 10th tick)",
               "ik": "IK", "collision": "self-collision", "rest": "rest"}
     for p in PARTS:
         lines.append(row("    " + labels[p][:36], r["parts"][p], r["parts_share_of_tick_time"][p]))

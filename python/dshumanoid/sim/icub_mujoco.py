@@ -29,15 +29,22 @@ URDF; the target range of each actuator is the joint's range (targets outside ar
 
 Self-collision rule (contype/conaffinity bits, `COLLISION_GROUPS`):
 - ENV (floor, table, objects) collides with every robot geom and with itself;
-- FOOT: the two sole boxes; collide with ENV only (the legs' own collisions are the walking
-  controller's business and the meshes overlap at the hips);
+- L_FOOT / R_FOOT: a foot's sole box and its foot shell mesh (l_foot, l_ankle_2); collide with ENV
+  and with the OTHER leg's L_/R_FOOT and L_/R_SHIN geoms, so a swing foot cannot pass through the
+  stance leg (a foot never collides with its own leg: the meshes overlap at the ankle);
+- L_SHIN / R_SHIN: shank and ankle (l_lower_leg, l_ankle_1); collide with ENV and the other foot
+  (shank vs shank stays off: the knees' meshes are the walking controller's business);
 - HAND: forearms, wrists and hands; collide with ENV, with TRUNK and with the other arm's HAND
   geoms (hand vs hand, hand vs torso/thigh/head: the pairs a bimanual reach can really hit);
 - TRUNK: root_link, torso, chest, neck, head and thighs; collide with ENV and HAND;
-- LIMB: everything else (shoulders, upper arms, elbows, shanks, ankles, foot shells); ENV only.
+- LIMB: everything else (hips, shoulders, upper arms, elbows); ENV only.
 Adjacent bodies never collide (MuJoCo filters parent-child pairs, joint-less bodies count as their
 parent) and bodies of the same arm are excluded explicitly (`<exclude>` pairs). At the standing
 posture no robot-robot pair is in contact (tested).
+Several robots in one world (`dshumanoid.sim.world`): robot k's geoms also carry the bit
+`robot_collision_bit(k)` in contype and every other robot's bit in conaffinity, so any geom of one
+robot collides with any geom of another (two iCubs cannot pass through each other) while each
+robot's own rule above is unchanged.
 
 Collision geometry: the URDF's collision meshes (STL, scale 1e-3), which MuJoCo collides as their
 convex hulls, drawn as the visual too where the URDF's visual is the same mesh.
@@ -46,8 +53,8 @@ Foot soles: the URDF's 0.16 x 0.072 x 0.001 m boxes on l_foot/r_foot, kept at th
 bottom face but thickened upwards to `sole_thickness` (1 cm) so contacts are well conditioned
 (box-plane: four corner contacts per foot). The box bottom coincides with the bottom of the visual
 sole pad and lies 10.5 mm below the URDF's l_sole/r_sole frames: standing flat, l_sole is at
-z = 0.0105 m. The foot shell meshes (l_ankle_2/r_ankle_2) are LIMB and stay 4.7 mm above a flat
-floor.
+z = 0.0105 m. The foot shell meshes (l_ankle_2/r_ankle_2) are in their foot's group and stay
+4.7 mm above a flat floor.
 """
 from __future__ import annotations
 
@@ -73,19 +80,36 @@ DEFAULT_ROBOT = DEFAULT_ICUB
 STANDING_JOINTS: dict[str, float] = dict(ICUB_STANDING_JOINTS)
 
 #: Collision bits (contype); see the module docstring for the rule.
-COLLISION_GROUPS = {"ENV": 1, "FOOT": 2, "HAND": 4, "TRUNK": 8, "LIMB": 16}
-_ALL_ROBOT = COLLISION_GROUPS["FOOT"] | COLLISION_GROUPS["HAND"] | COLLISION_GROUPS["TRUNK"] | COLLISION_GROUPS["LIMB"]
+COLLISION_GROUPS = {"ENV": 1, "HAND": 2, "TRUNK": 4, "LIMB": 8, "L_FOOT": 16, "R_FOOT": 32,
+                    "L_SHIN": 64, "R_SHIN": 128}
+_ALL_ROBOT = sum(v for k, v in COLLISION_GROUPS.items() if k != "ENV")
 #: conaffinity of each group.
 COLLISION_AFFINITY = {
     "ENV": COLLISION_GROUPS["ENV"] | _ALL_ROBOT,
-    "FOOT": 0,
     "HAND": COLLISION_GROUPS["HAND"] | COLLISION_GROUPS["TRUNK"],
     "TRUNK": 0,
     "LIMB": 0,
+    "L_FOOT": COLLISION_GROUPS["R_FOOT"] | COLLISION_GROUPS["R_SHIN"],
+    "R_FOOT": COLLISION_GROUPS["L_FOOT"] | COLLISION_GROUPS["L_SHIN"],
+    "L_SHIN": 0,
+    "R_SHIN": 0,
 }
+#: Robots one world can hold: one contype bit each above the groups' bits (contype is an int32).
+MAX_ROBOTS = 16
+_ROBOT_BIT0 = 8
+
+
+def robot_collision_bit(index: int) -> int:
+    """The contype bit of the index-th robot of a world (see the module docstring)."""
+    if not 0 <= index < MAX_ROBOTS:
+        raise ValueError(f"robot index {index} out of range: a world holds at most {MAX_ROBOTS} robots")
+    return 1 << (_ROBOT_BIT0 + index)
+
 
 _TRUNK_LINKS = {"root_link", "torso_1", "torso_2", "chest", "neck_1", "neck_2", "head",
                 "l_upper_leg", "r_upper_leg"}
+_FOOT_LINKS = {"l_ankle_2": "L_FOOT", "l_foot": "L_FOOT", "r_ankle_2": "R_FOOT", "r_foot": "R_FOOT"}
+_SHIN_LINKS = {"l_lower_leg": "L_SHIN", "l_ankle_1": "L_SHIN", "r_lower_leg": "R_SHIN", "r_ankle_1": "R_SHIN"}
 _HAND_LINKS = {"l_forearm", "l_wrist_1", "l_hand", "r_forearm", "r_wrist_1", "r_hand"}
 _ARM_LINKS = {side: {f"{side}_{n}" for n in ("shoulder_1", "shoulder_2", "shoulder_3", "upper_arm",
                                               "elbow_1", "forearm", "wrist_1", "hand")}
@@ -407,6 +431,10 @@ class IcubModelInfo:
 
 
 def _collision_group(link: str) -> str:
+    if link in _FOOT_LINKS:
+        return _FOOT_LINKS[link]
+    if link in _SHIN_LINKS:
+        return _SHIN_LINKS[link]
     if link in _HAND_LINKS:
         return "HAND"
     if link in _TRUNK_LINKS:
@@ -421,8 +449,20 @@ def _effort_limit(j: UrdfJoint, s: IcubSimSettings) -> float:
     return e
 
 
-def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None) -> IcubModelInfo:
-    """Add the iCub (bodies, joints, actuators, sensors, exclusions) to `spec`'s world body.
+def configure_spec(spec: mujoco.MjSpec, settings: IcubSimSettings) -> None:
+    """The physics and compiler options the iCub needs (a world holding it sets them too)."""
+    spec.option.timestep = settings.timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.iterations = settings.solver_iterations
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.compiler.autolimits = True
+    spec.compiler.degree = False          # joint ranges in radians (MJCF's default is degrees)
+
+
+def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None, *,
+             frame: "mujoco.MjsFrame | None" = None) -> IcubModelInfo:
+    """Add the iCub (bodies, joints, actuators, sensors, exclusions) to `spec`'s world body
+    (under `frame`, a frame of the world body, when given: the robot's pose is then relative to it).
 
     Also sets spec options the robot needs (timestep, implicitfast integrator, no inertia from
     geoms). Sensor names: `jpos_<joint>`, `jvel_<joint>`, `imu_quat`, `imu_gyro`, `imu_acc`,
@@ -433,13 +473,7 @@ def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None) -> Ic
     s = (settings or IcubSimSettings()).validated()
     urdf_path = icub_urdf_path(s)
     robot = read_urdf(urdf_path)
-
-    spec.option.timestep = s.timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.iterations = s.solver_iterations
-    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
-    spec.compiler.autolimits = True
-    spec.compiler.degree = False          # joint ranges in radians (MJCF's default is degrees)
+    configure_spec(spec, s)
 
     mesh_names: dict[tuple[str, tuple[float, ...]], str] = {}
 
@@ -472,11 +506,11 @@ def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None) -> Ic
                 pos = pos - rot @ n_local * shift
                 name = SOLE_GEOMS[link.name[0]]
                 body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=half, pos=pos,
-                              quat=matrix_to_quat(rot), contype=COLLISION_GROUPS["FOOT"],
-                              conaffinity=COLLISION_AFFINITY["FOOT"], condim=3,
+                              quat=matrix_to_quat(rot), contype=COLLISION_GROUPS[group],
+                              conaffinity=COLLISION_AFFINITY[group], condim=3,
                               friction=[s.sole_friction, 0.005, 0.0001], group=3,
                               rgba=[0.2, 0.2, 0.2, 0.5])
-                info.collision_group[name] = "FOOT"
+                info.collision_group[name] = group
                 continue
             kw = dict(name=name, pos=pos, quat=matrix_to_quat(rot), contype=COLLISION_GROUPS[group],
                       conaffinity=COLLISION_AFFINITY[group])
@@ -522,7 +556,8 @@ def add_icub(spec: mujoco.MjSpec, settings: IcubSimSettings | None = None) -> Ic
 
     # Root body with a free joint; robot placed facing +x (root_link x points backwards).
     base_quat = np.array([math.cos(s.base_yaw / 2), 0.0, 0.0, math.sin(s.base_yaw / 2)])
-    root = spec.worldbody.add_body(name=robot.root, pos=[s.base_xy[0], s.base_xy[1], 1.0], quat=base_quat)
+    root = (spec.worldbody if frame is None else frame).add_body(name=robot.root, pos=[s.base_xy[0], s.base_xy[1], 1.0],
+                                                                 quat=base_quat)
     root.add_freejoint(name="root")
     set_inertial(root, robot.links[robot.root])
     add_geoms(root, robot.links[robot.root], np.zeros(3), np.eye(3))
@@ -630,23 +665,28 @@ def build_icub_spec(settings: IcubSimSettings | None = None) -> tuple[mujoco.MjS
 
 
 def standing_qpos(model: mujoco.MjModel, settings: IcubSimSettings | None = None,
-                  joints: Mapping[str, float] | None = None, floor_z: float = 0.0) -> np.ndarray:
+                  joints: Mapping[str, float] | None = None, floor_z: float = 0.0, *, prefix: str = "",
+                  qpos: np.ndarray | None = None, data: mujoco.MjData | None = None) -> np.ndarray:
     """qpos of the robot at `joints` (default: settings.initial_joints) with its lowest sole on the floor.
 
     The base is placed at settings.base_xy, yawed by settings.base_yaw, and lowered until the lowest
     sole-box corner touches z = floor_z. Other free bodies keep model.qpos0.
+
+    prefix: the robot's name prefix in a world of several robots (its joints are `<prefix><joint>`).
+    qpos: start from this vector (nq,) instead of model.qpos0 (a copy is returned): only this
+    robot's entries change. data: a scratch MjData to reuse (its state is overwritten).
     """
     s = settings or IcubSimSettings()
     joints = dict(s.initial_joints if joints is None else joints)
-    data = mujoco.MjData(model)
-    qpos = model.qpos0.copy()
-    free = model.joint("root")
+    data = mujoco.MjData(model) if data is None else data
+    qpos = (model.qpos0 if qpos is None else np.asarray(qpos, dtype=float)).copy()
+    free = model.joint(f"{prefix}root")
     adr = free.qposadr[0]
     qpos[adr:adr + 3] = [s.base_xy[0], s.base_xy[1], 0.0]
     qpos[adr + 3:adr + 7] = [math.cos(s.base_yaw / 2), 0.0, 0.0, math.sin(s.base_yaw / 2)]
     for name, value in joints.items():
         try:
-            jid = model.joint(name).id
+            jid = model.joint(f"{prefix}{name}").id
         except KeyError:
             raise ValueError(f"unknown joint {name!r} in the initial posture") from None
         lo, hi = model.jnt_range[jid]
@@ -657,7 +697,7 @@ def standing_qpos(model: mujoco.MjModel, settings: IcubSimSettings | None = None
     mujoco.mj_kinematics(model, data)
     zmin = math.inf
     for side in ("l", "r"):
-        g = model.geom(SOLE_GEOMS[side])
+        g = model.geom(f"{prefix}{SOLE_GEOMS[side]}")
         R = data.geom_xmat[g.id].reshape(3, 3)
         for sx in (-1, 1):
             for sy in (-1, 1):

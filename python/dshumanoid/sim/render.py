@@ -41,7 +41,7 @@ def make_renderer(model: mujoco.MjModel, width: int = 640, height: int = 480) ->
     if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
         raise ValueError(f"frame {width}x{height} larger than the model's offscreen buffer "
                          f"{model.vis.global_.offwidth}x{model.vis.global_.offheight} "
-                         "(SceneSettings.offscreen_size)")
+                         "(SceneSettings.offscreen_size, WorldSettings.offscreen_size)")
     try:
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as e:  # ImportError, RuntimeError or mujoco.FatalError depending on the back-end

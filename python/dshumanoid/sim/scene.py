@@ -1,19 +1,23 @@
-"""The simulated scene: floor, a table in front of the iCub, graspable boxes, "person" handles.
+"""The one-robot scene: floor, a table in front of the iCub, graspable boxes, "person" handles.
 
 World frame: z up, floor at z = 0, the robot at the origin facing +x (see icub_mujoco). The table
-stands in front of the robot (+x); boxes are free bodies on it.
+stands in front of the robot (+x); boxes are free bodies on it. The scene is built as a
+`dshumanoid.sim.world.World` holding one robot under no name prefix (`WorldSettings.from_scene`):
+one scene builder for one robot and for several. This module holds the pieces a world is made of
+(BoxSpec, TableSpec, the cameras) and the one-robot SceneSettings that MujocoBackend takes.
 
 Friction. Box and hand geoms have sliding friction 1.0 (MuJoCo takes the larger of the two
 geoms' coefficients) and torsional friction 0.02 m (condim 4, so a box squeezed between two palms
 does not spin about the line through the contacts). Two palms squeezing with 15 N each hold up to
 2 * mu * 15 N = 30 N, three times the weight of the heaviest default box (1 kg); tested with two
-pads in `tests/python/sim/test_scene.py`.
+pads in `tests/python/sim/test_sim_scene.py`.
 
 Scripted object motion ("a person moves the box"): every box has a mocap body `<box>_handle` and a
-weld constraint `<box>_carry` between them, inactive by default. The backend's `set_object_path`
-activates the weld and moves the handle along a path (a kinematic path followed through a stiff
-spring-damper, so the robot's hands still act on the box); `release_object` deactivates it. Pushes
-(a force on any body for a duration) go through `xfrc_applied` (MujocoBackend.push).
+weld constraint `<box>_carry` between them, inactive by default. A person (actors.MoveObject,
+actors.FollowPath; MujocoBackend.move_object / set_object_path) activates the weld and moves the
+handle along a path (a kinematic path followed through a stiff spring-damper, so the robot's hands
+still act on the box) and deactivates it to let go. Pushes (a force on any body for a duration,
+actors.Push) go through `xfrc_applied`.
 """
 from __future__ import annotations
 
@@ -28,11 +32,7 @@ from . import _gl
 _gl.configure_gl()
 import mujoco  # noqa: E402
 
-from .icub_mujoco import (  # noqa: E402
-    COLLISION_AFFINITY, COLLISION_GROUPS, IcubModelInfo, IcubSimSettings, add_icub, unknown_fields,
-)
-
-_ENV = dict(contype=COLLISION_GROUPS["ENV"], conaffinity=COLLISION_AFFINITY["ENV"])
+from .icub_mujoco import IcubModelInfo, IcubSimSettings, unknown_fields  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -65,7 +65,11 @@ class BoxSpec:
 
 @dataclass(frozen=True)
 class TableSpec:
-    """A static table: top centre (x, y) [m], top size (x, y) [m], height of the top surface [m]."""
+    """A static table: top centre (x, y) [m], top size (x, y) [m], height of the top surface [m].
+
+    `yaw` turns the table about the vertical through its centre [rad] (top_size is along its own
+    axes); `name` names its body and geoms (`<name>_top`, `<name>_leg<i>`), unique in a world.
+    """
 
     center_xy: tuple[float, float] = (0.45, 0.0)
     top_size: tuple[float, float] = (0.40, 0.80)
@@ -73,13 +77,37 @@ class TableSpec:
     thickness: float = 0.03
     friction: float = 0.8
     rgba: tuple[float, float, float, float] = (0.55, 0.38, 0.25, 1.0)
+    yaw: float = 0.0
+    name: str = "table"
 
     @property
     def front_edge_x(self) -> float:
+        """x of the edge facing -x [m] (of an unturned table)."""
         return self.center_xy[0] - self.top_size[0] / 2
 
+    def validated(self) -> "TableSpec":
+        if not self.name:
+            raise ValueError("TableSpec.name is empty")
+        if len(self.center_xy) != 2 or not all(math.isfinite(v) for v in self.center_xy):
+            raise ValueError(f"table {self.name!r}: center_xy must be 2 finite numbers, got {self.center_xy!r}")
+        if len(self.top_size) != 2 or not all(math.isfinite(v) and v > 0 for v in self.top_size):
+            raise ValueError(f"table {self.name!r}: top_size must be 2 positive numbers, got {self.top_size!r}")
+        for f in ("height", "thickness"):
+            v = getattr(self, f)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"table {self.name!r}: {f} must be > 0, got {v!r}")
+        if self.thickness >= self.height:
+            raise ValueError(f"table {self.name!r}: thickness {self.thickness} must be below the height {self.height}")
+        if not (math.isfinite(self.friction) and self.friction >= 0):
+            raise ValueError(f"table {self.name!r}: friction must be >= 0, got {self.friction!r}")
+        if not math.isfinite(self.yaw):
+            raise ValueError(f"table {self.name!r}: yaw must be finite, got {self.yaw!r}")
+        return self
 
-def _default_boxes(table: TableSpec) -> tuple[BoxSpec, ...]:
+
+def default_boxes(table: TableSpec) -> tuple[BoxSpec, ...]:
+    """The three default boxes (0.2, 0.5, 1.0 kg) on `table` (placed for a table in front of a
+    robot at the origin facing +x)."""
     top = table.height
     return (
         BoxSpec("box", (0.12, 0.20, 0.12), 0.5, (0.36, 0.0, top + 0.06), rgba=(0.85, 0.45, 0.1, 1.0)),
@@ -107,10 +135,12 @@ class SceneSettings:
     def resolved_boxes(self) -> tuple[BoxSpec, ...]:
         if self.boxes is not None:
             return tuple(self.boxes)
-        return _default_boxes(self.table or TableSpec())
+        return default_boxes(self.table or TableSpec())
 
     def validated(self) -> "SceneSettings":
         self.robot.validated()
+        if self.table is not None:
+            self.table.validated()
         boxes = self.resolved_boxes()
         names = [b.validated().name for b in boxes]
         dup = sorted({n for n in names if names.count(n) > 1})
@@ -162,80 +192,14 @@ CAMERAS = {
 
 
 def build_scene_spec(settings: SceneSettings | None = None) -> tuple[mujoco.MjSpec, SceneInfo]:
-    """The scene as a MjSpec: robot first (its bodies are the hub of the contact graph), then world."""
+    """The scene as a MjSpec: a world (dshumanoid.sim.world) holding one robot under no prefix."""
+    from .world import WorldSettings, build_world_spec
+
     s = (settings or SceneSettings()).validated()
-    spec = mujoco.MjSpec()
+    spec, info = build_world_spec(WorldSettings.from_scene(s))
+    (name,) = info.robots
     spec.modelname = "icub_scene"
-    robot = add_icub(spec, s.robot)
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.impratio = 10.0
-    spec.visual.global_.offwidth = int(s.offscreen_size[0])
-    spec.visual.global_.offheight = int(s.offscreen_size[1])
-    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
-    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
-    spec.visual.quality.shadowsize = 2048
-    spec.visual.quality.offsamples = 2          # anti-aliasing; software GL pays per sample
-
-    tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                           builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=512, height=512,
-                           rgb1=[0.32, 0.36, 0.40], rgb2=[0.26, 0.29, 0.33])
-    mat = spec.add_material(name="floor", texrepeat=[8, 8], texuniform=True, reflectance=0.0)
-    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
-    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, width=256, height=256,
-                     rgb1=[0.55, 0.65, 0.8], rgb2=[0.1, 0.1, 0.15])
-
-    world = spec.worldbody
-    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], material="floor",
-                   friction=[s.floor_friction, 0.005, 0.0001], **_ENV)
-    world.add_light(name="sun", pos=[1.0, -1.0, 3.0], dir=[-0.3, 0.3, -1.0], diffuse=[0.6, 0.6, 0.6],
-                    castshadow=True, type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-    for name, (pos, target) in CAMERAS.items():
-        world.add_camera(name=name, pos=list(pos), xyaxes=_lookat_xyaxes(pos, target))
-
-    if s.table is not None:
-        t = s.table
-        cx, cy = t.center_xy
-        sx, sy = t.top_size[0] / 2, t.top_size[1] / 2
-        body = world.add_body(name="table", pos=[cx, cy, 0.0])
-        body.add_geom(name="table_top", type=mujoco.mjtGeom.mjGEOM_BOX,
-                      size=[sx, sy, t.thickness / 2], pos=[0, 0, t.height - t.thickness / 2],
-                      friction=[t.friction, 0.005, 0.0001], rgba=list(t.rgba), **_ENV)
-        leg = 0.02
-        for i, (dx, dy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
-            body.add_geom(name=f"table_leg{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                          size=[leg, leg, (t.height - t.thickness) / 2],
-                          pos=[dx * (sx - leg), dy * (sy - leg), (t.height - t.thickness) / 2],
-                          rgba=list(t.rgba), **_ENV)
-
-    boxes = s.resolved_boxes()
-    for b in boxes:
-        body = world.add_body(name=b.name, pos=list(b.pos), quat=list(b.quat))
-        body.add_freejoint(name=f"{b.name}_free")
-        half = np.asarray(b.size) / 2
-        body.add_geom(name=f"{b.name}_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=half,
-                      friction=[b.friction, b.torsional_friction, 0.0001], condim=4, rgba=list(b.rgba), **_ENV)
-        # Inertia from the box geometry and its mass (inertiafromgeom is off for the robot).
-        body.mass = b.mass
-        body.ipos = [0.0, 0.0, 0.0]      # must be set explicitly (MjSpec's default NaN means "unset")
-        body.iquat = [1.0, 0.0, 0.0, 0.0]
-        body.inertia = [b.mass / 12 * (b.size[1] ** 2 + b.size[2] ** 2),
-                        b.mass / 12 * (b.size[0] ** 2 + b.size[2] ** 2),
-                        b.mass / 12 * (b.size[0] ** 2 + b.size[1] ** 2)]
-        body.explicitinertial = True
-        for suffix, stype in (("pos", mujoco.mjtSensor.mjSENS_FRAMEPOS), ("quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT),
-                              ("linvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL)):
-            spec.add_sensor(name=f"{b.name}_{suffix}", type=stype, objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=b.name)
-        handle = world.add_body(name=f"{b.name}_handle", pos=list(b.pos), quat=list(b.quat), mocap=True)
-        handle.add_site(name=f"{b.name}_handle_site", size=[0.01, 0.01, 0.01], group=4)
-        eq = spec.add_equality(name=f"{b.name}_carry", type=mujoco.mjtEq.mjEQ_WELD,
-                               objtype=mujoco.mjtObj.mjOBJ_BODY, name1=b.name, name2=f"{b.name}_handle")
-        eq.active = False
-        eq.solref = list(s.carry_solref)
-        # anchor (3), relative pose (pos 3, quat 4), torque scale: the box at the handle's pose.
-        eq.data = np.array([0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0], dtype=float)[: len(eq.data)]
-    target = s.target_object if s.target_object is not None else (boxes[0].name if boxes else None)
-    return spec, SceneInfo(robot, boxes, target, s.table)
+    return spec, SceneInfo(info.robots[name], info.boxes, info.targets[name], s.table)
 
 
 def build_scene(settings: SceneSettings | None = None) -> tuple[mujoco.MjModel, SceneInfo]:

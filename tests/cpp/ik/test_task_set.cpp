@@ -10,6 +10,7 @@
 #include "dshumanoid/ik/whole_body_ik.hpp"
 #include "dshumanoid/model/kinematics.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
+#include "support/icub_posture.hpp"
 #include "support/expect_error.hpp"
 
 using namespace dshumanoid;
@@ -26,15 +27,7 @@ const RobotModel& icub() {
   return model;
 }
 
-Eigen::VectorXd standing(const RobotModel& model) {
-  Eigen::VectorXd q = model.neutral();
-  q.segment<4>(3) = Eigen::Vector4d(0, 0, 0, 1);
-  for (auto [name, value] : {std::pair<const char*, double>{"l_hip_pitch", 0.35}, {"r_hip_pitch", 0.35}, {"l_knee", -0.7},
-                             {"r_knee", -0.7}, {"l_ankle_pitch", -0.35}, {"r_ankle_pitch", -0.35}, {"l_elbow", 0.8},
-                             {"r_elbow", 0.8}, {"l_shoulder_roll", 0.4}, {"r_shoulder_roll", 0.4}})
-    q[7 + model.joint_id(name)] = value;
-  return q;
-}
+Eigen::VectorXd standing(const RobotModel& model) { return dsh_test::icub_standing_posture(model); }
 
 // A random configuration near q: every joint and the base moved (the base by a twist).
 Eigen::VectorXd perturbed(const RobotModel& model, const Eigen::VectorXd& q, std::mt19937& gen, double spread) {

@@ -8,6 +8,7 @@
 
 #include "dshumanoid/ik/whole_body_ik.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
+#include "support/icub_posture.hpp"
 #include "support/allocation_counter.hpp"
 
 using namespace dshumanoid;
@@ -16,15 +17,7 @@ using dsh_test::AllocationWindow;
 namespace {
 
 // The standing posture of test_whole_body_ik.cpp (knees bent, arms away from the body).
-Eigen::VectorXd standing_posture(const RobotModel& model) {
-  Eigen::VectorXd q = model.neutral();
-  q.segment<4>(3) = Eigen::Vector4d(0, 0, 0, 1);
-  for (auto [name, value] : {std::pair<const char*, double>{"l_hip_pitch", 0.35}, {"r_hip_pitch", 0.35}, {"l_knee", -0.7},
-                             {"r_knee", -0.7}, {"l_ankle_pitch", -0.35}, {"r_ankle_pitch", -0.35}, {"l_elbow", 0.8},
-                             {"r_elbow", 0.8}, {"l_shoulder_roll", 0.4}, {"r_shoulder_roll", 0.4}})
-    q[7 + model.joint_id(name)] = value;
-  return q;
-}
+Eigen::VectorXd standing_posture(const RobotModel& model) { return dsh_test::icub_standing_posture(model); }
 
 }  // namespace
 

@@ -1,23 +1,16 @@
 """`dshumanoid bench scenario-grasp --json` runs and reports what it promises (no timing assertions).
 
---samples is the number of simulated seconds. Until cli.BENCHMARKS lists "scenario-grasp", the
-test registers it in the child process before calling the same CLI entry point."""
+--samples is the number of simulated seconds; the benchmark runs through the command line as a
+user calls it (`python -m dshumanoid bench ...`)."""
 import json
 import subprocess
 import sys
 
-ENTRY = ("dshumanoid.bench.scenario_grasp",
-         "grasp scenario without video: real-time factor, controller tick broken into DS/feasibility/IK/collision")
-CHILD = (
-    "import sys\n"
-    "from dshumanoid import cli\n"
-    f"cli.BENCHMARKS.setdefault('scenario-grasp', {ENTRY!r})\n"
-    "sys.exit(cli.main(sys.argv[1:]))\n"
-)
+import pytest
 
 
 def test_bench_scenario_grasp_json():
-    proc = subprocess.run([sys.executable, "-c", CHILD, "bench", "scenario-grasp", "--json", "--samples", "3"],
+    proc = subprocess.run([sys.executable, "-m", "dshumanoid", "bench", "scenario-grasp", "--json", "--samples", "3"],
                           capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr
     r = json.loads(proc.stdout)
@@ -30,9 +23,12 @@ def test_bench_scenario_grasp_json():
         s = r[key]
         assert s["n"] > 0 and 0 < s["median_ms"] <= s["p95_ms"] <= s["max_ms"] and s["mean_ms"] > 0, key
     assert r["tick"]["n"] == 600
-    assert set(r["parts"]) == {"ds", "feasibility", "ik", "collision", "rest"}
+    assert set(r["parts"]) == {"estimate", "ds", "feasibility", "ik", "collision", "rest"}
     for part, s in r["parts"].items():
         assert s["n"] == 600 and s["mean_ms"] > 0 and s["max_ms"] > 0, part
-    assert sum(r["parts_share_of_tick_time"].values()) == __import__("pytest").approx(1.0, rel=1e-6)
+    # each measured stage has its own clock inside the tick ("rest" is the remainder, not checked)
+    measured = sum(v for k, v in r["parts_share_of_tick_time"].items() if k != "rest")
+    assert 0 < measured <= 1.0 + 1e-9
+    assert r["parts"]["feasibility"]["median_ms"] == pytest.approx(0.0, abs=1e-9), "checked every 10th tick only"
     assert r["paper_tick_ms"] == [6.0, 7.0] and r["goal_tick_ms"] == 0.5 and r["goal_real_time_factor"] == 4.0
     assert isinstance(r["goal_tick_met"], bool) and isinstance(r["goal_real_time_factor_met"], bool)

@@ -25,7 +25,9 @@ def make(setup, **kw):
 
 def sensors(model, q0, t=0.0, obj=(2.0, 0.0, 0.5)):
     return {
-        "time": np.array(t), "q": q0[7:].copy(), "base_pos": q0[:3].copy(), "base_quat": q0[3:7].copy(),
+        "time": np.array(t), "q": q0[7:].copy(), "dq": np.zeros(len(q0) - 7), "imu_quat": q0[3:7].copy(),
+        "imu_gyro": np.zeros(3), "l_ankle_wrench": np.array([0, 0, 160.0, 0, 0, 0]),
+        "r_ankle_wrench": np.array([0, 0, 160.0, 0, 0, 0]), "base_pos": q0[:3].copy(), "base_quat": q0[3:7].copy(),
         "l_wrist_wrench_world": np.zeros(6), "r_wrist_wrench_world": np.zeros(6),
         "object_pos": np.array(obj, float), "object_quat": np.array([1.0, 0, 0, 0]), "object_lin_vel": np.zeros(3),
     }
@@ -83,6 +85,10 @@ def test_never_nan_under_random_inputs(setup, rng):
     ("object_quat", np.array([np.nan, 0, 0, 1.0])),
     ("time", np.array(np.nan)),
     ("l_wrist_wrench_world", np.array([1.0, 2.0])),
+    ("dq", np.zeros(3)),
+    ("imu_quat", np.array([0.5, 0.0, 0.0, 0.0])),
+    ("imu_gyro", np.array([np.nan, 0.0, 0.0])),
+    ("r_ankle_wrench", np.array([0.0, np.inf, 0.0, 0.0, 0.0, 0.0])),
 ])
 def test_bad_sensor_input_raises_value_error(setup, key, value):
     model, q0, _ = setup
@@ -112,16 +118,18 @@ def test_bad_settings_rejected(setup):
 
 
 def test_tick_time_breakdown(setup):
+    """Each stage is timed on its own clock: estimation and IK every tick, the reachability check
+    only on the ticks of its period, and the stages measured fit in the tick."""
     model, q0, _ = setup
     c = make(setup)
-    keys = ("seconds_ds", "seconds_feasibility", "seconds_ik", "seconds_collision", "seconds_rest")
-    checked = False
+    stages = ("seconds_estimate", "seconds_ds", "seconds_feasibility", "seconds_ik", "seconds_collision")
+    check_ticks = 0
     for k in range(40):
         c.step(sensors(model, q0, 0.005 * k, obj=(0.31, 0.0, 0.55)))
         info = c.info()
-        parts = [info[key] for key in keys]
-        assert all(p >= 0.0 for p in parts)
-        assert sum(parts) == pytest.approx(info["seconds"], rel=1e-6, abs=1e-9)
-        assert info["seconds_ds"] > 0 and info["seconds_ik"] > 0 and info["seconds_collision"] > 0
-        checked |= info["seconds_feasibility"] > 0  # every check_period only
-    assert checked
+        assert info["seconds_estimate"] > 0 and info["seconds_ds"] > 0 and info["seconds_ik"] > 0
+        assert info["seconds_collision"] > 0
+        assert sum(info[key] for key in stages) <= info["seconds"]
+        check_ticks += info["seconds_feasibility"] > 0
+    period = c.settings.check_period / c.settings.dt
+    assert check_ticks == pytest.approx(40 / period, abs=1), "one reachability check per check_period"

@@ -143,10 +143,19 @@ def test_self_collision_rule(backend):
     # the meaningful pairs are there
     for pair in (("l_hand", "r_hand"), ("chest", "l_hand"), ("chest", "r_forearm"), ("l_hand", "l_upper_leg")):
         assert tuple(sorted(pair)) in pairs
-    # legs, feet and upper arms never collide with the robot itself
+    # hips, shoulders and upper arms never collide with the robot itself; shanks, ankles and feet
+    # only as a foot against the other leg's shank, ankle or foot
+    lower_leg = {f"{s}_{n}" for s in "lr" for n in ("lower_leg", "ankle_1", "ankle_2", "foot")}
+    feet = {"l_ankle_2", "l_foot", "r_ankle_2", "r_foot"}
     for a, b in pairs:
         for n in (a, b):
-            assert not any(k in n for k in ("lower_leg", "ankle", "foot", "hip", "shoulder", "upper_arm"))
+            assert not any(k in n for k in ("hip", "shoulder", "upper_arm")), (a, b)
+        if {a, b} & lower_leg:
+            assert {a, b} <= lower_leg and a[0] != b[0] and {a, b} & feet, f"leg pair {a}, {b}"
+    for foot in ("l_foot", "l_ankle_2"):
+        for other in ("r_lower_leg", "r_ankle_1", "r_ankle_2", "r_foot"):
+            assert tuple(sorted((foot, other))) in pairs
+    assert ("l_lower_leg", "r_lower_leg") not in pairs and ("l_ankle_1", "l_foot") not in pairs
     # every robot geom can hit the floor, the feet only through their soles
     floor = m.geom("floor").id
     for g in range(m.ngeom):

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "dshumanoid/collision/self_collision.hpp"
+#include "dshumanoid/control/estimator.hpp"
 #include "dshumanoid/ds/grasp_ds.hpp"
 #include "dshumanoid/ds/virtual_object_ds.hpp"
 #include "dshumanoid/ik/feasibility.hpp"
@@ -106,6 +107,12 @@ std::string grasp_settings_to_yaml(const GraspControllerSettings& s);
 struct GraspSensors {
   double time = 0.0;                 // [s]
   Eigen::VectorXd q;                 // joint positions (njoints, model order) [rad]
+  Eigen::VectorXd dq;                // joint velocities (njoints) [rad/s]
+  Quat imu_quat = Quat(1, 0, 0, 0);  // world_R_imu (IMU frame: EstimatorSettings::imu_frame)
+  Eigen::Vector3d imu_gyro = Eigen::Vector3d::Zero();  // IMU axes [rad/s]
+  // ankle F/T forces (left, right), sensor frame, the foot's force on the leg [N]
+  std::array<Eigen::Vector3d, 2> foot_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  // base pose: read at the first tick only, as the localisation fix of the state estimator
   Eigen::Vector3d base_pos = Eigen::Vector3d::Zero();
   Quat base_quat = Quat(1, 0, 0, 0);
   Eigen::Vector3d left_wrist_force = Eigen::Vector3d::Zero();   // wrist F/T reading, world axes [N]
@@ -131,7 +138,10 @@ struct GraspTickInfo {
   std::array<Eigen::Vector3d, 2> desired_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   std::array<Eigen::Vector3d, 2> measured_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // projected
   Eigen::Vector3d com = Eigen::Vector3d::Zero();   // of the command
-  double com_margin = 0.0;                         // to the support polygon [m]
+  double com_margin = 0.0;                         // of the command's CoM to the support polygon [m]
+  StateEstimate estimate;                          // state estimator output (sensor world)
+  Eigen::Vector3d measured_com = Eigen::Vector3d::Zero();  // estimated CoM, controller world [m]
+  double measured_com_margin = 0.0;  // estimated CoM to the polygon of the feet in contact [m] (< 0 outside)
   Pose virtual_object;
   Pose object;                                     // measured, controller world
   double seconds = 0.0;                            // wall time of the tick [s]
@@ -139,7 +149,8 @@ struct GraspTickInfo {
   // + grasp-DS + force tracking; feasibility = the reachability check (only every check_period,
   // 0 otherwise); ik = the control IK solve; collision = the self-collision check of the IK
   // result; rest = everything else (validation, frames, state machine, FK, CoM, info).
-  double seconds_ds = 0.0, seconds_feasibility = 0.0, seconds_ik = 0.0, seconds_collision = 0.0,
+  // estimate = the state estimator (every tick).
+  double seconds_estimate = 0.0, seconds_ds = 0.0, seconds_feasibility = 0.0, seconds_ik = 0.0, seconds_collision = 0.0,
          seconds_rest = 0.0;
   std::string error;                               // internal failure of the last tick ("" if none)
 };
@@ -186,6 +197,8 @@ class GraspController {
   std::unique_ptr<FeasibilityData> feas_data_;
   std::unique_ptr<CollisionData> coll_data_;
   std::unique_ptr<RobotData> robot_;
+  StateEstimator estimator_;
+  EstimatorInput estimator_input_;
   VirtualObjectDs vo_ds_;
   GraspDs grasp_ds_;
   ForceTracking force_;

@@ -71,6 +71,11 @@ class FeasibilityChecker {
   }
   /// CoM margin to the support polygon at robot data (after forward kinematics).
   double com_margin(FeasibilityData& data, RobotData& robot) const;
+  /// Signed distance [m] of a point's xy to the support polygon of the feet in contact_mask (bit f:
+  /// foot patch f), placed at robot data (after forward kinematics); positive inside. Needs at
+  /// least 3 corners in contact; allocates nothing.
+  double support_margin(FeasibilityData& data, const RobotData& robot, const Eigen::Vector2d& point,
+                        unsigned contact_mask = ~0u) const;
   /// Solves the IK from q_start with the grasp poses as hand targets; the posture is in data.q.
   const FeasibilityResult& check(FeasibilityData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,
                                  const Eigen::Vector3d& left_position, const Quat& left_orientation,

@@ -1,0 +1,289 @@
+"""Scripted actors: a person moving or pulling an object, pushes on a robot.
+
+An actor is updated before every physics step with the world and the time, acts through the
+world's handles (the weld of an object's "person" handle, forces on bodies) and says when it is
+`done` (then the loop drops it):
+
+    from dshumanoid.sim.actors import MoveObject, Push
+    actors = [MoveObject("box", target_pos=(0.4, 0.1, 0.7), duration=2.0),   # then lets go
+              Push("root_link", force=(30.0, 0.0, 0.0), duration=0.1, start=3.0, robot="a")]
+    run(world, controllers, actors, duration=10.0)       # dshumanoid.sim.loop.run
+
+Forces: while actors are stepped the world clears `xfrc_applied` before each physics step and
+every actor adds its own (World.apply_actors), so overlapping pushes add up and an ended push
+leaves nothing behind. Times are simulated seconds (World.time); `start=None` means "from the
+first update".
+"""
+from __future__ import annotations
+
+import abc
+import math
+from typing import TYPE_CHECKING, Callable, Sequence
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .world import World
+
+#: A path a person moves an object along: t [s] -> (position (3,) [m], quaternion (4,) or None to
+#: keep the orientation).
+ObjectPath = Callable[[float], tuple[Sequence[float], Sequence[float] | None]]
+
+_EPS_T = 1e-12          # time comparisons: a step landing on an end time counts as past it
+
+
+def _slerp(q0: np.ndarray, q1: np.ndarray, a: float) -> np.ndarray:
+    """Spherical interpolation of unit quaternions (w, x, y, z) at fraction a in [0, 1]."""
+    d = float(np.dot(q0, q1))
+    if d < 0.0:                       # the shorter way round
+        q1, d = -q1, -d
+    if d > 1.0 - 1e-9:
+        q = q0 + a * (q1 - q0)
+        return q / np.linalg.norm(q)
+    th = math.acos(d)
+    return (math.sin((1 - a) * th) * q0 + math.sin(a * th) * q1) / math.sin(th)
+
+
+class MinJerkPath:
+    """A minimum-jerk straight-line path from `start` to `end` (world, [m]) between t0 and t0 + duration.
+
+    Calling it with a time returns (position (3,), quaternion (4,) or None to keep orientation).
+    `quat` is held along the path; with `end_quat` as well, the orientation turns from `quat` to
+    `end_quat` (slerp) with the same min-jerk timing.
+    """
+
+    def __init__(self, start: Sequence[float], end: Sequence[float], t0: float, duration: float,
+                 quat: Sequence[float] | None = None, end_quat: Sequence[float] | None = None):
+        self.start = np.asarray(start, float).reshape(3)
+        self.end = np.asarray(end, float).reshape(3)
+        if not (np.all(np.isfinite(self.start)) and np.all(np.isfinite(self.end))):
+            raise ValueError("MinJerkPath: start and end must be finite")
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"MinJerkPath: duration must be > 0, got {duration!r}")
+        if not math.isfinite(t0):
+            raise ValueError(f"MinJerkPath: t0 must be finite, got {t0!r}")
+        self.t0, self.duration = float(t0), float(duration)
+        self.quat = None if quat is None else _unit_quat(quat, "MinJerkPath: quat")
+        self.end_quat = None if end_quat is None else _unit_quat(end_quat, "MinJerkPath: end_quat")
+        if self.end_quat is not None and self.quat is None:
+            raise ValueError("MinJerkPath: end_quat needs the start orientation quat")
+
+    @property
+    def t_end(self) -> float:
+        return self.t0 + self.duration
+
+    def __call__(self, t: float):
+        s = min(max((t - self.t0) / self.duration, 0.0), 1.0)
+        a = s ** 3 * (10 - 15 * s + 6 * s ** 2)
+        quat = self.quat if self.end_quat is None else _slerp(self.quat, self.end_quat, a)
+        return self.start + a * (self.end - self.start), quat
+
+
+def _unit_quat(q: Sequence[float], what: str) -> np.ndarray:
+    v = np.asarray(q, float).reshape(4)
+    n = float(np.linalg.norm(v))
+    if not (np.all(np.isfinite(v)) and n > 0):
+        raise ValueError(f"{what} must be a finite non-zero (w, x, y, z), got {q!r}")
+    return v / n
+
+
+def _vec3(v: Sequence[float] | None, what: str) -> np.ndarray:
+    a = np.zeros(3) if v is None else np.asarray(v, float).reshape(3)
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{what} must be 3 finite numbers, got {v!r}")
+    return a
+
+
+def _start_time(start: float | None, what: str) -> float | None:
+    if start is not None and not math.isfinite(start):
+        raise ValueError(f"{what}: start must be finite or None, got {start!r}")
+    return None if start is None else float(start)
+
+
+class Actor(abc.ABC):
+    """Something scripted acting on a World. `update` is called before every physics step (and
+    once after a batch of steps, so the world's data show the acts of its current time); it must
+    give the same result when called twice at the same time. `done` True: it has finished and
+    left nothing behind (the loop drops it)."""
+
+    done: bool = False
+
+    @abc.abstractmethod
+    def update(self, world: "World", t: float) -> None:
+        """Act on `world` at simulated time t [s]."""
+
+    def stop(self, world: "World") -> None:
+        """End now, undoing what lasts beyond a step (e.g. let go of a held object)."""
+        self.done = True
+
+
+class Push(Actor):
+    """A constant world-frame force [N] (and torque [N.m]) at the CoM of a body from `start` for
+    `duration` seconds (impulse = force * duration): a push on a robot, a nudge of an object.
+
+    body: a body name of the world; with `robot` it is that robot's link (its prefix is added).
+    """
+
+    def __init__(self, body: str, force: Sequence[float], duration: float, *, start: float | None = None,
+                 torque: Sequence[float] | None = None, robot: str | None = None):
+        self.body, self.robot = str(body), robot
+        self.force = _vec3(force, f"push on {body!r}: force")
+        self.torque = _vec3(torque, f"push on {body!r}: torque")
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"push on {body!r}: duration must be > 0, got {duration!r}")
+        self.duration = float(duration)
+        self.start = _start_time(start, f"push on {body!r}")
+        self._bid: int | None = None
+        self.done = False
+
+    @property
+    def end(self) -> float | None:
+        return None if self.start is None else self.start + self.duration
+
+    def update(self, world: "World", t: float) -> None:
+        if self.done:
+            return
+        if self._bid is None:
+            self._bid = world.body_id(self.body, self.robot)
+        if self.start is None:
+            self.start = float(t)
+        if t >= self.start + self.duration - _EPS_T:
+            self.done = True
+            return
+        if t >= self.start - _EPS_T:
+            world.add_body_force(self._bid, self.force, self.torque)
+
+
+class FollowPath(Actor):
+    """A person holds object `obj` and moves it along `path(t) -> (pos, quat or None)` through the
+    object's handle weld (a stiff spring-damper: the robot's hands still act on the object).
+
+    until: time [s] the path ends (None: never); at `until` the person lets go (weld off, done)
+    unless `hold`, then the handle stays at the path's last pose until `release`/`stop`.
+    The weld takes the object where it is at the first update (no jump).
+    """
+
+    def __init__(self, obj: str, path: ObjectPath, *, until: float | None = None, hold: bool = False):
+        if not callable(path):
+            raise ValueError(f"path for {obj!r} must be callable t -> (pos, quat)")
+        if until is not None and not math.isfinite(until):
+            raise ValueError(f"path for {obj!r}: until must be finite or None, got {until!r}")
+        self.obj, self.path = str(obj), path
+        self.until = None if until is None else float(until)
+        self.hold = bool(hold)
+        self.holding = False           # the weld is on
+        self.done = False
+
+    def _begin(self, world: "World", t: float) -> bool:
+        """Called at every update before the weld is on: True when the person takes the object."""
+        return True
+
+    def update(self, world: "World", t: float) -> None:
+        if self.done:
+            return
+        if not self.holding:
+            if not self._begin(world, t):
+                return
+            world.grab_object(self.obj)
+            self.holding = True
+        ended = self.until is not None and t >= self.until - _EPS_T
+        pos, quat = self.path(min(t, self.until) if self.until is not None else t)
+        world.move_handle(self.obj, pos, quat)
+        if ended and not self.hold:
+            self.release(world)
+
+    def release(self, world: "World") -> None:
+        """The person lets go now."""
+        if self.holding:
+            world.release_object(self.obj)
+            self.holding = False
+        self.done = True
+
+    def stop(self, world: "World") -> None:
+        self.release(world)
+
+
+class MoveObject(FollowPath):
+    """A person takes object `obj` where it is at `start` (default: the first update) and moves it
+    to `target_pos` [m] along a min-jerk straight line in `duration` s, turning it to `quat`
+    (default: keeps its orientation), then lets go (weld off: the object falls or rests where it
+    is), unless `hold`: then it keeps holding it at the target until `release`.
+    `path` is the MinJerkPath once the person has taken the object (None before).
+    """
+
+    def __init__(self, obj: str, target_pos: Sequence[float], duration: float, *, start: float | None = None,
+                 quat: Sequence[float] | None = None, hold: bool = False):
+        self.target = _vec3(target_pos, f"MoveObject {obj!r}: target_pos")
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"MoveObject {obj!r}: duration must be > 0, got {duration!r}")
+        self.duration = float(duration)
+        self.start = _start_time(start, f"MoveObject {obj!r}")
+        self.end_quat = None if quat is None else _unit_quat(quat, f"MoveObject {obj!r}: quat")
+        super().__init__(obj, self._unset_path, hold=hold)
+        self.path = None
+
+    @staticmethod
+    def _unset_path(t):
+        raise RuntimeError("MoveObject: the path is made when the person takes the object")
+
+    def _begin(self, world: "World", t: float) -> bool:
+        if self.start is not None and t < self.start - _EPS_T:
+            return False
+        t0 = float(t) if self.start is None else self.start
+        pos, q0 = world.object_pose(self.obj)
+        self.path = MinJerkPath(pos, self.target, t0, self.duration, q0, self.end_quat)
+        self.until = self.path.t_end
+        return True
+
+
+class SpringPull(Actor):
+    """A person pulling a body towards an anchor through a force-limited spring-damper:
+
+        f = clip(stiffness (anchor(t) - p) - damping v, |f| <= max_force)
+
+    applied at a point of the body (`point`, in the body frame [m]; default its origin), where p
+    and v are that point's world position and velocity. body: a body name (an object, or with
+    `robot` that robot's link, e.g. a hand). anchor: a world point (3,) [m] or t -> (3,).
+    stiffness [N/m], damping [N.s/m], max_force [N]; active from `start` for `duration` s (None:
+    until stopped). `force` is the force of the last update (world, [N]).
+    """
+
+    def __init__(self, body: str, anchor: Sequence[float] | Callable[[float], Sequence[float]], *,
+                 stiffness: float, max_force: float, damping: float = 0.0, start: float | None = None,
+                 duration: float | None = None, point: Sequence[float] | None = None, robot: str | None = None):
+        self.body, self.robot = str(body), robot
+        for name, v in (("stiffness", stiffness), ("max_force", max_force), ("damping", damping)):
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"SpringPull on {body!r}: {name} must be finite and >= 0, got {v!r}")
+        if duration is not None and not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"SpringPull on {body!r}: duration must be > 0 or None, got {duration!r}")
+        self.anchor = anchor if callable(anchor) else _vec3(anchor, f"SpringPull on {body!r}: anchor")
+        self.stiffness, self.max_force, self.damping = float(stiffness), float(max_force), float(damping)
+        self.start = _start_time(start, f"SpringPull on {body!r}")
+        self.duration = None if duration is None else float(duration)
+        self.point = _vec3(point, f"SpringPull on {body!r}: point")
+        self.force = np.zeros(3)
+        self._bid: int | None = None
+        self.done = False
+
+    def update(self, world: "World", t: float) -> None:
+        self.force = np.zeros(3)
+        if self.done:
+            return
+        if self._bid is None:
+            self._bid = world.body_id(self.body, self.robot)
+        if self.start is None:
+            self.start = float(t)
+        if self.duration is not None and t >= self.start + self.duration - _EPS_T:
+            self.done = True
+            return
+        if t < self.start - _EPS_T:
+            return
+        p, v = world.body_point_state(self._bid, self.point)
+        a = np.asarray(self.anchor(t) if callable(self.anchor) else self.anchor, float).reshape(3)
+        f = self.stiffness * (a - p) - self.damping * v
+        n = float(np.linalg.norm(f))
+        if n > self.max_force:
+            f *= self.max_force / n
+        self.force = f
+        world.add_body_force(self._bid, f, point=p)

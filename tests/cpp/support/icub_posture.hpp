@@ -1,0 +1,21 @@
+#pragma once
+// The standing posture the IK tests start from (knees bent, arms away from the body), shared by
+// the IK test binaries.
+#include <Eigen/Core>
+#include <utility>
+
+#include "dshumanoid/model/robot_model.hpp"
+
+namespace dsh_test {
+
+inline Eigen::VectorXd icub_standing_posture(const dshumanoid::RobotModel& model) {
+  Eigen::VectorXd q = model.neutral();
+  q.segment<4>(3) = Eigen::Vector4d(0, 0, 0, 1);
+  for (auto [name, value] : {std::pair<const char*, double>{"l_hip_pitch", 0.35}, {"r_hip_pitch", 0.35}, {"l_knee", -0.7},
+                             {"r_knee", -0.7}, {"l_ankle_pitch", -0.35}, {"r_ankle_pitch", -0.35}, {"l_elbow", 0.8},
+                             {"r_elbow", 0.8}, {"l_shoulder_roll", 0.4}, {"r_shoulder_roll", 0.4}})
+    q[7 + model.joint_id(name)] = value;
+  return q;
+}
+
+}  // namespace dsh_test

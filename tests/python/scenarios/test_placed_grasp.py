@@ -1,0 +1,35 @@
+"""The grasp on the controller architecture, with robots placed anywhere: one iCub at (2, 1) m
+yawed 90 degrees, and two iCubs facing each other 1.2 m apart in one world, each with its own
+controller and box. Success from MuJoCo's ground truth: the box lifted >= 8 cm and still up at
+the end (held by the squeeze alone: no actor, weld or mocap in these runs), no self-collision, no
+fall."""
+import math
+
+import pytest
+
+pytest.importorskip("mujoco", reason="mujoco is a dependency of dshumanoid")
+from dshumanoid.scenarios.placed_grasp import run_placed_grasps  # noqa: E402
+from dshumanoid.sim.world import RobotPlacement  # noqa: E402
+
+LIFT = 0.08  # [m]
+
+
+def check_grasped(r):
+    assert {"approach", "grasp", "lift", "hold"} <= set(r["phases"]), r["phases"]
+    assert r["max_rise_m"] >= LIFT, r
+    assert r["final_rise_m"] >= LIFT, r           # still held at the end
+    assert r["self_contact_ticks"] == 0, r
+    assert r["min_base_z_m"] > 0.5, r               # standing (root_link ~0.60 m)
+
+
+def test_grasp_with_the_robot_placed_at_2_1_and_yawed_90_degrees():
+    out = run_placed_grasps([RobotPlacement("icub", "", (2.0, 1.0), math.pi / 2)], duration=14.0)
+    check_grasped(out["icub"])
+
+
+def test_two_icubs_facing_each_other_each_grasp_their_own_box():
+    out = run_placed_grasps([RobotPlacement("a", "a/", (-0.6, 0.0), 0.0),
+                             RobotPlacement("b", "b/", (0.6, 0.0), math.pi)], duration=20.0)
+    for name in ("a", "b"):
+        check_grasped(out[name])
+    print(out["stats"].summary())
