@@ -7,6 +7,19 @@ import pytest
 import dshumanoid as dsh
 from dshumanoid import models
 
+# With CI=true a missing test extra (pin, quadprog, python-fcl, cvxpy, ...) fails the module
+# instead of skipping its oracle tests.
+if os.environ.get("CI", "").lower() == "true":
+    _importorskip = pytest.importorskip
+
+    def _importorfail(modname, *args, **kwargs):
+        try:
+            return _importorskip(modname, *args, **kwargs)
+        except pytest.skip.Exception as e:
+            raise ImportError(f"CI=true: test dependency {modname!r} is missing ({e}); install '.[test]'") from None
+
+    pytest.importorskip = _importorfail
+
 
 @pytest.fixture(scope="session")
 def icub():
