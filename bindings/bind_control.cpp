@@ -32,25 +32,32 @@ Eigen::VectorXd vec(const py::dict& d, const char* key, int n) {
   return v;
 }
 
-GraspSensors parse(const py::dict& d, int njoints) {
-  GraspSensors s;
+Eigen::Vector3d force_of(const py::dict& d, const std::string& sensor) {
+  const std::string key = sensor + "_wrench";
+  return vec(d, key.c_str(), 3).head<3>();
+}
+
+// The sensor dict of a robot port (dshumanoid.sim) as typed RobotSensors; the F/T keys are
+// <ft_sensor>_wrench of the robot description (sensor frame, force first).
+RobotSensors parse(const py::dict& d, const GraspController& c) {
+  const int njoints = c.model().njoints;
+  RobotSensors s;
   s.time = vec(d, "time", 1)(0);
   s.q = vec(d, "q", -1);
-  if (s.q.size() != njoints)
-    throw std::invalid_argument("GraspController.step: sensors['q'] must have " + std::to_string(njoints) +
-                                " entries, got " + std::to_string(s.q.size()));
   s.dq = vec(d, "dq", -1);
-  if (s.dq.size() != njoints)
-    throw std::invalid_argument("GraspController.step: sensors['dq'] must have " + std::to_string(njoints) +
-                                " entries, got " + std::to_string(s.dq.size()));
+  for (const auto& [key, v] : {std::pair<const char*, const Eigen::VectorXd*>{"q", &s.q}, {"dq", &s.dq}})
+    if (v->size() != njoints)
+      throw std::invalid_argument(std::string("GraspController.step: sensors['") + key + "'] must have " +
+                                  std::to_string(njoints) + " entries, got " + std::to_string(v->size()));
   s.imu_quat = vec(d, "imu_quat", 4).head<4>();
   s.imu_gyro = vec(d, "imu_gyro", 3).head<3>();
-  s.foot_force[0] = vec(d, "l_ankle_wrench", 3).head<3>();
-  s.foot_force[1] = vec(d, "r_ankle_wrench", 3).head<3>();
+  const RobotDescription& desc = c.description();
+  for (int f = 0; f < 2; ++f) {
+    s.foot_ft[f].force = force_of(d, desc.feet[f].ft_sensor);
+    s.hand_ft[f].force = force_of(d, desc.hands[f].ft_sensor);
+  }
   s.base_pos = vec(d, "base_pos", 3).head<3>();
   s.base_quat = vec(d, "base_quat", 4).head<4>();
-  s.left_wrist_force = vec(d, "l_wrist_wrench_world", 3).head<3>();
-  s.right_wrist_force = vec(d, "r_wrist_wrench_world", 3).head<3>();
   s.object_pos = vec(d, "object_pos", 3).head<3>();
   s.object_quat = vec(d, "object_quat", 4).head<4>();
   s.object_lin_vel = d.contains("object_lin_vel") ? Eigen::Vector3d(vec(d, "object_lin_vel", 3).head<3>())
@@ -100,8 +107,6 @@ void bind_control(py::module_& m) {
       .def_readwrite("auto_grasp", &GraspControllerSettings::auto_grasp)
       .def_readwrite("auto_lift", &GraspControllerSettings::auto_lift)
       .def_readwrite("collision_check", &GraspControllerSettings::collision_check)
-      .def_readwrite("left_hand_frame", &GraspControllerSettings::left_hand_frame)
-      .def_readwrite("right_hand_frame", &GraspControllerSettings::right_hand_frame)
       .def_property(
           "box_size", [](const GraspControllerSettings& s) { return Eigen::Vector3d(s.box.size); },
           [](GraspControllerSettings& s, const Eigen::Vector3d& v) { s.box.size = v; }, "[m]")
@@ -139,7 +144,7 @@ void bind_control(py::module_& m) {
                               "Grasp controller: step(sensors) -> joint targets (njoints,), model joint order.")
       .def(py::init([](const RobotModel& model, const Eigen::VectorXd& q_standing,
                        const std::vector<std::pair<std::string, Eigen::MatrixXd>>& feet, const CollisionModel* collision,
-                       const GraspControllerSettings* settings) {
+                       const GraspControllerSettings* settings, const RobotDescription* description) {
              std::vector<FootPatch> patches;
              for (const auto& [frame, corners] : feet) {
                if (corners.cols() != 3) throw std::invalid_argument("GraspController: foot corners must be (k, 3)");
@@ -149,29 +154,49 @@ void bind_control(py::module_& m) {
                patches.push_back(std::move(p));
              }
              return std::make_unique<GraspController>(model, collision, std::move(patches), q_standing,
-                                                      settings ? *settings : GraspControllerSettings{});
+                                                      settings ? *settings : GraspControllerSettings{},
+                                                      description ? *description : RobotDescription{});
            }),
            py::arg("model"), py::arg("q_standing"), py::arg("feet"), py::arg("collision") = nullptr,
-           py::arg("settings") = nullptr, py::keep_alive<1, 2>(), py::keep_alive<1, 5>(),
+           py::arg("settings") = nullptr, py::arg("description") = nullptr, py::keep_alive<1, 2>(), py::keep_alive<1, 5>(),
            "feet: [(sole frame, corners (k, 3))] as dshumanoid.models.foot_patches(model); collision: a "
-           "CollisionModel or None.")
+           "CollisionModel or None; description: a RobotDescription (default: the iCub's).")
+      .def_property_readonly("description", &GraspController::description)
       .def_property_readonly("settings", &GraspController::settings)
       .def(
           "step",
           [](GraspController& c, const py::dict& sensors) {
-            const GraspSensors s = parse(sensors, c.model().njoints);
+            const RobotSensors s = parse(sensors, c);
             return arr(c.step(s));
           },
           py::arg("sensors"),
-          "sensors: dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, l_ankle_wrench, r_ankle_wrench "
-          "(state estimation), base_pos, base_quat (the localisation fix, first tick only), l_wrist_wrench_world, "
-          "r_wrist_wrench_world, object_pos, object_quat, object_lin_vel (as MujocoBackend.read_sensors()). "
+          "sensors: dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, <ft_sensor>_wrench of the "
+          "description's feet and hands (sensor frame; iCub: l_ankle, r_ankle, l_wrist, r_wrist), base_pos, base_quat "
+          "(the localisation fix, first tick only), object_pos, object_quat, object_lin_vel (as a sim RobotPort's "
+          "read_sensors()). "
           "Returns the joint targets (njoints,). ValueError on bad input.")
       .def("reset", &GraspController::reset)
       .def("request_grasp", &GraspController::request_grasp)
       .def("request_lift", &GraspController::request_lift)
       .def("request_release", &GraspController::request_release)
-      .def_property_readonly("phase", [](const GraspController& c) { return std::string(to_string(c.phase())); })
+      .def_property_readonly("phase", [](const GraspController& c) { return std::string(to_string(c.manipulation())); },
+                             "manipulation state: idle, approach, grasp, lift, hold, release")
+      .def_property_readonly("locomotion", [](const GraspController& c) { return std::string(to_string(c.locomotion())); })
+      .def_property_readonly(
+          "transitions",
+          [](const GraspController& c) {
+            py::list out;
+            for (int r = 0; r < 2; ++r)
+              for (const auto& row : c.supervisor().table(r))
+                out.append(py::make_tuple(r == kLocomotion ? "locomotion" : "manipulation",
+                                          r == kLocomotion ? to_string(static_cast<Locomotion>(row.from))
+                                                           : to_string(static_cast<Manipulation>(row.from)),
+                                          row.name,
+                                          r == kLocomotion ? to_string(static_cast<Locomotion>(row.to))
+                                                           : to_string(static_cast<Manipulation>(row.to))));
+            return out;
+          },
+          "the supervisor's transition tables: (region, from, guard, to) rows")
       .def_property_readonly("command", [](const GraspController& c) { return arr(c.command()); },
                              "commanded configuration (nq), controller world")
       .def_property_readonly("standing", [](const GraspController& c) { return arr(c.standing()); })
@@ -180,31 +205,32 @@ void bind_control(py::module_& m) {
       .def(
           "info",
           [](const GraspController& c) {
-            const GraspTickInfo& i = c.info();
+            const ControllerData& i = c.data();
             py::dict d;
-            d["phase"] = std::string(to_string(i.phase));
+            d["phase"] = std::string(to_string(i.manipulation));
+            d["locomotion"] = std::string(to_string(i.locomotion));
             d["reachable"] = i.reachable;
-            d["reach_position_error"] = pair(Eigen::Vector3d(i.feasibility.hand_position_error[0], i.feasibility.hand_position_error[1], 0.0),
-                                             Eigen::Vector3d(i.feasibility.hand_orientation_error[0], i.feasibility.hand_orientation_error[1], 0.0));
+            d["reach_position_error"] = Eigen::Vector2d(i.feasibility.hand_position_error[0], i.feasibility.hand_position_error[1]);
             d["reach_balanced"] = i.feasibility.balanced;
             d["reach_collision_free"] = i.feasibility.collision_free;
             d["collision"] = i.collision;
             d["ik_failed"] = i.ik_failed;
-            d["tau_x"] = i.tau_x;
-            d["tau_x_dot"] = i.tau_x_dot;
-            d["tau_q"] = i.tau_q;
-            d["desired_hand_pos"] = pair(i.desired_hand[0].x, i.desired_hand[1].x);
-            d["grasp_points"] = pair(i.grasp_points[0].x, i.grasp_points[1].x);
-            d["hand_target"] = pair(i.hand_target[0], i.hand_target[1]);
+            d["tau_x"] = i.grasp.tau_x;
+            d["tau_x_dot"] = i.grasp.tau_x_dot;
+            d["tau_q"] = i.grasp.tau_q;
+            d["desired_hand_pos"] = pair(i.grasp.desired_hand[0].x, i.grasp.desired_hand[1].x);
+            d["grasp_points"] = pair(i.grasp.grasp_points[0].x, i.grasp.grasp_points[1].x);
+            d["hand_target"] = pair(i.grasp.hand_target[0], i.grasp.hand_target[1]);
             d["commanded_hand_pos"] = pair(i.commanded_hand[0].x, i.commanded_hand[1].x);
             py::array_t<double> oerr(2);
             for (int h = 0; h < 2; ++h)
-              oerr.mutable_at(h) = rotation_log(quat_to_matrix(i.desired_hand[h].q) *
+              oerr.mutable_at(h) = rotation_log(quat_to_matrix(i.grasp.desired_hand[h].q) *
                                                 quat_to_matrix(i.commanded_hand[h].q).transpose())
                                        .norm();
             d["hand_orientation_error"] = oerr;
-            d["desired_force"] = pair(i.desired_force[0], i.desired_force[1]);
-            d["measured_force"] = pair(i.measured_force[0], i.measured_force[1]);
+            d["desired_force"] = pair(i.grasp.desired_force[0], i.grasp.desired_force[1]);
+            d["measured_force"] = pair(i.grasp.measured_force[0], i.grasp.measured_force[1]);
+            d["forward"] = arr(i.forward);
             d["com"] = arr(i.com);
             d["com_margin"] = i.com_margin;
             d["measured_com"] = arr(i.measured_com);
@@ -213,19 +239,38 @@ void bind_control(py::module_& m) {
             d["estimated_base_quat"] = arr(i.estimate.q.segment<4>(3));
             d["estimated_com_velocity"] = arr(i.estimate.com_velocity);
             d["contact"] = py::make_tuple(i.estimate.contact[0], i.estimate.contact[1]);
-            d["seconds_estimate"] = i.seconds_estimate;
-            d["virtual_object"] = pose_dict(i.virtual_object);
+            d["virtual_object"] = pose_dict(i.grasp.virtual_object);
             d["object"] = pose_dict(i.object);
             d["seconds"] = i.seconds;
-            d["seconds_ds"] = i.seconds_ds;
-            d["seconds_feasibility"] = i.seconds_feasibility;
-            d["seconds_ik"] = i.seconds_ik;
-            d["seconds_collision"] = i.seconds_collision;
-            d["seconds_rest"] = i.seconds_rest;
+            py::dict stages;
+            for (int k = 0; k < kStageCount; ++k) stages[to_string(static_cast<Stage>(k))] = i.stage_seconds[k];
+            d["stage_seconds"] = stages;
             d["error"] = i.error;
             return d;
           },
-          "What the last tick did (controller world; forces [N], positions (2, 3) rows left, right).");
+          "What the last tick did (ControllerData; controller world; forces [N], positions (2, 3) rows left,\n"
+          "right; stage_seconds: {validate, estimate, feasibility, supervise, behaviours, ik, gate, command} [s]).");
+
+  py::class_<LimbDescription>(m, "LimbDescription", "A foot or hand: task frame, F/T sensor name, F/T frame.")
+      .def_readonly("frame", &LimbDescription::frame)
+      .def_readonly("ft_sensor", &LimbDescription::ft_sensor)
+      .def_readonly("ft_frame", &LimbDescription::ft_frame);
+  py::class_<RobotDescription>(m, "RobotDescription",
+                               "Frames and sensors the controller uses (YAML: dshumanoid/data/robots/icub.yaml).")
+      .def(py::init<>(), "the iCub's")
+      .def_static("from_yaml", &robot_description_from_yaml_file, py::arg("path"),
+                  "From a YAML file; ValueError naming the key (and the file) on a bad entry.")
+      .def_static("from_yaml_string", &robot_description_from_yaml, py::arg("text"))
+      .def("check", &RobotDescription::check, py::arg("model"), "ValueError naming the field of a frame the model lacks.")
+      .def_readonly("name", &RobotDescription::name)
+      .def_readonly("base_frame", &RobotDescription::base_frame)
+      .def_readonly("base_forward", &RobotDescription::base_forward)
+      .def_readonly("imu_frame", &RobotDescription::imu_frame)
+      .def_readonly("pelvis_frame", &RobotDescription::pelvis_frame)
+      .def_readonly("torso_frame", &RobotDescription::torso_frame)
+      .def_readonly("head_frame", &RobotDescription::head_frame)
+      .def_readonly("feet", &RobotDescription::feet)
+      .def_readonly("hands", &RobotDescription::hands);
 
   py::class_<EstimatorSettings>(m, "EstimatorSettings",
                                 "Settings of StateEstimator (defaults: the iCub; see control/estimator.hpp).")

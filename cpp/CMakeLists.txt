@@ -31,6 +31,8 @@ add_library(dshumanoid_core STATIC
   src/ik/feasibility.cpp
   src/control/controller.cpp
   src/control/estimator.cpp
+  src/control/robot_description.cpp
+  src/control/behaviours/grasp.cpp
   src/collision/mesh_io.cpp
   src/collision/self_collision.cpp
   src/learn/trajectory_metrics.cpp

@@ -10,6 +10,9 @@ from ._core.model import RobotModel, forward_kinematics, frame_placement
 
 DEFAULT_ICUB = "iCubGazeboV2_5"
 
+#: The iCub's robot description (frames and F/T sensors the controller uses), shipped with the package.
+ICUB_DESCRIPTION = Path(__file__).resolve().parent / "data" / "robots" / "icub.yaml"
+
 # Standing posture of the reference facts: knees bent so the iCub stands on PD position control
 # (hip pitch 0.35, knee -0.7, ankle pitch -0.35 [rad]); elbows bent to keep hands off the thighs.
 ICUB_STANDING_JOINTS = {

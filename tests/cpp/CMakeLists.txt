@@ -35,6 +35,7 @@ dsh_add_test(test_self_collision ALLOCATION_COUNTER collision/test_self_collisio
 dsh_add_test(test_whole_body_ik ik/test_whole_body_ik.cpp)
 dsh_add_test(test_task_set ik/test_task_set.cpp)
 dsh_add_test(test_whole_body_ik_no_alloc ALLOCATION_COUNTER ik/test_whole_body_ik_no_alloc.cpp)
+dsh_add_test(test_controller ALLOCATION_COUNTER control/test_controller.cpp)
 dsh_add_test(test_trajectory_metrics learn/test_trajectory_metrics.cpp)
 dsh_add_test(test_pc_gmm learn/test_pc_gmm.cpp)
 dsh_add_test(test_lpvds_fit learn/test_lpvds_fit.cpp)

@@ -1,4 +1,4 @@
-// The grasp controller (issue 5): one call per tick.
+// The controller (see controller.hpp): one staged tick.
 #include "dshumanoid/control/controller.hpp"
 
 #include <algorithm>
@@ -18,28 +18,68 @@
 
 namespace dshumanoid {
 
-const char* to_string(GraspPhase phase) {
-  switch (phase) {
-    case GraspPhase::Stand: return "stand";
-    case GraspPhase::Approach: return "approach";
-    case GraspPhase::Grasp: return "grasp";
-    case GraspPhase::Lift: return "lift";
-    case GraspPhase::Hold: return "hold";
-    case GraspPhase::Release: return "release";
+const char* to_string(Stage stage) {
+  switch (stage) {
+    case kValidate: return "validate";
+    case kEstimate: return "estimate";
+    case kFeasibility: return "feasibility";
+    case kSupervise: return "supervise";
+    case kBehaviours: return "behaviours";
+    case kIk: return "ik";
+    case kGate: return "gate";
+    case kCommand: return "command";
+    case kStageCount: break;
   }
   return "unknown";
 }
 
 namespace {
 
-bool finite(const Eigen::Ref<const Eigen::VectorXd>& v) { return v.allFinite(); }
+using Controller = GraspController;
+constexpr int kIdle = static_cast<int>(Manipulation::Idle), kApproach = static_cast<int>(Manipulation::Approach),
+              kGrasp = static_cast<int>(Manipulation::Grasp), kLift = static_cast<int>(Manipulation::Lift),
+              kHold = static_cast<int>(Manipulation::Hold), kRelease = static_cast<int>(Manipulation::Release);
+
+// ---- guards of the manipulation region (functions of the last tick's data)
+bool start_grasp(const Controller& c) {
+  return c.data().reachable && (c.settings().auto_grasp || c.data().grasp_requested) && c.manipulation_time() >= 0.5;
+}
+bool lost_or_released(const Controller& c) { return !c.data().reachable || c.data().release_requested; }
+bool hands_at_grasp_points(const Controller& c) {
+  return c.data().grasp.tau_x > 0.95 && c.approach_error() < c.settings().approach_tolerance;
+}
+bool squeezed_long_enough(const Controller& c) {
+  return c.manipulation_time() >= c.settings().grasp_time && (c.settings().auto_lift || c.data().lift_requested);
+}
+// the IK cannot follow the object any more (e.g. a person takes it away): let go
+bool cannot_hold(const Controller& c) {
+  return lost_or_released(c) || c.hold_lag() > 2.0 * c.settings().approach_tolerance;
+}
+bool lifted(const Controller& c) { return c.manipulation_time() >= c.settings().lift_duration; }
+bool opened(const Controller& c) { return c.manipulation_time() >= c.settings().release_time; }
+
+std::array<Controller::Supervisor::Table, 2> transition_tables() {
+  Controller::Supervisor::Table locomotion;  // Stand only until the walking behaviour lands
+  Controller::Supervisor::Table manipulation = {
+      {kIdle, start_grasp, kApproach, "object reachable"},
+      {kApproach, lost_or_released, kIdle, "object lost or release requested"},
+      {kApproach, hands_at_grasp_points, kGrasp, "hands at the grasp points"},
+      {kGrasp, lost_or_released, kRelease, "object lost or release requested"},
+      {kGrasp, squeezed_long_enough, kLift, "squeezed grasp_time"},
+      {kLift, cannot_hold, kRelease, "object lost, taken away or released"},
+      {kLift, lifted, kHold, "lifted"},
+      {kHold, cannot_hold, kRelease, "object lost, taken away or released"},
+      {kRelease, opened, kIdle, "hands open"},
+  };
+  return {locomotion, manipulation};
+}
 
 void check_quat(const Quat& q, const char* name) {
   if (!q.allFinite() || std::abs(q.norm() - 1.0) > 1e-3)
     throw std::invalid_argument(std::string("GraspController.step: ") + name + " must be a finite unit quaternion (w, x, y, z)");
 }
-void check_vec(const Eigen::Vector3d& v, const char* name) {
-  if (!v.allFinite()) throw std::invalid_argument(std::string("GraspController.step: ") + name + " must be finite");
+void check_vec(const Eigen::Vector3d& v, const std::string& name) {
+  if (!v.allFinite()) throw std::invalid_argument("GraspController.step: " + name + " must be finite");
 }
 
 IkSettings ik_settings(int iterations) {
@@ -48,30 +88,60 @@ IkSettings ik_settings(int iterations) {
   return s;
 }
 
-double smoothstep(double s) {
-  s = std::min(std::max(s, 0.0), 1.0);
-  return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+EstimatorSettings estimator_settings(const RobotDescription& d) {
+  EstimatorSettings s;
+  s.imu_frame = d.imu_frame;
+  for (int f = 0; f < 2; ++f) {
+    s.foot_frames[f] = d.feet[f].frame;
+    s.foot_ft_frames[f] = d.feet[f].ft_frame;
+  }
+  return s;
+}
+
+GraspBehaviourSettings grasp_settings(const GraspControllerSettings& s) {
+  GraspBehaviourSettings g;
+  g.virtual_object = s.virtual_object;
+  g.grasp_ds = s.grasp_ds;
+  g.force = s.force;
+  g.box = s.box;
+  g.lift_height = s.lift_height;
+  g.lift_duration = s.lift_duration;
+  g.follow_threshold = s.follow_threshold;
+  return g;
+}
+
+// Horizontal unit vector of the base's facing direction at configuration q.
+Eigen::Vector3d heading(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Vector3d& base_forward) {
+  Eigen::Vector3d f = quat_to_matrix(quat_normalize(q.segment<4>(3))) * base_forward;
+  f.z() = 0.0;
+  const double n = f.norm();
+  return n > 1e-6 ? Eigen::Vector3d(f / n) : Eigen::Vector3d::UnitX();
 }
 
 }  // namespace
 
 GraspController::GraspController(const RobotModel& model, const CollisionModel* collision, std::vector<FootPatch> feet,
-                                 const Eigen::Ref<const Eigen::VectorXd>& q_standing, GraspControllerSettings settings)
+                                 const Eigen::Ref<const Eigen::VectorXd>& q_standing, GraspControllerSettings settings,
+                                 RobotDescription description)
     : model_(model),
       collision_(collision),
       s_(std::move(settings)),
-      estimator_(model),
-      vo_ds_(s_.virtual_object),
-      grasp_ds_(s_.grasp_ds),
-      force_(s_.force) {
+      description_(std::move(description)),
+      estimator_(model, (description_.check(model), estimator_settings(description_))),
+      supervisor_(transition_tables(), {static_cast<int>(Locomotion::Stand), kIdle}) {
   if (!(s_.dt > 0.0 && std::isfinite(s_.dt))) throw std::invalid_argument("GraspControllerSettings.dt must be > 0");
   if (s_.ik_iterations < 1) throw std::invalid_argument("GraspControllerSettings.ik_iterations must be >= 1");
-  if (q_standing.size() != model.nq || !finite(q_standing))
+  if (s_.feasibility_iterations < 1)
+    throw std::invalid_argument("GraspControllerSettings.feasibility_iterations must be >= 1");
+  if (q_standing.size() != model.nq || !q_standing.allFinite())
     throw std::invalid_argument("GraspController: q_standing must be finite with nq entries");
   if (s_.box.size.minCoeff() <= 0.0) throw std::invalid_argument("GraspControllerSettings.box.size must be > 0");
   q_standing_ = q_standing;
-  ik_ = std::make_unique<WholeBodyIk>(model_, default_humanoid_tasks("root_link", "chest", "head", "l_sole", "r_sole", s_.left_hand_frame, s_.right_hand_frame), ik_settings(s_.ik_iterations));
-  feas_ik_ = std::make_unique<WholeBodyIk>(model_, default_humanoid_tasks("root_link", "chest", "head", "l_sole", "r_sole", s_.left_hand_frame, s_.right_hand_frame), ik_settings(s_.feasibility_iterations));
+  const RobotDescription& d = description_;
+  const auto tasks = default_humanoid_tasks(d.pelvis_frame, d.torso_frame, d.head_frame, d.feet[kLeft].frame,
+                                            d.feet[kRight].frame, d.hands[kLeft].frame, d.hands[kRight].frame);
+  ik_ = std::make_unique<WholeBodyIk>(model_, tasks, ik_settings(s_.ik_iterations));
+  feas_ik_ = std::make_unique<WholeBodyIk>(model_, tasks, ik_settings(s_.feasibility_iterations));
   ik_data_ = std::make_unique<IkData>(*ik_);
   ik_->set_targets_from_configuration(*ik_data_, q_standing_);
   FeasibilitySettings fs;
@@ -84,20 +154,31 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
   if (collision_) coll_data_ = std::make_unique<CollisionData>(*collision_);
   task_left_ = ik_->task_id("left_hand");
   task_right_ = ik_->task_id("right_hand");
-  frame_left_ = model_.frame_id(s_.left_hand_frame);
-  frame_right_ = model_.frame_id(s_.right_hand_frame);
+  task_left_foot_ = ik_->task_id("left_foot");
+  task_right_foot_ = ik_->task_id("right_foot");
+  task_com_ = ik_->task_id("com");
+  for (int h = 0; h < 2; ++h) {
+    frame_hand_[h] = model_.frame_id(d.hands[h].frame);
+    frame_hand_ft_[h] = model_.frame_id(d.hands[h].ft_frame);
+  }
+  standing_foot_ = {ik_data_->target_position[task_left_foot_], ik_data_->target_position[task_right_foot_]};
+  standing_foot_q_ = {ik_data_->target_orientation[task_left_foot_], ik_data_->target_orientation[task_right_foot_]};
+  standing_com_ = ik_data_->target_position[task_com_];
+  standing_forward_ = heading(q_standing_, d.base_forward);
 
   forward_kinematics(model_, *robot_, q_standing_);
+  std::array<Pose, 2> standing_hand;
   for (int h = 0; h < 2; ++h) {
-    const Eigen::Isometry3d T = frame_placement(model_, *robot_, h == kLeft ? frame_left_ : frame_right_);
-    standing_hand_[h].x = T.translation();
-    standing_hand_[h].q = quat_from_matrix(T.linear());
+    const Eigen::Isometry3d T = frame_placement(model_, *robot_, frame_hand_[h]);
+    standing_hand[h].x = T.translation();
+    standing_hand[h].q = quat_from_matrix(T.linear());
   }
-  // Hand orientation on the grasp faces: the standing one for a box aligned with the world in
-  // front of the robot (facing +x, left hand at +y), unless given.
+  // Hand orientation on the grasp faces: the standing one for a box aligned with the robot's
+  // heading in front of it (left hand on its left), unless given.
   const bool given = !s_.box.grasp_R_hand[0].isIdentity() || !s_.box.grasp_R_hand[1].isIdentity();
   if (!given) {
-    const Eigen::Vector3d ex(1, 0, 0), ey(0, 1, 0), ez(0, 0, 1);
+    const Eigen::Vector3d ex = standing_forward_, ez(0, 0, 1);
+    const Eigen::Vector3d ey = ez.cross(ex);  // the robot's left
     for (int h = 0; h < 2; ++h) {
       const double side = h == kLeft ? 1.0 : -1.0;
       Eigen::Matrix3d Rg;
@@ -106,7 +187,7 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
       Rg.col(1) = z.cross(ex);
       Rg.col(2) = z;
       // the standing hand orientation rounded to the nearest axis-aligned one (palm square to the face)
-      const Eigen::Matrix3d Rs = quat_to_matrix(standing_hand_[h].q);
+      const Eigen::Matrix3d Rs = quat_to_matrix(standing_hand[h].q);
       Eigen::Matrix3d Ra = Eigen::Matrix3d::Zero();
       bool used[3] = {false, false, false};
       for (int c = 0; c < 3; ++c) {
@@ -120,6 +201,7 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
       s_.box.grasp_R_hand[h] = Rg.transpose() * Ra;
     }
   }
+  grasp_ = std::make_unique<GraspBehaviour>(grasp_settings(s_), standing_hand);
   q_cmd_ = q_standing_;
   q_new_ = q_standing_;
   joints_out_ = q_standing_.tail(model_.njoints);
@@ -130,17 +212,15 @@ GraspController::~GraspController() = default;
 
 void GraspController::reset() {
   initialised_ = false;
-  phase_ = GraspPhase::Stand;
-  phase_start_ = 0.0;
   last_check_ = -1e9;
-  reachable_ = grasp_requested_ = lift_requested_ = release_requested_ = false;
   q_cmd_ = q_standing_;
   joints_out_ = q_standing_.tail(model_.njoints);
-  box_state_ = BoxGraspState{};
-  ds_state_ = GraspDsState{};
-  ds_state_.hand = standing_hand_;
-  force_.reset(force_state_);
-  info_ = GraspTickInfo{};
+  feas_data_->q = q_standing_;
+  supervisor_.reset(0.0);
+  grasp_->reset(Pose{});
+  data_ = ControllerData{};
+  data_.commanded_hand = grasp_->output().desired_hand;
+  stand_task_targets();
 }
 
 Eigen::Matrix4d GraspController::world_transform() const {
@@ -150,278 +230,188 @@ Eigen::Matrix4d GraspController::world_transform() const {
   return T;
 }
 
-void GraspController::enter(GraspPhase phase, double t) {
-  phase_ = phase;
-  phase_start_ = t;
-  if (phase == GraspPhase::Grasp || phase == GraspPhase::Release) force_.reset(force_state_);
-  if (phase == GraspPhase::Release) hold_pose_ = vobj_;  // open the hands where they are
-  if (phase == GraspPhase::Lift) {
-    lift_start_ = vobj_.x;
-    hold_pose_ = vobj_;
+double GraspController::approach_error() const {
+  double err = 0.0;
+  for (int h = 0; h < 2; ++h)
+    err = std::max({err, (data_.commanded_hand[h].x - data_.grasp.hand_target[h]).norm(),
+                    (data_.grasp.desired_hand[h].x - data_.grasp.grasp_points[h].x).norm()});
+  return err;
+}
+
+double GraspController::hold_lag() const {
+  double lag = 0.0;
+  for (int h = 0; h < 2; ++h) lag = std::max(lag, (data_.commanded_hand[h].x - data_.grasp.hand_target[h]).norm());
+  return lag;
+}
+
+void GraspController::on_transition(int region, int /*from*/, int to) {
+  if (region != kManipulation) return;
+  data_.manipulation = static_cast<Manipulation>(to);
+  data_.manipulation_since = data_.time;
+  if (to == kApproach) data_.grasp_requested = false;
+  if (to == kLift) data_.lift_requested = false;
+  if (to == kIdle || to == kRelease) data_.release_requested = false;
+  grasp_->enter(data_.manipulation, data_.time);
+}
+
+// The Stand behaviour: both feet hard at their standing targets, CoM x/y hard at the standing
+// CoM (over the support polygon), the rest soft. (Walk will switch the swing foot soft.)
+void GraspController::stand_task_targets() {
+  for (int f = 0; f < 2; ++f) {
+    const int task = f == kLeft ? task_left_foot_ : task_right_foot_;
+    ik_->set_hard(*ik_data_, task, true);
+    ik_->set_target(*ik_data_, task, standing_foot_[f], standing_foot_q_[f]);
   }
+  ik_->set_position_target(*ik_data_, task_com_, standing_com_);
 }
 
-void GraspController::targets_from_object(const Pose& target, const Twist& twist, bool closing, double dt,
-                                          GraspTargets& gt) {
-  const GraspPoints gp = box_grasp_points(s_.box, box_state_, target, twist, ds_state_.hand[kLeft].x,
-                                          ds_state_.hand[kRight].x, Eigen::Vector3d::UnitX(), closing, dt);
-  gt.grasp = gp.pose;
-  gt.grasp_twist = gp.twist;
-  gt.standing = standing_hand_;
-}
-
-const Eigen::VectorXd& GraspController::step(const GraspSensors& in) {
+const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
-  const auto since = [](Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); };
-  // 1. validation (nothing changes on error)
+  auto stage_start = t0;
+  // closes the running stage: its time into stage_seconds, the next one starts now
+  auto lap = [&](Stage stage) {
+    const auto now = Clock::now();
+    data_.stage_seconds[stage] = std::chrono::duration<double>(now - stage_start).count();
+    stage_start = now;
+  };
+  // 1. validate (nothing changes on error)
+  const int nj = model_.njoints;
   if (!std::isfinite(in.time)) throw std::invalid_argument("GraspController.step: time must be finite");
-  if (in.q.size() != model_.njoints)
-    throw std::invalid_argument("GraspController.step: q must have " + std::to_string(model_.njoints) + " joint positions, got " +
-                                std::to_string(in.q.size()));
-  if (!finite(in.q)) throw std::invalid_argument("GraspController.step: q must be finite");
-  if (in.dq.size() != model_.njoints || !finite(in.dq))
-    throw std::invalid_argument("GraspController.step: dq must be finite with " + std::to_string(model_.njoints) +
-                                " joint velocities, got " + std::to_string(in.dq.size()));
+  if (in.q.size() != nj || in.dq.size() != nj)
+    throw std::invalid_argument("GraspController.step: q and dq must have " + std::to_string(nj) +
+                                " entries (joint positions / velocities), got " + std::to_string(in.q.size()) + " and " +
+                                std::to_string(in.dq.size()));
+  if (!in.q.allFinite()) throw std::invalid_argument("GraspController.step: q must be finite");
+  if (!in.dq.allFinite()) throw std::invalid_argument("GraspController.step: dq must be finite");
   check_quat(in.imu_quat, "imu_quat");
   check_vec(in.imu_gyro, "imu_gyro");
-  check_vec(in.foot_force[0], "l_ankle force");
-  check_vec(in.foot_force[1], "r_ankle force");
+  for (int f = 0; f < 2; ++f) {
+    check_vec(in.foot_ft[f].force, description_.feet[f].ft_sensor + " force");
+    check_vec(in.hand_ft[f].force, description_.hands[f].ft_sensor + " force");
+  }
   check_vec(in.base_pos, "base_pos");
   check_quat(in.base_quat, "base_quat");
-  check_vec(in.left_wrist_force, "l_wrist force");
-  check_vec(in.right_wrist_force, "r_wrist force");
   check_vec(in.object_pos, "object_pos");
   check_quat(in.object_quat, "object_quat");
   check_vec(in.object_lin_vel, "object_lin_vel");
 
   const double dt = s_.dt;
   const double t = in.time;
-  info_.error.clear();
-  info_.seconds_estimate = info_.seconds_ds = info_.seconds_feasibility = info_.seconds_ik = info_.seconds_collision = 0.0;
+  data_.time = t;
+  data_.error.clear();
+  data_.stage_seconds.fill(0.0);
+  lap(kValidate);
   try {
-    // 2. sensor world -> controller world
+    // 2. estimate; the sensor world -> controller world transform (fixed at the first tick)
     if (!initialised_) {
       const Eigen::Matrix3d R_m = quat_to_matrix(quat_normalize(q_standing_.segment<4>(3)));
       const Eigen::Matrix3d R_s = quat_to_matrix(quat_normalize(in.base_quat));
       R_w_ = R_m * R_s.transpose();
       p_w_ = q_standing_.head<3>() - R_w_ * in.base_pos;
-      force_bias_[kLeft] = in.left_wrist_force;
-      force_bias_[kRight] = in.right_wrist_force;
-      phase_start_ = t;
       q_new_ = q_standing_;  // the estimator's localisation fix: the measured base pose and joints
       q_new_.head<3>() = in.base_pos;
       q_new_.segment<4>(3) = quat_normalize(in.base_quat);
-      q_new_.tail(model_.njoints) = in.q;
-      for (int j = 0; j < model_.njoints; ++j)
-        q_new_[7 + j] = std::clamp(q_new_[7 + j], model_.lower_limits[j], model_.upper_limits[j]);
+      q_new_.tail(nj) = in.q;
+      for (int j = 0; j < nj; ++j) q_new_[7 + j] = std::clamp(q_new_[7 + j], model_.lower_limits[j], model_.upper_limits[j]);
       estimator_.reset(q_new_);
+      supervisor_.reset(t);
+      data_.manipulation_since = t;
     }
-    // 2b. state estimate (sensor world)
-    const auto te = Clock::now();
     EstimatorInput& ei = estimator_input_;
     ei.time = t;
     ei.q = in.q;
     ei.dq = in.dq;
     ei.imu_quat = in.imu_quat;
     ei.imu_gyro = in.imu_gyro;
-    ei.foot_force = in.foot_force;
+    for (int f = 0; f < 2; ++f) ei.foot_force[f] = in.foot_ft[f].force;
     const StateEstimate& est = estimator_.update(ei);
-    info_.measured_com = R_w_ * est.com + p_w_;
-    info_.seconds_estimate = since(te);
-    Pose object;
-    object.x = R_w_ * in.object_pos + p_w_;
-    object.q = quat_normalize(quat_multiply(quat_from_matrix(R_w_), quat_normalize(in.object_quat)));
-    Twist object_twist;
-    object_twist.v = R_w_ * in.object_lin_vel;
+    data_.estimate = est;
+    data_.measured_com = R_w_ * est.com + p_w_;
+    data_.object.x = R_w_ * in.object_pos + p_w_;
+    data_.object.q = quat_normalize(quat_multiply(quat_from_matrix(R_w_), quat_normalize(in.object_quat)));
+    data_.object_twist = Twist{};
+    data_.object_twist.v = R_w_ * in.object_lin_vel;
+    // wrist forces into the world with the estimated orientation and the measured joints
+    forward_kinematics(model_, *robot_, est.q);
+    std::array<Eigen::Vector3d, 2> F_world;
+    for (int h = 0; h < 2; ++h)
+      F_world[h] = frame_placement(model_, *robot_, frame_hand_ft_[h]).linear() * in.hand_ft[h].force;
     if (!initialised_) {
-      vobj_ = object;
+      force_bias_ = F_world;  // the hands' own weight as the sensors see it standing
+      grasp_->reset(data_.object);
       initialised_ = true;
     }
-    std::array<Eigen::Vector3d, 2> F_m;
-    F_m[kLeft] = -(R_w_ * (in.left_wrist_force - force_bias_[kLeft]));
-    F_m[kRight] = -(R_w_ * (in.right_wrist_force - force_bias_[kRight]));
+    for (int h = 0; h < 2; ++h) data_.hand_force[h] = -(R_w_ * (F_world[h] - force_bias_[h]));
+    data_.forward = heading(q_cmd_, description_.base_forward);
+    lap(kEstimate);
 
-    // 3. reachability of the object's grasp poses (on the faces), with hysteresis
+    // 3. reachability, amortised: a few iterations from the last check's posture
     if (t - last_check_ >= s_.check_period - 1e-9 || t < last_check_) {
-      const auto tf = Clock::now();
       last_check_ = t;
-      BoxGraspState probe = box_state_;
-      probe.expansion = 0.0;
-      const GraspPoints gp = box_grasp_points(s_.box, probe, object, Twist{}, ds_state_.hand[kLeft].x,
-                                              ds_state_.hand[kRight].x, Eigen::Vector3d::UnitX(), true, dt);
-      const FeasibilityResult& r = checker_->check(*feas_data_, q_cmd_, gp.pose[kLeft].x, gp.pose[kLeft].q,
-                                                   gp.pose[kRight].x, gp.pose[kRight].q);
-      info_.feasibility = r;
-      const double k = reachable_ ? 2.0 : 1.0;
+      const std::array<Pose, 2> gp = grasp_->grasp_poses(data_.object, data_.forward, dt);
+      const FeasibilityResult& r =
+          checker_->check(*feas_data_, feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x, gp[kRight].q);
+      data_.feasibility = r;
+      const double k = data_.reachable ? 2.0 : 1.0;
       const bool hands = std::max(r.hand_position_error[0], r.hand_position_error[1]) <= k * s_.reach_tolerance &&
                          std::max(r.hand_orientation_error[0], r.hand_orientation_error[1]) <=
                              k * s_.reach_orientation_tolerance;
-      reachable_ = hands && r.balanced && r.collision_free;
-      info_.seconds_feasibility = since(tf);
+      data_.reachable = hands && r.balanced && r.collision_free;
     }
+    lap(kFeasibility);
 
-    // 4. state machine
-    const double in_phase = t - phase_start_;
-    switch (phase_) {
-      case GraspPhase::Stand:
-        if (reachable_ && (s_.auto_grasp || grasp_requested_) && in_phase >= 0.5) {
-          grasp_requested_ = false;
-          enter(GraspPhase::Approach, t);
-        }
-        break;
-      case GraspPhase::Approach: {
-        if (!reachable_ || release_requested_) {
-          release_requested_ = false;
-          enter(GraspPhase::Stand, t);
-          break;
-        }
-        double err = 0.0;
-        for (int h = 0; h < 2; ++h)
-          err = std::max({err, (info_.commanded_hand[h].x - info_.hand_target[h]).norm(),
-                          (info_.desired_hand[h].x - info_.grasp_points[h].x).norm()});
-        if (ds_state_.tau_x.tau > 0.95 && err < s_.approach_tolerance) enter(GraspPhase::Grasp, t);
-        break;
-      }
-      case GraspPhase::Grasp:
-        if (!reachable_ || release_requested_) {
-          release_requested_ = false;
-          enter(GraspPhase::Release, t);
-        } else if (in_phase >= s_.grasp_time && (s_.auto_lift || lift_requested_)) {
-          lift_requested_ = false;
-          enter(GraspPhase::Lift, t);
-        }
-        break;
-      case GraspPhase::Lift:
-      case GraspPhase::Hold: {
-        // the IK cannot follow the object any more (e.g. a person takes it away): let go
-        double lag = 0.0;
-        for (int h = 0; h < 2; ++h) lag = std::max(lag, (info_.commanded_hand[h].x - info_.hand_target[h]).norm());
-        if (!reachable_ || release_requested_ || lag > 2.0 * s_.approach_tolerance) {
-          release_requested_ = false;
-          enter(GraspPhase::Release, t);
-        } else if (phase_ == GraspPhase::Lift && in_phase >= s_.lift_duration) {
-          enter(GraspPhase::Hold, t);
-        }
-        break;
-      }
-      case GraspPhase::Release:
-        if (in_phase >= s_.release_time) enter(GraspPhase::Stand, t);
-        break;
-    }
-    const bool closing = phase_ == GraspPhase::Grasp || phase_ == GraspPhase::Lift || phase_ == GraspPhase::Hold;
+    // 4. supervise
+    supervisor_.step(*this, t, [this](int region, int from, int to) { on_transition(region, from, to); });
+    data_.locomotion = static_cast<Locomotion>(supervisor_.state(kLocomotion));
+    lap(kSupervise);
 
-    // 5. virtual object toward its target, grasp points, grasp-DS
-    const auto tds = Clock::now();
-    Pose target = object;
-    Twist target_twist = object_twist;
-    if (phase_ == GraspPhase::Lift) {
-      const double s = (t - phase_start_) / s_.lift_duration;
-      target.x = lift_start_ + Eigen::Vector3d(0, 0, s_.lift_height * smoothstep(s));
-      target.q = hold_pose_.q;
-      target_twist = Twist{};
-      hold_pose_.x = target.x;
-    } else if (phase_ == GraspPhase::Release) {
-      target = hold_pose_;
-      target_twist = Twist{};
-    } else if (phase_ == GraspPhase::Hold) {
-      Eigen::Vector3d d = object.x - hold_pose_.x;
-      d.z() = 0.0;  // a slipping object does not drag the hands down
-      const double n = d.norm();
-      if (n > s_.follow_threshold) hold_pose_.x += d * (1.0 - s_.follow_threshold / n);
-      target = hold_pose_;
-      target_twist = Twist{};
-    }
-    const Twist vtwist = vo_ds_.step(vobj_, target, target_twist, dt);
-    GraspTargets gt;
-    targets_from_object(vobj_, vtwist, closing, dt, gt);
-    gt.reachable = phase_ != GraspPhase::Stand;
-    info_.grasp_points = gt.grasp;
-    grasp_ds_.step(ds_state_, gt, dt);
+    // 5. behaviours -> task set
+    stand_task_targets();
+    const GraspBehaviourOutput& g =
+        grasp_->update(data_.manipulation, t, dt, data_.object, data_.object_twist, data_.hand_force, data_.forward);
+    data_.grasp = g;
+    ik_->set_target(*ik_data_, task_left_, g.hand_target[kLeft], g.desired_hand[kLeft].q);
+    ik_->set_target(*ik_data_, task_right_, g.hand_target[kRight], g.desired_hand[kRight].q);
+    lap(kBehaviours);
 
-    // 6. force tracking
-    std::array<Eigen::Vector3d, 2> desired{ds_state_.hand[kLeft].x, ds_state_.hand[kRight].x};
-    std::array<Eigen::Vector3d, 2> targets = desired;
-    std::array<Eigen::Vector3d, 2> F_proj{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
-    const Eigen::Vector3d mid = 0.5 * (desired[0] + desired[1]);
-    for (int h = 0; h < 2; ++h) {
-      Eigen::Vector3d u = mid - desired[h];
-      const double n = u.norm();
-      u = n > 1e-9 ? Eigen::Vector3d(u / n) : Eigen::Vector3d::Zero();
-      F_proj[h] = F_m[h].dot(u) * u;
-    }
-    if (closing) {
-      targets = force_.step(force_state_, desired, F_proj, dt);
-    } else {
-      const double decay = std::exp(-5.0 * dt);
-      for (int h = 0; h < 2; ++h) {
-        force_state_.offset[h] *= decay;
-        force_state_.desired_force[h].setZero();
-        targets[h] = desired[h] + force_state_.offset[h];
-      }
-    }
-
-    info_.seconds_ds = since(tds);
-    // 7. whole-body IK from the previous command
-    const auto tik = Clock::now();
-    ik_->set_target(*ik_data_, task_left_, targets[kLeft], ds_state_.hand[kLeft].q);
-    ik_->set_target(*ik_data_, task_right_, targets[kRight], ds_state_.hand[kRight].q);
+    // 6. whole-body IK from the previous command
     const IkResult& res = ik_->solve(*ik_data_, q_cmd_, q_new_);
     bool ok = res.status != IkStatus::Failed && res.hard_residual < 1e-3 && q_new_.allFinite();
-    info_.seconds_ik = since(tik);
-    info_.ik_failed = !ok;
-    // 8. self-collision of the result
-    info_.collision = false;
-    if (ok) {
+    data_.ik_failed = !ok;
+    lap(kIk);
+    // 7. gate: self-collision of the result
+    data_.collision = false;
+    if (ok && collision_ && s_.collision_check && coll_data_) {
       forward_kinematics(model_, *robot_, q_new_);
-      if (collision_ && s_.collision_check && coll_data_) {
-        const auto tc = Clock::now();
-        const bool hit = in_collision(*collision_, *coll_data_, model_, *robot_);
-        info_.seconds_collision = since(tc);
-        if (hit) {
-          info_.collision = true;
-          ok = false;
-        }
+      if (in_collision(*collision_, *coll_data_, model_, *robot_)) {
+        data_.collision = true;
+        ok = false;
       }
     }
     if (ok) q_cmd_ = q_new_;
+    lap(kGate);
+    // 8. command
     forward_kinematics(model_, *robot_, q_cmd_);
     for (int h = 0; h < 2; ++h) {
-      const Eigen::Isometry3d T = frame_placement(model_, *robot_, h == kLeft ? frame_left_ : frame_right_);
-      info_.commanded_hand[h].x = T.translation();
-      info_.commanded_hand[h].q = quat_from_matrix(T.linear());
+      const Eigen::Isometry3d T = frame_placement(model_, *robot_, frame_hand_[h]);
+      data_.commanded_hand[h].x = T.translation();
+      data_.commanded_hand[h].q = quat_from_matrix(T.linear());
     }
-    info_.com = center_of_mass(model_, *robot_);
-    info_.com_margin = checker_->com_margin(*feas_data_, *robot_);
+    data_.com = center_of_mass(model_, *robot_);
+    data_.com_margin = checker_->com_margin(*feas_data_, *robot_);
     // the measured CoM against the commanded feet of the contacts the estimator sees
     const unsigned contacts = (est.contact[0] ? 1u : 0u) | (est.contact[1] ? 2u : 0u);
-    info_.estimate = est;
-    info_.measured_com_margin =
-        (contacts & 1u) || (contacts & 2u)
-            ? checker_->support_margin(*feas_data_, *robot_, info_.measured_com.head<2>(), contacts)
-            : -1.0;
-    info_.phase = phase_;
-    info_.reachable = reachable_;
-    info_.tau_x = ds_state_.tau_x.tau;
-    info_.tau_x_dot = ds_state_.tau_x.tau_dot;
-    info_.tau_q = ds_state_.tau_q;
-    info_.desired_hand = ds_state_.hand;
-    info_.hand_target = targets;
-    info_.desired_force = force_state_.desired_force;
-    info_.measured_force = F_proj;
-    info_.virtual_object = vobj_;
-    info_.object = object;
-    const Eigen::VectorXd joints = q_cmd_.tail(model_.njoints);
-    if (joints.allFinite()) joints_out_ = joints;
+    data_.measured_com_margin =
+        contacts ? checker_->support_margin(*feas_data_, *robot_, data_.measured_com.head<2>(), contacts) : -1.0;
+    if (q_cmd_.tail(nj).allFinite()) joints_out_ = q_cmd_.tail(nj);
+    lap(kCommand);
   } catch (const std::exception& e) {
     // keep the last safe command
-    info_.ik_failed = true;
-    info_.error = e.what();
+    data_.ik_failed = true;
+    data_.error = e.what();
   }
-  last_time_ = t;
-  info_.seconds = since(t0);
-  info_.seconds_rest = std::max(0.0, info_.seconds - info_.seconds_estimate - info_.seconds_ds - info_.seconds_feasibility -
-                                         info_.seconds_ik - info_.seconds_collision);
+  data_.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return joints_out_;
 }
 
@@ -471,11 +461,6 @@ bool yaml_bool(const YAML::Node& n, const std::string& key) {
   return v;
 }
 
-std::string yaml_string(const YAML::Node& n, const std::string& key) {
-  if (!n.IsScalar() || n.Scalar().empty()) yaml_error(key, "expected a non-empty string, got " + yaml_repr(n));
-  return n.Scalar();
-}
-
 Eigen::Vector3d yaml_vec3(const YAML::Node& n, const std::string& key) {
   if (!n.IsSequence() || n.size() != 3) yaml_error(key, "expected a list of 3 numbers, got " + yaml_repr(n));
   Eigen::Vector3d v;
@@ -505,8 +490,6 @@ const std::map<std::string, Setter>& yaml_setters() {
       {"auto_grasp", [](S& s, const N& n, const K& k) { s.auto_grasp = yaml_bool(n, k); }},
       {"auto_lift", [](S& s, const N& n, const K& k) { s.auto_lift = yaml_bool(n, k); }},
       {"collision_check", [](S& s, const N& n, const K& k) { s.collision_check = yaml_bool(n, k); }},
-      {"left_hand_frame", [](S& s, const N& n, const K& k) { s.left_hand_frame = yaml_string(n, k); }},
-      {"right_hand_frame", [](S& s, const N& n, const K& k) { s.right_hand_frame = yaml_string(n, k); }},
       {"box_size", [](S& s, const N& n, const K& k) { s.box.size = yaml_vec3(n, k); }},
       {"approach_offset", [](S& s, const N& n, const K& k) { s.box.approach_offset = yaml_number(n, k); }},
       {"closing_rate", [](S& s, const N& n, const K& k) { s.box.closing_rate = yaml_number(n, k); }},
@@ -590,8 +573,6 @@ std::string grasp_settings_to_yaml(const GraspControllerSettings& s) {
   e << YAML::Key << "auto_grasp" << YAML::Value << YAML::TrueFalseBool << s.auto_grasp;
   e << YAML::Key << "auto_lift" << YAML::Value << YAML::TrueFalseBool << s.auto_lift;
   e << YAML::Key << "collision_check" << YAML::Value << YAML::TrueFalseBool << s.collision_check;
-  e << YAML::Key << "left_hand_frame" << YAML::Value << s.left_hand_frame;
-  e << YAML::Key << "right_hand_frame" << YAML::Value << s.right_hand_frame;
   e << YAML::Key << "box_size" << YAML::Value << YAML::Flow << YAML::BeginSeq << Num{s.box.size(0)} << Num{s.box.size(1)}
     << Num{s.box.size(2)} << YAML::EndSeq;
   e << YAML::Key << "approach_offset" << YAML::Value << Num{s.box.approach_offset};

@@ -16,9 +16,9 @@ class GraspControllerSettings:
     ik_iterations: int
     """Gauss-Newton iterations of the control IK per tick (3)"""
     feasibility_iterations: int
-    """of the reachability IK (20)"""
+    """reachability IK iterations per check, warm-started from the last check's posture (4)"""
     check_period: float
-    """reachability check period [s] (0.05)"""
+    """reachability check period [s] (0: every tick)"""
     reach_tolerance: float
     """hand position error still reachable [m] (0.02; x2 while reachable: hysteresis)"""
     reach_orientation_tolerance: float
@@ -38,9 +38,6 @@ class GraspControllerSettings:
     auto_grasp: bool
     auto_lift: bool
     collision_check: bool
-    left_hand_frame: str
-    """hand task frame ("l_hand_dh_frame": the iCub palm)"""
-    right_hand_frame: str
     box_size: NDArray[np.float64]
     """edge lengths of the grasped box [m]"""
     approach_offset: float
@@ -68,15 +65,44 @@ class GraspControllerSettings:
     def to_yaml(self) -> str:
         """All the settings as YAML (GraspControllerSettings().to_yaml(): the documented defaults)."""
 
+class LimbDescription:
+    frame: str
+    ft_sensor: str
+    ft_frame: str
+
+class RobotDescription:
+    """Frames and sensors the controller uses (YAML: dshumanoid/data/robots/icub.yaml); default: the iCub."""
+    def __init__(self) -> None: ...
+    @staticmethod
+    def from_yaml(path: str) -> RobotDescription: ...
+    @staticmethod
+    def from_yaml_string(text: str) -> RobotDescription: ...
+    def check(self, model: RobotModel) -> None: ...
+    name: str
+    base_frame: str
+    base_forward: NDArray[np.float64]
+    imu_frame: str
+    pelvis_frame: str
+    torso_frame: str
+    head_frame: str
+    feet: tuple[LimbDescription, LimbDescription]
+    hands: tuple[LimbDescription, LimbDescription]
+
 class GraspController:
-    """stand -> approach -> grasp -> lift -> hold -> release -> stand; step(sensors) -> joint targets."""
+    """The controller: one staged tick per step(sensors) (validate, estimate, feasibility, supervise,
+    behaviours, ik, gate, command); supervisor regions locomotion {stand, walk} x manipulation
+    {idle, approach, grasp, lift, hold, release}."""
     def __init__(self, model: RobotModel, q_standing: ArrayLike, feet: Sequence[tuple[str, ArrayLike]],
-                 collision: CollisionModel | None = None, settings: GraspControllerSettings | None = None) -> None: ...
+                 collision: CollisionModel | None = None, settings: GraspControllerSettings | None = None,
+                 description: RobotDescription | None = None) -> None: ...
     @property
     def settings(self) -> GraspControllerSettings: ...
+    @property
+    def description(self) -> RobotDescription: ...
     def step(self, sensors: Mapping[str, ArrayLike]) -> NDArray[np.float64]:
-        """sensors: time, q (njoints), base_pos, base_quat (w,x,y,z), l_wrist_wrench_world,
-        r_wrist_wrench_world, object_pos, object_quat, object_lin_vel (as MujocoBackend.read_sensors()).
+        """sensors: time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, <ft_sensor>_wrench of the
+        description's feet and hands (sensor frame), base_pos, base_quat (first tick: the localisation
+        fix), object_pos, object_quat, object_lin_vel (as a sim RobotPort's read_sensors()).
         Returns the joint targets (njoints,), never NaN. ValueError on bad input."""
     def reset(self) -> None: ...
     def request_grasp(self) -> None: ...
@@ -84,7 +110,13 @@ class GraspController:
     def request_release(self) -> None: ...
     @property
     def phase(self) -> str:
-        """stand, approach, grasp, lift, hold or release"""
+        """manipulation state: idle, approach, grasp, lift, hold or release"""
+    @property
+    def locomotion(self) -> str:
+        """stand or walk"""
+    @property
+    def transitions(self) -> list[tuple[str, str, str, str]]:
+        """the supervisor's tables: (region, from, guard name, to)"""
     @property
     def command(self) -> NDArray[np.float64]:
         """commanded configuration (nq), controller world"""
@@ -94,14 +126,13 @@ class GraspController:
     def world_transform(self) -> NDArray[np.float64]:
         """(4, 4) sensor world -> controller world"""
     def info(self) -> dict[str, Any]:
-        """What the last tick did: phase, reachable, collision, ik_failed, tau_x, tau_x_dot, tau_q,
-        desired_hand_pos, grasp_points, hand_target, commanded_hand_pos, desired_force,
-        measured_force ((2, 3), rows left/right), hand_orientation_error (2,), com, com_margin,
-        virtual_object, object ({pos, quat}), reach_position_error, reach_balanced,
-        reach_collision_free, seconds, error; the tick's wall time `seconds` [s] broken into
-        seconds_ds (virtual object DS + grasp points + grasp-DS + force tracking),
-        seconds_feasibility (reachability check; 0 on ticks without one), seconds_ik (control
-        IK), seconds_collision (self-collision check of the IK result) and seconds_rest."""
+        """ControllerData of the last tick: phase, locomotion, reachable, collision, ik_failed, tau_x,
+        tau_x_dot, tau_q, desired_hand_pos, grasp_points, hand_target, commanded_hand_pos,
+        desired_force, measured_force ((2, 3), rows left/right), hand_orientation_error (2,), forward,
+        com, com_margin, measured_com, measured_com_margin, estimated_base_pos, estimated_base_quat,
+        estimated_com_velocity, contact, virtual_object, object ({pos, quat}), reach_position_error,
+        reach_balanced, reach_collision_free, seconds (the tick [s]), stage_seconds ({stage: [s]},
+        each on its own clock), error."""
 
 
 class EstimatorSettings:

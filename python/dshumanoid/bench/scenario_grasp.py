@@ -11,12 +11,13 @@ Reported:
   also the simulation alone and the controller alone (summed tick times), on one core (MuJoCo and
   the controller are single-threaded);
 - the controller tick (GraspController::step, std::chrono::steady_clock inside C++): median,
-  p95, mean, max over all ticks, broken into estimate (the state estimator: base, CoM and
-  contacts from stance-leg kinematics + IMU), DS (virtual object DS + grasp points + grasp-DS +
-  force tracking), feasibility (the reachability check, every check_period = 10 ticks),
-  IK (control IK), collision (self-collision check of the IK result) and rest; plus the ticks
-  with and without a feasibility check separately.
-Paper (Sec. II): 6-7 ms per tick. Goals: tick <= 0.5 ms, loop >= 4x real time.
+  p95, mean, max over all ticks, broken into the pipeline's stages (validate, estimate: the state
+  estimator; feasibility: the amortised reachability IK; supervise; behaviours: virtual object,
+  grasp points, grasp-DS, force tracking; ik; gate: self-collision of the IK result; command);
+  plus the ticks with and without a reachability check separately (with check_period 0, every
+  tick has one).
+Paper (Sec. II): 6-7 ms per tick. Goals (issue 10): mean tick <= 0.2 ms, p95 <= 0.3 ms with the
+state estimation, loop >= 4x real time.
 """
 from __future__ import annotations
 
@@ -27,9 +28,10 @@ import time
 import numpy as np
 
 PAPER_TICK_MS = (6.0, 7.0)
-GOAL_TICK_MS = 0.5
+GOAL_TICK_MS = 0.2      # mean (issue 10, with state estimation)
+GOAL_TICK_P95_MS = 0.3  # p95
 GOAL_RTF = 4.0
-PARTS = ("estimate", "ds", "feasibility", "ik", "collision", "rest")
+PARTS = ("validate", "estimate", "feasibility", "supervise", "behaviours", "ik", "gate", "command")
 
 
 def _stats_ms(a) -> dict:
@@ -69,7 +71,7 @@ def run(samples: int = 15, seed: int = 0, control_every: int = 5) -> dict:
         sim_s += time.perf_counter() - s0
         info = ctrl.info()
         tick[k] = info["seconds"]
-        parts[k] = [info["seconds_" + p] for p in PARTS]
+        parts[k] = [info["stage_seconds"][p] for p in PARTS]
         phase = info["phase"]
         phases[phase] = phases.get(phase, 0) + 1
         collisions += bool(info["collision"])
@@ -99,10 +101,11 @@ def run(samples: int = 15, seed: int = 0, control_every: int = 5) -> dict:
         "phases_ticks": phases,
         "box_moved_by_person": moved,
         "collision_rejections": collisions,
-        "paper_tick_ms": list(PAPER_TICK_MS), "goal_tick_ms": GOAL_TICK_MS, "goal_real_time_factor": GOAL_RTF,
+        "paper_tick_ms": list(PAPER_TICK_MS), "goal_tick_ms": GOAL_TICK_MS, "goal_tick_p95_ms": GOAL_TICK_P95_MS,
+        "goal_real_time_factor": GOAL_RTF,
     }
     r["speedup_vs_paper_tick"] = float(np.mean(PAPER_TICK_MS)) / max(r["tick"]["mean_ms"], 1e-12)
-    r["goal_tick_met"] = r["tick"]["p95_ms"] <= GOAL_TICK_MS            # strict: p95 of all ticks
+    r["goal_tick_met"] = r["tick"]["p95_ms"] <= GOAL_TICK_P95_MS        # the tail: p95 of all ticks
     r["goal_tick_mean_met"] = r["tick"]["mean_ms"] <= GOAL_TICK_MS      # on average
     r["goal_real_time_factor_met"] = r["real_time_factor"] >= GOAL_RTF
     return r
@@ -125,16 +128,18 @@ def format_table(r: dict) -> str:
         return f"{label:<40}{s['median_ms']:10.3f}{s['p95_ms']:10.3f}{s['mean_ms']:10.3f}{s['max_ms']:10.3f}{sh:>8}"
 
     lines.append(row("  total", r["tick"], 1.0))
-    labels = {"estimate": "state estimation", "ds": "DS (VO, grasp pts, grasp-DS, force)", "feasibility": "feasibility (every 10th tick)",
-              "ik": "IK", "collision": "self-collision", "rest": "rest"}
+    labels = {"validate": "validate", "estimate": "state estimation", "feasibility": "reachability (amortised)",
+              "supervise": "supervisor", "behaviours": "behaviours (VO, grasp-DS, force)", "ik": "IK",
+              "gate": "self-collision gate", "command": "command (FK, margins)"}
     for p in PARTS:
         lines.append(row("    " + labels[p][:36], r["parts"][p], r["parts_share_of_tick_time"][p]))
     lines.append(row(f"  ticks with a feasibility check ({r['tick_with_feasibility_check']['n']})",
                      r["tick_with_feasibility_check"]))
     lines.append(row(f"  ticks without ({r['tick_without_feasibility_check']['n']})", r["tick_without_feasibility_check"]))
     lines.append(f"paper: {r['paper_tick_ms'][0]:.0f}-{r['paper_tick_ms'][1]:.0f} ms per tick -> mean tick "
-                 f"{r['speedup_vs_paper_tick']:.1f}x faster; goal tick <= {r['goal_tick_ms']} ms: mean "
-                 f"{'met' if r['goal_tick_mean_met'] else 'NOT met'}, p95 {'met' if r['goal_tick_met'] else 'NOT met'}")
+                 f"{r['speedup_vs_paper_tick']:.1f}x faster; goals: mean <= {r['goal_tick_ms']} ms "
+                 f"{'met' if r['goal_tick_mean_met'] else 'NOT met'}, p95 <= {r['goal_tick_p95_ms']} ms "
+                 f"{'met' if r['goal_tick_met'] else 'NOT met'}")
     lines.append("phases (ticks): " + ", ".join(f"{k} {v}" for k, v in r["phases_ticks"].items()))
     return "\n".join(lines)
 

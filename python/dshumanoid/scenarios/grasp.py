@@ -79,7 +79,7 @@ class Log:
     cmd_hands: list = field(default_factory=list)     # (2, 3) hands at the command, controller world
 
 
-PHASES = ["stand", "approach", "grasp", "lift", "hold", "release"]
+PHASES = ["idle", "approach", "grasp", "lift", "hold", "release"]
 
 
 def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video: str | None = None,

@@ -6,8 +6,6 @@ import json
 import subprocess
 import sys
 
-import pytest
-
 
 def test_bench_scenario_grasp_json():
     proc = subprocess.run([sys.executable, "-m", "dshumanoid", "bench", "scenario-grasp", "--json", "--samples", "3"],
@@ -19,16 +17,14 @@ def test_bench_scenario_grasp_json():
     for key in ("wall_s", "real_time_factor", "real_time_factor_simulation_only", "real_time_factor_controller_only",
                 "controller_share_of_wall", "speedup_vs_paper_tick"):
         assert r[key] > 0, key
-    for key in ("tick", "tick_with_feasibility_check", "tick_without_feasibility_check"):
-        s = r[key]
-        assert s["n"] > 0 and 0 < s["median_ms"] <= s["p95_ms"] <= s["max_ms"] and s["mean_ms"] > 0, key
+    s = r["tick"]
+    assert 0 < s["median_ms"] <= s["p95_ms"] <= s["max_ms"] and s["mean_ms"] > 0
+    assert r["tick_with_feasibility_check"]["n"] + r["tick_without_feasibility_check"]["n"] == 600
     assert r["tick"]["n"] == 600
-    assert set(r["parts"]) == {"estimate", "ds", "feasibility", "ik", "collision", "rest"}
+    assert set(r["parts"]) == {"validate", "estimate", "feasibility", "supervise", "behaviours", "ik", "gate", "command"}
     for part, s in r["parts"].items():
         assert s["n"] == 600 and s["mean_ms"] > 0 and s["max_ms"] > 0, part
-    # each measured stage has its own clock inside the tick ("rest" is the remainder, not checked)
-    measured = sum(v for k, v in r["parts_share_of_tick_time"].items() if k != "rest")
-    assert 0 < measured <= 1.0 + 1e-9
-    assert r["parts"]["feasibility"]["median_ms"] == pytest.approx(0.0, abs=1e-9), "checked every 10th tick only"
-    assert r["paper_tick_ms"] == [6.0, 7.0] and r["goal_tick_ms"] == 0.5 and r["goal_real_time_factor"] == 4.0
+    # each stage has its own clock inside the tick: together no more than the tick
+    assert 0 < sum(r["parts_share_of_tick_time"].values()) <= 1.0 + 1e-9
+    assert r["paper_tick_ms"] == [6.0, 7.0] and r["goal_tick_ms"] == 0.2 and r["goal_real_time_factor"] == 4.0
     assert isinstance(r["goal_tick_met"], bool) and isinstance(r["goal_real_time_factor_met"], bool)

@@ -27,8 +27,7 @@ def sensors(model, q0, t=0.0, obj=(2.0, 0.0, 0.5)):
     return {
         "time": np.array(t), "q": q0[7:].copy(), "dq": np.zeros(len(q0) - 7), "imu_quat": q0[3:7].copy(),
         "imu_gyro": np.zeros(3), "l_ankle_wrench": np.array([0, 0, 160.0, 0, 0, 0]),
-        "r_ankle_wrench": np.array([0, 0, 160.0, 0, 0, 0]), "base_pos": q0[:3].copy(), "base_quat": q0[3:7].copy(),
-        "l_wrist_wrench_world": np.zeros(6), "r_wrist_wrench_world": np.zeros(6),
+        "r_ankle_wrench": np.array([0, 0, 160.0, 0, 0, 0]), "l_wrist_wrench": np.zeros(6), "r_wrist_wrench": np.zeros(6), "base_pos": q0[:3].copy(), "base_quat": q0[3:7].copy(),
         "object_pos": np.array(obj, float), "object_quat": np.array([1.0, 0, 0, 0]), "object_lin_vel": np.zeros(3),
     }
 
@@ -39,7 +38,7 @@ def test_unreachable_object_gives_standing_command(setup):
     for k in range(100):
         out = c.step(sensors(model, q0, 0.005 * k))
         assert np.all(np.isfinite(out))
-    assert c.phase == "stand"
+    assert c.phase == "idle"
     assert not c.info()["reachable"]
     np.testing.assert_allclose(out, q0[7:], atol=1e-4)
 
@@ -84,7 +83,7 @@ def test_never_nan_under_random_inputs(setup, rng):
     ("object_pos", np.array([np.inf, 0.0, 0.0])),
     ("object_quat", np.array([np.nan, 0, 0, 1.0])),
     ("time", np.array(np.nan)),
-    ("l_wrist_wrench_world", np.array([1.0, 2.0])),
+    ("l_wrist_wrench", np.array([1.0, 2.0])),
     ("dq", np.zeros(3)),
     ("imu_quat", np.array([0.5, 0.0, 0.0, 0.0])),
     ("imu_gyro", np.array([np.nan, 0.0, 0.0])),
@@ -118,18 +117,44 @@ def test_bad_settings_rejected(setup):
 
 
 def test_tick_time_breakdown(setup):
-    """Each stage is timed on its own clock: estimation and IK every tick, the reachability check
-    only on the ticks of its period, and the stages measured fit in the tick."""
+    """Each stage is timed on its own clock: estimation, the reachability check (amortised: a few
+    iterations every tick), behaviours, IK and gate every tick; the stages fit in the tick."""
     model, q0, _ = setup
     c = make(setup)
-    stages = ("seconds_estimate", "seconds_ds", "seconds_feasibility", "seconds_ik", "seconds_collision")
-    check_ticks = 0
     for k in range(40):
         c.step(sensors(model, q0, 0.005 * k, obj=(0.31, 0.0, 0.55)))
         info = c.info()
-        assert info["seconds_estimate"] > 0 and info["seconds_ds"] > 0 and info["seconds_ik"] > 0
-        assert info["seconds_collision"] > 0
-        assert sum(info[key] for key in stages) <= info["seconds"]
-        check_ticks += info["seconds_feasibility"] > 0
-    period = c.settings.check_period / c.settings.dt
-    assert check_ticks == pytest.approx(40 / period, abs=1), "one reachability check per check_period"
+        st = info["stage_seconds"]
+        assert set(st) == {"validate", "estimate", "feasibility", "supervise", "behaviours", "ik", "gate", "command"}
+        for stage in ("estimate", "feasibility", "behaviours", "ik", "gate"):
+            assert st[stage] > 0, stage
+        assert sum(st.values()) <= info["seconds"]
+
+
+def test_supervisor_transitions_are_data(setup):
+    """The manipulation region's table: every state is left by some row, and each row names its guard."""
+    c = make(setup)
+    rows = c.transitions
+    manip = [r for r in rows if r[0] == "manipulation"]
+    assert {r[1] for r in manip} == {"idle", "approach", "grasp", "lift", "hold", "release"}
+    assert all(r[2] for r in manip)
+    assert ("manipulation", "idle", "object reachable", "approach") in manip
+
+
+def test_shipped_robot_description_is_the_controllers_default(setup):
+    """dshumanoid/data/robots/icub.yaml loads, passes the model check and equals the C++ defaults."""
+    from dshumanoid._core.control import RobotDescription
+
+    model, q0, _ = setup
+    shipped, default = RobotDescription.from_yaml(str(models.ICUB_DESCRIPTION)), RobotDescription()
+    shipped.check(model)
+    for key in ("name", "base_frame", "imu_frame", "pelvis_frame", "torso_frame", "head_frame"):
+        assert getattr(shipped, key) == getattr(default, key), key
+    np.testing.assert_array_equal(shipped.base_forward, default.base_forward)
+    for limbs in ("feet", "hands"):
+        for a, b in zip(getattr(shipped, limbs), getattr(default, limbs)):
+            assert (a.frame, a.ft_sensor, a.ft_frame) == (b.frame, b.ft_sensor, b.ft_frame)
+    c = make(setup)
+    assert c.description.hands[0].frame == "l_hand_dh_frame"
+    with pytest.raises(ValueError, match="hands.left.frame"):
+        RobotDescription.from_yaml_string("hands:\n  left: {frame: nope}\n").check(model)

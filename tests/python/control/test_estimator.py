@@ -8,8 +8,8 @@ import dshumanoid as dsh
 from dshumanoid import models
 from dshumanoid._core import control, ik as dik
 
-mujoco = pytest.importorskip("mujoco", reason="mujoco is a dependency of dshumanoid")
-from dshumanoid.sim import MujocoBackend  # noqa: E402
+from dshumanoid.sim import MujocoBackend  # noqa: E402  (first: it picks the GL back-end before mujoco loads)
+import mujoco  # noqa: E402
 
 # Goals of the controller-architecture issue.
 TILT_ERROR = 0.01       # [rad]

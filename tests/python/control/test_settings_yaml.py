@@ -7,8 +7,8 @@ from dshumanoid._core.control import GraspController, GraspControllerSettings
 
 ATTRS = ("dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
          "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
-         "follow_threshold", "release_time", "auto_grasp", "auto_lift", "collision_check", "left_hand_frame",
-         "right_hand_frame", "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset")
+         "follow_threshold", "release_time", "auto_grasp", "auto_lift", "collision_check",
+         "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset")
 
 
 def same(a, b):
@@ -20,13 +20,13 @@ def same(a, b):
 def test_file_overrides_and_keeps_defaults(tmp_path):
     p = tmp_path / "grasp.yaml"
     p.write_text("# scenario settings\ndt: 0.01\nik_iterations: 5\nbox_size: [0.12, 0.2, 0.12]\n"
-                 "reach_tolerance: 0.03\nauto_lift: false\nF_max: 12\nleft_hand_frame: l_hand\n")
+                 "reach_tolerance: 0.03\nauto_lift: false\nF_max: 12\n")
     s = GraspControllerSettings.from_yaml(str(p))
     assert s.dt == 0.01 and s.ik_iterations == 5 and s.reach_tolerance == 0.03
-    assert s.auto_lift is False and s.F_max == 12.0 and s.left_hand_frame == "l_hand"
+    assert s.auto_lift is False and s.F_max == 12.0
     np.testing.assert_allclose(s.box_size, [0.12, 0.2, 0.12])
     d = GraspControllerSettings()
-    assert s.lift_height == d.lift_height and s.k_F == d.k_F and s.right_hand_frame == d.right_hand_frame
+    assert s.lift_height == d.lift_height and s.k_F == d.k_F
 
 
 def test_defaults_documented_and_round_trip():
@@ -37,7 +37,7 @@ def test_defaults_documented_and_round_trip():
     same(GraspControllerSettings.from_yaml_string(text), d)
     same(GraspControllerSettings.from_yaml_string(""), d)  # empty document: the defaults
     # the documented defaults (controller.hpp, control.pyi)
-    assert (d.dt, d.ik_iterations, d.feasibility_iterations, d.check_period) == (0.005, 3, 20, 0.05)
+    assert (d.dt, d.ik_iterations, d.feasibility_iterations, d.check_period) == (0.005, 3, 4, 0.0)
     assert (d.F_max, d.k_F, d.k_G, d.sync_rate, d.lift_height) == (15.0, 0.005, 2.0, 4.0, 0.10)
     s = GraspControllerSettings()
     s.dt, s.auto_grasp, s.box_size, s.k_G = 0.002, False, np.array([0.1, 0.3, 0.2]), 1.0 / 3.0
@@ -57,7 +57,7 @@ def test_defaults_documented_and_round_trip():
     ("ik_iterations: three\n", "ik_iterations"),
     ("auto_grasp: 1\n", "auto_grasp"),
     ("auto_grasp: maybe\n", "auto_grasp"),
-    ("left_hand_frame: [a, b]\n", "left_hand_frame"),
+    ("left_hand_frame: l_hand\n", "left_hand_frame"),  # frames come from the robot description
     ("box_size: [0.1, 0.1]\n", "box_size"),
     ("box_size: [0.1, x, 0.1]\n", "box_size"),
     ("box_size: 0.1\n", "box_size"),

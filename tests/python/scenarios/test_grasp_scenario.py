@@ -19,7 +19,7 @@ def lift_run():
 
 def test_stands_10_s_with_the_box_out_of_reach():
     log, m = grasp.run(10.0, script=False, box_pos=(0.55, 0.0, TABLE_TOP_BOX_Z))
-    assert set(log.phase) == {"stand"}
+    assert set(log.phase) == {"idle"}
     z = np.array(log.base_z)
     assert z.min() > 0.55 and z.max() < 0.65, (z.min(), z.max())
     assert max(log.tilt) < 0.15
@@ -83,7 +83,7 @@ def test_person_moves_the_box_then_takes_it_out_of_reach():
     dev = np.max(np.linalg.norm(hands - hands[0], axis=2), axis=1)  # from the standing hand positions
     back = t[(t > t_release) & (dev < 0.01)]
     assert len(back) and back[0] - t_release <= 3.0, back[:1] - t_release
-    assert phase[-1] == "stand"
+    assert phase[-1] == "idle"
     assert not m["fell"] and min(log.base_z) > 0.5
     assert m["max_tilt_error_rad"] < 0.2  # the base tilts as commanded (the IK bows the pelvis), no more
 
@@ -113,7 +113,7 @@ def test_box_moved_15_cm_during_the_reach_is_still_grasped(side):
     assert phase[np.searchsorted(t, t_move)] == "approach"  # the move happens during the reach
     # the hands follow: approach -> grasp -> lift -> hold without giving up (no stand / release)
     after = phase[t >= t_move]
-    assert "stand" not in after and "release" not in after
+    assert "idle" not in after and "release" not in after
     assert "hold" in after
     first_grasp = np.argmax(phase == "grasp")
     assert side * (box[first_grasp, 1] - box[0, 1]) > 0.13  # grasped at the new place

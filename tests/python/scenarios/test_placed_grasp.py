@@ -5,11 +5,8 @@ the end (held by the squeeze alone: no actor, weld or mocap in these runs), no s
 fall."""
 import math
 
-import pytest
-
-pytest.importorskip("mujoco", reason="mujoco is a dependency of dshumanoid")
-from dshumanoid.scenarios.placed_grasp import run_placed_grasps  # noqa: E402
-from dshumanoid.sim.world import RobotPlacement  # noqa: E402
+from dshumanoid.scenarios.placed_grasp import run_placed_grasps
+from dshumanoid.sim.world import RobotPlacement
 
 LIFT = 0.08  # [m]
 

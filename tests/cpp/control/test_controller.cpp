@@ -1,0 +1,210 @@
+// The controller architecture: the supervisor's transition tables (orthogonal regions, first
+// matching row fires, one transition per region and tick), the grasp behaviour alone, the robot
+// description, and whole ticks of the controller (stages, a grasp started from a reachable object,
+// bad input, no allocation).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "dshumanoid/control/behaviours/grasp.hpp"
+#include "dshumanoid/control/controller.hpp"
+#include "dshumanoid/control/robot_description.hpp"
+#include "dshumanoid/control/supervisor.hpp"
+#include "dshumanoid/model/kinematics.hpp"
+#include "dshumanoid/model/urdf_loader.hpp"
+#include "support/allocation_counter.hpp"
+#include "support/expect_error.hpp"
+
+using namespace dshumanoid;
+
+namespace {
+
+struct Toy {
+  bool go = false, back = false, walk = false;
+};
+bool go(const Toy& c) { return c.go; }
+bool back(const Toy& c) { return c.back; }
+bool walk(const Toy& c) { return c.walk; }
+bool always(const Toy&) { return true; }
+
+const RobotModel& icub() {
+  static const RobotModel model = [] {
+    const std::string path = DSH_ICUB_URDF;
+    if (path.empty() || !std::filesystem::is_regular_file(path))
+      throw std::runtime_error("DSH_ICUB_URDF = '" + path + "' is not a file");
+    return load_urdf_file(path);
+  }();
+  return model;
+}
+
+// The scenario's standing posture (dshumanoid.models.ICUB_STANDING_JOINTS), facing +x, soles at z = 0.
+Eigen::VectorXd standing(const RobotModel& model) {
+  Eigen::VectorXd q = model.neutral();
+  q.segment<4>(3) = Eigen::Vector4d(0, 0, 0, 1);  // yaw pi: root_link x points backwards
+  for (auto [name, value] : {std::pair<const char*, double>{"l_hip_pitch", 0.35}, {"r_hip_pitch", 0.35}, {"l_knee", -0.7},
+                             {"r_knee", -0.7}, {"l_ankle_pitch", -0.35}, {"r_ankle_pitch", -0.35}, {"l_elbow", 0.8},
+                             {"r_elbow", 0.8}, {"l_shoulder_roll", 0.4}, {"r_shoulder_roll", 0.4}})
+    q[7 + model.joint_id(name)] = value;
+  RobotData d = model.create_data();
+  forward_kinematics(model, d, q);
+  q[2] -= frame_placement(model, d, model.frame_id("l_sole")).translation().z();
+  return q;
+}
+
+std::vector<FootPatch> feet() {
+  std::vector<FootPatch> out;
+  for (const char* frame : {"l_sole", "r_sole"}) {
+    FootPatch p;
+    p.frame = frame;
+    for (double x : {-0.054, 0.106})
+      for (double y : {-0.036, 0.036}) p.corners.emplace_back(x, y, 0.0);
+    out.push_back(p);
+  }
+  return out;
+}
+
+// Standing still sensors: the ankle sensors carry the weight (sensor frame = foot frame, z up).
+RobotSensors standing_sensors(const RobotModel& model, const Eigen::VectorXd& q, double t, const Eigen::Vector3d& object) {
+  RobotSensors s;
+  s.time = t;
+  s.q = q.tail(model.njoints);
+  s.dq = Eigen::VectorXd::Zero(model.njoints);
+  s.imu_quat = q.segment<4>(3);
+  s.base_pos = q.head<3>();
+  s.base_quat = q.segment<4>(3);
+  RobotData d = model.create_data();
+  forward_kinematics(model, d, q);
+  for (int f = 0; f < 2; ++f) {
+    const Eigen::Matrix3d R = frame_placement(model, d, model.frame_id(f == 0 ? "l_foot" : "r_foot")).linear();
+    s.foot_ft[f].force = R.transpose() * Eigen::Vector3d(0, 0, 160.0);
+  }
+  s.object_pos = object;
+  return s;
+}
+
+}  // namespace
+
+TEST(Supervisor, RegionsAreOrthogonalAndTheFirstMatchingRowFires) {
+  Supervisor<Toy>::Table loco = {{0, walk, 1, "walk"}, {1, always, 0, "stop"}};
+  Supervisor<Toy>::Table manip = {{0, go, 1, "go"}, {0, always, 2, "never reached while go"}, {1, back, 0, "back"}};
+  Supervisor<Toy> sup({loco, manip}, {0, 0});
+  Toy c;
+  std::vector<std::tuple<int, int, int>> changes;
+  auto record = [&](int r, int from, int to) { changes.emplace_back(r, from, to); };
+  c.go = true;
+  EXPECT_EQ(sup.step(c, 1.0, record), 1 << kManipulation);
+  EXPECT_EQ(sup.state(kManipulation), 1);
+  EXPECT_EQ(sup.state(kLocomotion), 0) << "the other region is untouched";
+  EXPECT_STREQ(sup.last_transition(kManipulation), "go");
+  EXPECT_EQ(sup.entered(kManipulation), 1.0);
+  c.walk = true;
+  c.back = true;
+  EXPECT_EQ(sup.step(c, 2.0, record), (1 << kLocomotion) | (1 << kManipulation));
+  EXPECT_EQ(sup.state(kManipulation), 0) << "one transition per region and tick: back to 0, not on to 1";
+  EXPECT_EQ(sup.state(kLocomotion), 1);
+  ASSERT_EQ(changes.size(), 3u);
+  EXPECT_EQ(changes[1], std::make_tuple(int(kLocomotion), 0, 1));
+  c = Toy{};
+  sup.step(c, 3.0, record);
+  EXPECT_EQ(sup.state(kManipulation), 2) << "row order: with go false the second row fires";
+  EXPECT_EQ(sup.state(kLocomotion), 0);
+}
+
+TEST(GraspBehaviour, HandsReachTheGraspPointsAndSqueeze) {
+  GraspBehaviourSettings s;
+  s.box.size = Eigen::Vector3d(0.12, 0.20, 0.12);
+  std::array<Pose, 2> standing;
+  standing[0].x = Eigen::Vector3d(0.15, 0.2, 0.7);
+  standing[1].x = Eigen::Vector3d(0.15, -0.2, 0.7);
+  GraspBehaviour g(s, standing);
+  Pose object;
+  object.x = Eigen::Vector3d(0.35, 0.0, 0.6);
+  g.reset(object);
+  const Eigen::Vector3d forward = Eigen::Vector3d::UnitX();
+  const std::array<Eigen::Vector3d, 2> no_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  const double dt = 0.005;
+  double t = 0.0;
+  for (int k = 0; k < 400; ++k, t += dt) g.update(Manipulation::Idle, t, dt, object, Twist{}, no_force, forward);
+  EXPECT_LT((g.output().desired_hand[0].x - standing[0].x).norm(), 1e-6) << "Idle: the hands stay at standing";
+  g.enter(Manipulation::Approach, t);
+  for (int k = 0; k < 2000; ++k, t += dt) g.update(Manipulation::Approach, t, dt, object, Twist{}, no_force, forward);
+  const GraspBehaviourOutput& o = g.output();
+  EXPECT_GT(o.tau_x, 0.99);
+  for (int h = 0; h < 2; ++h) EXPECT_LT((o.desired_hand[h].x - o.grasp_points[h].x).norm(), 2e-3) << h;
+  // the grasp points are on the y faces (the line between the hands), offset outward while approaching
+  EXPECT_NEAR(o.grasp_points[0].x.y() - o.grasp_points[1].x.y(), 0.20 + 2 * s.box.approach_offset, 1e-3);
+  g.enter(Manipulation::Grasp, t);
+  for (int k = 0; k < 200; ++k, t += dt) g.update(Manipulation::Grasp, t, dt, object, Twist{}, no_force, forward);
+  // no force measured: the squeeze target pushes the hands inward, past the faces
+  EXPECT_LT(g.output().hand_target[0].y(), object.x.y() + 0.10 - 1e-3);
+  // the desired squeeze ramps up toward F_max (eq. 18's g(t), k_G = 2 /s: 86 % after 1 s)
+  const double F = g.output().desired_force[0].norm();
+  EXPECT_GT(F, 0.8 * s.force.F_max);
+  EXPECT_LE(F, s.force.F_max);
+}
+
+TEST(RobotDescription, YamlOverridesAndErrorsNameTheKey) {
+  const RobotDescription d = robot_description_from_yaml("hands:\n  left: {frame: l_hand}\ntorso_frame: torso_2\n");
+  EXPECT_EQ(d.hands[0].frame, "l_hand");
+  EXPECT_EQ(d.hands[0].ft_sensor, "l_wrist") << "keys left out keep the iCub's";
+  EXPECT_EQ(d.torso_frame, "torso_2");
+  d.check(icub());
+  expect_error<std::invalid_argument>([] { robot_description_from_yaml("feet:\n  middle: {}\n"); }, {"feet.middle", "unknown key"});
+  expect_error<std::invalid_argument>([] { robot_description_from_yaml("base_forward: [1, 0]\n"); }, {"base_forward"});
+  RobotDescription bad;
+  bad.feet[1].ft_frame = "r_nothing";
+  expect_error<std::invalid_argument>([&] { bad.check(icub()); }, {"feet.right.ft_frame", "r_nothing"});
+  expect_error<std::invalid_argument>([] { robot_description_from_yaml_file("/nonexistent.yaml"); }, {"/nonexistent.yaml"});
+}
+
+// Whole ticks without a collision model: a reachable box in front starts Approach after 0.5 s
+// and the hands move toward it; every stage is timed; a whole tick allocates nothing.
+TEST(Controller, TicksRunTheStagesAndAllocateNothing) {
+  const RobotModel& model = icub();
+  const Eigen::VectorXd q0 = standing(model);
+  GraspControllerSettings s;
+  s.box.size = Eigen::Vector3d(0.12, 0.20, 0.12);
+  s.reach_tolerance = 0.03;
+  GraspController c(model, nullptr, feet(), q0, s);
+  const Eigen::Vector3d box(0.31, 0.0, 0.56);
+  RobotSensors in = standing_sensors(model, q0, 0.0, box);
+  c.step(in);
+  EXPECT_EQ(c.manipulation(), Manipulation::Idle);
+  for (int k = 0; k < kStageCount; ++k)
+    if (k != kSupervise && k != kValidate) EXPECT_GT(c.data().stage_seconds[k], 0.0) << to_string(static_cast<Stage>(k));
+  double t = 0.0;
+  for (int k = 1; k < 200 && c.manipulation() == Manipulation::Idle; ++k) {
+    t = k * s.dt;
+    in.time = t;
+    c.step(in);
+  }
+  EXPECT_EQ(c.manipulation(), Manipulation::Approach) << "a reachable box in front starts the approach";
+  EXPECT_GE(t, 0.5 - 1e-9);
+  EXPECT_TRUE(c.data().estimate.contact[0] && c.data().estimate.contact[1]) << "the ankle forces give both contacts";
+  const double start_distance = (c.data().grasp.desired_hand[0].x - c.data().object.x).norm();
+  long allocations = 0;
+  {
+    dsh_test::AllocationWindow window;
+    for (int k = 0; k < 50; ++k) {
+      in.time += s.dt;
+      c.step(in);
+    }
+    window.stop();
+    allocations = window.total();
+  }
+  EXPECT_EQ(allocations, 0) << "allocations in 50 ticks";
+  EXPECT_TRUE(c.data().error.empty()) << c.data().error;
+  EXPECT_LT((c.data().grasp.desired_hand[0].x - c.data().object.x).norm(), start_distance - 0.01)
+      << "the left hand's target moves toward the box";
+  EXPECT_LT((c.data().commanded_hand[0].x - c.data().grasp.hand_target[0]).norm(), 0.02) << "the IK follows it";
+  // bad input: named, and nothing changes
+  RobotSensors bad = in;
+  bad.dq = Eigen::VectorXd::Zero(3);
+  const Eigen::VectorXd before = c.command();
+  expect_error<std::invalid_argument>([&] { c.step(bad); }, {"dq"});
+  bad = in;
+  bad.hand_ft[1].force.x() = std::nan("");
+  expect_error<std::invalid_argument>([&] { c.step(bad); }, {"r_wrist force"});
+  EXPECT_EQ((c.command() - before).norm(), 0.0);
+}
