@@ -82,9 +82,10 @@ void check_vec(const Eigen::Vector3d& v, const std::string& name) {
   if (!v.allFinite()) throw std::invalid_argument("GraspController.step: " + name + " must be finite");
 }
 
-IkSettings ik_settings(int iterations) {
+IkSettings ik_settings(int iterations, double step_tolerance) {
   IkSettings s;
   s.max_iterations = std::max(1, iterations);
+  s.step_tolerance = step_tolerance;
   return s;
 }
 
@@ -140,8 +141,11 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
   const RobotDescription& d = description_;
   const auto tasks = default_humanoid_tasks(d.pelvis_frame, d.torso_frame, d.head_frame, d.feet[kLeft].frame,
                                             d.feet[kRight].frame, d.hands[kLeft].frame, d.hands[kRight].frame);
-  ik_ = std::make_unique<WholeBodyIk>(model_, tasks, ik_settings(s_.ik_iterations));
-  feas_ik_ = std::make_unique<WholeBodyIk>(model_, tasks, ik_settings(s_.feasibility_iterations));
+  // A tick stops iterating once a step is below these: 1e-6 rad for the command (sub-encoder), 1e-4
+  // for the reachability posture (its question is answered at cm); warm-started near the
+  // solution, a tick then costs one Gauss-Newton iteration.
+  ik_ = std::make_unique<WholeBodyIk>(model_, tasks, ik_settings(s_.ik_iterations, 1e-6));
+  feas_ik_ = std::make_unique<WholeBodyIk>(model_, tasks, ik_settings(s_.feasibility_iterations, 1e-4));
   ik_data_ = std::make_unique<IkData>(*ik_);
   ik_->set_targets_from_configuration(*ik_data_, q_standing_);
   FeasibilitySettings fs;

@@ -16,9 +16,9 @@ class GraspControllerSettings:
     ik_iterations: int
     """Gauss-Newton iterations of the control IK per tick (3)"""
     feasibility_iterations: int
-    """reachability IK iterations per check, warm-started from the last check's posture (4)"""
+    """reachability IK iterations per check, warm-started from the last check's posture (2)"""
     check_period: float
-    """reachability check period [s] (0: every tick)"""
+    """reachability check period [s] (0.01; 0: every tick)"""
     reach_tolerance: float
     """hand position error still reachable [m] (0.02; x2 while reachable: hysteresis)"""
     reach_orientation_tolerance: float

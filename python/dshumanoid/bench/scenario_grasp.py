@@ -83,7 +83,7 @@ def run(samples: int = 15, seed: int = 0, control_every: int = 5) -> dict:
                 moved = True
     wall = time.perf_counter() - wall0
     ctrl_s = float(tick.sum())
-    with_check = parts[:, PARTS.index("feasibility")] > 0
+    with_check = parts[:, PARTS.index("feasibility")] > 1e-6  # a check runs an IK (us); other ticks read ~ns
     r = {
         "benchmark": "scenario-grasp", "robot": model.name, "machine": platform.machine(),
         "python": platform.python_version(), "seed": seed,

@@ -117,18 +117,21 @@ def test_bad_settings_rejected(setup):
 
 
 def test_tick_time_breakdown(setup):
-    """Each stage is timed on its own clock: estimation, the reachability check (amortised: a few
-    iterations every tick), behaviours, IK and gate every tick; the stages fit in the tick."""
+    """Each stage is timed on its own clock: estimation, behaviours, IK and gate every tick, the
+    reachability check (a few warm-started iterations) every check_period; the stages fit in the tick."""
     model, q0, _ = setup
     c = make(setup)
+    checks = 0
     for k in range(40):
         c.step(sensors(model, q0, 0.005 * k, obj=(0.31, 0.0, 0.55)))
         info = c.info()
         st = info["stage_seconds"]
         assert set(st) == {"validate", "estimate", "feasibility", "supervise", "behaviours", "ik", "gate", "command"}
-        for stage in ("estimate", "feasibility", "behaviours", "ik", "gate"):
+        for stage in ("estimate", "behaviours", "ik", "gate"):
             assert st[stage] > 0, stage
         assert sum(st.values()) <= info["seconds"]
+        checks += st["feasibility"] > 1e-6  # a check runs an IK: microseconds, not the clock's nanoseconds
+    assert checks == pytest.approx(40 * c.settings.dt / c.settings.check_period, abs=1)
 
 
 def test_supervisor_transitions_are_data(setup):

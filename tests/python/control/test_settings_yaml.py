@@ -37,7 +37,7 @@ def test_defaults_documented_and_round_trip():
     same(GraspControllerSettings.from_yaml_string(text), d)
     same(GraspControllerSettings.from_yaml_string(""), d)  # empty document: the defaults
     # the documented defaults (controller.hpp, control.pyi)
-    assert (d.dt, d.ik_iterations, d.feasibility_iterations, d.check_period) == (0.005, 3, 4, 0.0)
+    assert (d.dt, d.ik_iterations, d.feasibility_iterations, d.check_period) == (0.005, 3, 2, 0.01)
     assert (d.F_max, d.k_F, d.k_G, d.sync_rate, d.lift_height) == (15.0, 0.005, 2.0, 4.0, 0.10)
     s = GraspControllerSettings()
     s.dt, s.auto_grasp, s.box_size, s.k_G = 0.002, False, np.array([0.1, 0.3, 0.2]), 1.0 / 3.0

@@ -7,7 +7,8 @@
 //                 world mapped into the controller world (fixed at the first tick, see reset());
 //                 the object and the hand forces mapped with it;
 //   3 feasibility the reachability IK toward the object's grasp poses, amortised: a few
-//                 Gauss-Newton iterations per check, warm-started from the last check's posture;
+//                 Gauss-Newton iterations per check (every check_period), warm-started from the
+//                 last check's posture;
 //   4 supervise   two orthogonal regions (Locomotion {Stand, Walk} x Manipulation {Idle, Approach,
 //                 Grasp, Lift, Hold, Release}); transitions are rows (from, guard, to) of
 //                 transition tables, guards functions of ControllerData;
@@ -49,8 +50,9 @@ struct GraspControllerSettings {
   int ik_iterations = 3;             // Gauss-Newton iterations of the control IK per tick
   // Reachability check, amortised: every check_period (0: every tick) the feasibility IK runs
   // feasibility_iterations Gauss-Newton steps from the posture the last check reached.
-  int feasibility_iterations = 4;
-  double check_period = 0.0;         // [s]
+  // (2 iterations every 2nd tick: the least tail of the variants measured, docs/benchmarks.md)
+  int feasibility_iterations = 2;
+  double check_period = 0.01;        // [s]
   double reach_tolerance = 0.02;     // hand position error of the feasibility IK still "reachable" [m]
   double reach_orientation_tolerance = 0.3;  // [rad]
   double approach_tolerance = 0.03;  // hands this close to the (offset) grasp points: start closing [m]
@@ -69,8 +71,8 @@ struct GraspControllerSettings {
 /// `grasp_settings_to_yaml(GraspControllerSettings{})`):
 ///   dt: 0.005                       # control period [s]
 ///   ik_iterations: 3                # control IK Gauss-Newton iterations per tick
-///   feasibility_iterations: 4       # reachability IK iterations per check (warm-started)
-///   check_period: 0.0               # reachability check period [s] (0: every tick)
+///   feasibility_iterations: 2       # reachability IK iterations per check (warm-started)
+///   check_period: 0.01              # reachability check period [s] (0: every tick)
 ///   reach_tolerance: 0.02           # [m] (x2 while reachable)
 ///   reach_orientation_tolerance: 0.3  # [rad]
 ///   approach_tolerance: 0.03        # [m]
