@@ -206,4 +206,63 @@ void bind_model(py::module_& m) {
         },
         py::arg("model"), py::arg("q"), py::arg("v"), py::arg("dt") = 1.0,
         "q (+) v dt, (nq,): base position += v_lin dt, quaternion = exp(w dt/2) (x) quat, joints += v dt.");
+  m.def(
+      "read_urdf_tree",
+      [](const std::string& path) {
+        const UrdfTree tree = read_urdf_tree_file(path);
+        auto iso = [](const Eigen::Isometry3d& T) { return Eigen::Matrix4d(T.matrix()); };
+        auto geometry = [&](const UrdfGeometryElement& g) {
+          py::dict d;
+          d["type"] = g.type;
+          d["link_T_geometry"] = iso(g.link_T_geometry);
+          d["size"] = g.size;
+          d["filename"] = g.filename;
+          d["scale"] = g.scale;
+          d["rgba"] = g.has_color ? py::object(py::cast(g.rgba)) : py::object(py::none());
+          return d;
+        };
+        py::list links, joints;
+        for (const auto& l : tree.links) {
+          py::dict d;
+          d["name"] = l.name;
+          d["mass"] = l.mass;
+          d["link_T_inertial"] = iso(l.link_T_inertial);
+          d["inertia"] = l.inertia;
+          py::list visuals, collisions;
+          for (const auto& g : l.visuals) visuals.append(geometry(g));
+          for (const auto& g : l.collisions) collisions.append(geometry(g));
+          d["visuals"] = visuals;
+          d["collisions"] = collisions;
+          links.append(d);
+        }
+        for (const auto& j : tree.joints) {
+          py::dict d;
+          d["name"] = j.name;
+          d["type"] = j.type;
+          d["parent"] = j.parent;
+          d["child"] = j.child;
+          d["parent_T_joint"] = iso(j.parent_T_joint);
+          d["axis"] = j.axis;
+          d["has_limits"] = j.has_limits;
+          d["lower"] = j.lower;
+          d["upper"] = j.upper;
+          d["effort"] = j.effort;
+          d["velocity"] = j.velocity;
+          d["damping"] = j.damping;
+          joints.append(d);
+        }
+        py::dict out;
+        out["name"] = tree.name;
+        out["root"] = tree.root;
+        out["path"] = tree.path;
+        out["links"] = links;
+        out["joints"] = joints;
+        return out;
+      },
+      py::arg("path"),
+      "The URDF as urdfdom reads it, every link kept (fixed joints not merged): dict name, root, path, links\n"
+      "[{name, mass [kg], link_T_inertial (4, 4), inertia (3, 3) [kg.m^2], visuals, collisions: [{type, link_T_geometry,\n"
+      "size, filename, scale, rgba or None}]}], joints (depth first, siblings by name) [{name, type, parent, child,\n"
+      "parent_T_joint (4, 4), axis, has_limits, lower, upper, effort, velocity, damping}]. The same parser and\n"
+      "errors as RobotModel.from_urdf (ValueError naming the file and element).");
 }

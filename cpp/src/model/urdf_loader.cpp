@@ -327,6 +327,110 @@ RobotModel load_urdf_string(const std::string& xml, const UrdfOptions& options,
   return build_model(*urdf, options, source_name);
 }
 
+namespace {
+
+UrdfGeometryElement geometry_element(const urdf::GeometrySharedPtr& g, const urdf::Pose& origin,
+                                     const urdf::MaterialSharedPtr& material, const std::string& where) {
+  UrdfGeometryElement e;
+  e.link_T_geometry = to_isometry(origin);
+  if (!g) fail(where, "<geometry> is empty");
+  switch (g->type) {
+    case urdf::Geometry::MESH: {
+      const auto* m = static_cast<const urdf::Mesh*>(g.get());
+      e.type = "mesh";
+      e.filename = m->filename;
+      e.scale = to_vector(m->scale);
+      break;
+    }
+    case urdf::Geometry::BOX:
+      e.type = "box";
+      e.size = to_vector(static_cast<const urdf::Box*>(g.get())->dim);
+      break;
+    case urdf::Geometry::CYLINDER: {
+      const auto* c = static_cast<const urdf::Cylinder*>(g.get());
+      e.type = "cylinder";
+      e.size = Eigen::Vector3d(c->radius, c->length, 0.0);
+      break;
+    }
+    case urdf::Geometry::SPHERE:
+      e.type = "sphere";
+      e.size = Eigen::Vector3d(static_cast<const urdf::Sphere*>(g.get())->radius, 0.0, 0.0);
+      break;
+    default: fail(where, "unsupported geometry type");
+  }
+  if (material) {
+    e.has_color = true;
+    e.rgba = Eigen::Vector4d(material->color.r, material->color.g, material->color.b, material->color.a);
+  }
+  return e;
+}
+
+}  // namespace
+
+UrdfTree read_urdf_tree_file(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw std::invalid_argument("URDF file '" + path + "' cannot be opened (missing or unreadable)");
+  if (fs::is_directory(path)) throw std::invalid_argument("URDF path '" + path + "' is a directory");
+  std::stringstream buffer;
+  buffer << file.rdbuf();
+  const std::string source = "'" + path + "'";
+  // the same checks and parse as load_urdf_string: a model that builds is a tree that reads
+  const RobotModel checked = load_urdf_string(buffer.str(), {}, source);
+  (void)checked;
+  urdf::ModelInterfaceSharedPtr urdf;
+  {
+    CapturedLog log;
+    urdf = urdf::parseURDF(buffer.str());
+    if (!urdf) fail(source, "parse error: " + log.joined());
+  }
+  UrdfTree tree;
+  tree.name = urdf->getName();
+  tree.root = urdf->getRoot()->name;
+  tree.path = fs::absolute(path).lexically_normal().string();
+  for (const auto& [name, link] : urdf->links_) {
+    UrdfLinkElement l;
+    l.name = name;
+    if (link->inertial) {
+      const auto& in = *link->inertial;
+      l.mass = in.mass;
+      l.link_T_inertial = to_isometry(in.origin);
+      l.inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+    }
+    const std::string where = source + " link '" + name + "'";
+    for (const auto& v : link->visual_array)
+      if (v) l.visuals.push_back(geometry_element(v->geometry, v->origin, v->material, where + " <visual>"));
+    for (const auto& c : link->collision_array)
+      if (c) l.collisions.push_back(geometry_element(c->geometry, c->origin, nullptr, where + " <collision>"));
+    tree.links.push_back(std::move(l));
+  }
+  std::function<void(const urdf::LinkConstSharedPtr&)> visit = [&](const urdf::LinkConstSharedPtr& link) {
+    std::vector<urdf::JointSharedPtr> joints = link->child_joints;
+    std::sort(joints.begin(), joints.end(), [](const auto& a, const auto& b) { return a->name < b->name; });
+    for (const auto& j : joints) {
+      UrdfJointElement e;
+      e.name = j->name;
+      e.type = joint_type_name(j->type);
+      e.parent = j->parent_link_name;
+      e.child = j->child_link_name;
+      e.parent_T_joint = to_isometry(j->parent_to_joint_origin_transform);
+      e.axis = to_vector(j->axis);
+      e.axis = e.axis.norm() > 0.0 ? Eigen::Vector3d(e.axis.normalized()) : Eigen::Vector3d::UnitX();  // urdfdom: 0 on fixed joints
+      if (j->limits) {
+        e.has_limits = true;
+        e.lower = j->limits->lower;
+        e.upper = j->limits->upper;
+        e.effort = j->limits->effort;
+        e.velocity = j->limits->velocity;
+      }
+      if (j->dynamics) e.damping = j->dynamics->damping;
+      tree.joints.push_back(e);
+      visit(urdf->getLink(j->child_link_name));
+    }
+  };
+  visit(urdf->getRoot());
+  return tree;
+}
+
 RobotModel load_urdf_file(const std::string& path, const UrdfOptions& options) {
   std::ifstream file(path, std::ios::binary);
   if (!file) throw std::invalid_argument("URDF file '" + path + "' cannot be opened (missing or unreadable)");

@@ -1,7 +1,8 @@
 """MuJoCo model of the iCub built from the same icub-models URDF that the controller uses.
 
-The URDF is read here (xml.etree) and turned into a `mujoco.MjSpec` directly, rather than through
-MuJoCo's URDF importer, to control what the importer gets wrong for this robot (see
+The URDF is read by urdfdom through the bindings (`_core.model.read_urdf_tree`: the parser of the
+controller's RobotModel, every link kept) and turned into a `mujoco.MjSpec` directly, rather than
+through MuJoCo's URDF importer, to control what the importer gets wrong for this robot (see
 ../shared/reference/reference-facts.md, "MuJoCo and the iCub URDF"):
 
 - `package://iCub/meshes/...` is resolved against icub-models' share folder (the importer cannot);
@@ -61,7 +62,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -255,24 +255,6 @@ class UrdfRobot:
         return out
 
 
-def _floats(text: str | None, n: int, default: float = 0.0) -> np.ndarray:
-    if text is None:
-        return np.full(n, default)
-    vals = [float(x) for x in text.split()]
-    if len(vals) != n:
-        raise ValueError(f"expected {n} numbers, got {text!r}")
-    return np.array(vals)
-
-
-def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
-    """URDF roll-pitch-yaw (fixed axes x, y, z): R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     """Rotation matrix -> unit quaternion (w, x, y, z)."""
     q = np.zeros(4)
@@ -280,95 +262,49 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     return q
 
 
-def _origin(el: ET.Element | None) -> tuple[np.ndarray, np.ndarray]:
-    if el is None:
-        return np.zeros(3), np.eye(3)
-    return _floats(el.get("xyz"), 3), rpy_to_matrix(_floats(el.get("rpy"), 3))
-
-
-def _geometry(el: ET.Element, where: str) -> UrdfGeometry:
-    pos, rot = _origin(el.find("origin"))
-    g = el.find("geometry")
-    if g is None or len(g) == 0:
-        raise ValueError(f"{where}: <geometry> is empty")
-    shape = g[0]
-    rgba = None
-    color = el.find("material/color")
-    if color is not None:
-        rgba = _floats(color.get("rgba"), 4, 1.0)
-    if shape.tag == "mesh":
-        return UrdfGeometry("mesh", pos, rot, np.zeros(0), filename=shape.get("filename"),
-                            scale=_floats(shape.get("scale"), 3, 1.0), rgba=rgba)
-    if shape.tag == "box":
-        return UrdfGeometry("box", pos, rot, _floats(shape.get("size"), 3), rgba=rgba)
-    if shape.tag == "cylinder":
-        size = np.array([float(shape.get("radius")), float(shape.get("length"))])
-        return UrdfGeometry("cylinder", pos, rot, size, rgba=rgba)
-    if shape.tag == "sphere":
-        return UrdfGeometry("sphere", pos, rot, np.array([float(shape.get("radius"))]), rgba=rgba)
-    raise ValueError(f"{where}: unsupported geometry <{shape.tag}>")
+def _geometry(g: Mapping) -> UrdfGeometry:
+    T = np.asarray(g["link_T_geometry"])
+    size = np.asarray(g["size"], float)
+    size = {"box": size, "cylinder": size[:2], "sphere": size[:1], "mesh": np.zeros(0)}[g["type"]]
+    rgba = None if g["rgba"] is None else np.asarray(g["rgba"], float)
+    if g["type"] == "mesh":
+        return UrdfGeometry("mesh", T[:3, 3].copy(), T[:3, :3].copy(), size, filename=g["filename"],
+                            scale=np.asarray(g["scale"], float), rgba=rgba)
+    return UrdfGeometry(g["type"], T[:3, 3].copy(), T[:3, :3].copy(), size, rgba=rgba)
 
 
 def read_urdf(path: str | os.PathLike) -> UrdfRobot:
-    """Parse the kinematic tree, inertias and geometries of a URDF (errors name the element)."""
+    """The kinematic tree, inertias and geometries of a URDF, every link kept (the F/T sensors sit
+    across fixed joints), read by urdfdom through the bindings: the same parser and checks as the
+    controller's RobotModel (errors name the file and element)."""
+    from .._core.model import read_urdf_tree
+
     path = Path(path)
     try:
-        root = ET.parse(path).getroot()
-    except (OSError, ET.ParseError) as e:
+        tree = read_urdf_tree(str(path))
+    except ValueError as e:
         raise ValueError(f"cannot read URDF {path}: {e}") from e
     links: dict[str, UrdfLink] = {}
-    for el in root.findall("link"):
-        name = el.get("name")
-        inertial = el.find("inertial")
-        mass, com, irot, inertia = 0.0, np.zeros(3), np.eye(3), np.zeros((3, 3))
-        if inertial is not None:
-            com, irot = _origin(inertial.find("origin"))
-            m = inertial.find("mass")
-            mass = float(m.get("value")) if m is not None else 0.0
-            i = inertial.find("inertia")
-            if i is not None:
-                g = {k: float(i.get(k, 0.0)) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-                inertia = np.array([[g["ixx"], g["ixy"], g["ixz"]],
-                                    [g["ixy"], g["iyy"], g["iyz"]],
-                                    [g["ixz"], g["iyz"], g["izz"]]])
-        links[name] = UrdfLink(name, mass, com, irot, inertia,
-                               [_geometry(v, f"{path}: link {name} <visual>") for v in el.findall("visual")],
-                               [_geometry(c, f"{path}: link {name} <collision>") for c in el.findall("collision")])
+    for el in tree["links"]:
+        T = np.asarray(el["link_T_inertial"])
+        links[el["name"]] = UrdfLink(el["name"], float(el["mass"]), T[:3, 3].copy(), T[:3, :3].copy(),
+                                     np.asarray(el["inertia"], float), [_geometry(v) for v in el["visuals"]],
+                                     [_geometry(c) for c in el["collisions"]])
     joints: dict[str, UrdfJoint] = {}
     children: dict[str, list[UrdfJoint]] = {}
-    child_links = set()
-    for el in root.findall("joint"):
-        name, jtype = el.get("name"), el.get("type")
-        parent, child = el.find("parent").get("link"), el.find("child").get("link")
-        for ln in (parent, child):
-            if ln not in links:
-                raise ValueError(f"{path}: joint {name!r} refers to unknown link {ln!r}")
-        pos, rot = _origin(el.find("origin"))
-        axis = _floats(el.find("axis").get("xyz") if el.find("axis") is not None else "1 0 0", 3)
-        lim = el.find("limit")
-        lower = float(lim.get("lower", -math.inf)) if lim is not None else -math.inf
-        upper = float(lim.get("upper", math.inf)) if lim is not None else math.inf
-        effort = float(lim.get("effort", math.inf)) if lim is not None else math.inf
-        velocity = float(lim.get("velocity", math.inf)) if lim is not None else math.inf
-        dyn = el.find("dynamics")
-        damping = float(dyn.get("damping", 0.0)) if dyn is not None else 0.0
-        if jtype not in ("fixed", "revolute", "continuous", "prismatic"):
-            raise ValueError(f"{path}: joint {name!r} has unsupported type {jtype!r}")
-        if jtype != "fixed":
-            norm = float(np.linalg.norm(axis))
-            if not norm > 0:
-                raise ValueError(f"{path}: joint {name!r} has a zero axis")
-            axis = axis / norm
-        j = UrdfJoint(name, jtype, parent, child, pos, rot, axis, lower, upper, effort, velocity, damping)
-        joints[name] = j
-        children.setdefault(parent, []).append(j)
-        child_links.add(child)
-    roots = [n for n in links if n not in child_links]
-    if len(roots) != 1:
-        raise ValueError(f"{path}: expected one root link, found {roots}")
-    for lst in children.values():
-        lst.sort(key=lambda j: j.name)
-    return UrdfRobot(path, roots[0], links, joints, children)
+    for el in tree["joints"]:
+        if el["type"] not in ("fixed", "revolute", "continuous", "prismatic"):
+            raise ValueError(f"{path}: joint {el['name']!r} has unsupported type {el['type']!r}")
+        T = np.asarray(el["parent_T_joint"])
+        lim = el["has_limits"]
+        j = UrdfJoint(el["name"], el["type"], el["parent"], el["child"], T[:3, 3].copy(), T[:3, :3].copy(),
+                      np.asarray(el["axis"], float),
+                      float(el["lower"]) if lim else -math.inf, float(el["upper"]) if lim else math.inf,
+                      float(el["effort"]) if lim else math.inf, float(el["velocity"]) if lim else math.inf,
+                      float(el["damping"]))
+        joints[j.name] = j
+        children.setdefault(j.parent, []).append(j)  # depth first, siblings by name: urdfdom's order
+    return UrdfRobot(path, tree["root"], links, joints, children)
 
 
 def icub_urdf_path(settings: IcubSimSettings) -> Path:

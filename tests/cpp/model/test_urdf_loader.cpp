@@ -452,3 +452,28 @@ TEST(MeshResolution, IcubCollisionMeshesAllResolveWithMillimetreScale) {
   }
   EXPECT_GT(meshes, 20);  // every iCub body has a collision mesh
 }
+
+// The raw tree for the sim: every link (the fixed one too), joints depth first with their data.
+TEST(UrdfTree, KeepsEveryLinkAndJointAsUrdfdomReadsThem) {
+  const dsh::UrdfTree tree = dsh::read_urdf_tree_file(data_file("chain.urdf"));
+  const dsh::RobotModel model = dsh::load_urdf_file(data_file("chain.urdf"));
+  EXPECT_EQ(tree.links.size(), 5u);
+  ASSERT_EQ(tree.joints.size(), 4u);
+  double mass = 0.0;
+  for (const auto& l : tree.links) mass += l.mass;
+  EXPECT_NEAR(mass, model.total_mass, 1e-12) << "the model merges the fixed link's mass, the tree keeps it apart";
+  std::vector<std::string> movable;
+  for (const auto& j : tree.joints) {
+    if (j.type != "fixed") movable.push_back(j.name);
+    EXPECT_NEAR(j.axis.norm(), 1.0, 1e-12) << j.name;
+  }
+  EXPECT_EQ(movable, model.joint_names);
+  for (const auto& j : tree.joints)
+    if (j.type == "revolute") {
+      const int k = model.joint_id(j.name);
+      EXPECT_EQ(j.lower, model.lower_limits[k]);
+      EXPECT_EQ(j.upper, model.upper_limits[k]);
+    }
+  EXPECT_THROW(dsh::read_urdf_tree_file(data_file("two_roots.urdf")), std::invalid_argument);
+  EXPECT_THROW(dsh::read_urdf_tree_file(data_file("missing.urdf")), std::invalid_argument);
+}

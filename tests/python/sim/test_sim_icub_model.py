@@ -188,9 +188,9 @@ def test_settings_validation(tmp_path):
         im.build_icub_spec(im.IcubSimSettings(urdf=str(tmp_path / "missing.urdf")))
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/>"
-                   "<child link='b'/></joint></robot>")
-    with pytest.raises(ValueError, match="joint 'j' refers to unknown link 'b'"):
-        im.read_urdf(bad)
+                   "<child link='b'/><limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>")
+    with pytest.raises(ValueError, match=r"bad.urdf.*child link \[b\] of joint \[j\] not found"):
+        im.read_urdf(bad)  # urdfdom's message, through the controller's loader
     bad.write_text("<robot")
     with pytest.raises(ValueError, match="cannot read URDF"):
         im.read_urdf(bad)
@@ -205,3 +205,16 @@ def test_gains_are_settings(robot_only):
     assert m.actuator("l_elbow").gainprm[0] == 100.0 and m.actuator("l_elbow").biasprm[2] == -2.0
     assert m.actuator("l_elbow").forcerange[1] == 20.0 and m.actuator("l_knee").forcerange[1] == 37.0
     assert math.isclose(m.opt.timestep, 0.001)
+
+
+def test_sim_and_controller_read_the_same_urdf_tree(icub):
+    """One parser (urdfdom): the sim's links and joints are the controller model's, with the masses
+    the RobotModel merges across fixed joints summing to the same total and the same joint order."""
+    from dshumanoid.models import icub_urdf
+
+    robot = im.read_urdf(icub_urdf())
+    assert robot.actuated_joint_order() == list(icub.joint_names)
+    assert sum(link.mass for link in robot.links.values()) == pytest.approx(icub.total_mass, rel=1e-12)
+    j = robot.joints["l_knee"]
+    k = list(icub.joint_names).index("l_knee")
+    assert (j.lower, j.upper) == pytest.approx((icub.lower_limits[k], icub.upper_limits[k]))

@@ -24,6 +24,40 @@ RobotModel load_urdf_file(const std::string& path, const UrdfOptions& options = 
 RobotModel load_urdf_string(const std::string& xml, const UrdfOptions& options = {},
                             const std::string& source_name = "<string>");
 
+/// The URDF as urdfdom reads it, link by link (fixed joints kept, nothing merged): for builders
+/// that need every link, such as the MuJoCo model of dshumanoid.sim (its F/T sensors sit between
+/// links on fixed joints). Same parser, same errors as load_urdf_*.
+struct UrdfGeometryElement {
+  std::string type;                 // "mesh", "box", "cylinder" or "sphere"
+  Eigen::Isometry3d link_T_geometry = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box: full sizes; cylinder: radius, length, 0; sphere: radius, 0, 0
+  std::string filename;             // mesh URI as written (package://...)
+  Eigen::Vector3d scale = Eigen::Vector3d::Ones();
+  bool has_color = false;
+  Eigen::Vector4d rgba = Eigen::Vector4d::Ones();
+};
+struct UrdfLinkElement {
+  std::string name;
+  double mass = 0.0;                // [kg]; 0 without <inertial>
+  Eigen::Isometry3d link_T_inertial = Eigen::Isometry3d::Identity();
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // about the CoM, inertial axes [kg.m^2]
+  std::vector<UrdfGeometryElement> visuals, collisions;
+};
+struct UrdfJointElement {
+  std::string name, type;           // type: fixed, revolute, continuous, prismatic
+  std::string parent, child;
+  Eigen::Isometry3d parent_T_joint = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  // unit, joint frame
+  double lower = 0.0, upper = 0.0, effort = 0.0, velocity = 0.0, damping = 0.0;
+  bool has_limits = false;
+};
+struct UrdfTree {
+  std::string name, root, path;
+  std::vector<UrdfLinkElement> links;    // urdfdom's order (sorted by name)
+  std::vector<UrdfJointElement> joints;  // depth first from the root, siblings by joint name
+};
+UrdfTree read_urdf_tree_file(const std::string& path);
+
 /// Absolute path of a mesh URI (package://, file://, absolute, or relative to the URDF folder);
 /// throws std::invalid_argument listing the places searched when no file exists.
 std::string resolve_mesh_uri(const RobotModel& model, const std::string& uri);
