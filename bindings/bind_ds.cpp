@@ -57,7 +57,7 @@ void bind_ds(py::module_& m) {
         "Lyapunov function of eq. 27: |q_target - q|^2 with the target's sign nearest to q.");
   m.def("wrap_angle", &wrap_angle, py::arg("angle"), "Angle wrapped to [-pi, pi) [rad].");
 
-  py::class_<VirtualObjectDs>(m, "VirtualObjectDS",
+  py::class_<VirtualObjectDs>(m, "VirtualObjectDs",
                               "Virtual-object DS (eq. 13): tracks the real object's pose and twist.\n"
                               "Gains default to the reference code's A_x = -2.5 I, A_q = -7.5 I [1/s];\n"
                               "conditions 15 (symmetric negative definite) are checked.")
@@ -105,7 +105,7 @@ void bind_ds(py::module_& m) {
       .def("step", &SyncVariable::step, py::arg("target"), py::arg("rate"), py::arg("dt"),
            "Advance by dt [s] toward target (0 or 1) at natural frequency rate [1/s].");
 
-  py::class_<GraspDsState>(m, "GraspDSState", "Desired hand poses being integrated, tau_x and tau_q (hand 0 left, 1 right).")
+  py::class_<GraspDsState>(m, "GraspDsState", "Desired hand poses being integrated, tau_x and tau_q (hand 0 left, 1 right).")
       .def(py::init([](const Matrix23& positions, const Matrix24& quaternions) {
              GraspDsState s;
              for (int h = 0; h < 2; ++h) s.hand[h] = make_pose(positions.row(h).transpose(), quaternions.row(h).transpose());
@@ -126,7 +126,7 @@ void bind_ds(py::module_& m) {
       .def_property_readonly("tau_x_dot", [](const GraspDsState& s) { return s.tau_x.tau_dot; })
       .def_readonly("tau_q", &GraspDsState::tau_q);
 
-  py::class_<GraspDs>(m, "GraspDS",
+  py::class_<GraspDs>(m, "GraspDs",
                       "Grasp-DS of both hands: position eq. 3 (tau_x), orientation eq. 6 (tau_q).\n"
                       "Gains default to the reference code's A_x = -0.5 I, A_q = -1.5 I [1/s]; conditions 5 and 8\n"
                       "are checked. sync_rate: natural frequency of tau_x [1/s].")
@@ -202,7 +202,7 @@ void bind_ds(py::module_& m) {
       .def_readwrite("axis", &BoxGraspState::axis, "object axis whose faces are grasped, -1 before the first call")
       .def_readwrite("expansion", &BoxGraspState::expansion, "1 = full approach offset, 0 = on the faces");
 
-  py::class_<BoxGraspParameters>(m, "BoxGrasp",
+  py::class_<BoxGraspParameters>(m, "BoxGraspParameters",
                                  "Grasp points on the two faces of a box (virtual object) best aligned with the hands.")
       .def(py::init([](const Eigen::Vector3d& size, double approach_offset, double closing_rate, double axis_hysteresis,
                        std::optional<Eigen::Matrix3d> left_R, std::optional<Eigen::Matrix3d> right_R) {
@@ -251,7 +251,7 @@ void bind_ds(py::module_& m) {
           "Grasp poses/velocities: dict of positions (2, 3), quaternions (2, 4), velocities (2, 3),\n"
           "angular_velocities (2, 3), axis; advances state (axis choice, approach offset) by dt.");
 
-  py::class_<WalkDs>(m, "WalkDS",
+  py::class_<WalkDs>(m, "WalkDs",
                      "Walk-DS on the plane: x_dot = A (x - target) saturated at max_speed [m/s]; heading rate\n"
                      "-heading_gain * wrap(theta - atan2(x_dot)) saturated at max_turn_rate [rad/s].")
       .def(py::init([](std::optional<Eigen::Matrix2d> A, const Eigen::Vector2d& target, double heading_gain, double max_speed,

@@ -56,7 +56,7 @@ py::dict result_dict(const WholeBodyIk& ik, const IkResult& r, const Eigen::Vect
 }  // namespace
 
 void bind_ik(py::module_& m) {
-  py::class_<TaskSpec>(m, "Task",
+  py::class_<TaskSpec>(m, "TaskSpec",
                        "An IK task. type: 'frame_pose' (6 rows: position [m]; orientation [rad]), 'frame_position',\n"
                        "'frame_orientation' (3), 'com' (3), 'com_velocity' (3: the CoM moves target velocity [m/s] x dt\n"
                        "from the solve's start), 'relative_pose' (6: frame placed at the target in reference_frame's axes,\n"
@@ -87,7 +87,7 @@ void bind_ik(py::module_& m) {
       .def_readonly("weight", &TaskSpec::weight)
       .def_readonly("hard", &TaskSpec::hard)
       .def_readonly("tolerance", &TaskSpec::tolerance)
-      .def("__repr__", [](const TaskSpec& t) { return "<Task '" + t.name + "' " + to_string(t.type) + " " + t.frame + ">"; });
+      .def("__repr__", [](const TaskSpec& t) { return "<TaskSpec '" + t.name + "' " + to_string(t.type) + " " + t.frame + ">"; });
 
   m.def("default_humanoid_tasks", &default_humanoid_tasks, py::arg("pelvis") = "root_link", py::arg("torso") = "chest",
         py::arg("head") = "head", py::arg("left_foot") = "l_sole", py::arg("right_foot") = "r_sole",
@@ -95,8 +95,8 @@ void bind_ik(py::module_& m) {
         "The reference task set: com (x, y hard; z 0.01), pelvis/torso/head orientation (0.01), feet pose (hard),\n"
         "hands pose (1.0), posture (posture_weight).");
 
-  py::class_<IkData>(m, "IKData",
-                     "The runtime task set (targets, weights, hard and active flags) and work memory of a WholeBodyIK\n"
+  py::class_<IkData>(m, "IkData",
+                     "The runtime task set (targets, weights, hard and active flags) and work memory of a WholeBodyIk\n"
                      "(create with ik.create_data(); change it with the ik's setters).")
       .def_property_readonly("target_positions", [](const IkData& d) { return d.target_position; })
       .def_property_readonly("target_orientations", [](const IkData& d) { return d.target_orientation; })
@@ -112,7 +112,7 @@ void bind_ik(py::module_& m) {
                     "task whose hard pose gave the base velocity in the last QP (-1: none)")
       .def_readonly("com_start", &IkData::com_start, "CoM at the last solve's start [m]");
 
-  py::class_<WholeBodyIk>(m, "WholeBodyIK",
+  py::class_<WholeBodyIk>(m, "WholeBodyIk",
                           "Whole-body IK of eq. 17 (slack eliminated, Gauss-Newton, Goldfarb-Idnani QP).")
       .def(py::init([](const RobotModel& model, std::optional<std::vector<TaskSpec>> tasks, double damping, double damping_min,
                        int max_iterations, double max_step,

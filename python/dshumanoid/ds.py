@@ -10,7 +10,7 @@ from typing import Callable
 import numpy as np
 
 from ._core.ds import *  # noqa: F401,F403  (re-export the C++ classes)
-from ._core.ds import BoxGrasp, BoxGraspState, GraspDS, GraspDSState, VirtualObjectDS, WalkDS
+from ._core.ds import BoxGraspParameters, BoxGraspState, GraspDs, GraspDsState, VirtualObjectDs, WalkDs
 
 
 def rollout(velocity: Callable[[np.ndarray], np.ndarray], x0, *, dt: float = 0.01, max_steps: int = 10_000,
@@ -29,7 +29,7 @@ def rollout(velocity: Callable[[np.ndarray], np.ndarray], x0, *, dt: float = 0.0
     return np.array(path)
 
 
-def walk_rollout(walk: WalkDS, x0, theta0: float, *, dt: float = 0.01, duration: float = 20.0) -> dict:
+def walk_rollout(walk: WalkDs, x0, theta0: float, *, dt: float = 0.01, duration: float = 20.0) -> dict:
     """Planar walk-DS rollout: dict of t (n,), x (n, 2) [m], theta (n,) [rad], speed (n,) [m/s]."""
     n = int(round(duration / dt))
     x, theta = np.asarray(x0, dtype=float), float(theta0)
@@ -42,9 +42,9 @@ def walk_rollout(walk: WalkDS, x0, theta0: float, *, dt: float = 0.01, duration:
     return {"t": np.arange(n + 1) * dt, "x": np.array(xs), "theta": np.array(thetas), "speed": np.array(speeds)}
 
 
-def grasp_rollout(object_motion: Callable[[float], tuple], *, box: BoxGrasp, hands0: tuple, standing: tuple,
-                  reachable: Callable[[float], bool] | bool = True, grasp_ds: GraspDS | None = None,
-                  virtual_object_ds: VirtualObjectDS | None = None, forward=(1.0, 0.0, 0.0),
+def grasp_rollout(object_motion: Callable[[float], tuple], *, box: BoxGraspParameters, hands0: tuple, standing: tuple,
+                  reachable: Callable[[float], bool] | bool = True, grasp_ds: GraspDs | None = None,
+                  virtual_object_ds: VirtualObjectDs | None = None, forward=(1.0, 0.0, 0.0),
                   dt: float = 0.005, duration: float = 6.0) -> dict:
     """Both hands reaching a (possibly moving) box through the virtual object (eqs. 3, 6, 13, 16).
 
@@ -56,11 +56,11 @@ def grasp_rollout(object_motion: Callable[[float], tuple], *, box: BoxGrasp, han
     hands (n, 2, 3), hand_quaternions (n, 2, 4), grasp (n, 2, 3), grasp_quaternions (n, 2, 4),
     tau_x, tau_q (n,).
     """
-    grasp_ds = grasp_ds or GraspDS()
-    virtual_object_ds = virtual_object_ds or VirtualObjectDS()
+    grasp_ds = grasp_ds or GraspDs()
+    virtual_object_ds = virtual_object_ds or VirtualObjectDs()
     hands_x, hands_q = (np.asarray(a, dtype=float) for a in hands0)
     stand_x, stand_q = (np.asarray(a, dtype=float) for a in standing)
-    state = GraspDSState(hands_x, hands_q)
+    state = GraspDsState(hands_x, hands_q)
     box_state = BoxGraspState()
     x_o, q_o, _, _ = object_motion(0.0)
     x_v, q_v = hands_x.mean(axis=0), np.asarray(q_o, dtype=float)

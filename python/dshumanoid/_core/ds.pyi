@@ -13,7 +13,7 @@ def orientation_error(q: ArrayLike, q_target: ArrayLike) -> NDArray[np.float64]:
 def orientation_lyapunov(q: ArrayLike, q_target: ArrayLike) -> float: ...
 def wrap_angle(angle: float) -> float: ...
 
-class VirtualObjectDS:
+class VirtualObjectDs:
     def __init__(self, *, A_x: ArrayLike | None = None, A_q: ArrayLike | None = None) -> None: ...
     A_x: NDArray[np.float64]
     A_q: NDArray[np.float64]
@@ -28,7 +28,7 @@ class SyncVariable:
     tau_dot: float
     def step(self, target: float, rate: float, dt: float) -> None: ...
 
-class GraspDSState:
+class GraspDsState:
     def __init__(self, positions: ArrayLike, quaternions: ArrayLike) -> None: ...
     positions: NDArray[np.float64]
     quaternions: NDArray[np.float64]
@@ -36,12 +36,12 @@ class GraspDSState:
     tau_x_dot: float
     tau_q: int
 
-class GraspDS:
+class GraspDs:
     def __init__(self, *, A_x: ArrayLike | None = None, A_q: ArrayLike | None = None, sync_rate: float = 4.0) -> None: ...
     A_x: NDArray[np.float64]
     A_q: NDArray[np.float64]
     sync_rate: float
-    def step(self, state: GraspDSState, grasp_positions: ArrayLike, grasp_quaternions: ArrayLike,
+    def step(self, state: GraspDsState, grasp_positions: ArrayLike, grasp_quaternions: ArrayLike,
              grasp_velocities: ArrayLike, grasp_angular_velocities: ArrayLike, standing_positions: ArrayLike,
              standing_quaternions: ArrayLike, reachable: bool, dt: float) -> NDArray[np.float64]:
         """(2, 6) hand twists [v; w]"""
@@ -55,7 +55,7 @@ class BoxGraspState:
     axis: int
     expansion: float
 
-class BoxGrasp:
+class BoxGraspParameters:
     def __init__(self, size: ArrayLike, *, approach_offset: float = 0.05, closing_rate: float = 5.0,
                  axis_hysteresis: float = 0.1, grasp_R_left_hand: ArrayLike | None = None,
                  grasp_R_right_hand: ArrayLike | None = None) -> None: ...
@@ -64,7 +64,7 @@ class BoxGrasp:
     def points(self, state: BoxGraspState, x_v: ArrayLike, q_v: ArrayLike, v_v: ArrayLike, w_v: ArrayLike,
                left_hand: ArrayLike, right_hand: ArrayLike, forward: ArrayLike, closing: bool, dt: float) -> dict[str, Any]: ...
 
-class WalkDS:
+class WalkDs:
     def __init__(self, *, A: ArrayLike | None = None, target: ArrayLike = ..., heading_gain: float = 2.0,
                  max_speed: float = 0.3, max_turn_rate: float = 1.0) -> None: ...
     A: NDArray[np.float64]

@@ -78,19 +78,19 @@ def random_stable_model(M: int, K: int, rng: np.random.Generator) -> dict:
 
 def grasp_step_timings(samples: int = 200) -> dict:
     """One grasp tick for both hands (virtual-object DS + box grasp points + grasp-DS): from C++,
-    and the same through the Python bindings (GraspDS.step alone), per call [us]."""
+    and the same through the Python bindings (GraspDs.step alone), per call [us]."""
     from .._core import bench as core_bench
     from .. import ds as dsds
 
     cpp = core_bench.time_grasp_step(samples, 200)
-    grasp = dsds.GraspDS()
+    grasp = dsds.GraspDs()
     hands = np.array([[0.1, 0.15, 0.5], [0.1, -0.15, 0.5]])
     quats = np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
     targets = hands + [0.2, 0.0, 0.1]
     zeros = np.zeros((2, 3))
     python = []
     for _ in range(samples):
-        state = dsds.GraspDSState(hands, quats)
+        state = dsds.GraspDsState(hands, quats)
         python.append(time_call(lambda: grasp.step(state, targets, quats, zeros, zeros, hands, quats, True, 0.005), 50))
     return {"grasp_tick_cpp": stats_us(cpp), "grasp_step_python": stats_us(python)}
 

@@ -74,8 +74,8 @@ def tasks_without_base_elimination():
     tasks = []
     for t in dik.default_humanoid_tasks():
         if t.name.endswith("_foot"):
-            tasks += [dik.Task(t.name + "_position", "frame_position", t.frame, hard=[True]),
-                      dik.Task(t.name + "_orientation", "frame_orientation", t.frame, hard=[True])]
+            tasks += [dik.TaskSpec(t.name + "_position", "frame_position", t.frame, hard=[True]),
+                      dik.TaskSpec(t.name + "_orientation", "frame_orientation", t.frame, hard=[True])]
         else:
             tasks.append(t)
     return tasks
@@ -86,7 +86,7 @@ def run(samples: int = 100, seed: int = 0, repeats: int = 5) -> dict:
 
     model = models.load_icub()
     q0 = models.standing_configuration(model)
-    ik = dik.WholeBodyIK(model)
+    ik = dik.WholeBodyIk(model)
     data = ik.create_data()
     rng = np.random.default_rng(seed)
     targets = _targets(model, q0, samples, rng)
@@ -117,7 +117,7 @@ def run(samples: int = 100, seed: int = 0, repeats: int = 5) -> dict:
         pink_hand_errors.append(err)
     from .._core import bench as core_bench
 
-    ik_full = dik.WholeBodyIK(model, tasks_without_base_elimination())
+    ik_full = dik.WholeBodyIk(model, tasks_without_base_elimination())
     data_full = ik_full.create_data()
     cpp_qp, cpp_qp_warm, cpp_qp_full = [], [], []
     for q_target in targets[: min(samples, 50)]:

@@ -41,8 +41,9 @@ def make_world(placements: Sequence, control_substeps: int = 5):
 
 def run_placed_grasps(placements: Sequence, duration: float = 20.0, *, collision: bool = True) -> dict:
     """Runs one GraspController per robot for `duration` [s]; returns per robot (MuJoCo ground
-    truth): box rise [m] at the end and its max, the controller phases seen, self-contact ticks,
-    min base height [m], plus the loop's RunStats."""
+    truth): box rise [m] at the end and its max, the controller phases seen, the median squeeze of
+    each hand on the box during Hold from MuJoCo's contact forces [N] (and F_d), self-contact
+    ticks, min base height [m], plus the loop's RunStats."""
     from ..sim.loop import run
 
     world = make_world(placements)
@@ -56,12 +57,19 @@ def run_placed_grasps(placements: Sequence, duration: float = 20.0, *, collision
             raise RuntimeError("MuJoCo and controller joint orders differ")
         ctrls[r] = make_controller(model, q0, dt=world.control_dt, collision=collision)
     start = {r: world.object_pose(world.target_object(r))[0].copy() for r in names}
-    log = {r: {"rise": [], "phases": set(), "self_contact_ticks": 0, "min_base_z": math.inf} for r in names}
+    log = {r: {"rise": [], "phases": set(), "self_contact_ticks": 0, "min_base_z": math.inf, "squeeze": []}
+           for r in names}
 
     def record(w):
         for r in names:
             L = log[r]
-            L["rise"].append(float(w.object_pose(w.target_object(r))[0][2] - start[r][2]))
+            box = w.target_object(r)
+            L["rise"].append(float(w.object_pose(box)[0][2] - start[r][2]))
+            if ctrls[r].phase == "hold":
+                # the squeeze from MuJoCo's contacts: each hand's push on the box across the grasp
+                # (horizontal part; the vertical part is the friction carrying the box)
+                pushes = [w.contact_wrench(box, w.prefix(r) + hand)[:2] for hand in ("l_hand", "r_hand")]
+                L["squeeze"].append([float(np.linalg.norm(f)) for f in pushes])
             L["phases"].add(ctrls[r].phase)
             L["self_contact_ticks"] += bool(w.self_contacts(r))
             L["min_base_z"] = min(L["min_base_z"], float(w.base_pose(r)[0][2]))
@@ -70,7 +78,10 @@ def run_placed_grasps(placements: Sequence, duration: float = 20.0, *, collision
     out = {"stats": stats}
     for r in names:
         rise = np.array(log[r]["rise"])
+        sq = np.array(log[r]["squeeze"]).reshape(-1, 2)
         out[r] = {"final_rise_m": float(rise[-1]), "max_rise_m": float(rise.max()), "phases": sorted(log[r]["phases"]),
+                  "squeeze_N": np.median(sq, axis=0).tolist() if len(sq) else None,
+                  "squeeze_desired_N": ctrls[r].settings.F_max,
                   "self_contact_ticks": log[r]["self_contact_ticks"], "min_base_z_m": log[r]["min_base_z"],
                   "final_phase": ctrls[r].phase}
     return out

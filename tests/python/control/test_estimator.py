@@ -96,7 +96,7 @@ def test_estimate_under_a_push(robot):
 def single_support_targets(model, q0, stance, lift):
     """Joint targets (njoints,) with the CoM over the `stance` sole and the other foot raised by
     `lift` [m], from the IK's runtime task set (stance foot hard, swing foot soft)."""
-    ik = dik.WholeBodyIK(model)
+    ik = dik.WholeBodyIk(model)
     data = ik.create_data()
     ik.set_targets_from_configuration(data, q0)
     d = model.create_data()

@@ -4,7 +4,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import dshumanoid as dsh
-from dshumanoid.ds import BoxGrasp, BoxGraspState, GraspDS, GraspDSState, SyncVariable
+from dshumanoid.ds import BoxGraspParameters, BoxGraspState, GraspDs, GraspDsState, SyncVariable
 
 
 def unit_quaternions(rng, n):
@@ -57,7 +57,7 @@ def test_tau_x_rises_from_rest_without_overshoot():
 
 def test_position_ds_converges_from_1000_states_to_the_blended_attractor(rng):
     A = random_spd_negative(rng)
-    ds = GraspDS(A_x=A)
+    ds = GraspDs(A_x=A)
     x_v, x_star = np.array([0.3, 0.1, 0.6]), np.array([0.1, 0.15, 0.5])
     for tau in (0.0, 0.4, 1.0):
         attractor = tau * x_v + (1 - tau) * x_star
@@ -73,7 +73,7 @@ def test_position_ds_converges_from_1000_states_to_the_blended_attractor(rng):
 
 def test_position_ds_tracks_a_moving_target_and_a_moving_tau(rng):
     """d/dt V <= 0 exactly for V = |x - a(t)|^2 / 2 when a(t) and tau(t) move (eq. 3 feeds a_dot forward)."""
-    ds = GraspDS()
+    ds = GraspDs()
     x_star = np.array([0.1, 0.15, 0.5])
     for _ in range(200):
         x = rng.uniform(-1, 1, 3)
@@ -88,7 +88,7 @@ def test_position_ds_tracks_a_moving_target_and_a_moving_tau(rng):
 
 def test_tau_one_tracks_grasp_points_and_zero_the_standing_posture(rng):
     """eqs. 9-12: at tau = 1 the DS is eq. 9 about x_v, at tau = 0 eq. 11 about x*."""
-    ds = GraspDS()
+    ds = GraspDs()
     x, x_v, xdot_v, x_star = (rng.normal(size=3) for _ in range(4))
     np.testing.assert_allclose(ds.position_velocity(x, x_v, xdot_v, x_star, 1.0, 0.0), xdot_v + ds.A_x @ (x - x_v))
     np.testing.assert_allclose(ds.position_velocity(x, x_v, xdot_v, x_star, 0.0, 0.0), ds.A_x @ (x - x_star))
@@ -114,7 +114,7 @@ def orientation_rollout(ds, Q, target, steps=3000, dt=0.01):
 
 
 def test_orientation_ds_converges_from_1000_orientations_including_the_antipode(rng):
-    ds = GraspDS(A_q=-3.0 * np.eye(3))
+    ds = GraspDs(A_q=-3.0 * np.eye(3))
     target = unit_quaternions(rng, 1)[0]
     Q = unit_quaternions(rng, 1000)
     # near the antipode -target (same rotation, the paper's spurious equilibrium) and near a
@@ -139,10 +139,10 @@ def test_orientation_error_is_sign_invariant(rng):
 # --- both hands, one step at a time -------------------------------------------------------------
 
 def test_step_integrates_eq16_and_switches_tau_q():
-    ds = GraspDS()
+    ds = GraspDs()
     hands = np.array([[0.1, 0.15, 0.5], [0.1, -0.15, 0.5]])
     quats = np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
-    state = GraspDSState(hands, quats)
+    state = GraspDsState(hands, quats)
     grasp = hands + [[0.2, 0, 0.1], [0.2, 0, 0.1]]
     twist = ds.step(state, grasp, quats, np.zeros((2, 3)), np.zeros((2, 3)), hands, quats, True, 0.01)
     assert state.tau_q == 1 and 0 < state.tau_x < 0.01
@@ -159,7 +159,7 @@ def test_step_integrates_eq16_and_switches_tau_q():
 
 
 def test_rollout_reaches_a_moving_box():
-    box = BoxGrasp([0.1, 0.2, 0.1], approach_offset=0.05)
+    box = BoxGraspParameters([0.1, 0.2, 0.1], approach_offset=0.05)
 
     def motion(t):  # the object translates at 5 cm/s and spins at 0.2 rad/s about z
         angle = 0.2 * t
@@ -178,7 +178,7 @@ def test_rollout_reaches_a_moving_box():
 # --- box grasp points ---------------------------------------------------------------------------
 
 def test_box_grasp_points_pick_the_faces_facing_the_hands(rng):
-    box = BoxGrasp([0.3, 0.1, 0.2], approach_offset=0.0)
+    box = BoxGraspParameters([0.3, 0.1, 0.2], approach_offset=0.0)
     for q in unit_quaternions(rng, 200):
         R = dsh.quat_to_matrix(q)
         state = BoxGraspState()
@@ -196,7 +196,7 @@ def test_box_grasp_points_pick_the_faces_facing_the_hands(rng):
 
 
 def test_approach_offset_shrinks_while_closing():
-    box = BoxGrasp([0.1, 0.1, 0.1], approach_offset=0.05, closing_rate=5.0)
+    box = BoxGraspParameters([0.1, 0.1, 0.1], approach_offset=0.05, closing_rate=5.0)
     state = BoxGraspState()
     args = (np.zeros(3), np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(3), np.array([0, 0.2, 0]),
             np.array([0, -0.2, 0]), np.array([1.0, 0, 0]))
@@ -220,20 +220,20 @@ def test_approach_offset_shrinks_while_closing():
 ])
 def test_unstable_gains_are_refused(A, message):
     with pytest.raises(ValueError, match=message):
-        GraspDS(A_x=A)
+        GraspDs(A_x=A)
     with pytest.raises(ValueError, match=message):
-        GraspDS(A_q=A)
+        GraspDs(A_q=A)
 
 
 def test_bad_states_are_refused():
-    ds = GraspDS()
+    ds = GraspDs()
     with pytest.raises(ValueError, match="shape"):
         ds.position_velocity(np.zeros(4), np.zeros(3), np.zeros(3), np.zeros(3), 1.0, 0.0)
     with pytest.raises(ValueError, match="row 1 is not finite"):
         ds.position_velocity(np.array([[0, 0, 0], [np.nan, 0, 0]]), np.zeros(3), np.zeros(3), np.zeros(3), 1.0, 0.0)
     with pytest.raises(ValueError, match="unit quaternion"):
         ds.orientation_velocity(np.array([1.0, 1.0, 0, 0]), np.array([1.0, 0, 0, 0]), np.zeros(3), np.array([1.0, 0, 0, 0]), 1)
-    state = GraspDSState(np.zeros((2, 3)), np.tile([1.0, 0, 0, 0], (2, 1)))
+    state = GraspDsState(np.zeros((2, 3)), np.tile([1.0, 0, 0, 0], (2, 1)))
     bad = np.tile([1.0, 0, 0, 0], (2, 1))
     bad[1] = [2.0, 0, 0, 0]
     with pytest.raises(ValueError, match="right hand grasp quaternion must be unit"):

@@ -4,7 +4,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import dshumanoid as dsh
-from dshumanoid.ds import VirtualObjectDS, WalkDS
+from dshumanoid.ds import VirtualObjectDs, WalkDs
 
 
 def unit_quaternions(rng, n):
@@ -18,7 +18,7 @@ def rotation_distance(q1, q2):
 
 def test_virtual_object_converges_to_an_object_moving_at_constant_twist(rng):
     """eq. 14: |x_v - x_o|, |log(q_v q_o^-1)|, |v_v - v_o| and |w_v - w_o| -> 0."""
-    ds = VirtualObjectDS()
+    ds = VirtualObjectDs()
     v_o, w_o = np.array([0.1, -0.05, 0.02]), np.array([0.0, 0.3, -0.2])
     dt = 0.002
     for start in range(20):
@@ -40,18 +40,18 @@ def test_virtual_object_converges_to_an_object_moving_at_constant_twist(rng):
 
 def test_virtual_object_refuses_unstable_gains():
     with pytest.raises(ValueError, match="A_x.*negative definite.*0.5"):
-        VirtualObjectDS(A_x=np.diag([-1.0, -1.0, 0.5]))
+        VirtualObjectDs(A_x=np.diag([-1.0, -1.0, 0.5]))
     with pytest.raises(ValueError, match="A_q.*symmetric"):
-        VirtualObjectDS(A_q=np.array([[-1.0, 1.0, 0], [0, -1.0, 0], [0, 0, -1.0]]))
+        VirtualObjectDs(A_q=np.array([[-1.0, 1.0, 0], [0, -1.0, 0], [0, 0, -1.0]]))
     with pytest.raises(ValueError, match="object quaternion"):
-        VirtualObjectDS().velocity(np.zeros(3), np.array([1.0, 0, 0, 0]), np.zeros(3), np.array([np.nan, 0, 0, 0]),
+        VirtualObjectDs().velocity(np.zeros(3), np.array([1.0, 0, 0, 0]), np.zeros(3), np.array([np.nan, 0, 0, 0]),
                                    np.zeros(3), np.zeros(3))
 
 
 def test_walk_ds_converges_from_1000_starts_with_a_decreasing_lyapunov_function(rng):
     A = np.array([[-1.0, 0.3], [0.3, -0.5]])
     target = np.array([2.0, -1.0])
-    ds = WalkDS(A=A, target=target, max_speed=0.3)
+    ds = WalkDs(A=A, target=target, max_speed=0.3)
     X = rng.uniform(-5, 5, (1000, 2))
     V = np.sum((X - target) ** 2, axis=1)
     for _ in range(6000):
@@ -65,7 +65,7 @@ def test_walk_ds_converges_from_1000_starts_with_a_decreasing_lyapunov_function(
 
 
 def test_walk_heading_turns_toward_the_motion_through_the_shorter_side():
-    ds = WalkDS(heading_gain=2.0, max_turn_rate=1.0)
+    ds = WalkDs(heading_gain=2.0, max_turn_rate=1.0)
     v = np.array([0.0, 0.2])  # moving along +y: desired heading pi/2
     assert ds.heading_rate(np.pi / 2, v) == pytest.approx(0.0)
     assert ds.heading_rate(np.pi / 2 - 0.1, v) == pytest.approx(0.2)
@@ -76,7 +76,7 @@ def test_walk_heading_turns_toward_the_motion_through_the_shorter_side():
 
 
 def test_walk_rollout_heads_along_the_flow_and_stops_at_the_target():
-    ds = WalkDS(target=np.array([3.0, 1.0]))
+    ds = WalkDs(target=np.array([3.0, 1.0]))
     r = dsh.ds.walk_rollout(ds, [0.0, 0.0], np.pi, dt=0.01, duration=30.0)
     np.testing.assert_allclose(r["x"][-1], [3.0, 1.0], atol=1e-3)
     mid = len(r["t"]) // 4
@@ -92,10 +92,10 @@ def test_wrap_angle(angle):
 
 def test_walk_ds_bad_input():
     with pytest.raises(ValueError, match="negative definite"):
-        WalkDS(A=np.eye(2))
+        WalkDs(A=np.eye(2))
     with pytest.raises(ValueError, match="max_speed must be positive"):
-        WalkDS(max_speed=0.0)
+        WalkDs(max_speed=0.0)
     with pytest.raises(ValueError, match=r"shape \(2,\) or \(N, 2\)"):
-        WalkDS().velocity(np.zeros(3))
+        WalkDs().velocity(np.zeros(3))
     with pytest.raises(ValueError, match=r"walk-DS state x: entry \(0, 0\) is nan"):
-        WalkDS().velocity(np.array([np.nan, 0.0]))
+        WalkDs().velocity(np.array([np.nan, 0.0]))

@@ -10,7 +10,7 @@ from dshumanoid import models
 def checker():
     model = models.load_icub()
     q0 = models.standing_configuration(model)
-    ik = dsh.ik.WholeBodyIK(model)
+    ik = dsh.ik.WholeBodyIk(model)
     fc = dsh.ik.FeasibilityChecker(ik, models.foot_patches(model))
     d = model.create_data()
     dsh.forward_kinematics(model, d, q0)

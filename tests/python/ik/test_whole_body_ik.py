@@ -16,7 +16,7 @@ UPPER_BODY = ("shoulder", "elbow", "wrist", "torso", "neck")
 @pytest.fixture(scope="module")
 def setup():
     model = models.load_icub()
-    ik = dik.WholeBodyIK(model)
+    ik = dik.WholeBodyIk(model)
     return model, ik, ik.create_data(), models.standing_configuration(model)
 
 
@@ -46,7 +46,7 @@ def test_hand_targets_alone_are_met_while_balancing(setup, rng):
     tasks keep their standing targets, so the optimum is a compromise that Gauss-Newton approaches
     only linearly (often still moving by > 1e-10 after 300 iterations); the hard tasks hold throughout."""
     model, _, _, q0 = setup
-    ik = dik.WholeBodyIK(model, max_iterations=300)
+    ik = dik.WholeBodyIk(model, max_iterations=300)
     data = ik.create_data()
     ik.set_targets_from_configuration(data, q0)
     d = model.create_data()
@@ -65,7 +65,7 @@ def test_hand_targets_alone_are_met_while_balancing(setup, rng):
 
 def test_joint_limits_hold_and_nothing_is_nan_over_10000_requests(setup, rng):
     model, ik, data, q0 = setup
-    fast = dik.WholeBodyIK(model, max_iterations=3)
+    fast = dik.WholeBodyIk(model, max_iterations=3)
     fdata = fast.create_data()
     fast.set_targets_from_configuration(fdata, q0)
     q = q0.copy()
@@ -138,7 +138,7 @@ def test_qps_after_a_contact_switch_equal_quadprogs_solution(setup, rng, stance)
     """Single support on either foot (the other foot a soft task moved 10 cm, CoM over the stance
     foot) and double support: the base comes from the hard foot and the QP matches quadprog."""
     model, _, _, q0 = setup
-    ik = dik.WholeBodyIK(model)
+    ik = dik.WholeBodyIk(model)
     data = ik.create_data()
     d = model.create_data()
     dsh.forward_kinematics(model, d, q0)
@@ -165,10 +165,10 @@ def test_qps_after_a_contact_switch_equal_quadprogs_solution(setup, rng, stance)
 def test_task_jacobians_match_finite_differences(setup, rng):
     """The Python view of every task's (error, Jacobian), at a random posture with random targets."""
     model, _, _, q0 = setup
-    tasks = [dik.Task("pose", "frame_pose", "l_hand_dh_frame"), dik.Task("ori", "frame_orientation", "head"),
-             dik.Task("cv", "com_velocity"),
-             dik.Task("rel", "relative_pose", "l_hand_dh_frame", reference_frame="r_hand_dh_frame")]
-    ik = dik.WholeBodyIK(model, tasks)
+    tasks = [dik.TaskSpec("pose", "frame_pose", "l_hand_dh_frame"), dik.TaskSpec("ori", "frame_orientation", "head"),
+             dik.TaskSpec("cv", "com_velocity"),
+             dik.TaskSpec("rel", "relative_pose", "l_hand_dh_frame", reference_frame="r_hand_dh_frame")]
+    ik = dik.WholeBodyIk(model, tasks)
     data = ik.create_data()
     ik.set_targets_from_configuration(data, random_upper_body(model, q0, rng))
     ik.set_velocity_target(data, "cv", [0.2, 0.1, 0.0])
@@ -193,7 +193,7 @@ def test_base_elimination_gives_the_full_qps_step(setup, rng):
     foot split into hard position + orientation tasks (no 6-row pose task: the full nv QP)."""
     model, ik, _, q0 = setup
     data = ik.create_data()  # fresh, as data_full: build_qp uses the damping left by the last solve
-    ik_full = dik.WholeBodyIK(model, tasks_without_base_elimination())
+    ik_full = dik.WholeBodyIk(model, tasks_without_base_elimination())
     data_full = ik_full.create_data()
     for _ in range(20):
         q_target = random_upper_body(model, q0, rng)
@@ -214,7 +214,7 @@ def test_base_elimination_gives_the_full_qps_step(setup, rng):
 
 def test_velocity_limits_bound_the_motion_per_tick(setup, rng):
     model, _, _, q0 = setup
-    ik = dik.WholeBodyIK(model, velocity_limits=True, dt=0.01)
+    ik = dik.WholeBodyIk(model, velocity_limits=True, dt=0.01)
     data = ik.create_data()
     ik.set_targets_from_configuration(data, random_upper_body(model, q0, rng, spread=0.8))
     r = ik.solve(data, q0)
@@ -242,13 +242,13 @@ def test_force_tracking_converges_to_the_desired_squeeze():
 def test_bad_ik_input(setup):
     model, ik, data, q0 = setup
     with pytest.raises(ValueError, match="task 0 'grip'.*unknown frame 'l_hadn'"):
-        dik.WholeBodyIK(model, [dik.Task("grip", "frame_pose", "l_hadn")])
+        dik.WholeBodyIk(model, [dik.TaskSpec("grip", "frame_pose", "l_hadn")])
     with pytest.raises(ValueError, match="'grip': weight has 4 entries, expected 1 or 6"):
-        dik.WholeBodyIK(model, [dik.Task("grip", "frame_pose", "l_hand", weight=np.ones(4))])
+        dik.WholeBodyIk(model, [dik.TaskSpec("grip", "frame_pose", "l_hand", weight=np.ones(4))])
     with pytest.raises(ValueError, match=r"weight\[1\] = -1"):
-        dik.WholeBodyIK(model, [dik.Task("grip", "frame_position", "l_hand", weight=[1.0, -1.0, 1.0])])
+        dik.WholeBodyIk(model, [dik.TaskSpec("grip", "frame_position", "l_hand", weight=[1.0, -1.0, 1.0])])
     with pytest.raises(ValueError, match="unknown IK task type 'pose'"):
-        dik.Task("grip", "pose", "l_hand")
+        dik.TaskSpec("grip", "pose", "l_hand")
     with pytest.raises(ValueError, match="'left_hand': position target is not finite"):
         ik.set_target(data, "left_hand", position=[np.nan, 0.0, 0.0])
     with pytest.raises(ValueError, match="'left_hand': orientation target must be a finite unit quaternion"):
