@@ -14,6 +14,7 @@
 #include "dshumanoid/model/kinematics.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
 #include "support/allocation_counter.hpp"
+#include "support/icub_posture.hpp"
 #include "support/expect_error.hpp"
 
 using namespace dshumanoid;
@@ -28,24 +29,11 @@ bool back(const Toy& c) { return c.back; }
 bool walk(const Toy& c) { return c.walk; }
 bool always(const Toy&) { return true; }
 
-const RobotModel& icub() {
-  static const RobotModel model = [] {
-    const std::string path = DSH_ICUB_URDF;
-    if (path.empty() || !std::filesystem::is_regular_file(path))
-      throw std::runtime_error("DSH_ICUB_URDF = '" + path + "' is not a file");
-    return load_urdf_file(path);
-  }();
-  return model;
-}
+const RobotModel& icub() { return dsh_test::icub_model(); }
 
-// The scenario's standing posture (dshumanoid.models.ICUB_STANDING_JOINTS), facing +x, soles at z = 0.
+// The test posture facing +x with the soles on z = 0.
 Eigen::VectorXd standing(const RobotModel& model) {
-  Eigen::VectorXd q = model.neutral();
-  q.segment<4>(3) = Eigen::Vector4d(0, 0, 0, 1);  // yaw pi: root_link x points backwards
-  for (auto [name, value] : {std::pair<const char*, double>{"l_hip_pitch", 0.35}, {"r_hip_pitch", 0.35}, {"l_knee", -0.7},
-                             {"r_knee", -0.7}, {"l_ankle_pitch", -0.35}, {"r_ankle_pitch", -0.35}, {"l_elbow", 0.8},
-                             {"r_elbow", 0.8}, {"l_shoulder_roll", 0.4}, {"r_shoulder_roll", 0.4}})
-    q[7 + model.joint_id(name)] = value;
+  Eigen::VectorXd q = dsh_test::icub_standing_posture(model);
   RobotData d = model.create_data();
   forward_kinematics(model, d, q);
   q[2] -= frame_placement(model, d, model.frame_id("l_sole")).translation().z();

@@ -17,15 +17,7 @@ using namespace dshumanoid;
 
 namespace {
 
-const RobotModel& icub() {
-  static const RobotModel model = [] {
-    const std::string path = DSH_ICUB_URDF;
-    if (path.empty() || !std::filesystem::is_regular_file(path))
-      throw std::runtime_error("DSH_ICUB_URDF = '" + path + "' is not a file");
-    return load_urdf_file(path);
-  }();
-  return model;
-}
+const RobotModel& icub() { return dsh_test::icub_model(); }
 
 Eigen::VectorXd standing(const RobotModel& model) { return dsh_test::icub_standing_posture(model); }
 

@@ -1,12 +1,26 @@
 #pragma once
-// The standing posture the IK tests start from (knees bent, arms away from the body), shared by
-// the IK test binaries.
+// The iCub model of DSH_ICUB_URDF (loaded once per binary) and the standing posture the IK and
+// controller tests start from (knees bent, arms away from the body).
 #include <Eigen/Core>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "dshumanoid/model/robot_model.hpp"
+#include "dshumanoid/model/urdf_loader.hpp"
 
 namespace dsh_test {
+
+inline const dshumanoid::RobotModel& icub_model() {
+  static const dshumanoid::RobotModel model = [] {
+    const std::string path = DSH_ICUB_URDF;
+    if (path.empty() || !std::filesystem::is_regular_file(path))
+      throw std::runtime_error("DSH_ICUB_URDF = '" + path + "' is not a file");
+    return dshumanoid::load_urdf_file(path);
+  }();
+  return model;
+}
 
 inline Eigen::VectorXd icub_standing_posture(const dshumanoid::RobotModel& model) {
   Eigen::VectorXd q = model.neutral();
