@@ -403,7 +403,9 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
       data_.commanded_hand[h].q = quat_from_matrix(T.linear());
     }
     data_.com = center_of_mass(model_, *robot_);
-    data_.com_margin = checker_->com_margin(*feas_data_, *robot_);
+    // the command's CoM against the feet the control IK holds hard (its contacts)
+    const unsigned commanded = checker_->contact_mask(*ik_data_);
+    data_.com_margin = commanded ? checker_->support_margin(*feas_data_, *robot_, data_.com.head<2>(), commanded) : -1.0;
     // the measured CoM against the commanded feet of the contacts the estimator sees
     const unsigned contacts = (est.contact[0] ? 1u : 0u) | (est.contact[1] ? 2u : 0u);
     data_.measured_com_margin =

@@ -75,6 +75,10 @@ FeasibilityChecker::FeasibilityChecker(const WholeBodyIk& ik, std::vector<FootPa
   size_t corners = 0;
   for (const auto& f : feet_) {
     foot_frames_.push_back(ik_.model().frame_id(f.frame));
+    int task = -1;
+    for (size_t t = 0; t < ik_.tasks().size() && task < 0; ++t)
+      if (ik_.tasks()[t].type == TaskType::FramePose && ik_.tasks()[t].frame == f.frame) task = static_cast<int>(t);
+    foot_tasks_.push_back(task);
     if (f.corners.empty()) throw std::invalid_argument("feasibility: foot patch '" + f.frame + "' has no corner");
     corners += f.corners.size();
   }
@@ -83,9 +87,22 @@ FeasibilityChecker::FeasibilityChecker(const WholeBodyIk& ik, std::vector<FootPa
     throw std::invalid_argument("feasibility: tolerances must be positive");
 }
 
+unsigned FeasibilityChecker::contact_mask(const IkData& ik_data) const {
+  unsigned mask = 0;
+  for (size_t f = 0; f < feet_.size(); ++f) {
+    const int t = foot_tasks_[f];
+    const bool in_contact = t < 0 || (ik_data.active[t] && std::all_of(ik_data.hard[t].begin(), ik_data.hard[t].end(),
+                                                                       [](bool h) { return h; }));
+    if (in_contact) mask |= 1u << f;
+  }
+  return mask;
+}
+
 double FeasibilityChecker::com_margin(FeasibilityData& data, RobotData& robot) const {
   const Eigen::Vector2d com = center_of_mass(ik_.model(), robot).head<2>();
-  return support_margin(data, robot, com);
+  const unsigned mask = contact_mask(data.ik);
+  if (!mask) return -std::numeric_limits<double>::infinity();  // no foot in contact: no support
+  return support_margin(data, robot, com, mask);
 }
 
 double FeasibilityChecker::support_margin(FeasibilityData& data, const RobotData& robot, const Eigen::Vector2d& point,

@@ -7,6 +7,7 @@
 #include <random>
 #include <string>
 
+#include "dshumanoid/ik/feasibility.hpp"
 #include "dshumanoid/ik/whole_body_ik.hpp"
 #include "dshumanoid/model/kinematics.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
@@ -189,4 +190,31 @@ TEST(TaskSet, SettersRejectBadInputNamingTheTask) {
   expect_error<std::invalid_argument>([&] { WholeBodyIk(model, {bad}); }, {"frame and reference_frame are the same"});
   bad.reference_frame = "nope";
   expect_error<std::invalid_argument>([&] { WholeBodyIk(model, {bad}); }, {"reference_frame"});
+}
+
+// The support polygon follows the contacts of the task set: a soft (swing) foot does not support.
+TEST(TaskSet, SupportPolygonComesFromTheHardFeet) {
+  const RobotModel& model = icub();
+  WholeBodyIk ik(model, default_humanoid_tasks());
+  std::vector<FootPatch> feet;
+  for (const char* frame : {"l_sole", "r_sole"}) {
+    FootPatch p;
+    p.frame = frame;
+    for (double x : {-0.054, 0.106})
+      for (double y : {-0.036, 0.036}) p.corners.emplace_back(x, y, 0.0);
+    feet.push_back(p);
+  }
+  FeasibilityChecker checker(ik, feet);
+  const Eigen::VectorXd q0 = standing(model);
+  FeasibilityData data = checker.create_data(q0);
+  RobotData rd = model.create_data();
+  forward_kinematics(model, rd, q0);
+  EXPECT_EQ(checker.contact_mask(data.ik), 3u);
+  EXPECT_GT(checker.com_margin(data, rd), 0.01) << "CoM between the feet, inside both";
+  ik.set_hard(data.ik, ik.task_id("right_foot"), false);
+  EXPECT_EQ(checker.contact_mask(data.ik), 1u);
+  EXPECT_LT(checker.com_margin(data, rd), -0.01) << "the same CoM is outside the left foot alone";
+  ik.set_active(data.ik, ik.task_id("left_foot"), false);
+  EXPECT_EQ(checker.contact_mask(data.ik), 0u);
+  EXPECT_TRUE(std::isinf(checker.com_margin(data, rd)) && checker.com_margin(data, rd) < 0) << "no contact, no support";
 }

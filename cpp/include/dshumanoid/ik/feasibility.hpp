@@ -69,8 +69,12 @@ class FeasibilityChecker {
   FeasibilityData create_data(const Eigen::Ref<const Eigen::VectorXd>& q_reference) const {
     return FeasibilityData(*this, q_reference);
   }
-  /// CoM margin to the support polygon at robot data (after forward kinematics).
+  /// CoM margin to the support polygon at robot data (after forward kinematics): the polygon of
+  /// the feet in contact, i.e. those whose frame pose task in data.ik is active and all hard (a
+  /// foot without such a task always counts).
   double com_margin(FeasibilityData& data, RobotData& robot) const;
+  /// The feet in contact by that rule, bit f for foot patch f.
+  unsigned contact_mask(const IkData& ik_data) const;
   /// Signed distance [m] of a point's xy to the support polygon of the feet in contact_mask (bit f:
   /// foot patch f), placed at robot data (after forward kinematics); positive inside. Needs at
   /// least 3 corners in contact; allocates nothing.
@@ -85,6 +89,7 @@ class FeasibilityChecker {
   const WholeBodyIk& ik_;
   std::vector<FootPatch> feet_;
   std::vector<int> foot_frames_;
+  std::vector<int> foot_tasks_;  // per foot patch: the IK's frame pose task on its frame, or -1
   FeasibilitySettings settings_;
   const CollisionModel* collision_;
   int left_task_, right_task_;
