@@ -288,8 +288,9 @@ void WholeBodyIk::set_active(IkData& data, int task, bool active) const {
 }
 
 void WholeBodyIk::set_targets_from_configuration(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const {
-  forward_kinematics(model_, data.robot, q);
-  const Eigen::Vector3d com = center_of_mass(model_, data.robot);
+  data.kinematics_valid = false;
+  kinematics_at(data, q);
+  const Eigen::Vector3d com = data.robot.com;
   for (size_t t = 0; t < tasks_.size(); ++t) {
     const TaskType type = tasks_[t].type;
     if (is_frame_task(type)) {
@@ -368,8 +369,8 @@ void WholeBodyIk::task_error_jacobian(IkData& data, int task, const Eigen::Ref<c
   if (error.size() != rows || jacobian.rows() != rows || jacobian.cols() != nv)
     throw std::invalid_argument("task_error_jacobian: error must have " + std::to_string(rows) + " entries and jacobian " +
                                 std::to_string(rows) + " x " + std::to_string(nv));
-  forward_kinematics(model_, data.robot, q);
-  center_of_mass(model_, data.robot);
+  data.kinematics_valid = false;
+  kinematics_at(data, q);
   jacobian.setZero();
   if (tasks_[task].type == TaskType::Posture) {
     task_error(data, task, error, false);
@@ -385,14 +386,21 @@ void WholeBodyIk::start(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q
   check_configuration(model_, q_start);
   data.q_start = q_start;
   for (int j = 0; j < model_.njoints; ++j) data.q_start[7 + j] = std::clamp(data.q_start[7 + j], lower_[j], upper_[j]);
-  forward_kinematics(model_, data.robot, data.q_start);
-  data.com_start = center_of_mass(model_, data.robot);
+  data.kinematics_valid = false;  // data.robot may have been used elsewhere since the last solve
+  kinematics_at(data, data.q_start);
+  data.com_start = data.robot.com;
+}
+
+void WholeBodyIk::kinematics_at(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const {
+  if (data.kinematics_valid && data.robot.q.size() == q.size() && data.robot.q == q) return;
+  forward_kinematics(model_, data.robot, q);
+  center_of_mass(model_, data.robot);
+  data.kinematics_valid = true;
 }
 
 void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, bool hard_as_soft) const {
   const int nv = model_.nv, nj = model_.njoints;
-  forward_kinematics(model_, data.robot, q);
-  center_of_mass(model_, data.robot);
+  kinematics_at(data, q);
   // Base elimination (exact: the base has no bounds): the hard pose rows J_b dq_b + J_j dq_j = e
   // of the base task give dq_b = base_offset + base_from_joints dq_j with base_offset = J_b^-1 e,
   // base_from_joints = -J_b^-1 J_j; every other row a_b dq_b + a_j dq_j - e becomes
@@ -512,8 +520,7 @@ void WholeBodyIk::expand_qp_solution(IkData& data) const {
 }
 
 double WholeBodyIk::merit(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const {
-  forward_kinematics(model_, data.robot, q);
-  center_of_mass(model_, data.robot);
+  kinematics_at(data, q);
   double m = 0.0;
   for (size_t t = 0; t < tasks_.size(); ++t) {
     if (!data.active[t]) continue;
@@ -526,8 +533,7 @@ double WholeBodyIk::merit(IkData& data, const Eigen::Ref<const Eigen::VectorXd>&
 }
 
 void WholeBodyIk::residuals(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, IkResult& result) const {
-  forward_kinematics(model_, data.robot, q);
-  center_of_mass(model_, data.robot);
+  kinematics_at(data, q);
   result.hard_met = true;
   result.hard_residual = 0.0;
   result.unmet_tasks.clear();

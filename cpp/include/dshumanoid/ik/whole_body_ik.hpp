@@ -97,6 +97,7 @@ class IkData {
   // ---- written by solve() / build_qp()
   Eigen::Vector3d com_start = Eigen::Vector3d::Zero();  // CoM at q_start (CoM velocity tasks) [m]
   int base_task = -1;  // task whose hard pose rows gave the base velocity in the last build_qp, or -1
+  bool kinematics_valid = false;  // robot holds FK and CoM at robot.q (reset by start())
 
   // work memory
   QpWorkspace qp;                // QPs over all nv velocities (hard tasks relaxed, no hard foot)
@@ -189,6 +190,8 @@ class WholeBodyIk {
   std::vector<std::vector<std::vector<int>>> joint_qp_columns_;
   Eigen::VectorXd lower_, upper_;
   int check_task(int task) const;
+  // FK and CoM at q into data.robot, skipped when it already holds them for exactly this q.
+  void kinematics_at(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const;
   // Fills the error e (rows_[t]) of task t; with J_rows also its Jacobian rows into data.J_task.
   void task_error(IkData& data, int t, Eigen::Ref<Eigen::VectorXd> e, bool J_rows) const;
   void residuals(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, IkResult& result) const;
