@@ -89,7 +89,9 @@ IkSettings ik_settings(int iterations, double step_tolerance) {
   return s;
 }
 
-EstimatorSettings estimator_settings(const RobotDescription& d) {
+// The estimator's frames from a description checked against the model (std::invalid_argument naming the field).
+EstimatorSettings estimator_settings(const RobotModel& model, const RobotDescription& d) {
+  d.check(model);
   EstimatorSettings s;
   s.imu_frame = d.imu_frame;
   for (int f = 0; f < 2; ++f) {
@@ -128,7 +130,7 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
       collision_(collision),
       s_(std::move(settings)),
       description_(std::move(description)),
-      estimator_(model, (description_.check(model), estimator_settings(description_))),
+      estimator_(model, estimator_settings(model, description_)),
       supervisor_(transition_tables(), {static_cast<int>(Locomotion::Stand), kIdle}) {
   if (!(s_.dt > 0.0 && std::isfinite(s_.dt))) throw std::invalid_argument("GraspControllerSettings.dt must be > 0");
   if (s_.ik_iterations < 1) throw std::invalid_argument("GraspControllerSettings.ik_iterations must be >= 1");
@@ -337,10 +339,9 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
     data_.object_twist = Twist{};
     data_.object_twist.v = R_w_ * in.object_lin_vel;
     // wrist forces into the world with the estimated orientation and the measured joints
-    forward_kinematics(model_, *robot_, est.q);
     std::array<Eigen::Vector3d, 2> F_world;
     for (int h = 0; h < 2; ++h)
-      F_world[h] = frame_placement(model_, *robot_, frame_hand_ft_[h]).linear() * in.hand_ft[h].force;
+      F_world[h] = frame_placement(model_, estimator_.robot(), frame_hand_ft_[h]).linear() * in.hand_ft[h].force;
     if (!initialised_) {
       force_bias_ = F_world;  // the hands' own weight as the sensors see it standing
       grasp_->reset(data_.object);

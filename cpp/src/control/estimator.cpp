@@ -65,24 +65,23 @@ const StateEstimate& StateEstimator::update(const EstimatorInput& in) {
   StateEstimate& s = estimate_;
   const double dt = started_ ? in.time - s.time : 0.0;
 
-  // 1. orientation: world_R_base = world_R_imu (base_R_imu)' with base_R_imu from the kinematics
-  //    at the measured joints (base at the origin, identity orientation)
+  // 1. orientation: world_R_base = world_R_imu (base_R_imu)', base_R_imu from the kinematics at
+  //    the measured joints with the base at the origin and unrotated; the same pass gives the
+  //    feet and F/T frames in base axes, rotated into the world below
   q_work_.head<3>().setZero();
   q_work_.segment<4>(3) = Quat(1, 0, 0, 0);
   q_work_.tail(nj) = in.q;
   forward_kinematics(model_, robot_, q_work_);
   const Eigen::Matrix3d base_R_imu = frame_placement(model_, robot_, imu_frame_).linear();
   const Eigen::Matrix3d world_R_base = quat_to_matrix(quat_normalize(in.imu_quat)) * base_R_imu.transpose();
-  q_work_.segment<4>(3) = quat_from_matrix(world_R_base);
-  forward_kinematics(model_, robot_, q_work_);  // base at the origin, estimated orientation
   // 2. contacts: the ground's normal force through each foot (world z of the sensor reading)
   std::array<bool, 2> contact = s.contact;
   std::array<Eigen::Vector3d, 2> foot_rel;  // sole positions relative to the base, world axes [m]
   for (int f = 0; f < 2; ++f) {
-    const Eigen::Matrix3d world_R_ft = frame_placement(model_, robot_, ft_frame_[f]).linear();
+    const Eigen::Matrix3d world_R_ft = world_R_base * frame_placement(model_, robot_, ft_frame_[f]).linear();
     s.normal_force[f] = (world_R_ft * in.foot_force[f]).z();
     contact[f] = s.contact[f] ? s.normal_force[f] > settings_.contact_off : s.normal_force[f] > settings_.contact_on;
-    foot_rel[f] = frame_placement(model_, robot_, foot_frame_[f]).translation();
+    foot_rel[f] = world_R_base * frame_placement(model_, robot_, foot_frame_[f]).translation();
   }
   // 3. base position from the feet that were and still are in contact (their anchors)
   Eigen::Vector3d base = s.q.head<3>();
@@ -106,7 +105,7 @@ const StateEstimate& StateEstimator::update(const EstimatorInput& in) {
   }
   s.contact = contact;
   s.q.head<3>() = base;
-  s.q.segment<4>(3) = q_work_.segment<4>(3);
+  s.q.segment<4>(3) = quat_from_matrix(world_R_base);
   s.q.tail(nj) = in.q;
   // 4. velocities: stance feet at rest
   forward_kinematics(model_, robot_, s.q);

@@ -8,6 +8,7 @@ robots' self-contacts, and the base heights (no fall).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Sequence
 
@@ -22,7 +23,6 @@ def make_world(placements: Sequence, control_substeps: int = 5):
     in front of it at the grasp scenario's place, seen in its robot frame."""
     from ..sim.scene import BoxSpec, TableSpec
     from ..sim.world import World, WorldSettings
-    import dataclasses
 
     tables, boxes, robots = [], [], []
     for p in placements:

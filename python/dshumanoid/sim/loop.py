@@ -120,15 +120,7 @@ def run(world: "World | RobotBackend", controllers: Mapping[str | RobotPort, obj
     t_start = world.time
     for k in range(n):
         for name, port, fn in entries:
-            t0 = clock()
-            sensors = port.read_sensors()
-            t1 = clock()
-            target = fn(sensors)
-            t2 = clock()
-            if target is not None:
-                port.write_joint_targets(target)
-            stats.controller_s[name][k] = t2 - t1
-            stats.io_s += (t1 - t0) + (clock() - t2)
+            _tick(port, fn, stats, name, k)
         t0 = clock()
         world.step(substeps, actor_list)
         t1 = clock()
@@ -141,6 +133,21 @@ def run(world: "World | RobotBackend", controllers: Mapping[str | RobotPort, obj
     stats.wall_s = clock() - wall0
     stats.sim_time = world.time - t_start
     return stats
+
+
+def _tick(port: RobotBackend, fn, stats: RunStats, name: str, k: int) -> None:
+    """One control period of one robot: read, controller, write; the controller's wall time into
+    stats.controller_s[name][k], the reading and writing into stats.io_s."""
+    clock = time.perf_counter
+    t0 = clock()
+    sensors = port.read_sensors()
+    t1 = clock()
+    target = fn(sensors)
+    t2 = clock()
+    if target is not None:
+        port.write_joint_targets(target)
+    stats.controller_s[name][k] = t2 - t1
+    stats.io_s += (t1 - t0) + (clock() - t2)
 
 
 def _run_backend(backend: RobotBackend, duration, controller, callbacks) -> RunStats:
@@ -162,15 +169,7 @@ def _run_backend(backend: RobotBackend, duration, controller, callbacks) -> RunS
     t_start = backend.time
     for k in range(n):
         if fn is not None:
-            t0 = clock()
-            sensors = backend.read_sensors()
-            t1 = clock()
-            target = fn(sensors)
-            t2 = clock()
-            if target is not None:
-                backend.write_joint_targets(target)
-            stats.controller_s["robot"][k] = t2 - t1
-            stats.io_s += (t1 - t0) + (clock() - t2)
+            _tick(backend, fn, stats, "robot", k)
         t0 = clock()
         backend.step()
         t1 = clock()

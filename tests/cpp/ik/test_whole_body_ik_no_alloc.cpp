@@ -2,32 +2,21 @@
 // binary links support/allocation_counter.cpp (counting operator new and, on glibc, malloc).
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <random>
 #include <string>
 
 #include "dshumanoid/ik/whole_body_ik.hpp"
-#include "dshumanoid/model/urdf_loader.hpp"
 #include "support/icub_posture.hpp"
 #include "support/allocation_counter.hpp"
 
 using namespace dshumanoid;
 using dsh_test::AllocationWindow;
 
-namespace {
-
-// The standing posture of test_whole_body_ik.cpp (knees bent, arms away from the body).
-Eigen::VectorXd standing_posture(const RobotModel& model) { return dsh_test::icub_standing_posture(model); }
-
-}  // namespace
-
 // Both QP forms: the default tasks (base eliminated through the left foot) and hard tasks
 // relaxed by an unreachable foot target (the full nv QP), each after a first solve.
 TEST(IkNoAllocation, SolveAllocatesNothingAfterTheFirstCall) {
-  const std::string path = DSH_ICUB_URDF;
-  ASSERT_TRUE(!path.empty() && std::filesystem::is_regular_file(path)) << "DSH_ICUB_URDF = '" << path << "'";
-  const RobotModel model = load_urdf_file(path);
-  const Eigen::VectorXd standing = standing_posture(model);
+  const RobotModel& model = dsh_test::icub_model();
+  const Eigen::VectorXd standing = dsh_test::icub_standing_posture(model);
   WholeBodyIk ik(model, default_humanoid_tasks());
   IkData data = ik.create_data();
   ASSERT_GE(ik.base_elimination_task(data), 0);
@@ -65,10 +54,8 @@ TEST(IkNoAllocation, SolveAllocatesNothingAfterTheFirstCall) {
 // Switching contacts (double -> left -> right -> double support) through the runtime flags and
 // solving after each switch allocates nothing: the workspaces are sized for every task hard.
 TEST(IkNoAllocation, ContactSwitchesAllocateNothing) {
-  const std::string path = DSH_ICUB_URDF;
-  ASSERT_TRUE(!path.empty() && std::filesystem::is_regular_file(path)) << "DSH_ICUB_URDF = '" << path << "'";
-  const RobotModel model = load_urdf_file(path);
-  const Eigen::VectorXd standing = standing_posture(model);
+  const RobotModel& model = dsh_test::icub_model();
+  const Eigen::VectorXd standing = dsh_test::icub_standing_posture(model);
   WholeBodyIk ik(model, default_humanoid_tasks());
   IkData data = ik.create_data();
   ik.set_targets_from_configuration(data, standing);

@@ -70,6 +70,9 @@ class StateEstimator {
   /// changes then. Allocates nothing.
   const StateEstimate& update(const EstimatorInput& input);
   const StateEstimate& estimate() const { return estimate_; }
+  /// Kinematics at estimate().q (forward kinematics and CoM of the last update), for callers
+  /// that need frames of the estimated robot, e.g. to rotate F/T readings into the world.
+  const RobotData& robot() const { return robot_; }
 
  private:
   const RobotModel& model_;

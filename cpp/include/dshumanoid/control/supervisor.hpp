@@ -11,8 +11,24 @@ namespace dshumanoid {
 
 enum class Locomotion : int { Stand = 0, Walk };
 enum class Manipulation : int { Idle = 0, Approach, Grasp, Lift, Hold, Release };
-const char* to_string(Locomotion mode);
-const char* to_string(Manipulation mode);
+inline const char* to_string(Locomotion mode) {
+  switch (mode) {
+    case Locomotion::Stand: return "stand";
+    case Locomotion::Walk: return "walk";
+  }
+  return "unknown";
+}
+inline const char* to_string(Manipulation mode) {
+  switch (mode) {
+    case Manipulation::Idle: return "idle";
+    case Manipulation::Approach: return "approach";
+    case Manipulation::Grasp: return "grasp";
+    case Manipulation::Lift: return "lift";
+    case Manipulation::Hold: return "hold";
+    case Manipulation::Release: return "release";
+  }
+  return "unknown";
+}
 
 enum Region : int { kLocomotion = 0, kManipulation = 1 };
 

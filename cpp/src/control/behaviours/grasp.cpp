@@ -16,26 +16,6 @@ bool closing(Manipulation m) { return m == Manipulation::Grasp || m == Manipulat
 
 }  // namespace
 
-const char* to_string(Locomotion mode) {
-  switch (mode) {
-    case Locomotion::Stand: return "stand";
-    case Locomotion::Walk: return "walk";
-  }
-  return "unknown";
-}
-
-const char* to_string(Manipulation mode) {
-  switch (mode) {
-    case Manipulation::Idle: return "idle";
-    case Manipulation::Approach: return "approach";
-    case Manipulation::Grasp: return "grasp";
-    case Manipulation::Lift: return "lift";
-    case Manipulation::Hold: return "hold";
-    case Manipulation::Release: return "release";
-  }
-  return "unknown";
-}
-
 GraspBehaviour::GraspBehaviour(const GraspBehaviourSettings& settings, const std::array<Pose, 2>& standing_hand)
     : s_(settings), vo_ds_(s_.virtual_object), grasp_ds_(s_.grasp_ds), force_(s_.force), standing_hand_(standing_hand) {
   reset(Pose{});
