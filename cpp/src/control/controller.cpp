@@ -219,6 +219,7 @@ GraspController::~GraspController() = default;
 void GraspController::reset() {
   initialised_ = false;
   last_check_ = -1e9;
+  check_pending_ = false;
   q_cmd_ = q_standing_;
   joints_out_ = q_standing_.tail(model_.njoints);
   feas_data_->q = q_standing_;
@@ -351,18 +352,22 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
     data_.forward = heading(q_cmd_, description_.base_forward);
     lap(kEstimate);
 
-    // 3. reachability, amortised: a few iterations from the last check's posture
-    if (t - last_check_ >= s_.check_period - 1e-9 || t < last_check_) {
-      last_check_ = t;
-      const std::array<Pose, 2> gp = grasp_->grasp_poses(data_.object, data_.forward, dt);
-      const FeasibilityResult& r =
-          checker_->check(*feas_data_, feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x, gp[kRight].q);
+    // 3. reachability, amortised: every check_period a few IK iterations from the last check's
+    // posture; that posture's hand errors, balance and self-collision on the next tick
+    if (check_pending_) {
+      check_pending_ = false;
+      const FeasibilityResult& r = checker_->evaluate(*feas_data_);
       data_.feasibility = r;
       const double k = data_.reachable ? 2.0 : 1.0;
       const bool hands = std::max(r.hand_position_error[0], r.hand_position_error[1]) <= k * s_.reach_tolerance &&
                          std::max(r.hand_orientation_error[0], r.hand_orientation_error[1]) <=
                              k * s_.reach_orientation_tolerance;
       data_.reachable = hands && r.balanced && r.collision_free;
+    } else if (t - last_check_ >= s_.check_period - 1e-9 || t < last_check_) {
+      last_check_ = t;
+      const std::array<Pose, 2> gp = grasp_->grasp_poses(data_.object, data_.forward, dt);
+      checker_->solve(*feas_data_, feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x, gp[kRight].q);
+      check_pending_ = true;
     }
     lap(kFeasibility);
 
@@ -385,11 +390,17 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
     bool ok = res.status != IkStatus::Failed && res.hard_residual < 1e-3 && q_new_.allFinite();
     data_.ik_failed = !ok;
     lap(kIk);
-    // 7. gate: self-collision of the result
+    // 7. gate: self-collision of the result, on the kinematics the IK left at it (no second FK)
+    RobotData* at_new = robot_.get();
+    if (ik_data_->kinematics_valid && ik_data_->robot.q == q_new_) {
+      at_new = &ik_data_->robot;
+    } else {
+      forward_kinematics(model_, *robot_, q_new_);
+      center_of_mass(model_, *robot_);
+    }
     data_.collision = false;
     if (ok && collision_ && s_.collision_check && coll_data_) {
-      forward_kinematics(model_, *robot_, q_new_);
-      if (in_collision(*collision_, *coll_data_, model_, *robot_)) {
+      if (in_collision(*collision_, *coll_data_, model_, *at_new)) {
         data_.collision = true;
         ok = false;
       }
@@ -397,20 +408,25 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
     if (ok) q_cmd_ = q_new_;
     lap(kGate);
     // 8. command
-    forward_kinematics(model_, *robot_, q_cmd_);
+    RobotData* at_cmd = at_new;
+    if (!ok) {
+      at_cmd = robot_.get();
+      forward_kinematics(model_, *robot_, q_cmd_);
+      center_of_mass(model_, *robot_);
+    }
     for (int h = 0; h < 2; ++h) {
-      const Eigen::Isometry3d T = frame_placement(model_, *robot_, frame_hand_[h]);
+      const Eigen::Isometry3d T = frame_placement(model_, *at_cmd, frame_hand_[h]);
       data_.commanded_hand[h].x = T.translation();
       data_.commanded_hand[h].q = quat_from_matrix(T.linear());
     }
-    data_.com = center_of_mass(model_, *robot_);
+    data_.com = at_cmd->com;
     // the command's CoM against the feet the control IK holds hard (its contacts)
     const unsigned commanded = checker_->contact_mask(*ik_data_);
-    data_.com_margin = commanded ? checker_->support_margin(*feas_data_, *robot_, data_.com.head<2>(), commanded) : -1.0;
+    data_.com_margin = commanded ? checker_->support_margin(*feas_data_, *at_cmd, data_.com.head<2>(), commanded) : -1.0;
     // the measured CoM against the commanded feet of the contacts the estimator sees
     const unsigned contacts = (est.contact[0] ? 1u : 0u) | (est.contact[1] ? 2u : 0u);
     data_.measured_com_margin =
-        contacts ? checker_->support_margin(*feas_data_, *robot_, data_.measured_com.head<2>(), contacts) : -1.0;
+        contacts ? checker_->support_margin(*feas_data_, *at_cmd, data_.measured_com.head<2>(), contacts) : -1.0;
     if (q_cmd_.tail(nj).allFinite()) joints_out_ = q_cmd_.tail(nj);
     lap(kCommand);
   } catch (const std::exception& e) {

@@ -71,6 +71,8 @@ FeasibilityChecker::FeasibilityChecker(const WholeBodyIk& ik, std::vector<FootPa
   for (int t : {left_task_, right_task_})
     if (ik_.tasks()[t].type != TaskType::FramePose)
       throw std::invalid_argument("feasibility: hand task '" + ik_.tasks()[t].name + "' must be a frame_pose task");
+  hand_frames_[0] = ik_.model().frame_id(ik_.tasks()[left_task_].frame);
+  hand_frames_[1] = ik_.model().frame_id(ik_.tasks()[right_task_].frame);
   if (feet_.empty()) throw std::invalid_argument("feasibility: no foot patch given");
   size_t corners = 0;
   for (const auto& f : feet_) {
@@ -119,26 +121,40 @@ double FeasibilityChecker::support_margin(FeasibilityData& data, const RobotData
 const FeasibilityResult& FeasibilityChecker::check(FeasibilityData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,
                                                    const Eigen::Vector3d& left_position, const Quat& left_orientation,
                                                    const Eigen::Vector3d& right_position, const Quat& right_orientation) const {
+  solve(data, q_start, left_position, left_orientation, right_position, right_orientation);
+  return evaluate(data);
+}
+
+void FeasibilityChecker::solve(FeasibilityData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,
+                               const Eigen::Vector3d& left_position, const Quat& left_orientation,
+                               const Eigen::Vector3d& right_position, const Quat& right_orientation) const {
   ik_.set_target(data.ik, left_task_, left_position, left_orientation);
   ik_.set_target(data.ik, right_task_, right_position, right_orientation);
-  FeasibilityResult& r = data.result;
   const IkResult& ik_result = ik_.solve(data.ik, q_start, data.q);
-  r.ik_status = ik_result.status;
-  // Errors of the hands at the posture found (the IK's data holds its kinematics).
+  data.result.ik_status = ik_result.status;
+  data.hard_residual = ik_result.hard_residual;
+}
+
+const FeasibilityResult& FeasibilityChecker::evaluate(FeasibilityData& data) const {
+  FeasibilityResult& r = data.result;
   const RobotModel& model = ik_.model();
   RobotData& robot = data.ik.robot;
-  forward_kinematics(model, robot, data.q);
+  // the IK leaves its kinematics at the posture it returns; recompute only if they moved since
+  if (!(data.ik.kinematics_valid && robot.q.size() == data.q.size() && robot.q == data.q)) {
+    forward_kinematics(model, robot, data.q);
+    center_of_mass(model, robot);
+  }
   const int tasks[2] = {left_task_, right_task_};
   r.reachable = true;
   for (int h = 0; h < 2; ++h) {
-    const Eigen::Isometry3d T = frame_placement(model, robot, model.frame_id(ik_.tasks()[tasks[h]].frame));
+    const Eigen::Isometry3d T = frame_placement(model, robot, hand_frames_[h]);
     r.hand_position_error[h] = (data.ik.target_position[tasks[h]] - T.translation()).norm();
     r.hand_orientation_error[h] = rotation_log(quat_to_matrix(data.ik.target_orientation[tasks[h]]) * T.linear().transpose()).norm();
     if (r.hand_position_error[h] > settings_.position_tolerance || r.hand_orientation_error[h] > settings_.orientation_tolerance)
       r.reachable = false;
   }
   r.com_margin = com_margin(data, robot);
-  r.balanced = ik_result.hard_residual <= settings_.hard_tolerance && r.com_margin >= settings_.support_margin;
+  r.balanced = data.hard_residual <= settings_.hard_tolerance && r.com_margin >= settings_.support_margin;
   r.collision_free = true;
   if (collision_) r.collision_free = !in_collision(*collision_, *data.collision, model, robot);
   r.feasible = r.reachable && r.balanced && r.collision_free;

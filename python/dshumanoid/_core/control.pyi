@@ -14,11 +14,11 @@ class GraspControllerSettings:
     dt: float
     """control period [s] (0.005)"""
     ik_iterations: int
-    """Gauss-Newton iterations of the control IK per tick (3)"""
+    """Gauss-Newton iterations of the control IK per tick, from the last command (1)"""
     feasibility_iterations: int
-    """reachability IK iterations per check, warm-started from the last check's posture (2)"""
+    """reachability IK iterations per check, warm-started from the last check's posture (1)"""
     check_period: float
-    """reachability check period [s] (0.01; 0: every tick)"""
+    """reachability check period [s] (0.02; 0: every 2nd tick); the tick after a check evaluates its posture"""
     reach_tolerance: float
     """hand position error still reachable [m] (0.02; x2 while reachable: hysteresis)"""
     reach_orientation_tolerance: float

@@ -132,6 +132,39 @@ TEST(GraspBehaviour, HandsReachTheGraspPointsAndSqueeze) {
   EXPECT_LE(F, s.force.F_max);
 }
 
+TEST(GraspBehaviour, NoLungeAfterAnObjectTakenAwayInIdle) {
+  GraspBehaviourSettings s;
+  s.box.size = Eigen::Vector3d(0.12, 0.20, 0.12);
+  std::array<Pose, 2> standing;
+  standing[0].x = Eigen::Vector3d(0.15, 0.2, 0.7);
+  standing[1].x = Eigen::Vector3d(0.15, -0.2, 0.7);
+  GraspBehaviour g(s, standing);
+  Pose object;
+  object.x = Eigen::Vector3d(0.35, 0.0, 0.6);
+  g.reset(object);
+  const Eigen::Vector3d forward = Eigen::Vector3d::UnitX();
+  const std::array<Eigen::Vector3d, 2> no_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  const double dt = 0.005;
+  double t = 0.0;
+  g.enter(Manipulation::Approach, t);
+  for (int k = 0; k < 2000; ++k, t += dt) g.update(Manipulation::Approach, t, dt, object, Twist{}, no_force, forward);
+  ASSERT_GT(g.output().tau_x, 0.99);
+  // the object is taken 0.5 m further away; back to Idle: the hands only return toward standing
+  const double reach0 = g.output().desired_hand[0].x.x();
+  object.x.x() += 0.5;
+  g.enter(Manipulation::Idle, t);
+  double furthest = reach0;
+  for (int k = 0; k < 1000; ++k, t += dt) {
+    g.update(Manipulation::Idle, t, dt, object, Twist{}, no_force, forward);
+    furthest = std::max(furthest, g.output().desired_hand[0].x.x());
+  }
+  EXPECT_LT(furthest - reach0, 0.01) << "the hands reached after the object taken away";
+  EXPECT_LT((g.output().desired_hand[0].x - standing[0].x).norm(), 0.01);
+  // once the hands are home the virtual object tracks the object again
+  for (int k = 0; k < 1000; ++k, t += dt) g.update(Manipulation::Idle, t, dt, object, Twist{}, no_force, forward);
+  EXPECT_LT((g.output().virtual_object.x - object.x).norm(), 1e-3);
+}
+
 TEST(RobotDescription, YamlOverridesAndErrorsNameTheKey) {
   const RobotDescription d = robot_description_from_yaml("hands:\n  left: {frame: l_hand}\ntorso_frame: torso_2\n");
   EXPECT_EQ(d.hands[0].frame, "l_hand");

@@ -118,7 +118,8 @@ def test_bad_settings_rejected(setup):
 
 def test_tick_time_breakdown(setup):
     """Each stage is timed on its own clock: estimation, behaviours, IK and gate every tick, the
-    reachability check (a few warm-started iterations) every check_period; the stages fit in the tick."""
+    reachability check every check_period on two ticks (the warm-started IK iterations, then the
+    evaluation of the posture they reached); the stages fit in the tick."""
     model, q0, _ = setup
     c = make(setup)
     checks = 0
@@ -130,8 +131,8 @@ def test_tick_time_breakdown(setup):
         for stage in ("estimate", "behaviours", "ik", "gate"):
             assert st[stage] > 0, stage
         assert sum(st.values()) <= info["seconds"]
-        checks += st["feasibility"] > 1e-6  # a check runs an IK: microseconds, not the clock's nanoseconds
-    assert checks == pytest.approx(40 * c.settings.dt / c.settings.check_period, abs=1)
+        checks += st["feasibility"] > 1e-6  # an IK or a collision test: microseconds, not the clock's nanoseconds
+    assert checks == pytest.approx(2 * 40 * c.settings.dt / c.settings.check_period, abs=2)
 
 
 def test_supervisor_transitions_are_data(setup):

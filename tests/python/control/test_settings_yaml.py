@@ -1,10 +1,14 @@
 """GraspControllerSettings from YAML (issue 5: "parameters in a typed settings object, loadable from YAML")."""
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from dshumanoid import models
 from dshumanoid._core.control import GraspController, GraspControllerSettings
 
+ROOT = Path(__file__).resolve().parents[3]
 ATTRS = ("dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
          "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
          "follow_threshold", "release_time", "auto_grasp", "auto_lift", "collision_check",
@@ -36,9 +40,18 @@ def test_defaults_documented_and_round_trip():
         assert f"{k}:" in text, k
     same(GraspControllerSettings.from_yaml_string(text), d)
     same(GraspControllerSettings.from_yaml_string(""), d)  # empty document: the defaults
-    # the documented defaults (controller.hpp, control.pyi)
-    assert (d.dt, d.ik_iterations, d.feasibility_iterations, d.check_period) == (0.005, 3, 2, 0.01)
-    assert (d.F_max, d.k_F, d.k_G, d.sync_rate, d.lift_height) == (15.0, 0.005, 2.0, 4.0, 0.10)
+    # the defaults as documented in controller.hpp's YAML block and in the stub's docstrings
+    block = [line[3:].split("#")[0] for line in
+             (ROOT / "cpp/include/dshumanoid/control/controller.hpp").read_text().splitlines()
+             if re.match(r"^///   \w+: ", line)]
+    assert {line.split(":")[0].strip() for line in block} == set(ATTRS + ("box_size",))
+    same(GraspControllerSettings.from_yaml_string("\n".join(block)), d)
+    stub = (ROOT / "python/dshumanoid/_core/control.pyi").read_text()
+    stub = stub[stub.index("class GraspControllerSettings"):]
+    documented = dict(re.findall(r"\n    (\w+): (?:int|float)\n    \"\"\"[^\"]*?\((-?[0-9.e-]+)[;)]", stub))
+    assert {"dt", "ik_iterations", "feasibility_iterations", "check_period", "F_max", "k_F"} <= set(documented)
+    for k, v in documented.items():
+        assert getattr(d, k) == pytest.approx(float(v)), (k, getattr(d, k), v)
     s = GraspControllerSettings()
     s.dt, s.auto_grasp, s.box_size, s.k_G = 0.002, False, np.array([0.1, 0.3, 0.2]), 1.0 / 3.0
     same(GraspControllerSettings.from_yaml_string(s.to_yaml()), s)

@@ -83,6 +83,8 @@ def test_person_moves_the_box_then_takes_it_out_of_reach():
     dev = np.max(np.linalg.norm(hands - hands[0], axis=2), axis=1)  # from the standing hand positions
     back = t[(t > t_release) & (dev < 0.01)]
     assert len(back) and back[0] - t_release <= 3.0, back[:1] - t_release
+    # no lunge after the box: the commanded bow stays small after the release (it was 0.4 rad)
+    assert np.max(np.array(log.cmd_tilt)[t > t_release]) < 0.2
     assert phase[-1] == "idle"
     assert not m["fell"] and min(log.base_z) > 0.5
     assert m["max_tilt_error_rad"] < 0.2  # the base tilts as commanded (the IK bows the pelvis), no more

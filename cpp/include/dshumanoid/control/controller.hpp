@@ -6,9 +6,10 @@
 //   2 estimate    StateEstimator (stance-leg kinematics + IMU): base, CoM, contacts; the sensor
 //                 world mapped into the controller world (fixed at the first tick, see reset());
 //                 the object and the hand forces mapped with it;
-//   3 feasibility the reachability IK toward the object's grasp poses, amortised: a few
-//                 Gauss-Newton iterations per check (every check_period), warm-started from the
-//                 last check's posture;
+//   3 feasibility the reachability IK toward the object's grasp poses, amortised: every
+//                 check_period a few Gauss-Newton iterations warm-started from the last check's
+//                 posture, and on the next tick that posture's hand errors, balance and
+//                 self-collision;
 //   4 supervise   two orthogonal regions (Locomotion {Stand, Walk} x Manipulation {Idle, Approach,
 //                 Grasp, Lift, Hold, Release}); transitions are rows (from, guard, to) of
 //                 transition tables, guards functions of ControllerData;
@@ -47,12 +48,15 @@ struct GraspControllerSettings {
   GraspDsParameters grasp_ds;              // A = -0.5 I, orientation -1.5 I, sync rate 4 /s
   ForceTrackingParameters force;           // k_F 0.005 m/(N s), F_max 15 N, k_G 2 /s
   BoxGraspParameters box;                  // box size [m], approach offset [m], closing rate
-  int ik_iterations = 3;             // Gauss-Newton iterations of the control IK per tick
-  // Reachability check, amortised: every check_period (0: every tick) the feasibility IK runs
-  // feasibility_iterations Gauss-Newton steps from the posture the last check reached.
-  // (2 iterations every 2nd tick: the least tail of the variants measured, docs/benchmarks.md)
-  int feasibility_iterations = 2;
-  double check_period = 0.01;        // [s]
+  // Gauss-Newton iterations of the control IK per tick: one step from the last command tracks
+  // the DS at 200 Hz (the next tick corrects what the linearisation missed, docs/benchmarks.md)
+  int ik_iterations = 1;
+  // Reachability check, amortised: every check_period (0: as often as possible, every 2nd tick)
+  // the feasibility IK runs feasibility_iterations Gauss-Newton steps from the posture the last
+  // check reached; the next tick evaluates that posture (reach, balance, self-collision).
+  // (1 iteration every 4th tick: 50 iterations/s, the variants measured in docs/benchmarks.md)
+  int feasibility_iterations = 1;
+  double check_period = 0.02;        // [s]
   double reach_tolerance = 0.02;     // hand position error of the feasibility IK still "reachable" [m]
   double reach_orientation_tolerance = 0.3;  // [rad]
   double approach_tolerance = 0.03;  // hands this close to the (offset) grasp points: start closing [m]
@@ -70,9 +74,9 @@ struct GraspControllerSettings {
 /// of GraspControllerSettings; keys left out keep their defaults (the values above, or
 /// `grasp_settings_to_yaml(GraspControllerSettings{})`):
 ///   dt: 0.005                       # control period [s]
-///   ik_iterations: 3                # control IK Gauss-Newton iterations per tick
-///   feasibility_iterations: 2       # reachability IK iterations per check (warm-started)
-///   check_period: 0.01              # reachability check period [s] (0: every tick)
+///   ik_iterations: 1                # control IK Gauss-Newton iterations per tick
+///   feasibility_iterations: 1       # reachability IK iterations per check (warm-started)
+///   check_period: 0.02              # reachability check period [s] (0: every 2nd tick)
 ///   reach_tolerance: 0.02           # [m] (x2 while reachable)
 ///   reach_orientation_tolerance: 0.3  # [rad]
 ///   approach_tolerance: 0.03        # [m]
@@ -238,6 +242,7 @@ class GraspController {
   Eigen::Matrix3d R_w_ = Eigen::Matrix3d::Identity();  // controller world <- sensor world
   Eigen::Vector3d p_w_ = Eigen::Vector3d::Zero();
   double last_check_ = -1e9;
+  bool check_pending_ = false;  // a reachability IK ran last tick; its evaluation runs this one
   std::array<Eigen::Vector3d, 2> force_bias_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   ControllerData data_;
 };

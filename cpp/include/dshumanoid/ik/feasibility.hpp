@@ -53,6 +53,7 @@ class FeasibilityData {
   IkData ik;
   std::unique_ptr<CollisionData> collision;
   Eigen::VectorXd q;  // the posture found by the last check (nq)
+  double hard_residual = 0.0;  // of the hard tasks at q, from the last solve() [m, rad]
   std::vector<Eigen::Vector2d> points, hull;
   FeasibilityResult result;
 };
@@ -80,10 +81,19 @@ class FeasibilityChecker {
   /// least 3 corners in contact; allocates nothing.
   double support_margin(FeasibilityData& data, const RobotData& robot, const Eigen::Vector2d& point,
                         unsigned contact_mask = ~0u) const;
-  /// Solves the IK from q_start with the grasp poses as hand targets; the posture is in data.q.
+  /// Solves the IK from q_start with the grasp poses as hand targets, then evaluate(); the
+  /// posture is in data.q.
   const FeasibilityResult& check(FeasibilityData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,
                                  const Eigen::Vector3d& left_position, const Quat& left_orientation,
                                  const Eigen::Vector3d& right_position, const Quat& right_orientation) const;
+  /// The first half of check(): the IK toward the grasp poses, posture into data.q (a caller may
+  /// run evaluate() on a later tick to spread the work).
+  void solve(FeasibilityData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,
+             const Eigen::Vector3d& left_position, const Quat& left_orientation,
+             const Eigen::Vector3d& right_position, const Quat& right_orientation) const;
+  /// The second half: hand errors, balance and self-collision of the posture data.q found by
+  /// the last solve() toward its targets, into data.result.
+  const FeasibilityResult& evaluate(FeasibilityData& data) const;
 
  private:
   const WholeBodyIk& ik_;
@@ -93,6 +103,7 @@ class FeasibilityChecker {
   FeasibilitySettings settings_;
   const CollisionModel* collision_;
   int left_task_, right_task_;
+  int hand_frames_[2];
 };
 
 }  // namespace dshumanoid

@@ -12,6 +12,9 @@ double smoothstep(double s) {
   return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
 }
 
+// Idle: the virtual object tracks the object again once tau_x is below this (hands near standing).
+constexpr double kIdleTrackingTau = 0.05;
+
 bool closing(Manipulation m) { return m == Manipulation::Grasp || m == Manipulation::Lift || m == Manipulation::Hold; }
 
 }  // namespace
@@ -66,6 +69,11 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     hold_pose_.x = target.x;
   } else if (mode == Manipulation::Release) {
     target = hold_pose_;
+    target_twist = Twist{};
+  } else if (mode == Manipulation::Idle && ds_state_.tau_x.tau > kIdleTrackingTau) {
+    // hands still on their way back to standing: the virtual object stays where it is, so they
+    // do not lunge after an object just released or taken out of reach
+    target = vobj_;
     target_twist = Twist{};
   } else if (mode == Manipulation::Hold) {
     Eigen::Vector3d d = object.x - hold_pose_.x;
