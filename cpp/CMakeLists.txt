@@ -33,6 +33,7 @@ add_library(dshumanoid_core STATIC
   src/control/estimator.cpp
   src/control/robot_description.cpp
   src/control/behaviours/grasp.cpp
+  src/io/yaml_checks.cpp
   src/collision/mesh_io.cpp
   src/collision/self_collision.cpp
   src/learn/trajectory_metrics.cpp

@@ -6,14 +6,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <functional>
-#include <map>
-#include <sstream>
 #include <stdexcept>
 
 #include <yaml-cpp/yaml.h>
 
+#include "dshumanoid/io/yaml_checks.hpp"
 #include "dshumanoid/model/kinematics.hpp"
 
 namespace dshumanoid {
@@ -132,13 +129,9 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
       description_(std::move(description)),
       estimator_(model, estimator_settings(model, description_)),
       supervisor_(transition_tables(), {static_cast<int>(Locomotion::Stand), kIdle}) {
-  if (!(s_.dt > 0.0 && std::isfinite(s_.dt))) throw std::invalid_argument("GraspControllerSettings.dt must be > 0");
-  if (s_.ik_iterations < 1) throw std::invalid_argument("GraspControllerSettings.ik_iterations must be >= 1");
-  if (s_.feasibility_iterations < 1)
-    throw std::invalid_argument("GraspControllerSettings.feasibility_iterations must be >= 1");
+  validate_grasp_settings(s_);
   if (q_standing.size() != model.nq || !q_standing.allFinite())
     throw std::invalid_argument("GraspController: q_standing must be finite with nq entries");
-  if (s_.box.size.minCoeff() <= 0.0) throw std::invalid_argument("GraspControllerSettings.box.size must be > 0");
   q_standing_ = q_standing;
   const RobotDescription& d = description_;
   const auto tasks = default_humanoid_tasks(d.pelvis_frame, d.torso_frame, d.head_frame, d.feet[kLeft].frame,
@@ -438,18 +431,109 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
   return joints_out_;
 }
 
-// ---- settings from YAML ----------------------------------------------------------------
+// ---- settings: one field table for the range check, the YAML loader and the writer --------
 
 namespace {
 
-[[noreturn]] void yaml_error(const std::string& key, const std::string& what) {
-  throw std::invalid_argument("GraspControllerSettings YAML: key '" + key + "': " + what);
+using S = GraspControllerSettings;
+
+// One setting: its YAML key (= Python attribute), where it lives in the struct, its allowed range.
+struct SettingField {
+  enum class Kind { Number, Integer, Bool, Vec3 } kind;
+  const char* key;
+  double* (*number)(S&) = nullptr;
+  int* (*integer)(S&) = nullptr;
+  bool* (*flag)(S&) = nullptr;
+  Eigen::Vector3d* (*vec)(S&) = nullptr;
+  double lo = 0.0, hi = 0.0;  // allowed [lo, hi] (numbers, integers, each vector entry)
+  bool lo_open = false;       // lo itself excluded
+  const char* unit = "";
+};
+
+SettingField num(const char* key, double* (*f)(S&), double lo, double hi, bool lo_open, const char* unit) {
+  SettingField x{SettingField::Kind::Number, key};
+  x.number = f;
+  x.lo = lo;
+  x.hi = hi;
+  x.lo_open = lo_open;
+  x.unit = unit;
+  return x;
+}
+SettingField integer(const char* key, int* (*f)(S&), int lo, int hi) {
+  SettingField x{SettingField::Kind::Integer, key};
+  x.integer = f;
+  x.lo = lo;
+  x.hi = hi;
+  return x;
+}
+SettingField flag(const char* key, bool* (*f)(S&)) {
+  SettingField x{SettingField::Kind::Bool, key};
+  x.flag = f;
+  return x;
+}
+SettingField vec3(const char* key, Eigen::Vector3d* (*f)(S&), double lo, double hi, bool lo_open, const char* unit) {
+  SettingField x = num(key, nullptr, lo, hi, lo_open, unit);
+  x.kind = SettingField::Kind::Vec3;
+  x.vec = f;
+  return x;
 }
 
-std::string yaml_repr(const YAML::Node& n) {
-  std::ostringstream os;
-  os << n;
-  return os.str();
+// The ranges: what a controller can run with (rates and durations positive, tolerances and
+// distances non-negative or positive), upper ends far above any sensible value.
+const std::vector<SettingField>& setting_fields() {
+  constexpr bool open = true, closed = false;
+  static const std::vector<SettingField> f = {
+      num("dt", [](S& s) { return &s.dt; }, 0.0, 1.0, open, "[s]"),
+      integer("ik_iterations", [](S& s) { return &s.ik_iterations; }, 1, 1000),
+      integer("feasibility_iterations", [](S& s) { return &s.feasibility_iterations; }, 1, 1000),
+      num("check_period", [](S& s) { return &s.check_period; }, 0.0, 60.0, closed, "[s]"),
+      num("reach_tolerance", [](S& s) { return &s.reach_tolerance; }, 0.0, 1.0, open, "[m]"),
+      num("reach_orientation_tolerance", [](S& s) { return &s.reach_orientation_tolerance; }, 0.0, 3.14159265358979, open, "[rad]"),
+      num("approach_tolerance", [](S& s) { return &s.approach_tolerance; }, 0.0, 1.0, open, "[m]"),
+      num("grasp_time", [](S& s) { return &s.grasp_time; }, 0.0, 3600.0, open, "[s]"),
+      num("lift_height", [](S& s) { return &s.lift_height; }, 0.0, 2.0, closed, "[m]"),
+      num("lift_duration", [](S& s) { return &s.lift_duration; }, 0.0, 3600.0, open, "[s]"),
+      num("follow_threshold", [](S& s) { return &s.follow_threshold; }, 0.0, 1.0, closed, "[m]"),
+      num("release_time", [](S& s) { return &s.release_time; }, 0.0, 3600.0, open, "[s]"),
+      flag("auto_grasp", [](S& s) { return &s.auto_grasp; }),
+      flag("auto_lift", [](S& s) { return &s.auto_lift; }),
+      flag("collision_check", [](S& s) { return &s.collision_check; }),
+      vec3("box_size", [](S& s) { return &s.box.size; }, 0.0, 10.0, open, "[m]"),
+      num("approach_offset", [](S& s) { return &s.box.approach_offset; }, 0.0, 1.0, closed, "[m]"),
+      num("closing_rate", [](S& s) { return &s.box.closing_rate; }, 0.0, 1000.0, open, "[1/s]"),
+      num("sync_rate", [](S& s) { return &s.grasp_ds.sync_rate; }, 0.0, 1000.0, open, "[1/s]"),
+      num("F_max", [](S& s) { return &s.force.F_max; }, 0.0, 1000.0, closed, "[N]"),
+      num("k_F", [](S& s) { return &s.force.k_F; }, 0.0, 1.0, closed, "[m/(N s)]"),
+      num("k_G", [](S& s) { return &s.force.k_G; }, 0.0, 1000.0, open, "[1/s]"),
+      num("max_offset", [](S& s) { return &s.force.max_offset; }, 0.0, 1.0, closed, "[m]"),
+  };
+  return f;
+}
+
+std::string format_double(double v) {
+  char buf[40];
+  if (std::isfinite(v) && v == std::floor(v) && std::abs(v) < 1e15) {  // whole numbers without an exponent
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
+  for (int p = 1; p <= 17; ++p) {  // shortest decimal that reads back to the same double
+    std::snprintf(buf, sizeof buf, "%.*g", p, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+void check_value(const SettingField& f, double v, const std::string& name) {
+  const bool below = f.lo_open ? !(v > f.lo) : !(v >= f.lo);
+  if (!std::isfinite(v) || below || v > f.hi) {
+    std::string range = (f.lo_open ? "(" : "[") + format_double(f.lo) + ", " + format_double(f.hi) + "]";
+    throw std::invalid_argument("GraspControllerSettings." + name + " must be in " + range + " " + f.unit + ", got " +
+                                format_double(v));
+  }
+}
+
+[[noreturn]] void yaml_error(const std::string& key, const std::string& what) {
+  throw std::invalid_argument("GraspControllerSettings YAML: key '" + key + "': " + what);
 }
 
 bool yaml_is_bool(const YAML::Node& n) {
@@ -491,41 +575,31 @@ Eigen::Vector3d yaml_vec3(const YAML::Node& n, const std::string& key) {
   return v;
 }
 
-using Setter = std::function<void(GraspControllerSettings&, const YAML::Node&, const std::string&)>;
-
-const std::map<std::string, Setter>& yaml_setters() {
-  using S = GraspControllerSettings;
-  using N = YAML::Node;
-  using K = std::string;
-  static const std::map<std::string, Setter> m = {
-      {"dt", [](S& s, const N& n, const K& k) { s.dt = yaml_number(n, k); }},
-      {"ik_iterations", [](S& s, const N& n, const K& k) { s.ik_iterations = yaml_int(n, k); }},
-      {"feasibility_iterations", [](S& s, const N& n, const K& k) { s.feasibility_iterations = yaml_int(n, k); }},
-      {"check_period", [](S& s, const N& n, const K& k) { s.check_period = yaml_number(n, k); }},
-      {"reach_tolerance", [](S& s, const N& n, const K& k) { s.reach_tolerance = yaml_number(n, k); }},
-      {"reach_orientation_tolerance", [](S& s, const N& n, const K& k) { s.reach_orientation_tolerance = yaml_number(n, k); }},
-      {"approach_tolerance", [](S& s, const N& n, const K& k) { s.approach_tolerance = yaml_number(n, k); }},
-      {"grasp_time", [](S& s, const N& n, const K& k) { s.grasp_time = yaml_number(n, k); }},
-      {"lift_height", [](S& s, const N& n, const K& k) { s.lift_height = yaml_number(n, k); }},
-      {"lift_duration", [](S& s, const N& n, const K& k) { s.lift_duration = yaml_number(n, k); }},
-      {"follow_threshold", [](S& s, const N& n, const K& k) { s.follow_threshold = yaml_number(n, k); }},
-      {"release_time", [](S& s, const N& n, const K& k) { s.release_time = yaml_number(n, k); }},
-      {"auto_grasp", [](S& s, const N& n, const K& k) { s.auto_grasp = yaml_bool(n, k); }},
-      {"auto_lift", [](S& s, const N& n, const K& k) { s.auto_lift = yaml_bool(n, k); }},
-      {"collision_check", [](S& s, const N& n, const K& k) { s.collision_check = yaml_bool(n, k); }},
-      {"box_size", [](S& s, const N& n, const K& k) { s.box.size = yaml_vec3(n, k); }},
-      {"approach_offset", [](S& s, const N& n, const K& k) { s.box.approach_offset = yaml_number(n, k); }},
-      {"closing_rate", [](S& s, const N& n, const K& k) { s.box.closing_rate = yaml_number(n, k); }},
-      {"sync_rate", [](S& s, const N& n, const K& k) { s.grasp_ds.sync_rate = yaml_number(n, k); }},
-      {"F_max", [](S& s, const N& n, const K& k) { s.force.F_max = yaml_number(n, k); }},
-      {"k_F", [](S& s, const N& n, const K& k) { s.force.k_F = yaml_number(n, k); }},
-      {"k_G", [](S& s, const N& n, const K& k) { s.force.k_G = yaml_number(n, k); }},
-      {"max_offset", [](S& s, const N& n, const K& k) { s.force.max_offset = yaml_number(n, k); }},
-  };
-  return m;
+// shortest decimal that reads back to the same double, kept a float in YAML
+struct Num {
+  double v;
+};
+YAML::Emitter& operator<<(YAML::Emitter& e, Num n) {
+  std::string str = format_double(n.v);
+  if (str.find_first_of(".eEni") == std::string::npos) str += ".0";
+  return e << str;
 }
 
 }  // namespace
+
+void validate_grasp_settings(const GraspControllerSettings& settings) {
+  S s = settings;  // the table's accessors are the loader's (mutable); read a copy
+  for (const SettingField& f : setting_fields()) {
+    switch (f.kind) {
+      case SettingField::Kind::Number: check_value(f, *f.number(s), f.key); break;
+      case SettingField::Kind::Integer: check_value(f, *f.integer(s), f.key); break;
+      case SettingField::Kind::Vec3:
+        for (int i = 0; i < 3; ++i) check_value(f, (*f.vec(s))(i), std::string(f.key) + "[" + std::to_string(i) + "]");
+        break;
+      case SettingField::Kind::Bool: break;
+    }
+  }
+}
 
 GraspControllerSettings grasp_settings_from_yaml(const std::string& yaml_text, const GraspControllerSettings& base) {
   YAML::Node root;
@@ -537,74 +611,60 @@ GraspControllerSettings grasp_settings_from_yaml(const std::string& yaml_text, c
   GraspControllerSettings s = base;
   if (!root || root.IsNull()) return s;
   if (!root.IsMap()) throw std::invalid_argument("GraspControllerSettings YAML: expected a mapping of settings");
-  const auto& setters = yaml_setters();
+  reject_duplicate_keys(root, "GraspControllerSettings YAML");
+  const auto& fields = setting_fields();
   for (const auto& kv : root) {
     if (!kv.first.IsScalar()) throw std::invalid_argument("GraspControllerSettings YAML: keys must be strings");
     const std::string key = kv.first.Scalar();
-    const auto it = setters.find(key);
-    if (it == setters.end()) {
+    const auto it = std::find_if(fields.begin(), fields.end(), [&](const SettingField& f) { return key == f.key; });
+    if (it == fields.end()) {
       std::string known;
-      for (const auto& [k, _] : setters) known += (known.empty() ? "" : ", ") + k;
+      for (const auto& f : fields) known += (known.empty() ? "" : ", ") + std::string(f.key);
       throw std::invalid_argument("GraspControllerSettings YAML: unknown key '" + key + "' (known: " + known + ")");
     }
-    if (!kv.second || kv.second.IsNull()) yaml_error(key, "has no value");
-    it->second(s, kv.second, key);
+    const YAML::Node& n = kv.second;
+    if (!n || n.IsNull()) yaml_error(key, "has no value");
+    switch (it->kind) {
+      case SettingField::Kind::Number: *it->number(s) = yaml_number(n, key); break;
+      case SettingField::Kind::Integer: *it->integer(s) = yaml_int(n, key); break;
+      case SettingField::Kind::Bool: *it->flag(s) = yaml_bool(n, key); break;
+      case SettingField::Kind::Vec3: *it->vec(s) = yaml_vec3(n, key); break;
+    }
+  }
+  try {
+    validate_grasp_settings(s);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("GraspControllerSettings YAML: ") + e.what());
   }
   return s;
 }
 
 GraspControllerSettings grasp_settings_from_yaml_file(const std::string& path, const GraspControllerSettings& base) {
-  std::ifstream f(path);
-  if (!f) throw std::invalid_argument("GraspControllerSettings YAML: cannot read '" + path + "'");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return grasp_settings_from_yaml(ss.str(), base);
-}
-
-namespace {
-// shortest decimal that reads back to the same double
-struct Num {
-  double v;
-};
-YAML::Emitter& operator<<(YAML::Emitter& e, Num n) {
-  char buf[40];
-  for (int p = 1; p <= 17; ++p) {
-    std::snprintf(buf, sizeof buf, "%.*g", p, n.v);
-    if (std::strtod(buf, nullptr) == n.v) break;
+  const std::string text = read_yaml_file(path, "GraspControllerSettings YAML");
+  try {
+    return grasp_settings_from_yaml(text, base);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("'" + path + "': " + e.what());
   }
-  std::string str(buf);
-  if (str.find_first_of(".eEni") == std::string::npos) str += ".0";  // stays a float
-  return e << str;
 }
-}  // namespace
 
-std::string grasp_settings_to_yaml(const GraspControllerSettings& s) {
+std::string grasp_settings_to_yaml(const GraspControllerSettings& settings) {
+  S s = settings;
   YAML::Emitter e;
   e << YAML::BeginMap;
-  e << YAML::Key << "dt" << YAML::Value << Num{s.dt};
-  e << YAML::Key << "ik_iterations" << YAML::Value << s.ik_iterations;
-  e << YAML::Key << "feasibility_iterations" << YAML::Value << s.feasibility_iterations;
-  e << YAML::Key << "check_period" << YAML::Value << Num{s.check_period};
-  e << YAML::Key << "reach_tolerance" << YAML::Value << Num{s.reach_tolerance};
-  e << YAML::Key << "reach_orientation_tolerance" << YAML::Value << Num{s.reach_orientation_tolerance};
-  e << YAML::Key << "approach_tolerance" << YAML::Value << Num{s.approach_tolerance};
-  e << YAML::Key << "grasp_time" << YAML::Value << Num{s.grasp_time};
-  e << YAML::Key << "lift_height" << YAML::Value << Num{s.lift_height};
-  e << YAML::Key << "lift_duration" << YAML::Value << Num{s.lift_duration};
-  e << YAML::Key << "follow_threshold" << YAML::Value << Num{s.follow_threshold};
-  e << YAML::Key << "release_time" << YAML::Value << Num{s.release_time};
-  e << YAML::Key << "auto_grasp" << YAML::Value << YAML::TrueFalseBool << s.auto_grasp;
-  e << YAML::Key << "auto_lift" << YAML::Value << YAML::TrueFalseBool << s.auto_lift;
-  e << YAML::Key << "collision_check" << YAML::Value << YAML::TrueFalseBool << s.collision_check;
-  e << YAML::Key << "box_size" << YAML::Value << YAML::Flow << YAML::BeginSeq << Num{s.box.size(0)} << Num{s.box.size(1)}
-    << Num{s.box.size(2)} << YAML::EndSeq;
-  e << YAML::Key << "approach_offset" << YAML::Value << Num{s.box.approach_offset};
-  e << YAML::Key << "closing_rate" << YAML::Value << Num{s.box.closing_rate};
-  e << YAML::Key << "sync_rate" << YAML::Value << Num{s.grasp_ds.sync_rate};
-  e << YAML::Key << "F_max" << YAML::Value << Num{s.force.F_max};
-  e << YAML::Key << "k_F" << YAML::Value << Num{s.force.k_F};
-  e << YAML::Key << "k_G" << YAML::Value << Num{s.force.k_G};
-  e << YAML::Key << "max_offset" << YAML::Value << Num{s.force.max_offset};
+  for (const SettingField& f : setting_fields()) {
+    e << YAML::Key << f.key << YAML::Value;
+    switch (f.kind) {
+      case SettingField::Kind::Number: e << Num{*f.number(s)}; break;
+      case SettingField::Kind::Integer: e << *f.integer(s); break;
+      case SettingField::Kind::Bool: e << YAML::TrueFalseBool << *f.flag(s); break;
+      case SettingField::Kind::Vec3: {
+        const Eigen::Vector3d& v = *f.vec(s);
+        e << YAML::Flow << YAML::BeginSeq << Num{v(0)} << Num{v(1)} << Num{v(2)} << YAML::EndSeq;
+        break;
+      }
+    }
+  }
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
 }

@@ -7,6 +7,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "dshumanoid/io/yaml_checks.hpp"
+
 namespace dshumanoid {
 namespace {
 
@@ -81,6 +83,7 @@ RobotDescription robot_description_from_yaml(const std::string& yaml_text) {
   }
   RobotDescription d;
   if (!root || root.IsNull()) return d;
+  reject_duplicate_keys(root, "robot description");
   check_keys(root, "", {"name", "base_frame", "base_forward", "imu_frame", "pelvis_frame", "torso_frame", "head_frame",
                         "feet", "hands"});
   if (root["name"]) d.name = text(root["name"], "name");
@@ -104,12 +107,9 @@ RobotDescription robot_description_from_yaml(const std::string& yaml_text) {
 }
 
 RobotDescription robot_description_from_yaml_file(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw std::invalid_argument("robot description: cannot read '" + path + "'");
-  std::stringstream ss;
-  ss << f.rdbuf();
+  const std::string text = read_yaml_file(path, "robot description");
   try {
-    return robot_description_from_yaml(ss.str());
+    return robot_description_from_yaml(text);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string(e.what()) + " (file '" + path + "')");
   }

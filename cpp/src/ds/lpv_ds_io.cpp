@@ -15,6 +15,8 @@
 #include <system_error>
 #include <vector>
 
+#include "dshumanoid/io/yaml_checks.hpp"
+
 namespace dshumanoid {
 namespace {
 
@@ -182,6 +184,7 @@ std::string yaml_where(const std::string& source, const std::string& field, cons
 
 YAML::Node load_yaml_file(const std::string& path, const std::string& source) {
   std::error_code ec;
+  if (fs::is_directory(path, ec)) throw std::invalid_argument(source + ": is a directory, not a YAML file");
   if (!fs::is_regular_file(path, ec)) throw std::invalid_argument(source + ": no such file");
   YAML::Node root;
   try {
@@ -194,6 +197,7 @@ YAML::Node load_yaml_file(const std::string& path, const std::string& source) {
     throw std::invalid_argument(msg.str());
   }
   if (!root.IsMap()) throw std::invalid_argument(source + ": expected a YAML mapping of fields at the top level");
+  reject_duplicate_keys(root, source);
   return root;
 }
 

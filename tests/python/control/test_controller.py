@@ -162,3 +162,15 @@ def test_shipped_robot_description_is_the_controllers_default(setup):
     assert c.description.hands[0].frame == "l_hand_dh_frame"
     with pytest.raises(ValueError, match="hands.left.frame"):
         RobotDescription.from_yaml_string("hands:\n  left: {frame: nope}\n").check(model)
+
+
+def test_robot_description_file_errors(tmp_path):
+    from dshumanoid._core.control import RobotDescription
+    with pytest.raises(ValueError, match=r"robot description: key 'imu_frame' appears twice \(lines 1 and 2\)"):
+        RobotDescription.from_yaml_string("imu_frame: a\nimu_frame: b\n")
+    with pytest.raises(ValueError, match=r"robot description: key 'frame' appears twice \(lines 3 and 4\)"):
+        RobotDescription.from_yaml_string("feet:\n  left:\n    frame: l_sole\n    frame: r_sole\n")
+    with pytest.raises(ValueError, match="is a directory"):
+        RobotDescription.from_yaml(str(tmp_path))
+    with pytest.raises(ValueError, match="no such file"):
+        RobotDescription.from_yaml(str(tmp_path / "none.yaml"))

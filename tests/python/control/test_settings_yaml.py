@@ -85,8 +85,55 @@ def test_bad_documents(tmp_path):
         GraspControllerSettings.from_yaml_string("- dt\n- 0.005\n")
     with pytest.raises(ValueError, match="parse"):
         GraspControllerSettings.from_yaml_string("dt: [0.005\n")
-    with pytest.raises(ValueError, match="cannot read"):
+    with pytest.raises(ValueError, match="no such file"):
         GraspControllerSettings.from_yaml(str(tmp_path / "missing.yaml"))
+    with pytest.raises(ValueError, match="is a directory"):
+        GraspControllerSettings.from_yaml(str(tmp_path))
+    # a repeated key is an error, not first- or last-wins
+    with pytest.raises(ValueError, match=r"key 'dt' appears twice \(lines 1 and 3\)"):
+        GraspControllerSettings.from_yaml_string("dt: 0.01\nlift_height: 0.1\ndt: 0.02\n")
+    # a quoted number says it is a string
+    with pytest.raises(ValueError, match=r"expected a number, got '0.01' \(a quoted string\)"):
+        GraspControllerSettings.from_yaml_string("dt: '0.01'\n")
+    p = tmp_path / "bad.yaml"
+    p.write_text("closing_rate: -5\n")
+    with pytest.raises(ValueError, match=r"bad.yaml.*closing_rate must be in \(0, 1000\] \[1/s\], got -5"):
+        GraspControllerSettings.from_yaml(str(p))
+
+
+# The values a user found accepted (issue 11): each is refused by the loader and by the
+# controller constructor, with the field, its range and the value in the message.
+OUT_OF_RANGE = [("closing_rate", -5.0), ("approach_offset", -0.01), ("approach_tolerance", -0.03),
+                ("follow_threshold", -0.03), ("check_period", -0.01), ("grasp_time", 0.0), ("grasp_time", -1.0),
+                ("lift_duration", 0.0), ("release_time", -1.0), ("dt", 0.0), ("sync_rate", 0.0), ("k_G", -2.0),
+                ("F_max", -15.0), ("max_offset", -0.1), ("reach_tolerance", 0.0), ("feasibility_iterations", -1),
+                ("feasibility_iterations", 0), ("ik_iterations", 0)]
+
+
+@pytest.mark.parametrize("key,value", OUT_OF_RANGE)
+def test_out_of_range_settings_are_refused(icub, key, value):
+    with pytest.raises(ValueError, match=rf"{key} must be in .*, got {value:g}"):
+        GraspControllerSettings.from_yaml_string(f"{key}: {value}\n")
+    s = GraspControllerSettings()
+    setattr(s, key, value)
+    q0 = models.standing_configuration(icub)
+    with pytest.raises(ValueError, match=rf"GraspControllerSettings.{key} must be in"):
+        GraspController(icub, q0, models.foot_patches(icub), None, s)
+
+
+@pytest.mark.parametrize("key", [k for k in ATTRS if isinstance(getattr(GraspControllerSettings(), k), float)])
+def test_every_number_is_range_checked(icub, key):
+    """No number escapes the one check: NaN and 1e300 are refused for every float field."""
+    q0 = models.standing_configuration(icub)
+    for v in (float("nan"), 1e300):
+        s = GraspControllerSettings()
+        setattr(s, key, v)
+        with pytest.raises(ValueError, match=rf"GraspControllerSettings.{key} must be in"):
+            GraspController(icub, q0, models.foot_patches(icub), None, s)
+    s = GraspControllerSettings()
+    s.box_size = np.array([0.1, -0.1, 0.1])
+    with pytest.raises(ValueError, match=r"box_size\[1\] must be in \(0, 10\] \[m\], got -0.1"):
+        GraspController(icub, q0, models.foot_patches(icub), None, s)
 
 
 def test_loaded_settings_drive_the_controller(icub, tmp_path):
@@ -96,6 +143,7 @@ def test_loaded_settings_drive_the_controller(icub, tmp_path):
     q0 = models.standing_configuration(icub)
     c = GraspController(icub, q0, models.foot_patches(icub), None, s)
     assert c.settings.dt == 0.01 and not c.settings.collision_check
-    bad = GraspControllerSettings.from_yaml_string("dt: -1\n")  # ranges: checked by the controller
-    with pytest.raises(ValueError):
+    bad = GraspControllerSettings()
+    bad.dt = -1.0  # set as an attribute: the controller runs the same range check as the loader
+    with pytest.raises(ValueError, match=r"dt must be in \(0, 1\] \[s\], got -1"):
         GraspController(icub, q0, models.foot_patches(icub), None, bad)

@@ -350,6 +350,9 @@ def test_broken_model_files(models_dir, tmp_path):
     bad.write_text(text.replace("Sigma:", "Sigmas:"))
     with pytest.raises(ValueError, match=r"missing field 'Sigma'"):
         LpvDS.load(bad)
+    bad.write_text(text + "K: 3\n")  # a repeated key: an error, not first-wins
+    with pytest.raises(ValueError, match=r"bad\.yml.*key 'K' appears twice \(lines \d+ and \d+\)"):
+        LpvDS.load(bad)
     with pytest.raises(ValueError, match=r"no such file or folder"):
         LpvDS.load(tmp_path / "nothing.yml")
     (tmp_path / "model.txt").write_text("x")

@@ -98,12 +98,17 @@ struct GraspControllerSettings {
 ///   max_offset: 0.2                 # [m]
 /// An empty document gives the defaults. std::invalid_argument (Python: ValueError) naming the key
 /// on an unknown key, a wrong type (number / integer / bool / string / list of 3 numbers) or a
-/// non-finite number, and on a document that is not a mapping or does not parse; the file
-/// variant also when the file cannot be read. Ranges are checked by the GraspController.
+/// non-finite number, a repeated key, a value out of its range (validate_grasp_settings), and on
+/// a document that is not a mapping or does not parse; the file variant also when the path is
+/// missing, a directory or unreadable (the message then starts with the path).
 GraspControllerSettings grasp_settings_from_yaml(const std::string& yaml_text,
                                                  const GraspControllerSettings& base = {});
 GraspControllerSettings grasp_settings_from_yaml_file(const std::string& path,
                                                       const GraspControllerSettings& base = {});
+/// std::invalid_argument naming the field, its range [unit] and the value when a setting is out of
+/// range (rates and durations > 0, distances and gains >= 0, ...); the one check the YAML loader,
+/// the GraspController and the Python attributes' users share.
+void validate_grasp_settings(const GraspControllerSettings& settings);
 /// All the keys above with the values of `s` (loadable again by grasp_settings_from_yaml).
 std::string grasp_settings_to_yaml(const GraspControllerSettings& s);
 
