@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 
+#include "argument_checks.hpp"
 #include "dshumanoid/collision/mesh_io.hpp"
 #include "dshumanoid/collision/self_collision.hpp"
 #include "dshumanoid/model/kinematics.hpp"
@@ -167,14 +168,14 @@ void bind_collision(py::module_& m) {
       "See cpp/include/dshumanoid/collision/self_collision.hpp.")
       .def_static(
           "from_robot",
-          [](const RobotModel& robot, const std::string& shape, int samples, uint64_t seed, double margin,
+          [](const RobotModel& robot, const std::string& shape, int samples, const py::object& seed, double margin,
              double often_fraction, double hull_tolerance, double gjk_tolerance, py::object cache_dir) {
             CollisionSettings s;
             if (shape == "convex_hull" || shape == "hull") s.shape = CollisionShape::ConvexHull;
             else if (shape == "capsule") s.shape = CollisionShape::Capsule;
             else throw std::invalid_argument("shape must be 'convex_hull' or 'capsule', got '" + shape + "'");
             s.samples = samples;
-            s.seed = seed;
+            s.seed = dshumanoid_bindings::checked_seed(seed);
             s.margin = margin;
             s.often_fraction = often_fraction;
             s.hull_tolerance = hull_tolerance;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <string>
 
+#include "argument_checks.hpp"
 #include "dshumanoid/ds/grasp_ds.hpp"
 #include "dshumanoid/ds/quaternion_ds.hpp"
 #include "dshumanoid/ds/virtual_object_ds.hpp"
@@ -19,6 +20,8 @@ using dshumanoid_bindings::Array;
 using dshumanoid_bindings::as_rows;
 using dshumanoid_bindings::like_rows;
 using dshumanoid_bindings::RowMatrix;
+using dshumanoid_bindings::checked_finite;
+using dshumanoid_bindings::checked_unit;
 
 namespace {
 
@@ -50,10 +53,18 @@ Eigen::Matrix3d or_default(const std::optional<Eigen::Matrix3d>& A, double gain)
 }  // namespace
 
 void bind_ds(py::module_& m) {
-  m.def("orientation_error", &orientation_error, py::arg("q"), py::arg("q_target"),
+  m.def("orientation_error",
+        [](const Quat& q, const Quat& q_target) {
+          return orientation_error(checked_unit(q, "q"), checked_unit(q_target, "q_target"));
+        },
+        py::arg("q"), py::arg("q_target"),
         "k_q log(q (x) conj(q_target)) = vec(q (x) conj(q_target)) of eqs. 6/8/13, (3,), with the target's sign\n"
         "nearest to q (q and -q are the same rotation).");
-  m.def("orientation_lyapunov", &orientation_lyapunov, py::arg("q"), py::arg("q_target"),
+  m.def("orientation_lyapunov",
+        [](const Quat& q, const Quat& q_target) {
+          return orientation_lyapunov(checked_unit(q, "q"), checked_unit(q_target, "q_target"));
+        },
+        py::arg("q"), py::arg("q_target"),
         "Lyapunov function of eq. 27: |q_target - q|^2 with the target's sign nearest to q.");
   m.def("wrap_angle", &wrap_angle, py::arg("angle"), "Angle wrapped to [-pi, pi) [rad].");
 
@@ -165,6 +176,12 @@ void bind_ds(py::module_& m) {
           [](const GraspDs& d, const Array& x, const Eigen::Vector3d& x_v, const Eigen::Vector3d& xdot_v,
              const Eigen::Vector3d& x_star, double tau, double tau_dot, int hand) {
             if (hand != 0 && hand != 1) throw std::invalid_argument("hand must be 0 (left) or 1 (right)");
+            if (!(tau >= 0.0 && tau <= 1.0))
+              throw std::invalid_argument("tau = " + std::to_string(tau) + " must be in [0, 1] (the sync parameter tau_x)");
+            checked_finite(tau_dot, "tau_dot");
+            checked_finite(x_v, "x_v");
+            checked_finite(xdot_v, "xdot_v");
+            checked_finite(x_star, "x_star");
             const auto rows = as_rows(x, 3, "x");
             Array out = like_rows(rows, 3);
             Eigen::Map<RowMatrix> o(out.mutable_data(), rows.view.rows(), 3);
@@ -183,6 +200,9 @@ void bind_ds(py::module_& m) {
              const Eigen::Vector4d& q_star, int tau_q, int hand) {
             if (hand != 0 && hand != 1) throw std::invalid_argument("hand must be 0 (left) or 1 (right)");
             if (tau_q != 0 && tau_q != 1) throw std::invalid_argument("tau_q must be 0 or 1");
+            checked_unit(q_v, "q_v");
+            checked_unit(q_star, "q_star");
+            checked_finite(w_v, "w_v");
             const auto rows = as_rows(q, 4, "q");
             Array out = like_rows(rows, 3);
             Eigen::Map<RowMatrix> o(out.mutable_data(), rows.view.rows(), 3);

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "argument_checks.hpp"
 #include "dshumanoid/learn/lpvds_fit.hpp"
 #include "dshumanoid/learn/pc_gmm.hpp"
 #include "ndarray_rows.hpp"
@@ -59,7 +60,7 @@ void bind_learn(py::module_& m) {
   m.def(
       "fit_pc_gmm",
       [](const Array& X, const Array& Xdot, double alpha, double length_scale, int neighbours, int sweeps,
-         std::uint64_t seed, double kappa0, double nu0, double prior_spread, int min_cluster_size, int max_points, double direction_weight) {
+         const py::object& seed, double kappa0, double nu0, double prior_spread, int min_cluster_size, int max_points, double direction_weight) {
         const auto x = points(X, "fit_pc_gmm", "positions");
         const auto v = points(Xdot, "fit_pc_gmm", "velocities");
         PcGmmSettings s;
@@ -67,7 +68,7 @@ void bind_learn(py::module_& m) {
         s.length_scale = length_scale;
         s.neighbours = neighbours;
         s.sweeps = sweeps;
-        s.seed = seed;
+        s.seed = dshumanoid_bindings::checked_seed(seed);
         s.kappa0 = kappa0;
         s.nu0 = nu0;
         s.prior_spread = prior_spread;

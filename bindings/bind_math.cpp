@@ -5,34 +5,15 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "argument_checks.hpp"
 #include "dshumanoid/math/quaternion.hpp"
 
 namespace py = pybind11;
 using namespace dshumanoid;
 
-namespace {
-
-// Python-side guard: a quaternion argument must be finite and of unit norm.
-Quat checked_unit(const Quat& q, const char* argument) {
-  if (!q.allFinite() || std::abs(q.norm() - 1.0) > 1e-6) {
-    std::ostringstream msg;
-    msg << argument << " = (" << q.transpose() << ") must be a finite unit quaternion (w, x, y, z), norm "
-        << q.norm();
-    throw std::invalid_argument(msg.str());
-  }
-  return q;
-}
-
-Eigen::Vector3d checked_finite(const Eigen::Vector3d& v, const char* argument) {
-  if (!v.allFinite()) {
-    std::ostringstream msg;
-    msg << argument << " = (" << v.transpose() << ") must be finite";
-    throw std::invalid_argument(msg.str());
-  }
-  return v;
-}
-
-}  // namespace
+using dshumanoid_bindings::checked_finite;
+using dshumanoid_bindings::checked_rotation;
+using dshumanoid_bindings::checked_unit;
 
 void bind_math(py::module_& m) {
   m.def("quat_identity", &quat_identity, "Identity quaternion (1, 0, 0, 0), shape (4,).");
@@ -62,6 +43,8 @@ void bind_math(py::module_& m) {
         "q(t+dt) = exp(w dt/2) (x) q(t) for a world-frame angular velocity w [rad/s], (3,).");
   m.def("quat_to_matrix", [](const Quat& q) { return quat_to_matrix(checked_unit(q, "q")); }, py::arg("q"),
         "3x3 rotation matrix of a unit quaternion (w, x, y, z).");
-  m.def("quat_from_matrix", &quat_from_matrix, py::arg("R"), "Unit quaternion (w >= 0) of a 3x3 rotation matrix.");
-  m.def("rotation_log", &rotation_log, py::arg("R"), "Rotation vector [rad] (axis * angle, angle in [0, pi]) of R.");
+  m.def("quat_from_matrix", [](const Eigen::Matrix3d& R) { return quat_from_matrix(checked_rotation(R, "R")); },
+        py::arg("R"), "Unit quaternion (w >= 0) of a 3x3 rotation matrix; ValueError when R is not one.");
+  m.def("rotation_log", [](const Eigen::Matrix3d& R) { return rotation_log(checked_rotation(R, "R")); }, py::arg("R"),
+        "Rotation vector [rad] (axis * angle, angle in [0, pi]) of R; ValueError when R is not a rotation.");
 }

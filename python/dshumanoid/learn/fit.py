@@ -18,6 +18,7 @@ The result wraps an ``LpvDS`` (dshumanoid.ds.LpvDS), which can be saved in our Y
 """
 from __future__ import annotations
 
+import difflib
 import sys
 import time
 from dataclasses import dataclass, field
@@ -66,6 +67,11 @@ def _dilate(sigma: np.ndarray, floor: float) -> np.ndarray:
         out[k] = (V * w) @ V.T
         out[k] = 0.5 * (out[k] + out[k].T)
     return out
+
+
+# the keyword arguments of fit_pc_gmm that `clustering` may set
+CLUSTERING_OPTIONS = ("alpha", "length_scale", "neighbours", "sweeps", "seed", "kappa0", "nu0", "prior_spread",
+                      "min_cluster_size", "max_points", "direction_weight")
 
 
 def fit_lpvds(trajectories: Sequence[np.ndarray] | np.ndarray, attractor=None, *, seed: int = 0,
@@ -133,6 +139,12 @@ def fit_lpvds(trajectories: Sequence[np.ndarray] | np.ndarray, attractor=None, *
 
     t = time.perf_counter()
     options = dict(clustering or {})
+    unknown = sorted(set(options) - set(CLUSTERING_OPTIONS))
+    if unknown:
+        hints = [f"{k!r}" + (f" (did you mean {close[0]!r}?)" if (close := difflib.get_close_matches(k, CLUSTERING_OPTIONS, 1)) else "")
+                 for k in unknown]
+        raise ValueError(f"fit_lpvds: unknown clustering option(s) {', '.join(hints)}; "
+                         f"known: {', '.join(CLUSTERING_OPTIONS)}")
     options.setdefault("seed", seed)
     gmm = _learn.fit_pc_gmm(X, Xdot, **options)
     timings["clustering"] = time.perf_counter() - t

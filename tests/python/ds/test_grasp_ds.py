@@ -242,3 +242,30 @@ def test_bad_states_are_refused():
     with pytest.raises(ValueError, match="dt"):
         ds.step(state, np.zeros((2, 3)), np.tile([1.0, 0, 0, 0], (2, 1)), np.zeros((2, 3)), np.zeros((2, 3)),
                 np.zeros((2, 3)), np.tile([1.0, 0, 0, 0], (2, 1)), True, 0.0)
+
+
+# --- bad input (issue 11) --------------------------------------------------------------------
+
+def test_orientation_helpers_refuse_non_unit_quaternions():
+    q1 = np.array([1.0, 0, 0, 0])
+    for bad in (np.array([2.0, 0, 0, 0]), np.array([np.nan, 0, 0, 1.0]), np.zeros(4)):
+        with pytest.raises(ValueError, match=r"q = \(.*\) must be a finite unit quaternion"):
+            dsh.ds.orientation_error(bad, q1)
+        with pytest.raises(ValueError, match=r"q_target = \(.*\) must be a finite unit quaternion"):
+            dsh.ds.orientation_lyapunov(q1, bad)
+        with pytest.raises(ValueError, match=r"q_v = \(.*\) must be a finite unit quaternion"):
+            GraspDs().orientation_velocity(q1, bad, np.zeros(3), q1, 1)
+
+
+def test_position_velocity_refuses_tau_outside_0_1_and_nan_targets():
+    d = GraspDs()
+    x, z = np.zeros(3), np.zeros(3)
+    for tau in (7.0, -0.1, np.nan):
+        with pytest.raises(ValueError, match=r"tau = .* must be in \[0, 1\]"):
+            d.position_velocity(x, z, z, z, tau, 0.0)
+    with pytest.raises(ValueError, match=r"x_v = \(.*nan.*\) must be finite"):
+        d.position_velocity(x, np.array([np.nan, 0, 0]), z, z, 0.5, 0.0)
+    with pytest.raises(ValueError, match=r"tau_dot = .* must be finite"):
+        d.position_velocity(x, z, z, z, 0.5, np.inf)
+    v = d.position_velocity(np.ones(3), z, z, z, 1.0, 0.0)  # still answers good input
+    assert np.all(np.isfinite(v)) and np.linalg.norm(v) > 0

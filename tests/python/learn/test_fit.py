@@ -180,3 +180,20 @@ def test_plot_draws_clusters_and_streamlines(shared_data):
     assert len(ax.lines) == len(p) + 1  # rollouts + attractor
     with pytest.raises(ValueError, match="dims"):
         learn.plot_lpvds(fit, dims=(0, 0))
+
+
+@pytest.mark.parametrize("seed,message", [(-1, r"seed must be in \[0, \d+\], got -1"),
+                                          (1.5, r"seed must be an integer, got 1.5 \(float\)"),
+                                          (True, r"seed must be an integer, got True \(bool\)")])
+def test_seed_conversion_names_the_argument(seed, message):
+    X = np.random.default_rng(0).normal(size=(40, 2))
+    with pytest.raises(ValueError, match=message):
+        core_learn.fit_pc_gmm(X, -X, seed=seed, sweeps=2)
+    r = core_learn.fit_pc_gmm(X, -X, seed=np.int64(3), sweeps=2)  # NumPy integers are integers
+    assert r["K"] >= 1
+
+
+def test_misspelt_clustering_option_is_named_with_a_hint():
+    pos, vel = demos_of(known_lpvds(2), [[4.0, 3.0], [3.0, -3.0]])
+    with pytest.raises(ValueError, match=r"unknown clustering option\(s\) 'sweps' \(did you mean 'sweeps'\?\)"):
+        learn.fit_lpvds(pos, np.zeros(2), velocities=vel, clustering={"sweps": 3})

@@ -93,3 +93,20 @@ def test_normalize_rejects_zero_and_bad_dt():
         dsh.quat_normalize(np.zeros(4))
     with pytest.raises(ValueError, match="dt"):
         dsh.quat_angular_velocity(np.array([1.0, 0, 0, 0]), np.array([1.0, 0, 0, 0]), 0.0)
+
+
+@pytest.mark.parametrize("R", [2 * np.eye(3), np.zeros((3, 3)), -np.eye(3), np.diag([1.0, 1.0, np.nan]),
+                               np.array([[1.0, 0.1, 0], [0, 1, 0], [0, 0, 1]])])
+def test_matrix_helpers_refuse_a_non_rotation(R):
+    """quat_from_matrix gave a non-unit quaternion and rotation_log(0) gave [pi, 0, 0] (issue 11)."""
+    for f in (dsh.quat_from_matrix, dsh.rotation_log):
+        with pytest.raises(ValueError, match=r"R must be a rotation matrix \(R\^T R = I, det R = \+1\)"):
+            f(R)
+
+
+def test_matrix_helpers_accept_rotations(rng):
+    for _ in range(20):
+        R = Rotation.random(random_state=rng.integers(1 << 31)).as_matrix()
+        q = dsh.quat_from_matrix(R)
+        assert abs(np.linalg.norm(q) - 1) < 1e-12
+        np.testing.assert_allclose(dsh.quat_to_matrix(q), R, atol=1e-12)
