@@ -187,7 +187,18 @@ class FollowPath(Actor):
             world.grab_object(self.obj)
             self.holding = True
         ended = self.until is not None and t >= self.until - _EPS_T
-        pos, quat = self.path(min(t, self.until) if self.until is not None else t)
+        t_path = min(t, self.until) if self.until is not None else t
+        pos, quat = self.path(t_path)
+        pos = np.asarray(pos, float)
+        if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+            raise ValueError(f"path of object {self.obj!r} at t = {t_path:.4f} s: position must be 3 finite numbers, "
+                             f"got {pos!r}")
+        if quat is not None:
+            quat = np.asarray(quat, float)
+            if quat.shape != (4,) or not np.all(np.isfinite(quat)) or not np.linalg.norm(quat) > 0:
+                raise ValueError(f"path of object {self.obj!r} at t = {t_path:.4f} s: quaternion must be 4 finite "
+                                 f"numbers, not all zero, got {quat!r}")
+            quat = quat / np.linalg.norm(quat)
         world.move_handle(self.obj, pos, quat)
         if ended and not self.hold:
             self.release(world)

@@ -29,9 +29,9 @@ _gl.configure_gl()
 
 from .actors import Actor, FollowPath, MinJerkPath, ObjectPath, Push  # noqa: E402
 from .loop import run  # noqa: E402,F401  (re-exported: run(backend, duration, controller, callbacks))
-from .ports import FT_NAMES, SENSOR_KEYS, RobotBackend, RobotPort  # noqa: E402,F401
+from .ports import FT_NAMES, SENSOR_KEYS, RobotBackend, RobotPort, step_count  # noqa: E402,F401
 from .scene import SceneInfo, SceneSettings  # noqa: E402
-from .world import World, WorldSettings  # noqa: E402
+from .world import SimulationError, World, WorldSettings  # noqa: E402,F401
 
 __all__ = ["FT_NAMES", "MinJerkPath", "MujocoBackend", "ObjectPath", "RobotBackend", "SENSOR_KEYS", "run"]
 
@@ -97,7 +97,8 @@ class MujocoBackend(RobotBackend):
         self.port.write_joint_targets(q_des)
 
     def step(self, n: int = 1) -> None:
-        self.world.step(int(n) * self.control_substeps, self.actors)
+        """n control periods (an integer >= 0); SimulationError when MuJoCo's state diverged."""
+        self.world.step(step_count(n) * self.control_substeps, self.actors)
 
     def read_sensors(self) -> dict[str, np.ndarray]:
         """The sensor snapshot MuJoCo computed at the start of the last physics step (`time` is that

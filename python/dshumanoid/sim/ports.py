@@ -95,6 +95,15 @@ class RobotBackend(abc.ABC):
         """Advance n control periods with the targets last written."""
 
 
+def step_count(n) -> int:
+    """n as a number of steps: an integer >= 0 (int or NumPy integer; not bool, not 2.7)."""
+    if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)):
+        raise ValueError(f"number of steps must be an integer >= 0, got {n!r} ({type(n).__name__})")
+    if n < 0:
+        raise ValueError(f"number of steps must be an integer >= 0, got {n}")
+    return int(n)
+
+
 class RobotPort(RobotBackend):
     """One robot of a World seen as a RobotBackend: reads only its sensors, writes only its actuators.
 
@@ -199,7 +208,7 @@ class RobotPort(RobotBackend):
             raise RuntimeError(f"robot {self.name!r} shares its world with {len(self.world.robot_names) - 1} "
                                "other robot(s): step the World (world.step) or use dshumanoid.sim.loop.run, "
                                "which steps it once for every robot")
-        self.world.step(int(n) * self.world.control_substeps)
+        self.world.step(step_count(n) * self.world.control_substeps)
 
     def write_joint_targets(self, q_des) -> None:
         ctrl = self.world.data.ctrl

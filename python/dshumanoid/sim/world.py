@@ -45,13 +45,23 @@ from .icub_mujoco import (  # noqa: E402
     COLLISION_AFFINITY, COLLISION_GROUPS, MAX_ROBOTS, IcubModelInfo, IcubSimSettings, add_icub,
     build_icub_spec, configure_spec, robot_collision_bit, standing_qpos, unknown_fields,
 )
-from .ports import RobotPort  # noqa: E402
+from .ports import RobotPort, step_count  # noqa: E402
 from .scene import CAMERAS, BoxSpec, SceneSettings, TableSpec, _lookat_xyaxes, default_boxes  # noqa: E402
 
 if TYPE_CHECKING:
     from .actors import Actor
 
 _ENV = dict(contype=COLLISION_GROUPS["ENV"], conaffinity=COLLISION_AFFINITY["ENV"])
+# MuJoCo warnings after which its state is not the physics any more (it resets a diverged state)
+_DIVERGENCE_WARNINGS = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL),
+                        int(mujoco.mjtWarning.mjWARN_BADQACC), int(mujoco.mjtWarning.mjWARN_BADCTRL),
+                        int(mujoco.mjtWarning.mjWARN_CONTACTFULL), int(mujoco.mjtWarning.mjWARN_CNSTRFULL))
+_WARNING_NAMES = {w: mujoco.mjtWarning(w).name.removeprefix("mjWARN_") for w in _DIVERGENCE_WARNINGS}
+
+
+class SimulationError(RuntimeError):
+    """MuJoCo's state diverged (and was reset by MuJoCo): the run is not physics any more."""
+
 _DEFAULT_ROBOT = IcubSimSettings()
 
 
@@ -425,17 +435,29 @@ class World:
         return self.control_substeps * self.timestep
 
     def step(self, n: int = 1, actors: Sequence["Actor"] = ()) -> None:
-        """n physics steps of everything; before each the actors are updated (World.apply_actors).
-        A list of actors is used live: done ones are removed from it."""
+        """n physics steps of everything (n an integer >= 0); before each the actors are updated
+        (World.apply_actors). A list of actors is used live: done ones are removed from it.
+        SimulationError when MuJoCo flagged the state as diverged during these steps (it then resets
+        the state by itself, which must not pass unnoticed)."""
         m, d = self.model, self.data
+        n = step_count(n)
         have_actors = bool(actors)
-        for _ in range(int(n)):
+        t0 = float(d.time)
+        for _ in range(n):
             if have_actors:
                 self.apply_actors(actors, d.time)
             self._sample_time = float(d.time)
             mujoco.mj_step(m, d)
         if have_actors:
             self.apply_actors(actors, d.time)    # data then show the actors' acts at the new time
+        counts = [int(d.warning[w].number) for w in _DIVERGENCE_WARNINGS]
+        if counts != self._warning_counts:
+            bad = [f"{_WARNING_NAMES[w]} (x{c - c0})" for w, c, c0 in zip(_DIVERGENCE_WARNINGS, counts, self._warning_counts)
+                   if c != c0]
+            self._warning_counts = counts
+            raise SimulationError(f"the simulation diverged between t = {t0:.4f} s and {float(d.time):.4f} s: MuJoCo "
+                                  f"warned {', '.join(bad)} and reset the state (e.g. a push or a force far too large, "
+                                  "or an unstable actuator gain)")
 
     def apply_actors(self, actors: Sequence["Actor"], t: float | None = None) -> None:
         """Clear xfrc_applied and let each actor act at time t (default: now). A list loses its
@@ -476,6 +498,7 @@ class World:
             d.eq_active[eq] = 0
         mujoco.mj_forward(m, d)
         self._sample_time = float(d.time)
+        self._warning_counts = [int(d.warning[w].number) for w in _DIVERGENCE_WARNINGS]
 
     # -- robots -----------------------------------------------------------------------------
 

@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from dshumanoid import sim as mujoco_sim
 from dshumanoid.sim import SENSOR_KEYS, STANDING_JOINTS, MujocoBackend, RobotBackend, run
 
 ROBOT_WEIGHT = 33.06 * 9.81
@@ -208,3 +209,44 @@ def test_run_loop_and_reset(backend):
     backend.reset()
     assert backend.time == 0.0 and not backend.data.xfrc_applied.any()
     assert backend.read_sensors()["q_des"][backend.joint_names.index("neck_pitch")] == 0.0
+
+
+# --- bad input (issue 11) --------------------------------------------------------------------
+
+@pytest.mark.parametrize("n,message", [(-5, r"integer >= 0, got -5"), (2.7, r"integer >= 0, got 2.7 \(float\)"),
+                                       (True, r"integer >= 0, got True \(bool\)")])
+def test_step_counts_must_be_whole_and_non_negative(backend, n, message):
+    backend.reset()
+    t = backend.time
+    with pytest.raises(ValueError, match=message):
+        backend.step(n)
+    with pytest.raises(ValueError, match=message):
+        backend.port.step(n)
+    assert backend.time == t
+    backend.step(np.int64(2))  # NumPy integers are integers
+    assert backend.time == pytest.approx(t + 2 * backend.dt)
+
+
+def test_bad_object_poses_and_paths_are_named(backend):
+    backend.reset()
+    name = backend.object_names[0]
+    p, _ = backend.object_pose(name)
+    with pytest.raises(ValueError, match=rf"object '{name}': pose must be finite \(and the quaternion non-zero\)"):
+        backend.set_object_pose(name, p, np.zeros(4))
+    bad_after = backend.time + 0.01  # a path that turns NaN while the world runs
+    backend.set_object_path(name, lambda t: (np.array([np.nan if t > bad_after else p[0], p[1], p[2]]), None))
+    with pytest.raises(ValueError, match=rf"path of object '{name}' at t = 0.01.* position must be 3 finite numbers"):
+        backend.step(10)
+    backend.reset()
+    backend.actors.clear()
+
+
+def test_a_diverging_simulation_is_reported_not_reset_silently(backend):
+    """A push far too large: MuJoCo flags the accelerations and resets its state by itself."""
+    backend.reset()
+    backend.push("root_link", (1e30, 0.0, 0.0), 0.05)
+    with pytest.raises(mujoco_sim.SimulationError, match=r"diverged between t = .* MuJoCo warned BADQACC"):
+        backend.step(20)
+    backend.actors.clear()
+    backend.reset()
+    backend.step(2)  # a reset world runs again
