@@ -3,7 +3,11 @@
 Quaternions are (w, x, y, z) everywhere (see cpp/include/dshumanoid/math/quaternion.hpp).
 NumPy arrays in and out; SI units.
 """
-from ._core.math import (
+from . import _arguments, _core
+
+_arguments.install(_core)  # arguments no overload takes: errors naming the argument (before re-exporting)
+
+from ._core.math import (  # noqa: E402
     quat_angular_velocity,
     quat_conjugate,
     quat_exp,
@@ -16,7 +20,7 @@ from ._core.math import (
     quat_to_matrix,
     rotation_log,
 )
-from ._core.model import (
+from ._core.model import (  # noqa: E402
     RobotData,
     RobotModel,
     center_of_mass,
@@ -29,8 +33,8 @@ from ._core.model import (
     integrate,
     update_frame_placements,
 )
-from . import ds, learn, models
-from ._core import collision, ik
+from . import ds, learn, models  # noqa: E402
+from ._core import collision, ik  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -177,6 +177,7 @@ std::string folder_name(const fs::path& folder) {
 
 std::string yaml_where(const std::string& source, const std::string& field, const YAML::Node& node) {
   std::string s = source + ": field " + in_quotes(field);
+  if (!node.IsDefined()) return s;  // a missing key: yaml-cpp's invalid node has no mark
   const YAML::Mark mark = node.Mark();
   if (!mark.is_null()) s += " (line " + std::to_string(mark.line + 1) + ")";
   return s;
