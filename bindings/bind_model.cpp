@@ -106,7 +106,13 @@ void bind_model(py::module_& m) {
           py::arg("path"), py::kw_only(), py::arg("locked_joints") = py::none(),
           py::arg("package_dirs") = std::vector<std::string>{},
           "Load a URDF file. locked_joints: {name: value [rad or m]} or a list of names (locked at 0)\n"
-          "treated as fixed joints. package_dirs: folders searched for package://PKG/... meshes.")
+          "treated as fixed joints. package_dirs: folders searched for package://PKG/... meshes.\n\n"
+          "ValueError naming the file and element for: malformed or non-UTF-8 XML, a DTD, nesting deeper\n"
+          "than 100 elements, links that are not one tree (self-loop, cycle, two parents, stray link) or a\n"
+          "chain over 1000 joints, anything urdfdom cannot read (mass=\"nan\"), non-physical values (mass\n"
+          "< 0, inertia not positive-definite or not A + B >= C, negative velocity/effort limit, lower >\n"
+          "upper, negative size, zero mesh scale). Links without <inertial> (or mass 0 and a zero inertia)\n"
+          "are massless frames.")
       .def_static(
           "from_urdf_string",
           [](const std::string& xml, py::object locked_joints) {
@@ -114,7 +120,7 @@ void bind_model(py::module_& m) {
             if (!locked_joints.is_none()) options.locked_joints = locked_joints.cast<std::map<std::string, double>>();
             return load_urdf_string(xml, options);
           },
-          py::arg("xml"), py::kw_only(), py::arg("locked_joints") = py::none(), "Load URDF XML from a string.")
+          py::arg("xml"), py::kw_only(), py::arg("locked_joints") = py::none(), "Load URDF XML from a string (the checks of from_urdf).")
       .def_readonly("nq", &RobotModel::nq, "Configuration size (7 + njoints).")
       .def_readonly("nv", &RobotModel::nv, "Velocity size (6 + njoints).")
       .def_readonly("njoints", &RobotModel::njoints, "Number of actuated (not locked) joints.")

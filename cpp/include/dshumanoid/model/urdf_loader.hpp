@@ -1,6 +1,18 @@
 #pragma once
 // urdfdom -> RobotModel. Every failure throws std::invalid_argument naming the file and the
-// element (link, joint, attribute) or value at fault.
+// element (link, joint, attribute) or value at fault; messages are valid UTF-8 (bad bytes as \xNN).
+//
+// Checked before urdfdom parses (TinyXML recurses once per nesting level, a tree walk loops on a
+// cycle): the text is UTF-8 without NUL bytes or DTD declarations (<!DOCTYPE>, <!ENTITY>: entity
+// bombs), elements nest at most kUrdfMaxXmlNesting deep; the links form one tree (no self-loop,
+// cycle, link with two parents or link outside the tree) at most kUrdfMaxTreeDepth joints deep.
+// Every error urdfdom logs while parsing (mass="nan", "1.0kg", "1e999", ..., after which it would go
+// on with a massless link) throws, with urdfdom's message. The trees are walked without recursion.
+// After parsing, as MuJoCo's compiler: numbers finite; a link without <inertial>, or with mass 0
+// and a zero inertia, is a massless frame; otherwise mass > 0 and the inertia positive-definite
+// with principal moments A + B >= C (relative slack 1e-6); joint velocity and effort limits >= 0,
+// lower <= upper, damping and friction >= 0; box, cylinder and sphere sizes >= 0, mesh scale
+// nonzero, colours in [0, 1].
 
 #include <map>
 #include <string>
@@ -9,6 +21,11 @@
 #include "dshumanoid/model/robot_model.hpp"
 
 namespace dshumanoid {
+
+/// Deepest XML element nesting accepted (a URDF nests about 6 levels).
+inline constexpr int kUrdfMaxXmlNesting = 100;
+/// Longest chain of joints from the root accepted (humanoids have about 10).
+inline constexpr int kUrdfMaxTreeDepth = 1000;
 
 struct UrdfOptions {
   /// Joints treated as fixed at the given position [rad or m]; must be revolute/prismatic.
