@@ -1,14 +1,19 @@
 // URDF loading (urdfdom -> RobotModel) on small hand-written files in tests/cpp/data, its error
 // messages, mesh URI resolution, and the iCub collision meshes.
 
+#include <console_bridge/console.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "dshumanoid/math/quaternion.hpp"
@@ -476,4 +481,334 @@ TEST(UrdfTree, KeepsEveryLinkAndJointAsUrdfdomReadsThem) {
     }
   EXPECT_THROW(dsh::read_urdf_tree_file(data_file("two_roots.urdf")), std::invalid_argument);
   EXPECT_THROW(dsh::read_urdf_tree_file(data_file("missing.urdf")), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------- topology and raw text (issue 11)
+// Inputs that crashed (recursion on cycles, deep chains, deep XML) or were silently wrong.
+
+namespace {
+
+std::string link_xml(const std::string& name, double mass = 1.0) {
+  return "<link name='" + name + "'><inertial><mass value='" + std::to_string(mass) +
+         "'/><inertia ixx='0.1' ixy='0' ixz='0' iyy='0.1' iyz='0' izz='0.1'/></inertial></link>";
+}
+std::string joint_xml(const std::string& name, const std::string& parent, const std::string& child,
+                      const std::string& type = "fixed") {
+  const std::string limit = type == "fixed" ? "" : "<axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' velocity='1'/>";
+  return "<joint name='" + name + "' type='" + type + "'><parent link='" + parent + "'/><child link='" + child +
+         "'/>" + limit + "</joint>";
+}
+std::string robot_xml(const std::string& body) { return "<robot name='toy'>" + body + "</robot>"; }
+
+// what() of the std::invalid_argument of load_urdf_string (test failure if none / other).
+std::string string_error(const std::string& xml) {
+  try {
+    dsh::load_urdf_string(xml, {}, "toy_source");
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "wrong exception type: " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "load_urdf_string accepted the URDF";
+  return "";
+}
+
+// A chain of n joints l0 -> l1 -> ... -> ln.
+std::string chain_xml(int n, const std::string& type = "fixed") {
+  std::string body = link_xml("l0");
+  for (int i = 0; i < n; ++i)
+    body += link_xml("l" + std::to_string(i + 1)) +
+            joint_xml("j" + std::to_string(i), "l" + std::to_string(i), "l" + std::to_string(i + 1), type);
+  return robot_xml(body);
+}
+
+// The URDF written to a temporary file, removed at the end of the test.
+class TempUrdf {
+ public:
+  TempUrdf(const std::string& name, const std::string& xml)
+      : path_((fs::temp_directory_path() / ("dsh_" + std::to_string(::getpid()) + "_" + name + ".urdf")).string()) {
+    std::ofstream(path_, std::ios::binary) << xml;
+  }
+  ~TempUrdf() { fs::remove(path_); }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+std::string tree_error(const std::string& path) {
+  try {
+    dsh::read_urdf_tree_file(path);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "read_urdf_tree_file accepted " << path;
+  return "";
+}
+
+}  // namespace
+
+TEST(UrdfTopology, ASelfLoopNamesTheJointAndTheLink) {
+  const std::string msg = string_error(robot_xml(link_xml("base") + link_xml("a") + joint_xml("j0", "base", "a") +
+                                                 joint_xml("loop", "a", "a")));
+  EXPECT_TRUE(contains(msg, "toy_source")) << msg;
+  EXPECT_TRUE(contains(msg, "joint 'loop' has link 'a' as both parent and child (a self-loop")) << msg;
+}
+
+TEST(UrdfTopology, ACycleIsListedLinkByLink) {
+  const std::string msg = string_error(robot_xml(link_xml("base") + link_xml("a") + link_xml("b") +
+                                                 joint_xml("j0", "base", "a") + joint_xml("j1", "a", "b") +
+                                                 joint_xml("j2", "b", "a")));
+  EXPECT_TRUE(contains(msg, "the joints form a cycle: 'a' -(j1)-> 'b' -(j2)-> 'a'")) << msg;
+  // A cycle apart from the root (urdfdom's tree would silently drop its links).
+  const std::string apart = string_error(robot_xml(link_xml("base") + link_xml("a") + link_xml("b") +
+                                                   joint_xml("j1", "a", "b") + joint_xml("j2", "b", "a")));
+  EXPECT_TRUE(contains(apart, "the joints form a cycle: 'a' -(j1)-> 'b' -(j2)-> 'a'")) << apart;
+  // A long cycle is shortened in the message.
+  std::string body = link_xml("base") + link_xml("c0") + joint_xml("in", "base", "c0");
+  for (int i = 0; i < 30; ++i)
+    body += link_xml("c" + std::to_string(i + 1)) +
+            joint_xml("k" + std::to_string(i), "c" + std::to_string(i), "c" + std::to_string(i + 1));
+  const std::string longer = string_error(robot_xml(body + joint_xml("back", "c30", "c0")));
+  EXPECT_TRUE(contains(longer, "the joints form a cycle: 'c0' -(k0)-> 'c1'")) << longer;
+  EXPECT_TRUE(contains(longer, "... (31 joints) -(k29)-> 'c30' -(back)-> 'c0'")) << longer;
+}
+
+TEST(UrdfTopology, ALinkWithTwoParentsIsAnErrorNotADuplicate) {
+  // Before: link c was added below both a and b, the model weighing 5 kg for 4 links of 1 kg.
+  const std::string msg = string_error(robot_xml(link_xml("base") + link_xml("a") + link_xml("b") + link_xml("c") +
+                                                 joint_xml("j_a", "base", "a") + joint_xml("j_b", "base", "b") +
+                                                 joint_xml("a_c", "a", "c") + joint_xml("b_c", "b", "c")));
+  EXPECT_TRUE(contains(msg, "link 'c' has two parents: joint 'a_c' (from link 'a') and joint 'b_c' (from link 'b')"))
+      << msg;
+}
+
+TEST(UrdfTopology, ALinkOutsideTheTreeIsNamed) {
+  const std::string msg = string_error(robot_xml(link_xml("base") + link_xml("arm") + link_xml("stray") +
+                                                 joint_xml("j", "base", "arm")));
+  EXPECT_TRUE(contains(msg, "2 root links (links that are no joint's child): 'base', 'stray'")) << msg;
+}
+
+TEST(UrdfTopology, AnUnknownLinkIsLeftToUrdfdomsMessage) {
+  const std::string msg = string_error(robot_xml(link_xml("base") + joint_xml("j", "base", "nowhere", "revolute")));
+  EXPECT_TRUE(contains(msg, "child link [nowhere] of joint [j] not found")) << msg;
+}
+
+TEST(UrdfTopology, ChainsLoadUpToTheDepthLimitAndAreRefusedBeyond) {
+  // Before: the recursive walk overflowed the stack at about 7000 links.
+  const dsh::RobotModel deep = dsh::load_urdf_string(chain_xml(dsh::kUrdfMaxTreeDepth, "revolute"));
+  EXPECT_EQ(deep.njoints, dsh::kUrdfMaxTreeDepth);
+  EXPECT_EQ(deep.nbodies, dsh::kUrdfMaxTreeDepth + 1);
+  EXPECT_EQ(deep.body_parent.back(), dsh::kUrdfMaxTreeDepth - 1);
+  EXPECT_EQ(deep.jacobian_columns(deep.frame_id("l1000")).size(), 6u + dsh::kUrdfMaxTreeDepth);
+  const std::string limit = "is more than " + std::to_string(dsh::kUrdfMaxTreeDepth) + " joints long, the limit";
+  std::string msg = string_error(chain_xml(dsh::kUrdfMaxTreeDepth + 1));
+  EXPECT_TRUE(contains(msg, "the chain from root link 'l0' to link 'l1001' " + limit)) << msg;
+  msg = string_error(chain_xml(7000, "revolute"));
+  EXPECT_TRUE(contains(msg, limit)) << msg;
+}
+
+TEST(UrdfTopology, TheTreeReaderMakesTheSameChecks) {
+  const TempUrdf cycle("cycle", robot_xml(link_xml("base") + link_xml("a") + link_xml("b") +
+                                          joint_xml("j0", "base", "a") + joint_xml("j1", "a", "b") +
+                                          joint_xml("j2", "b", "a")));
+  std::string msg = tree_error(cycle.path());
+  EXPECT_TRUE(contains(msg, cycle.path())) << msg;
+  EXPECT_TRUE(contains(msg, "the joints form a cycle")) << msg;
+  const TempUrdf deep("deep", chain_xml(7000));
+  msg = tree_error(deep.path());
+  EXPECT_TRUE(contains(msg, "joints long, the limit")) << msg;
+  // The tree of a long chain is read without recursion, depth first.
+  const TempUrdf ok("ok", chain_xml(dsh::kUrdfMaxTreeDepth));
+  const dsh::UrdfTree tree = dsh::read_urdf_tree_file(ok.path());
+  ASSERT_EQ(tree.joints.size(), static_cast<size_t>(dsh::kUrdfMaxTreeDepth));
+  for (int i = 0; i < dsh::kUrdfMaxTreeDepth; ++i) ASSERT_EQ(tree.joints[i].name, "j" + std::to_string(i));
+}
+
+TEST(UrdfRawText, DeeplyNestedXmlIsRefusedBeforeTheXmlParser) {
+  // robot + gazebo + n elements: the limit counts every level.
+  const auto nested = [](int n) {
+    std::string open, close;
+    for (int i = 0; i < n; ++i) open += "<a x='>'>", close += "</a>";
+    return "<robot name='toy'>" + link_xml("base") + "<gazebo>" + open + close + "</gazebo></robot>";
+  };
+  EXPECT_NO_THROW(dsh::load_urdf_string(nested(dsh::kUrdfMaxXmlNesting - 2)));
+  const std::string limit = "XML elements nested deeper than " + std::to_string(dsh::kUrdfMaxXmlNesting) + " levels";
+  std::string msg = string_error(nested(dsh::kUrdfMaxXmlNesting - 1));
+  EXPECT_TRUE(contains(msg, limit)) << msg;
+  msg = string_error(nested(100000));  // Before: a segfault inside TinyXML.
+  EXPECT_TRUE(contains(msg, limit + " at line 1, column")) << msg;
+  // Comments, CDATA and self-closed elements do not nest.
+  std::string flat = "<robot name='toy'>" + link_xml("base");
+  for (int i = 0; i < 500; ++i) flat += "<!-- <a> --><![CDATA[<b>]]><c/>";
+  EXPECT_NO_THROW(dsh::load_urdf_string(flat + "</robot>"));
+}
+
+TEST(UrdfRawText, DtdsInvalidUtf8AndNulBytesAreRefusedWithTheirPosition) {
+  std::string msg = string_error("<?xml version='1.0'?>\n<!DOCTYPE robot [<!ENTITY a 'aaaa'><!ENTITY b '&a;&a;'>]>" +
+                                 robot_xml(link_xml("base")));
+  EXPECT_TRUE(contains(msg, "the declaration '<!DOCTYPE' at line 2, column 1 is refused")) << msg;
+  msg = string_error(robot_xml(link_xml("base") + link_xml("ar\xffm") + joint_xml("j", "base", "ar\xffm")));
+  EXPECT_TRUE(contains(msg, "invalid UTF-8 byte \\xFF at line 1, column ")) << msg;
+  EXPECT_TRUE(contains(msg, "<link name='ar' (a URDF must be UTF-8)")) << msg;
+  // Overlong encodings and surrogates are not UTF-8 either; real multi-byte names are.
+  EXPECT_TRUE(contains(string_error(robot_xml(link_xml("a\xc0\xaf"))), "invalid UTF-8 byte \\xC0")) << msg;
+  EXPECT_TRUE(contains(string_error(robot_xml(link_xml("a\xed\xa0\x80"))), "invalid UTF-8 byte \\xED")) << msg;
+  EXPECT_EQ(dsh::load_urdf_string(robot_xml(link_xml("\xc3\xa9paule"))).root_link, "\xc3\xa9paule");
+  msg = string_error(robot_xml(link_xml("base")) + std::string(1, '\0') + "junk");
+  EXPECT_TRUE(contains(msg, "NUL byte at line 1, column ")) << msg;
+}
+
+TEST(UrdfRawText, MessagesAreValidUtf8) {
+  // A file name with a byte that is not UTF-8 is escaped in the message.
+  const std::string msg = load_error(data_file("no_such_\xfe.urdf"));
+  EXPECT_TRUE(contains(msg, "no_such_\\xFE.urdf")) << msg;
+}
+
+// ---------------------------------------------------------------- urdfdom's errors and physical checks
+
+TEST(UrdfPhysics, UrdfdomErrorsAreExceptionsNotMasslessLinks) {
+  // urdfdom logs these and goes on with a massless link.
+  for (const char* mass : {"nan", "1.0kg", "1e999", "inf"}) {
+    const std::string xml = robot_xml(link_xml("base") +
+                                      "<link name='arm'><inertial><mass value='" + mass +
+                                      "'/><inertia ixx='1' ixy='0' ixz='0' iyy='1' iyz='0' izz='1'/></inertial></link>" +
+                                      joint_xml("j", "base", "arm"));
+    const std::string msg = string_error(xml);
+    EXPECT_TRUE(contains(msg, std::string("mass [") + mass + "] is not a float")) << msg;
+    EXPECT_TRUE(contains(msg, "Could not parse inertial element for Link [arm]")) << msg;
+  }
+}
+
+TEST(UrdfPhysics, MassAndInertiaAsMujocosCompiler) {
+  const auto with_inertial = [](const std::string& mass, const std::string& moments) {
+    return robot_xml(link_xml("base") + "<link name='arm'><inertial><mass value='" + mass + "'/><inertia " + moments +
+                     " ixy='0' ixz='0' iyz='0'/></inertial></link>" + joint_xml("j", "base", "arm"));
+  };
+  const std::string unit = "ixx='0.1' iyy='0.1' izz='0.1'";
+  EXPECT_TRUE(contains(string_error(with_inertial("-1", unit)), "link 'arm' <inertial>: mass -1 is negative"));
+  EXPECT_TRUE(contains(string_error(with_inertial("0", unit)), "link 'arm' <inertial>: mass 0 with a nonzero inertia"));
+  EXPECT_TRUE(contains(string_error(with_inertial("1", "ixx='-0.1' iyy='0.1' izz='0.1'")),
+                       "not positive-definite (principal moments -0.1 0.1 0.1 kg.m^2)"));
+  EXPECT_TRUE(contains(string_error(with_inertial("1", "ixx='0.1' iyy='0.1' izz='0.5'")),
+                       "violates the triangle inequality (principal moments 0.1 0.1 0.5: 0.1 + 0.1 < 0.5)"));
+  // A flat plate (A + B = C exactly) passes.
+  EXPECT_NO_THROW(dsh::load_urdf_string(with_inertial("1", "ixx='0.1' iyy='0.2' izz='0.3'")));
+  // Mass 0 with a zero inertia is a massless frame, like a link without <inertial>.
+  const dsh::RobotModel frame = dsh::load_urdf_string(with_inertial("0", "ixx='0' iyy='0' izz='0'"));
+  EXPECT_DOUBLE_EQ(frame.total_mass, 1.0);
+  EXPECT_EQ(frame.frames.size(), 2u);
+  // Finite inputs that overflow in the model.
+  const std::string far = robot_xml(link_xml("base") + "<link name='arm'><inertial><origin xyz='1e10 0 0'/>"
+                                    "<mass value='1e300'/><inertia " + unit + " ixy='0' ixz='0' iyz='0'/></inertial></link>" +
+                                    joint_xml("j", "base", "arm"));
+  EXPECT_TRUE(contains(string_error(far), "body 'base': mass, centre of mass or inertia overflow"));
+}
+
+TEST(UrdfPhysics, JointLimitsAndDynamics) {
+  const auto shoulder = [](const std::string& limit, const std::string& extra = "") {
+    return robot_xml(link_xml("base") + link_xml("arm") +
+                     "<joint name='shoulder' type='revolute'><parent link='base'/><child link='arm'/>"
+                     "<axis xyz='0 0 1'/><limit " + limit + "/>" + extra + "</joint>");
+  };
+  EXPECT_TRUE(contains(string_error(shoulder("lower='-1' upper='1' effort='10' velocity='-2'")),
+                       "joint 'shoulder' <limit> velocity -2 is negative"));
+  EXPECT_TRUE(contains(string_error(shoulder("lower='-1' upper='1' effort='-10' velocity='2'")),
+                       "joint 'shoulder' <limit> effort -10 is negative"));
+  EXPECT_TRUE(contains(string_error(shoulder("lower='1' upper='-1' effort='10' velocity='2'")),
+                       "joint 'shoulder' has lower limit 1 above upper limit -1"));
+  EXPECT_TRUE(contains(string_error(shoulder("lower='-1' upper='1' effort='10' velocity='2'", "<dynamics damping='-1'/>")),
+                       "joint 'shoulder' <dynamics> damping -1 must be finite and non-negative"));
+  const dsh::RobotModel still = dsh::load_urdf_string(shoulder("lower='0' upper='0' effort='0' velocity='0'"));
+  EXPECT_EQ(still.velocity_limits[0], 0.0);  // zero is a bound, not an error
+}
+
+TEST(UrdfPhysics, GeometrySizes) {
+  const auto arm = [](const std::string& element) {
+    return robot_xml(link_xml("base") + "<link name='arm'>" + element + "</link>" + joint_xml("j", "base", "arm"));
+  };
+  EXPECT_TRUE(contains(string_error(arm("<collision><geometry><box size='-0.1 0.1 0.1'/></geometry></collision>")),
+                       "link 'arm' collision 0: box size -0.1 0.1 0.1 must be finite and non-negative"));
+  EXPECT_TRUE(contains(string_error(arm("<collision><geometry><cylinder radius='-0.1' length='1'/></geometry></collision>")),
+                       "link 'arm' collision 0: cylinder radius -0.1 must be finite and non-negative"));
+  EXPECT_TRUE(contains(string_error(arm("<visual><geometry><sphere radius='-1'/></geometry></visual>")),
+                       "link 'arm' visual 0: sphere radius -1 must be finite and non-negative"));
+  EXPECT_TRUE(contains(string_error(arm("<visual><geometry><mesh filename='a.stl' scale='0 1 1'/></geometry></visual>")),
+                       "link 'arm' visual 0: mesh scale 0 1 1 must be finite and nonzero"));
+  EXPECT_TRUE(contains(string_error(arm("<visual><geometry><box size='1 1 1kg'/></geometry></visual>")),
+                       "Could not parse visual element for Link [arm]"));
+  // A mirrored mesh (negative scale) is fine.
+  EXPECT_NO_THROW(dsh::load_urdf_string(arm("<visual><geometry><mesh filename='a.stl' scale='-1 1 1'/></geometry></visual>")));
+}
+
+// ---------------------------------------------------------------- console_bridge capture
+
+namespace {
+class CountingHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string&, console_bridge::LogLevel, const char*, int) override { ++count; }
+  std::atomic<int> count{0};
+};
+}  // namespace
+
+TEST(UrdfLog, TheCallersHandlerIsRestoredAndGetsNoUrdfdomMessages) {
+  console_bridge::OutputHandler* const before = console_bridge::getOutputHandler();
+  CountingHandler mine;
+  console_bridge::useOutputHandler(&mine);
+  EXPECT_TRUE(contains(string_error(robot_xml(link_xml("base") + joint_xml("j", "base", "nowhere"))), "nowhere"));
+  EXPECT_EQ(console_bridge::getOutputHandler(), &mine);
+  EXPECT_EQ(mine.count, 0);
+  // console_bridge's "previous" handler does not point at the parse's (destroyed) handler either.
+  console_bridge::restorePreviousOutputHandler();
+  CONSOLE_BRIDGE_logError("a message after the parse");
+  EXPECT_EQ(mine.count, 1);
+  console_bridge::useOutputHandler(before);
+  console_bridge::useOutputHandler(before);  // and as "previous"
+}
+
+TEST(UrdfLog, ParsesInSeveralThreadsGetTheirOwnErrors) {
+  // console_bridge has one global handler: each thread must still see only its own urdfdom errors.
+  std::vector<std::thread> threads;
+  std::vector<std::string> errors(8);
+  std::vector<double> masses(8, 0.0);
+  for (int t = 0; t < 8; ++t)
+    threads.emplace_back([t, &errors, &masses] {
+      for (int k = 0; k < 20; ++k) {
+        const std::string name = "arm" + std::to_string(t);
+        if (t % 2 == 0) {
+          try {
+            dsh::load_urdf_string(robot_xml(link_xml("base") + "<link name='" + name +
+                                            "'><inertial><mass value='nan'/></inertial></link>" +
+                                            joint_xml("j", "base", name)));
+          } catch (const std::invalid_argument& e) {
+            errors[t] = e.what();
+          }
+        } else {
+          masses[t] = dsh::load_urdf_string(chain_xml(5)).total_mass;
+        }
+      }
+    });
+  for (auto& th : threads) th.join();
+  for (int t = 0; t < 8; ++t) {
+    if (t % 2 == 0) {
+      EXPECT_TRUE(contains(errors[t], "Link [arm" + std::to_string(t) + "]")) << errors[t];
+      EXPECT_FALSE(contains(errors[t], "Link [arm" + std::to_string((t + 2) % 8) + "]")) << errors[t];
+    } else {
+      EXPECT_DOUBLE_EQ(masses[t], 6.0);
+    }
+  }
+}
+
+TEST(UrdfTree, IcubLinksWithoutInertialAreMasslessFrames) {
+  const dsh::UrdfTree tree = dsh::read_urdf_tree_file(DSH_ICUB_URDF);
+  const dsh::RobotModel model = dsh::load_urdf_file(DSH_ICUB_URDF);
+  int frames = 0;
+  for (const auto& l : tree.links) {
+    frames += l.mass == 0.0;
+    EXPECT_EQ(model.frame_names[model.frame_id(l.name)], l.name);
+  }
+  EXPECT_EQ(tree.links.size(), 213u);
+  EXPECT_EQ(frames, 174);  // sole, F/T, DH, IMU and skin frames
+  EXPECT_EQ(model.frames.size(), tree.links.size());
 }
