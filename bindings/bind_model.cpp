@@ -8,6 +8,7 @@
 #include <map>
 #include <string>
 
+#include "argument_checks.hpp"
 #include "dshumanoid/model/kinematics.hpp"
 #include "dshumanoid/model/robot_model.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
@@ -51,14 +52,10 @@ py::list geometry_list(const RobotModel& model, const std::vector<GeometrySpec>&
 
 int frame_of(const RobotModel& model, const py::object& frame) {
   if (py::isinstance<py::str>(frame)) return model.frame_id(frame.cast<std::string>());
-  if (py::isinstance<py::int_>(frame)) {
-    const int id = frame.cast<int>();
-    if (id < 0 || id >= static_cast<int>(model.frames.size()))
-      throw std::invalid_argument("frame index " + std::to_string(id) + " out of range [0, " +
-                                  std::to_string(model.frames.size()) + ")");
-    return id;
-  }
-  throw py::type_error("frame must be a frame name (str) or index (int)");
+  if (PyBool_Check(frame.ptr()) || !PyIndex_Check(frame.ptr()))  // True is not frame 1; np.int64 is an index
+    throw py::type_error("frame must be a frame name (str) or index (int), got " + py::repr(frame).cast<std::string>());
+  return static_cast<int>(
+      dshumanoid_bindings::checked_integer(frame, "frame index", 0, static_cast<long long>(model.frames.size()) - 1));
 }
 
 Eigen::Matrix4d placement_matrix(const RobotModel& model, const RobotData& data, int frame) {

@@ -109,8 +109,14 @@ def test_unknown_frame_suggests_the_closest(icub_and_data):
     dsh.forward_kinematics(model, data, model.neutral())
     with pytest.raises(ValueError, match="unknown frame 'l_hadn'.*closest: 'l_hand'"):
         dsh.frame_placement(model, data, "l_hadn")
-    with pytest.raises(ValueError, match="frame index 9999 out of range"):
+    with pytest.raises(ValueError, match=r"frame index must be in \[0, \d+\], got 9999"):
         dsh.frame_jacobian(model, data, 9999)
+    with pytest.raises(ValueError, match=r"frame index must be in \[0, \d+\], got -1"):
+        dsh.frame_placement(model, data, -1)
+    # True is not frame 1 (issue 11); a NumPy integer is an index like an int
+    with pytest.raises(TypeError, match=r"frame must be a frame name \(str\) or index \(int\), got True"):
+        dsh.frame_placement(model, data, True)
+    np.testing.assert_array_equal(dsh.frame_placement(model, data, np.int64(3)), dsh.frame_placement(model, data, 3))
 
 
 def test_kinematics_before_forward_kinematics(icub_and_data):
