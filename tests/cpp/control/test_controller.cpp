@@ -99,20 +99,36 @@ TEST(Supervisor, RegionsAreOrthogonalAndTheFirstMatchingRowFires) {
   EXPECT_EQ(sup.state(kLocomotion), 0);
 }
 
-TEST(GraspBehaviour, HandsReachTheGraspPointsAndSqueeze) {
-  GraspBehaviourSettings s;
-  s.box.size = Eigen::Vector3d(0.12, 0.20, 0.12);
-  std::array<Pose, 2> standing;
-  standing[0].x = Eigen::Vector3d(0.15, 0.2, 0.7);
-  standing[1].x = Eigen::Vector3d(0.15, -0.2, 0.7);
-  GraspBehaviour g(s, standing);
+// A grasp behaviour with a 12 x 20 x 12 cm box 35 cm in front of hands standing 40 cm apart.
+class GraspBehaviourTest : public ::testing::Test {
+ protected:
+  GraspBehaviourTest() : settings_(box_settings()), g(settings_, standing_hands()) {
+    object.x = Eigen::Vector3d(0.35, 0.0, 0.6);
+    g.reset(object);
+  }
+  static GraspBehaviourSettings box_settings() {
+    GraspBehaviourSettings s;
+    s.box.size = Eigen::Vector3d(0.12, 0.20, 0.12);
+    return s;
+  }
+  static std::array<Pose, 2> standing_hands() {
+    std::array<Pose, 2> h;
+    h[0].x = Eigen::Vector3d(0.15, 0.2, 0.7);
+    h[1].x = Eigen::Vector3d(0.15, -0.2, 0.7);
+    return h;
+  }
+  GraspBehaviourSettings settings_;
+  const GraspBehaviourSettings& s = settings_;
+  const std::array<Pose, 2> standing = standing_hands();
+  GraspBehaviour g;
   Pose object;
-  object.x = Eigen::Vector3d(0.35, 0.0, 0.6);
-  g.reset(object);
   const Eigen::Vector3d forward = Eigen::Vector3d::UnitX();
   const std::array<Eigen::Vector3d, 2> no_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   const double dt = 0.005;
   double t = 0.0;
+};
+
+TEST_F(GraspBehaviourTest, HandsReachTheGraspPointsAndSqueeze) {
   for (int k = 0; k < 400; ++k, t += dt) g.update(Manipulation::Idle, t, dt, object, Twist{}, no_force, forward);
   EXPECT_LT((g.output().desired_hand[0].x - standing[0].x).norm(), 1e-6) << "Idle: the hands stay at standing";
   g.enter(Manipulation::Approach, t);
@@ -132,20 +148,7 @@ TEST(GraspBehaviour, HandsReachTheGraspPointsAndSqueeze) {
   EXPECT_LE(F, s.force.F_max);
 }
 
-TEST(GraspBehaviour, NoLungeAfterAnObjectTakenAwayInIdle) {
-  GraspBehaviourSettings s;
-  s.box.size = Eigen::Vector3d(0.12, 0.20, 0.12);
-  std::array<Pose, 2> standing;
-  standing[0].x = Eigen::Vector3d(0.15, 0.2, 0.7);
-  standing[1].x = Eigen::Vector3d(0.15, -0.2, 0.7);
-  GraspBehaviour g(s, standing);
-  Pose object;
-  object.x = Eigen::Vector3d(0.35, 0.0, 0.6);
-  g.reset(object);
-  const Eigen::Vector3d forward = Eigen::Vector3d::UnitX();
-  const std::array<Eigen::Vector3d, 2> no_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
-  const double dt = 0.005;
-  double t = 0.0;
+TEST_F(GraspBehaviourTest, NoLungeAfterAnObjectTakenAwayInIdle) {
   g.enter(Manipulation::Approach, t);
   for (int k = 0; k < 2000; ++k, t += dt) g.update(Manipulation::Approach, t, dt, object, Twist{}, no_force, forward);
   ASSERT_GT(g.output().tau_x, 0.99);
