@@ -8,6 +8,7 @@
 #include <pybind11/stl/filesystem.h>
 
 #include <filesystem>
+#include <functional>
 #include <stdexcept>
 #include <string>
 
@@ -127,6 +128,9 @@ py::object scalar_call(const LpvDS& ds, const Array& x, const char* what, Scalar
 
 }  // namespace
 
+static_assert(LpvDS::kMaxRolloutBytes == std::size_t{256} << 20 && LpvDS::kRolloutPollMilliseconds == 20,
+              "the rollout docstring states these limits");
+
 void bind_ds_lpv(py::module_& m) {
   py::class_<LpvDS>(m, "LpvDS",
                     "LPV-DS of eq. 19: x_dot = sum_k gamma_k(x) (A_k x + b_k), b_k = -A_k x*, with the\n"
@@ -207,13 +211,21 @@ void bind_ds_lpv(py::module_& m) {
               throw std::invalid_argument("LpvDS.rollout: x0 must have shape (M,) with M = " + std::to_string(ds.M()) +
                                           ", got " + shape_of(x0));
             const Eigen::Map<const Eigen::VectorXd> x(x0.data(), x0.shape(0));
+            // Every ~20 ms: Ctrl-C (a pending signal) ends the rollout with KeyboardInterrupt, or
+            // whatever the signal handler raised.
+            const std::function<void()> poll = [] {
+              py::gil_scoped_acquire acquire;
+              if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+            };
             py::gil_scoped_release release;
-            return ds.integrate(x, dt, max_steps, tolerance);
+            return ds.integrate(x, dt, max_steps, tolerance, poll);
           },
           py::arg("x0"), py::arg("dt") = 0.01, py::arg("max_steps") = 10000, py::arg("tolerance") = 1e-3,
           "Explicit-Euler rollout from x0 (M,) with step dt [s]: trajectory (n, M) including x0, stopping at\n"
           "the first state with |x - x*| < tolerance (the last row) or after max_steps steps. RuntimeError if\n"
-          "the state overflows (a diverging, unchecked DS).")
+          "the state overflows (a diverging, unchecked DS); ValueError when max_steps + 1 rows of M doubles\n"
+          "would exceed 256 MiB. Runs without the GIL and checks for signals about every 20 ms: Ctrl-C raises\n"
+          "KeyboardInterrupt.")
       .def_property_readonly("M", &LpvDS::M, "State dimension.")
       .def_property_readonly("K", &LpvDS::K, "Number of components (Gaussians / linear DS).")
       .def_property_readonly("name", [](const LpvDS& ds) { return ds.name(); })

@@ -2,8 +2,10 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -391,8 +393,8 @@ LpvPoints LpvDS::velocity_batch(const Eigen::Ref<const LpvPoints>& X) const {
   return Xdot;
 }
 
-LpvPoints LpvDS::integrate(const Eigen::Ref<const Eigen::VectorXd>& x0, double dt, int max_steps,
-                           double tolerance) const {
+LpvPoints LpvDS::integrate(const Eigen::Ref<const Eigen::VectorXd>& x0, double dt, int max_steps, double tolerance,
+                           const std::function<void()>& poll) const {
   const std::string tag = model_tag(p_.name) + " integrate";
   check_point(x0, "integrate");
   if (!std::isfinite(dt) || !(dt > 0.0)) throw std::invalid_argument(tag + ": dt is " + fmt(dt) + ", expected > 0");
@@ -400,12 +402,25 @@ LpvPoints LpvDS::integrate(const Eigen::Ref<const Eigen::VectorXd>& x0, double d
     throw std::invalid_argument(tag + ": max_steps is " + std::to_string(max_steps) + ", expected >= 0");
   if (!std::isfinite(tolerance) || !(tolerance > 0.0))
     throw std::invalid_argument(tag + ": tolerance is " + fmt(tolerance) + ", expected > 0");
+  const std::size_t row_bytes = sizeof(double) * static_cast<std::size_t>(M_);
+  const std::size_t max_rows = kMaxRolloutBytes / row_bytes;
+  if (static_cast<std::size_t>(max_steps) + 1 > max_rows)
+    throw std::invalid_argument(tag + ": max_steps is " + std::to_string(max_steps) + ": its trajectory of up to " +
+                                std::to_string(static_cast<std::size_t>(max_steps) + 1) + " x " + std::to_string(M_) +
+                                " doubles would exceed the limit of " + std::to_string(kMaxRolloutBytes >> 20) +
+                                " MiB (max_steps <= " + std::to_string(max_rows - 1) + " for M = " + std::to_string(M_) +
+                                ")");
   LpvDsWorkspace ws = create_workspace();
   std::vector<double> path(x0.data(), x0.data() + M_);
   Eigen::VectorXd x = x0, f(M_);
   const double tol2 = tolerance * tolerance;
+  auto next_poll = std::chrono::steady_clock::now() + std::chrono::milliseconds(kRolloutPollMilliseconds);
   for (int step = 0;; ++step) {
     if ((x - p_.attractor).squaredNorm() < tol2 || step == max_steps) break;
+    if (poll && step % 64 == 63 && std::chrono::steady_clock::now() >= next_poll) {
+      poll();
+      next_poll = std::chrono::steady_clock::now() + std::chrono::milliseconds(kRolloutPollMilliseconds);
+    }
     evaluate_dispatch(x.data(), ws.gamma.data(), f.data(), ws.e.data(), ws.z.data());
     x += dt * f;
     if (!x.allFinite()) {

@@ -22,6 +22,8 @@
 // may be shared between threads; the single-point calls that take an LpvDsWorkspace do not allocate.
 
 #include <Eigen/Core>
+#include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -118,12 +120,21 @@ class LpvDS {
   LpvPoints posteriors_batch(const Eigen::Ref<const LpvPoints>& X) const;
   LpvPoints velocity_batch(const Eigen::Ref<const LpvPoints>& X) const;
 
+  /// Largest trajectory integrate() may return: (max_steps + 1) x M doubles at most this many
+  /// bytes (256 MiB; while it grows, the trajectory can hold up to 3x that).
+  static constexpr std::size_t kMaxRolloutBytes = std::size_t{256} << 20;
+  /// integrate() calls its poll about this often [ms] (the clock is read every 64 steps).
+  static constexpr int kRolloutPollMilliseconds = 20;
+
   /// Explicit-Euler rollout x_{n+1} = x_n + dt f(x_n) from x0 (M). Returns the trajectory (n x M)
   /// including x0; stops at the first state with |x - x*| < tolerance (that state is the last row)
-  /// or after max_steps steps (max_steps + 1 rows). dt > 0, max_steps >= 0, tolerance > 0.
+  /// or after max_steps steps (max_steps + 1 rows). dt > 0, 0 <= max_steps with (max_steps + 1)
+  /// M 8 bytes <= kMaxRolloutBytes, tolerance > 0 (std::invalid_argument naming the value).
   /// std::runtime_error when the state leaves the doubles (a diverging, unchecked DS).
-  LpvPoints integrate(const Eigen::Ref<const Eigen::VectorXd>& x0, double dt, int max_steps,
-                      double tolerance) const;
+  /// poll, when given, runs about every kRolloutPollMilliseconds (e.g. to check for Ctrl-C); an
+  /// exception it throws ends the rollout and propagates.
+  LpvPoints integrate(const Eigen::Ref<const Eigen::VectorXd>& x0, double dt, int max_steps, double tolerance,
+                      const std::function<void()>& poll = {}) const;
 
  private:
   // Writes gamma (K) and, when xdot != nullptr, f(x) (M) for one finite point x (M).
