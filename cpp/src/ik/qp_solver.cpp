@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -12,6 +13,11 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kEps = 1e-14;        // relative size below which a direction is zero
 constexpr double kFeasTol = 1e-12;    // constraint violation accepted as satisfied
+constexpr double kSymmetryTol = 1e-10;  // relative asymmetry of H accepted as round-off
+// A Cholesky pivot at most this fraction of its diagonal entry is zero: the pivot's round-off
+// is ~n eps of the entry (n ~ 40), so smaller pivots cannot be told from a singular H.
+constexpr double kPivotTol = 1e-14;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // (a, b) <- (cc a + ss b, ss a - cc b): the reflection-like rotation of Goldfarb-Idnani,
 // identical to the paper's xny form, as whole-column operations that vectorise.
@@ -96,13 +102,14 @@ const char* to_string(QpStatus status) {
     case QpStatus::Infeasible: return "infeasible";
     case QpStatus::MaxIterations: return "max_iterations";
     case QpStatus::NotConvex: return "not_convex";
+    case QpStatus::NumericalError: return "numerical_error";
   }
   return "unknown";
 }
 
 QpWorkspace::QpWorkspace(int n, int m_max)
     : n_(n), m_max_(m_max), row_count_(n), order_(n), position_(n), bucket_(std::max(0, m_max) + 2), A_o_(std::max(1, m_max), n), g_o_(n),
-      lower_o_(n), upper_o_(n), x_o_(n), L_(n, n), U_(n, n), Y_eq_(n, std::max(1, m_max)), S_eq_(std::max(1, m_max), std::max(1, m_max)),
+      lower_o_(n), upper_o_(n), x_o_(n), L_(n, n), U_(n, n), H_aug_(n, n), Y_eq_(n, std::max(1, m_max)), S_eq_(std::max(1, m_max), std::max(1, m_max)),
       K_(n, n), T_(std::max(1, m_max), n), G_(n, n), u0_(n), x_e_(n), v_(n), nu_(n), lambda_(std::max(1, m_max)),
       bound_state_(n, 0), k_ready_(n, 0), J_(n, n), R_(n, n), d_(n), z_(n), r_(n), u_(n), is_active_(2 * n, 0) {
   if (n < 1 || m_max < 0) throw std::invalid_argument("QpWorkspace: need n >= 1 and m_max >= 0");
@@ -118,6 +125,45 @@ namespace {
 // Finite check that vectorises (Eigen's allFinite() does not): x * 0 is NaN exactly for NaN/Inf.
 bool all_finite(const Eigen::Ref<const Eigen::MatrixXd>& M) { return std::isfinite((M.array() * 0.0).sum()); }
 
+std::string number(double v) {
+  std::ostringstream s;
+  s.precision(12);
+  s << v;
+  return s.str();
+}
+
+// Throws naming the first non-finite entry of M (called once all_finite failed: cold path).
+void throw_not_finite(const Eigen::Ref<const Eigen::MatrixXd>& M, const char* name, bool matrix) {
+  for (Eigen::Index j = 0; j < M.cols(); ++j)
+    for (Eigen::Index i = 0; i < M.rows(); ++i)
+      if (!std::isfinite(M(i, j)))
+        throw std::invalid_argument(std::string("solve_qp: ") + name + " must be finite, got " + name + "[" +
+                                    (matrix ? std::to_string(i) + ", " + std::to_string(j) : std::to_string(i)) +
+                                    "] = " + number(M(i, j)));
+  throw std::invalid_argument(std::string("solve_qp: ") + name + " must be finite");
+}
+
+// The worst entry pair of H relative to max(|H_ij|, |H_ji|, sqrt|H_ii H_jj|) (the size an entry
+// of a positive semidefinite matrix can have): O(n^2), allocation-free.
+void check_symmetric(const Eigen::Ref<const Eigen::MatrixXd>& H) {
+  const Eigen::Index n = H.rows();
+  double worst = 0.0;
+  Eigen::Index wi = 0, wj = 0;
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index i = j + 1; i < n; ++i) {
+      const double a = H(i, j), b = H(j, i);
+      if (a == b) continue;
+      const double scale = std::max({std::abs(a), std::abs(b), std::sqrt(std::abs(H(i, i) * H(j, j)))});
+      const double r = std::abs(a - b) / scale;
+      if (r > worst) worst = r, wi = i, wj = j;
+    }
+  if (worst > kSymmetryTol)
+    throw std::invalid_argument("solve_qp: H must be symmetric, but H[" + std::to_string(wj) + ", " + std::to_string(wi) +
+                                "] = " + number(H(wj, wi)) + " and H[" + std::to_string(wi) + ", " + std::to_string(wj) +
+                                "] = " + number(H(wi, wj)) + " (relative difference " + number(worst) +
+                                " > tolerance " + number(kSymmetryTol) + ")");
+}
+
 // Left-looking Cholesky P'HP = L L' into the lower triangle of L, P the permutation order
 // (row i of P'HP is row order[i] of H, gathered here instead of in a copy of H): column j is
 // (P'HP)(j:, j) - L(j:, 0:j) L(j, 0:j)', one matrix-vector product per column. ~2x faster than
@@ -127,9 +173,10 @@ bool cholesky_lower(const Eigen::Ref<const Eigen::MatrixXd>& H, const std::vecto
   for (int j = 0; j < n; ++j) {
     const auto H_col = H.col(order[j]);
     for (int i = j; i < n; ++i) L(i, j) = H_col(order[i]);
+    const double diagonal = L(j, j);
     if (j > 0) L.col(j).tail(n - j).noalias() -= L.block(j, 0, n - j, j) * L.row(j).head(j).transpose();
     const double pivot = L(j, j);
-    if (!(pivot > 0.0)) return false;
+    if (!(pivot > kPivotTol * diagonal) || !(pivot > 0.0)) return false;
     const double d = std::sqrt(pivot);
     L(j, j) = d;
     L.col(j).tail(n - j - 1) /= d;
@@ -327,10 +374,10 @@ QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eige
                           const std::vector<int>* warm_start) {
   const int n = w.n_;
   const int m = static_cast<int>(A.rows());
-  if (m > n) return QpStatus::Infeasible;
   // Guess the bound set first (the warm start's, else none, then the violated ones): in an IK
-  // loop it is usually right, and the dual method below remains the exact fallback.
-  w.solved_by_guess = solve_with_bound_guess(A, b, g, lower, upper, w, x, warm_start);
+  // loop it is usually right, and the dual method below remains the exact fallback (and the
+  // only pass for more equality rows than variables, some of which must then be dependent).
+  w.solved_by_guess = m <= n && solve_with_bound_guess(A, b, g, lower, upper, w, x, warm_start);
   if (w.solved_by_guess) return QpStatus::Optimal;
 
   Eigen::MatrixXd& J = w.J_;
@@ -364,7 +411,9 @@ QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eige
     compute_step(q);
     const double zn = z.dot(A.row(i));
     const double residual = b(i) - A.row(i).dot(x);
-    if (std::abs(zn) <= kEps * std::max(1.0, A.row(i).squaredNorm())) {
+    // zn = |d's free part|^2 and |d|^2 = a'H^-1 a: the row's share outside the span of the
+    // active rows, independent of the scale of H and A.
+    if (zn <= kEps * d.squaredNorm()) {
       if (std::abs(residual) <= 1e-9 * (1.0 + std::abs(b(i)))) continue;  // redundant equality
       return QpStatus::Infeasible;
     }
@@ -449,27 +498,51 @@ QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eige
     }
   }
   active.resize(q);
+  // Active bounds hold exactly, not up to the round-off of the steps from the unconstrained
+  // minimum (which is far outside the bounds when H is small against g).
+  for (int k = q_eq; k < q; ++k) {
+    const int c = active[k] - m;
+    x(c / 2) = c % 2 == 0 ? lower(c / 2) : upper(c / 2);
+  }
   w.multipliers.head(q) = u.head(q);
   w.objective = f;
   return QpStatus::Optimal;
 }
 
-QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
-                  const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
-                  const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
-                  QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
+QpStatus solve_qp_impl(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                       const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                       const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
+                       QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start,
+                       bool check_symmetry) {
   const int n = w.n_;
   const int m = static_cast<int>(A.rows());
   if (H.rows() != n || H.cols() != n || g.size() != n || x.size() != n || lower.size() != n || upper.size() != n)
     throw std::invalid_argument("solve_qp: H (n x n), g, lower, upper, x (n) must match the workspace size n = " +
-                                std::to_string(n));
+                                std::to_string(n) + ", got H " + std::to_string(H.rows()) + " x " + std::to_string(H.cols()) +
+                                ", g " + std::to_string(g.size()) + ", lower " + std::to_string(lower.size()) + ", upper " +
+                                std::to_string(upper.size()) + ", x " + std::to_string(x.size()));
   if (m > w.m_max_ || (m > 0 && A.cols() != n) || b.size() != m)
-    throw std::invalid_argument("solve_qp: A must be m x n and b (m) with m <= m_max = " + std::to_string(w.m_max_));
-  if (!all_finite(H) || !all_finite(g) || !all_finite(A) || !all_finite(b))
-    throw std::invalid_argument("solve_qp: H, g, A, b must be finite");
+    throw std::invalid_argument("solve_qp: A must be m x n and b (m) with m <= m_max = " + std::to_string(w.m_max_) +
+                                ", got A " + std::to_string(m) + " x " + std::to_string(A.cols()) + ", b " +
+                                std::to_string(b.size()) + " (n = " + std::to_string(n) + ")");
+  if (!all_finite(H)) throw_not_finite(H, "H", true);
+  if (!all_finite(g)) throw_not_finite(g, "g", false);
+  if (!all_finite(A)) throw_not_finite(A, "A", true);
+  if (!all_finite(b)) throw_not_finite(b, "b", false);
   for (int i = 0; i < n; ++i)
-    if (std::isnan(lower(i)) || std::isnan(upper(i)) || lower(i) > upper(i))
-      throw std::invalid_argument("solve_qp: bounds of variable " + std::to_string(i) + " are invalid");
+    if (!(lower(i) <= upper(i)) || lower(i) == kInf || upper(i) == -kInf)
+      throw std::invalid_argument("solve_qp: bounds of variable " + std::to_string(i) + " are invalid: lower = " +
+                                  number(lower(i)) + ", upper = " + number(upper(i)) +
+                                  " (need lower <= upper, lower < +inf, upper > -inf)");
+  if (check_symmetry) check_symmetric(H);
+  w.solved_by_guess = false;
+  // No solution: x and the objective say so instead of holding a stale or partial iterate.
+  auto no_solution = [&](QpStatus status) {
+    x.setConstant(kNaN);
+    w.active.clear();
+    w.objective = status == QpStatus::Infeasible ? kInf : kNaN;
+    return status;
+  };
   // Variables touched by fewer equality rows first (stable): a row of A then starts late in
   // this order and its forward solve L^-1 a' skips the leading zeros (IK: the feet rows touch
   // only the base and the legs, 18 of 38 variables: Y = L^-1 A' costs a third). Exactness does
@@ -487,10 +560,26 @@ QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<c
   for (int i = 0; i < n; ++i) w.order_[w.bucket_[w.row_count_[i]]++] = i;
   for (int i = 0; i < n; ++i) w.position_[w.order_[i]] = i;
   // One Cholesky factor of the reordered H serves both passes.
-  if (!cholesky_lower(H, w.order_, w.L_)) return QpStatus::NotConvex;
+  double rho = 0.0;
+  if (!cholesky_lower(H, w.order_, w.L_)) {
+    // Cold path. Positive definite only on the null space of A: H + rho A'A has the same
+    // minimiser and multipliers on A x = b, and is positive definite for rho large enough.
+    const double a_scale = m > 0 ? A.rowwise().squaredNorm().maxCoeff() : 0.0;
+    if (!(a_scale > 0.0)) return no_solution(QpStatus::NotConvex);
+    const double h_diag = H.diagonal().cwiseAbs().maxCoeff();
+    const double h_scale = h_diag > 0.0 ? h_diag : 1.0;
+    w.K_.noalias() = A.transpose() * A;  // K_ is scratch until the guess pass
+    bool factored = false;
+    for (double factor : {1.0, 1e3, 1e6}) {
+      rho = factor * h_scale / a_scale;
+      w.H_aug_ = H + rho * w.K_;
+      if ((factored = cholesky_lower(w.H_aug_, w.order_, w.L_))) break;
+    }
+    if (!factored) return no_solution(QpStatus::NotConvex);
+  }
   for (int c = 0; c < n; ++c) {
     const int oc = w.order_[c];
-    w.g_o_(c) = g(oc);
+    w.g_o_(c) = rho == 0.0 ? g(oc) : g(oc) - rho * A.col(oc).dot(b);
     w.lower_o_(c) = lower(oc);
     w.upper_o_(c) = upper(oc);
     for (int k = 0; k < m; ++k) w.A_o_(k, c) = A(k, oc);
@@ -503,10 +592,30 @@ QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<c
     warm = &w.warm_o_;
   }
   const QpStatus status = solve_qp_ordered(w.g_o_, w.A_o_.topRows(m), b, w.lower_o_, w.upper_o_, w, w.x_o_, warm);
+  if (status != QpStatus::Optimal) return no_solution(status);
   for (int i = 0; i < n; ++i) x(w.order_[i]) = w.x_o_(i);
   for (int& c : w.active)
     if (c >= m) c = m + 2 * w.order_[(c - m) / 2] + (c - m) % 2;
-  return status;
+  if (rho != 0.0) {  // the passes saw H + rho A'A: the objective of H itself
+    w.v_.noalias() = H * x;
+    w.objective = 0.5 * x.dot(w.v_) + g.dot(x);
+  }
+  if (!all_finite(x) || !std::isfinite(w.objective)) return no_solution(QpStatus::NumericalError);
+  return QpStatus::Optimal;
+}
+
+QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                  const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                  const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
+                  QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
+  return solve_qp_impl(H, g, A, b, lower, upper, w, x, warm_start, true);
+}
+
+QpStatus solve_qp_symmetric(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                            const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                            const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
+                            QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
+  return solve_qp_impl(H, g, A, b, lower, upper, w, x, warm_start, false);
 }
 
 }  // namespace dshumanoid

@@ -85,3 +85,123 @@ def test_bad_qp_input():
     with pytest.raises(ValueError, match="bounds of variable 1"):
         solve_qp(np.eye(2), np.zeros(2), None, None, np.array([0.0, 1.0]), np.array([1.0, 0.0]))
     assert solve_qp(-np.eye(2), np.zeros(2))["status"] == "not_convex"
+
+
+# ---- issue 11: solve_qp checks its input and never reports a number that is not a solution
+
+
+def assert_no_solution(r, status, objective):
+    assert r["status"] == status, r
+    assert np.isnan(r["x"]).all(), r["x"]
+    assert r["active"] == []
+    if np.isnan(objective):
+        assert np.isnan(r["objective"]), r["objective"]
+    else:
+        assert r["objective"] == objective
+
+
+def test_a_non_symmetric_hessian_is_refused_naming_the_entries():
+    """It used to be solved from one triangle: [-0.5, 0.5] instead of the symmetric part's [-2/3, 2/3]."""
+    H = np.array([[2.0, 1.0], [0.0, 2.0]])
+    with pytest.raises(ValueError, match=r"solve_qp: H must be symmetric, but H\[0, 1\] = 1 and H\[1, 0\] = 0 "
+                                         r"\(relative difference 0\.5 > tolerance 1e-10\)"):
+        solve_qp(H, np.array([1.0, -1.0]))
+    r = solve_qp(0.5 * (H + H.T), np.array([1.0, -1.0]))
+    np.testing.assert_allclose(r["x"], [-2 / 3, 2 / 3], rtol=1e-14)
+
+
+def test_round_off_asymmetry_is_accepted():
+    rng = np.random.default_rng(1)
+    M = rng.normal(size=(6, 6))
+    H = M @ M.T + np.eye(6)
+    H_noisy = H * (1 + 1e-13 * rng.normal(size=H.shape))  # each entry off by ~1e-13, relative
+    np.testing.assert_allclose(solve_qp(H_noisy, np.ones(6))["x"], np.linalg.solve(H, -np.ones(6)), rtol=1e-10)
+    H_bad = H.copy()
+    H_bad[4, 1] *= 1 + 1e-8
+    with pytest.raises(ValueError, match=r"H must be symmetric, but H\[1, 4\] = .* and H\[4, 1\] = "):
+        solve_qp(H_bad, np.ones(6))
+
+
+def test_more_equality_rows_than_variables():
+    """Used to return uninitialised memory as x. Dependent rows that agree are skipped; rows that
+    disagree make it infeasible."""
+    A = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    r = solve_qp(np.eye(2), np.zeros(2), A, np.array([1.0, 2.0, 3.0]))
+    assert r["status"] == "optimal"
+    np.testing.assert_allclose(r["x"], [1.0, 2.0], atol=1e-12)
+    assert r["objective"] == pytest.approx(2.5)
+    assert_no_solution(solve_qp(np.eye(2), np.zeros(2), A, np.array([1.0, 2.0, 4.0])), "infeasible", np.inf)
+
+
+def test_a_non_convex_hessian_gives_not_convex_with_nan_x():
+    """solve_qp(-eye(3), ones(3)) said not_convex but returned uninitialised memory as x."""
+    assert_no_solution(solve_qp(-np.eye(3), np.ones(3)), "not_convex", np.nan)
+    v = np.array([1.0, 2.0, 3.0])
+    assert_no_solution(solve_qp(np.outer(v, v), np.ones(3)), "not_convex", np.nan)  # singular (rank 1)
+    # indefinite on the null space of A = [0 1] (x0 free, curvature -1)
+    assert_no_solution(solve_qp(np.diag([-1.0, 1.0]), np.zeros(2), np.array([[0.0, 1.0]]), np.array([2.0])),
+                       "not_convex", np.nan)
+
+
+def test_a_hessian_positive_definite_on_the_null_space_of_a_is_solved():
+    """H = diag(1, -1) (or diag(1, 0)) with x1 = 2 fixed by A: convex on the feasible set."""
+    for H in (np.diag([1.0, -1.0]), np.diag([1.0, 0.0])):
+        r = solve_qp(H, np.array([1.0, 0.0]), np.array([[0.0, 1.0]]), np.array([2.0]))
+        assert r["status"] == "optimal", r
+        np.testing.assert_allclose(r["x"], [-1.0, 2.0], atol=1e-9)
+        assert r["objective"] == pytest.approx(0.5 * (1.0 + H[1, 1] * 4.0) - 1.0, abs=1e-9)
+    # with bounds and a coupled row, against the reduced problem solved by hand: x0 + x1 = 1,
+    # H = [[1, 0], [0, -0.5]] -> on x1 = 1 - x0: 1/2 x0^2 - 1/4 (1 - x0)^2 + g'x, curvature 1/2
+    r = solve_qp(np.diag([1.0, -0.5]), np.array([0.0, 0.0]), np.array([[1.0, 1.0]]), np.array([1.0]),
+                 np.array([-10.0, -10.0]), np.array([10.0, 10.0]))
+    assert r["status"] == "optimal"
+    np.testing.assert_allclose(r["x"], [-1.0, 2.0], atol=1e-9)  # d/dx0: x0 + 1/2 (1 - x0) = 0
+
+
+def test_an_infeasible_qp_reports_an_infinite_objective_not_zero():
+    A = np.array([[1.0, 1.0]])
+    assert_no_solution(solve_qp(np.eye(2), np.zeros(2), A, np.array([5.0]), -np.ones(2), np.ones(2)),
+                       "infeasible", np.inf)
+
+
+@pytest.mark.parametrize("lower, upper, shown", [(np.inf, np.inf, "inf, upper = inf"),
+                                                 (-np.inf, -np.inf, "-inf, upper = -inf"),
+                                                 (np.inf, 1.0, "inf, upper = 1"), (0.0, -np.inf, "0, upper = -inf"),
+                                                 (np.nan, 1.0, "nan, upper = 1"), (2.5, 1.0, "2.5, upper = 1")])
+def test_bounds_that_no_x_can_meet_are_refused(lower, upper, shown):
+    """lower = upper = +inf used to give "optimal" with x = 0."""
+    lo, hi = np.array([-1.0, lower]), np.array([1.0, upper])
+    with pytest.raises(ValueError, match=rf"solve_qp: bounds of variable 1 are invalid: lower = {shown} "
+                                         r"\(need lower <= upper, lower < \+inf, upper > -inf\)"):
+        solve_qp(np.eye(2), np.zeros(2), None, None, lo, hi)
+
+
+def test_an_overflowing_result_is_a_numerical_error_not_optimal():
+    """Finite input whose minimiser is beyond the doubles used to give "optimal" with x = -inf."""
+    assert_no_solution(solve_qp(np.array([[1e-300]]), np.array([1e300])), "numerical_error", np.nan)
+    r = solve_qp(np.array([[1e-300]]), np.array([1e300]), None, None, np.array([-5.0]), np.array([5.0]))
+    assert r["status"] == "optimal" and r["x"][0] == -5.0  # the bound keeps it finite
+
+
+@pytest.mark.parametrize("field, args, message", [
+    ("H", (np.array([[1.0, 0.0], [0.0, np.inf]]), np.zeros(2)), r"H must be finite, got H\[1, 1\] = inf"),
+    ("g", (np.eye(2), np.array([0.0, np.nan])), r"g must be finite, got g\[1\] = nan"),
+    ("A", (np.eye(2), np.zeros(2), np.array([[1.0, np.nan]]), np.zeros(1)), r"A must be finite, got A\[0, 1\] = nan"),
+    ("b", (np.eye(2), np.zeros(2), np.array([[1.0, 0.0]]), np.array([np.inf])), r"b must be finite, got b\[0\] = inf"),
+])
+def test_non_finite_input_is_refused_naming_the_entry(field, args, message):
+    with pytest.raises(ValueError, match="solve_qp: " + message):
+        solve_qp(*args)
+
+
+def test_every_optimal_x_is_finite_and_within_its_bounds():
+    rng = np.random.default_rng(21)
+    for _ in range(300):
+        H, g, A, b, lo, hi = random_qp(rng)
+        H *= 10.0 ** rng.uniform(-8, 8)  # badly scaled Hessians
+        r = solve_qp(H, g, A, b, lo, hi)
+        if r["status"] == "optimal":
+            assert np.isfinite(r["x"]).all() and np.isfinite(r["objective"])
+            assert np.all(r["x"] >= lo - 1e-9) and np.all(r["x"] <= hi + 1e-9)
+        else:
+            assert np.isnan(r["x"]).all()

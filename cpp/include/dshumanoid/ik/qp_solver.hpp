@@ -9,6 +9,8 @@
 // on the one Cholesky factor of H (a guess costs a gather and a small Cholesky), accepting the
 // result only when the KKT conditions hold, so it is exact; the dual method is the fallback
 // (cycling, degenerate sets: 1 of 60 cold IK QPs). Measured times: docs/benchmarks.md.
+// An H that is only positive definite on the null space of A is solved as H + rho A'A (the
+// same minimiser on A x = b; rho tried at 1, 1e3, 1e6 times |H| / |A|^2).
 // All memory lives in QpWorkspace; solve() allocates nothing.
 
 #include <Eigen/Core>
@@ -17,7 +19,14 @@
 
 namespace dshumanoid {
 
-enum class QpStatus { Optimal, Infeasible, MaxIterations, NotConvex };
+/// Optimal: x is the minimiser (finite). Infeasible: the constraints cannot all hold (an
+/// inconsistent or linearly dependent set). MaxIterations: the dual method did not finish.
+/// NotConvex: H is not positive definite on the null space of A to working precision (a
+/// Cholesky pivot at most 1e-14 of its diagonal entry, also with H + rho A'A).
+/// NumericalError: the result overflowed (not finite), e.g. an H tiny against g.
+/// On any status but Optimal, x is NaN, `active` is empty and `objective` is +inf (Infeasible)
+/// or NaN (the others): never a number that looks like a solution.
+enum class QpStatus { Optimal, Infeasible, MaxIterations, NotConvex, NumericalError };
 
 const char* to_string(QpStatus status);
 
@@ -36,10 +45,10 @@ class QpWorkspace {
   bool solved_by_guess = false;  // the primal-dual pass (from the warm start, or no bound) solved it
 
  private:
-  friend QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
-                           const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
-                           const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
-                           QpWorkspace&, Eigen::Ref<Eigen::VectorXd>, const std::vector<int>*);
+  friend QpStatus solve_qp_impl(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                QpWorkspace&, Eigen::Ref<Eigen::VectorXd>, const std::vector<int>*, bool);
   friend QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
                                    const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                                    const Eigen::Ref<const Eigen::VectorXd>&, QpWorkspace&, Eigen::Ref<Eigen::VectorXd>,
@@ -56,6 +65,7 @@ class QpWorkspace {
   Eigen::VectorXd g_o_, lower_o_, upper_o_, x_o_;
   Eigen::MatrixXd L_;  // H = L L' (lower triangle), shared by both passes
   Eigen::MatrixXd U_;  // L' (upper triangle) for the column-oriented back solves of the guesses
+  Eigen::MatrixXd H_aug_;  // H + rho A'A when H is positive definite only on the null space of A
   // bound guesses (range space): Y_eq = L^-1 A' (n x m), S_eq = Y_eq'Y_eq factored, columns i of
   // K (reduced inverse Hessian) and T (S^-1 Y_eq' L^-1 e_i) filled on demand, G = K_WW factored,
   // u0 = L^-1 g, x_e = equality-only minimum, nu = bound multipliers
@@ -71,15 +81,26 @@ class QpWorkspace {
   std::vector<int> warm_;
 };
 
-/// Solves into x (n). m = A.rows() <= workspace.m_max(); A may have zero rows. When
+/// Solves into x (n). m = A.rows() <= workspace.m_max(); A may have zero rows and more rows
+/// than variables (dependent rows that agree are skipped, others make it Infeasible). When
 /// warm_start is given (e.g. the previous tick's `active`), violated bounds found in it are
-/// added first, which usually saves the drop steps. Throws std::invalid_argument on sizes or
-/// non-finite input; returns NotConvex when H is not positive definite and Infeasible when the
-/// constraints cannot all hold (x is then the last dual iterate, not to be used).
+/// added first, which usually saves the drop steps. Throws std::invalid_argument naming the
+/// argument (and entry) on: sizes; a non-finite H, g, A or b; H not symmetric (an entry pair
+/// differing by more than 1e-10 of max(|H_ij|, |H_ji|, sqrt|H_ii H_jj|)); a bound pair with
+/// lower > upper, NaN, lower = +inf or upper = -inf. See QpStatus for the outcomes.
 QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
                   const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
                   const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
                   QpWorkspace& workspace, Eigen::Ref<Eigen::VectorXd> x,
                   const std::vector<int>* warm_start = nullptr);
+
+/// solve_qp for a caller whose H is symmetric by construction (the IK: J'WJ + damping I): skips
+/// only the O(n^2) symmetry check (an asymmetric H would be read from a mix of both triangles);
+/// every other check stays.
+QpStatus solve_qp_symmetric(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                            const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                            const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
+                            QpWorkspace& workspace, Eigen::Ref<Eigen::VectorXd> x,
+                            const std::vector<int>* warm_start = nullptr);
 
 }  // namespace dshumanoid
