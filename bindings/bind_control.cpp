@@ -11,9 +11,12 @@
 #include "dshumanoid/control/controller.hpp"
 #include "dshumanoid/control/estimator.hpp"
 #include "dshumanoid/model/robot_model.hpp"
+#include "in_use.hpp"
 
 namespace py = pybind11;
 using namespace dshumanoid;
+using dshumanoid_bindings::check_not_in_use;
+using dshumanoid_bindings::InUse;
 
 namespace {
 
@@ -166,22 +169,47 @@ void bind_control(py::module_& m) {
       .def(
           "step",
           [](GraspController& c, const py::dict& sensors) {
-            const RobotSensors s = parse(sensors, c);
-            return arr(c.step(s));
+            check_not_in_use(&c, "GraspController");
+            const RobotSensors s = parse(sensors, c);  // every Python object read here, with the GIL
+            const Eigen::VectorXd* targets = nullptr;
+            {
+              InUse in_use(&c, "GraspController");
+              py::gil_scoped_release release;
+              targets = &c.step(s);
+            }
+            return arr(*targets);
           },
           py::arg("sensors"),
           "sensors: dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, <ft_sensor>_wrench of the "
           "description's feet and hands (sensor frame; iCub: l_ankle, r_ankle, l_wrist, r_wrist), base_pos, base_quat "
           "(the localisation fix, first tick only), object_pos, object_quat, object_lin_vel (as a sim RobotPort's "
           "read_sensors()). "
-          "Returns the joint targets (njoints,). ValueError on bad input.")
-      .def("reset", &GraspController::reset)
-      .def("request_grasp", &GraspController::request_grasp)
-      .def("request_lift", &GraspController::request_lift)
-      .def("request_release", &GraspController::request_release)
-      .def_property_readonly("phase", [](const GraspController& c) { return std::string(to_string(c.manipulation())); },
-                             "manipulation state: idle, approach, grasp, lift, hold, release")
-      .def_property_readonly("locomotion", [](const GraspController& c) { return std::string(to_string(c.locomotion())); })
+          "Returns the joint targets (njoints,). ValueError on bad input. Releases the GIL during the tick (a\n"
+          "second thread's call on the same controller meanwhile raises ValueError).")
+      .def("reset", [](GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        c.reset();
+      })
+      .def("request_grasp", [](GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        c.request_grasp();
+      })
+      .def("request_lift", [](GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        c.request_lift();
+      })
+      .def("request_release", [](GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        c.request_release();
+      })
+      .def_property_readonly("phase", [](const GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        return std::string(to_string(c.manipulation()));
+      }, "manipulation state: idle, approach, grasp, lift, hold, release")
+      .def_property_readonly("locomotion", [](const GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        return std::string(to_string(c.locomotion()));
+      })
       .def_property_readonly(
           "transitions",
           [](const GraspController& c) {
@@ -197,14 +225,19 @@ void bind_control(py::module_& m) {
             return out;
           },
           "the supervisor's transition tables: (region, from, guard, to) rows")
-      .def_property_readonly("command", [](const GraspController& c) { return arr(c.command()); },
-                             "commanded configuration (nq), controller world")
+      .def_property_readonly("command", [](const GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        return arr(c.command());
+      }, "commanded configuration (nq), controller world")
       .def_property_readonly("standing", [](const GraspController& c) { return arr(c.standing()); })
-      .def_property_readonly("world_transform", &GraspController::world_transform,
-                             "sensor world -> controller world (4, 4)")
+      .def_property_readonly("world_transform", [](const GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        return c.world_transform();
+      }, "sensor world -> controller world (4, 4)")
       .def(
           "info",
           [](const GraspController& c) {
+            check_not_in_use(&c, "GraspController");
             const ControllerData& i = c.data();
             py::dict d;
             d["phase"] = std::string(to_string(i.manipulation));

@@ -14,11 +14,25 @@
 #include "dshumanoid/ik/qp_solver.hpp"
 #include "dshumanoid/ik/whole_body_ik.hpp"
 #include "dshumanoid/model/robot_model.hpp"
+#include "in_use.hpp"
 
 namespace py = pybind11;
 using namespace dshumanoid;
+using dshumanoid_bindings::check_not_in_use;
+using dshumanoid_bindings::InUse;
 
 namespace {
+
+// Every binding taking an IkData: it must be this ik's and not in a solve of another thread.
+void check_ik_data(const WholeBodyIk& ik, const IkData& data) {
+  ik.check_data(data);
+  check_not_in_use(&data, "IkData");
+}
+
+void check_feasibility_data(const FeasibilityChecker& checker, const FeasibilityData& data) {
+  checker.check_data(data);
+  check_not_in_use(&data, "FeasibilityData");
+}
 
 TaskType task_type(const std::string& name) {
   for (TaskType t : {TaskType::FramePose, TaskType::FramePosition, TaskType::FrameOrientation, TaskType::CenterOfMass,
@@ -108,9 +122,14 @@ void bind_ik(py::module_& m) {
         for (char c : d.active) a.push_back(c != 0);
         return a;
       }, "per task")
-      .def_readonly("base_task", &IkData::base_task,
-                    "task whose hard pose gave the base velocity in the last QP (-1: none)")
-      .def_readonly("com_start", &IkData::com_start, "CoM at the last solve's start [m]");
+      .def_property_readonly("base_task", [](const IkData& d) {
+        check_not_in_use(&d, "IkData");  // written by a solve
+        return d.base_task;
+      }, "task whose hard pose gave the base velocity in the last QP (-1: none)")
+      .def_property_readonly("com_start", [](const IkData& d) {
+        check_not_in_use(&d, "IkData");
+        return Eigen::Vector3d(d.com_start);
+      }, "CoM at the last solve's start [m]");
 
   py::class_<WholeBodyIk>(m, "WholeBodyIk",
                           "Whole-body IK of eq. 17 (slack eliminated, Gauss-Newton, Goldfarb-Idnani QP).")
@@ -140,11 +159,13 @@ void bind_ik(py::module_& m) {
         for (const auto& t : ik.tasks()) names.push_back(t.name);
         return names;
       })
-      .def("create_data", &WholeBodyIk::create_data, py::keep_alive<0, 1>())
+      .def("create_data", &WholeBodyIk::create_data, py::keep_alive<0, 1>(),
+           "The IkData of this ik (one per thread: solve releases the GIL). Other iks refuse it with ValueError.")
       .def(
           "set_target",
           [](const WholeBodyIk& ik, IkData& data, const py::object& task, std::optional<Eigen::Vector3d> position,
              std::optional<Eigen::Vector4d> quaternion, std::optional<Eigen::VectorXd> posture) {
+            check_ik_data(ik, data);
             const int t = task_of(ik, task);
             if (position) ik.set_position_target(data, t, *position);
             if (quaternion) ik.set_orientation_target(data, t, *quaternion);
@@ -152,11 +173,18 @@ void bind_ik(py::module_& m) {
           },
           py::arg("data"), py::arg("task"), py::kw_only(), py::arg("position") = py::none(), py::arg("quaternion") = py::none(),
           py::arg("posture") = py::none(), "Target of a task (name or index): position (3,) [m], quaternion (4,) (w,x,y,z).")
-      .def("set_targets_from_configuration", &WholeBodyIk::set_targets_from_configuration, py::arg("data"), py::arg("q"),
+      .def(
+          "set_targets_from_configuration",
+          [](const WholeBodyIk& ik, IkData& data, const Eigen::VectorXd& q) {
+            check_ik_data(ik, data);
+            ik.set_targets_from_configuration(data, q);
+          },
+          py::arg("data"), py::arg("q"),
            "Every task's target from the placements at configuration q (nq,).")
       .def(
           "set_weight",
           [](const WholeBodyIk& ik, IkData& data, const py::object& task, const py::object& weight) {
+            check_ik_data(ik, data);
             const int t = task_of(ik, task);
             if (py::isinstance<py::float_>(weight) || py::isinstance<py::int_>(weight))
               return ik.set_weight(data, t, Eigen::VectorXd::Constant(1, weight.cast<double>()));
@@ -166,6 +194,7 @@ void bind_ik(py::module_& m) {
       .def(
           "set_hard",
           [](const WholeBodyIk& ik, IkData& data, const py::object& task, const py::object& hard) {
+            check_ik_data(ik, data);
             const int t = task_of(ik, task);
             if (py::isinstance<py::bool_>(hard)) return ik.set_hard(data, t, hard.cast<bool>());
             const auto rows = hard.cast<std::vector<bool>>();
@@ -179,20 +208,29 @@ void bind_ik(py::module_& m) {
       .def(
           "set_active",
           [](const WholeBodyIk& ik, IkData& data, const py::object& task, bool active) {
+            check_ik_data(ik, data);
             ik.set_active(data, task_of(ik, task), active);
           },
           py::arg("data"), py::arg("task"), py::arg("active"))
       .def(
           "set_velocity_target",
           [](const WholeBodyIk& ik, IkData& data, const py::object& task, const Eigen::Vector3d& v) {
+            check_ik_data(ik, data);
             ik.set_velocity_target(data, task_of(ik, task), v);
           },
           py::arg("data"), py::arg("task"), py::arg("velocity"), "Target of a com_velocity task (3,) [m/s].")
-      .def("base_elimination_task", &WholeBodyIk::base_elimination_task, py::arg("data"),
+      .def(
+          "base_elimination_task",
+          [](const WholeBodyIk& ik, const IkData& data) {
+            check_ik_data(ik, data);
+            return ik.base_elimination_task(data);
+          },
+          py::arg("data"),
            "Task whose hard pose rows give the base velocity with data's flags (the first active, all-hard frame pose), or -1.")
       .def(
           "task_error_jacobian",
           [](const WholeBodyIk& ik, IkData& data, const py::object& task, const Eigen::VectorXd& q) {
+            check_ik_data(ik, data);
             const int t = task_of(ik, task);
             check_configuration(ik.model(), q);
             Eigen::VectorXd e(ik.task_rows(t));
@@ -204,21 +242,33 @@ void bind_ik(py::module_& m) {
           "(error (rows,), Jacobian (rows, nv)) of a task at q (nq,): e(q (+) dq) = e(q) - J dq + O(dq^2).")
       .def(
           "start",
-          [](const WholeBodyIk& ik, IkData& data, const Eigen::VectorXd& q) { ik.start(data, q); }, py::arg("data"),
+          [](const WholeBodyIk& ik, IkData& data, const Eigen::VectorXd& q) {
+            check_ik_data(ik, data);
+            ik.start(data, q);
+          },
+          py::arg("data"),
           py::arg("q"), "Record q (nq,) as the solve's start (its CoM is the com_velocity tasks' origin), as solve() does.")
       .def(
           "solve",
           [](const WholeBodyIk& ik, IkData& data, const Eigen::VectorXd& q) {
+            check_ik_data(ik, data);
             Eigen::VectorXd q_out(ik.model().nq);
-            const IkResult& r = ik.solve(data, q, q_out);
-            return result_dict(ik, r, q_out);
+            const IkResult* r = nullptr;
+            {
+              InUse in_use(&data, "IkData");
+              py::gil_scoped_release release;  // ik is immutable; data is this call's alone
+              r = &ik.solve(data, q, q_out);
+            }
+            return result_dict(ik, *r, q_out);
           },
           py::arg("data"), py::arg("q"),
           "Solve from q (nq,). Returns a dict: q (nq,), status, iterations, qp_iterations, hard_met,\n"
-          "residuals {task: norm [m or rad]}, unmet [tasks], active_limits [joints].")
+          "residuals {task: norm [m or rad]}, unmet [tasks], active_limits [joints]. Releases the GIL: threads\n"
+          "may solve with the same ik at once, each with its own IkData (a shared one raises ValueError).")
       .def(
           "build_qp",
           [](const WholeBodyIk& ik, IkData& data, const Eigen::VectorXd& q, bool hard_as_soft) {
+            check_ik_data(ik, data);
             ik.start(data, q);
             ik.build_qp(data, q, hard_as_soft);
             py::dict out;
@@ -248,9 +298,14 @@ void bind_ik(py::module_& m) {
         const double inf = std::numeric_limits<double>::infinity();
         const Eigen::VectorXd lo = lower ? *lower : Eigen::VectorXd::Constant(n, -inf);
         const Eigen::VectorXd hi = upper ? *upper : Eigen::VectorXd::Constant(n, inf);
+        if (n < 1) throw std::invalid_argument("solve_qp: g must have at least one entry");
         QpWorkspace w(static_cast<int>(n), static_cast<int>(A_.rows()));
         Eigen::VectorXd x(n);
-        const QpStatus status = solve_qp(H, g, A_, b_, lo, hi, w, x, warm_start ? &*warm_start : nullptr);
+        QpStatus status;
+        {
+          py::gil_scoped_release release;  // every argument is a C++ copy by now
+          status = solve_qp(H, g, A_, b_, lo, hi, w, x, warm_start ? &*warm_start : nullptr);
+        }
         py::dict out;
         out["x"] = x;
         out["status"] = to_string(status);
@@ -264,8 +319,11 @@ void bind_ik(py::module_& m) {
       py::arg("upper") = py::none(), py::arg("warm_start") = py::none(),
       "min 1/2 x'Hx + g'x s.t. A x = b, lower <= x <= upper (Goldfarb-Idnani dual active set, after a\n"
       "KKT-verified primal-dual active-set pass when warm_start, a previous 'active' list, is given). Returns a dict:\n"
-      "x (n,), status ('optimal', 'infeasible', 'max_iterations', 'not_convex'), active (constraint ids: equality\n"
-      "rows 0..m-1, lower bound of x_i m+2i, upper m+2i+1), iterations, objective.");
+      "x (n,), status ('optimal', 'infeasible', 'max_iterations', 'not_convex': H not positive definite on the null\n"
+      "space of A, 'numerical_error': the result overflowed), active (constraint ids: equality rows 0..m-1, lower\n"
+      "bound of x_i m+2i, upper m+2i+1), iterations, objective. On any status but 'optimal' x is NaN, active empty\n"
+      "and objective inf (infeasible) or NaN. ValueError on sizes, non-finite H/g/A/b, an H not symmetric\n"
+      "(relative tolerance 1e-10) and bounds with lower > upper, lower = +inf or upper = -inf. Releases the GIL.");
 
   py::class_<ForceTrackingState>(m, "ForceTrackingState", "g(t), accumulated offsets and desired forces of both hands.")
       .def(py::init<>())
@@ -308,7 +366,10 @@ void bind_ik(py::module_& m) {
           "returns the shifted targets (2, 3) [m] and updates state.");
 
   py::class_<FeasibilityData>(m, "FeasibilityData", "Work memory of a FeasibilityChecker (create with checker.create_data(q)).")
-      .def_property_readonly("q", [](const FeasibilityData& d) { return d.q; }, "Posture found by the last check (nq,).");
+      .def_property_readonly("q", [](const FeasibilityData& d) {
+        check_not_in_use(&d, "FeasibilityData");
+        return d.q;
+      }, "Posture found by the last check (nq,).");
   py::class_<FeasibilityChecker>(m, "FeasibilityChecker",
                                  "Grasp feasibility (Section II-C): IK reachability, balance (hard tasks and CoM inside the\n"
                                  "support polygon) and self-collision (when a collision model is given).")
@@ -343,6 +404,7 @@ void bind_ik(py::module_& m) {
       .def(
           "com_margin",
           [](const FeasibilityChecker& c, FeasibilityData& data, const Eigen::VectorXd& q) {
+            check_feasibility_data(c, data);
             forward_kinematics(c.ik().model(), data.ik.robot, q);
             return c.com_margin(data, data.ik.robot);
           },
@@ -351,7 +413,14 @@ void bind_ik(py::module_& m) {
           "check",
           [](const FeasibilityChecker& c, FeasibilityData& data, const Eigen::VectorXd& q, const Eigen::Vector3d& left_position,
              const Eigen::Vector4d& left_quaternion, const Eigen::Vector3d& right_position, const Eigen::Vector4d& right_quaternion) {
-            const FeasibilityResult& r = c.check(data, q, left_position, left_quaternion, right_position, right_quaternion);
+            check_feasibility_data(c, data);
+            const FeasibilityResult* result = nullptr;
+            {
+              InUse in_use(&data, "FeasibilityData");
+              py::gil_scoped_release release;  // checker, ik and collision model are immutable
+              result = &c.check(data, q, left_position, left_quaternion, right_position, right_quaternion);
+            }
+            const FeasibilityResult& r = *result;
             py::dict out;
             out["feasible"] = r.feasible;
             out["reachable"] = r.reachable;
@@ -367,5 +436,6 @@ void bind_ik(py::module_& m) {
           py::arg("data"), py::arg("q"), py::arg("left_position"), py::arg("left_quaternion"), py::arg("right_position"),
           py::arg("right_quaternion"),
           "Solve the IK from q toward the grasp poses; dict of feasible, reachable, balanced, collision_free,\n"
-          "hand_position_errors (2,) [m], hand_orientation_errors (2,) [rad], com_margin [m], ik_status, q.");
+          "hand_position_errors (2,) [m], hand_orientation_errors (2,) [rad], com_margin [m], ik_status, q.\n"
+          "Releases the GIL (one FeasibilityData per thread).");
 }

@@ -1,6 +1,7 @@
 #include "dshumanoid/ik/feasibility.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -13,6 +14,8 @@ namespace {
 double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
 }
+
+std::atomic<uint64_t> g_next_checker_id{1};
 
 double segment_distance(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
   const Eigen::Vector2d ab = b - a;
@@ -56,7 +59,7 @@ double convex_hull_margin(std::vector<Eigen::Vector2d>& points, const Eigen::Vec
 }
 
 FeasibilityData::FeasibilityData(const FeasibilityChecker& checker, const Eigen::Ref<const Eigen::VectorXd>& q_reference)
-    : ik(checker.ik().create_data()), q(q_reference) {
+    : checker_id(checker.id()), ik(checker.ik().create_data()), q(q_reference) {
   checker.ik().set_targets_from_configuration(ik, q_reference);
   if (checker.collision()) collision = std::make_unique<CollisionData>(*checker.collision());
   hull.reserve(64);
@@ -65,7 +68,7 @@ FeasibilityData::FeasibilityData(const FeasibilityChecker& checker, const Eigen:
 
 FeasibilityChecker::FeasibilityChecker(const WholeBodyIk& ik, std::vector<FootPatch> feet, FeasibilitySettings settings,
                                        const CollisionModel* collision)
-    : ik_(ik), feet_(std::move(feet)), settings_(std::move(settings)), collision_(collision) {
+    : ik_(ik), id_(g_next_checker_id.fetch_add(1)), feet_(std::move(feet)), settings_(std::move(settings)), collision_(collision) {
   left_task_ = ik_.task_id(settings_.left_hand_task);
   right_task_ = ik_.task_id(settings_.right_hand_task);
   for (int t : {left_task_, right_task_})
@@ -89,7 +92,25 @@ FeasibilityChecker::FeasibilityChecker(const WholeBodyIk& ik, std::vector<FootPa
     throw std::invalid_argument("feasibility: tolerances must be positive");
 }
 
+void FeasibilityChecker::check_data(const FeasibilityData& data) const {
+  if (data.checker_id != id_)
+    throw std::invalid_argument("FeasibilityData was created by another FeasibilityChecker (checker #" +
+                                std::to_string(data.checker_id) + ", this is checker #" + std::to_string(id_) +
+                                "): use this checker's create_data()");
+}
+
 unsigned FeasibilityChecker::contact_mask(const IkData& ik_data) const {
+  // Only the flags are read, so the data of another IK with the same tasks will do (the
+  // controller passes its command IK's); a different layout would be read out of bounds.
+  if (ik_data.active.size() != ik_.tasks().size() || ik_data.hard.size() != ik_.tasks().size())
+    throw std::invalid_argument("contact_mask: IkData holds " + std::to_string(ik_data.active.size()) +
+                                " tasks, this checker's ik has " + std::to_string(ik_.tasks().size()) +
+                                " (it needs the IkData of an ik with the same tasks)");
+  for (int t : foot_tasks_)
+    if (t >= 0 && static_cast<int>(ik_data.hard[t].size()) != ik_.task_rows(t))
+      throw std::invalid_argument("contact_mask: IkData's task " + std::to_string(t) + " has " +
+                                  std::to_string(ik_data.hard[t].size()) + " rows, this checker's ik's has " +
+                                  std::to_string(ik_.task_rows(t)) + " (it needs the IkData of an ik with the same tasks)");
   unsigned mask = 0;
   for (size_t f = 0; f < feet_.size(); ++f) {
     const int t = foot_tasks_[f];
@@ -101,6 +122,7 @@ unsigned FeasibilityChecker::contact_mask(const IkData& ik_data) const {
 }
 
 double FeasibilityChecker::com_margin(FeasibilityData& data, RobotData& robot) const {
+  check_data(data);
   const Eigen::Vector2d com = center_of_mass(ik_.model(), robot).head<2>();
   const unsigned mask = contact_mask(data.ik);
   if (!mask) return -std::numeric_limits<double>::infinity();  // no foot in contact: no support
@@ -109,6 +131,7 @@ double FeasibilityChecker::com_margin(FeasibilityData& data, RobotData& robot) c
 
 double FeasibilityChecker::support_margin(FeasibilityData& data, const RobotData& robot, const Eigen::Vector2d& point,
                                           unsigned contact_mask) const {
+  check_data(data);
   data.points.clear();
   for (size_t f = 0; f < feet_.size(); ++f) {
     if (!(contact_mask & (1u << f))) continue;
@@ -121,6 +144,7 @@ double FeasibilityChecker::support_margin(FeasibilityData& data, const RobotData
 const FeasibilityResult& FeasibilityChecker::check(FeasibilityData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,
                                                    const Eigen::Vector3d& left_position, const Quat& left_orientation,
                                                    const Eigen::Vector3d& right_position, const Quat& right_orientation) const {
+  check_data(data);
   solve(data, q_start, left_position, left_orientation, right_position, right_orientation);
   return evaluate(data);
 }
@@ -128,6 +152,7 @@ const FeasibilityResult& FeasibilityChecker::check(FeasibilityData& data, const 
 void FeasibilityChecker::solve(FeasibilityData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,
                                const Eigen::Vector3d& left_position, const Quat& left_orientation,
                                const Eigen::Vector3d& right_position, const Quat& right_orientation) const {
+  check_data(data);
   ik_.set_target(data.ik, left_task_, left_position, left_orientation);
   ik_.set_target(data.ik, right_task_, right_position, right_orientation);
   const IkResult& ik_result = ik_.solve(data.ik, q_start, data.q);
@@ -136,6 +161,7 @@ void FeasibilityChecker::solve(FeasibilityData& data, const Eigen::Ref<const Eig
 }
 
 const FeasibilityResult& FeasibilityChecker::evaluate(FeasibilityData& data) const {
+  check_data(data);
   FeasibilityResult& r = data.result;
   const RobotModel& model = ik_.model();
   RobotData& robot = data.ik.robot;

@@ -1,6 +1,7 @@
 #include "dshumanoid/ik/whole_body_ik.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -23,6 +24,8 @@ bool is_frame_task(TaskType t) {
   return t == TaskType::FramePose || t == TaskType::FramePosition || t == TaskType::FrameOrientation;
 }
 bool is_com_task(TaskType t) { return t == TaskType::CenterOfMass || t == TaskType::CenterOfMassVelocity; }
+
+std::atomic<uint64_t> g_next_ik_id{1};
 
 }  // namespace
 
@@ -50,7 +53,7 @@ const char* to_string(TaskType type) {
 }
 
 WholeBodyIk::WholeBodyIk(const RobotModel& model, std::vector<TaskSpec> tasks, IkSettings settings)
-    : model_(model), tasks_(std::move(tasks)), settings_(std::move(settings)) {
+    : model_(model), id_(g_next_ik_id.fetch_add(1)), tasks_(std::move(tasks)), settings_(std::move(settings)) {
   if (tasks_.empty()) throw std::invalid_argument("WholeBodyIk: no task given");
   const int nv = model_.nv;
   for (size_t t = 0; t < tasks_.size(); ++t) {
@@ -161,6 +164,12 @@ int WholeBodyIk::task_id(const std::string& name) const {
   throw std::invalid_argument("unknown IK task '" + name + "' (tasks: " + names + ")");
 }
 
+void WholeBodyIk::check_data(const IkData& data) const {
+  if (data.ik_id != id_)
+    throw std::invalid_argument("IkData was created by another WholeBodyIk (IK #" + std::to_string(data.ik_id) +
+                                ", this is IK #" + std::to_string(id_) + "): use this ik's create_data()");
+}
+
 int WholeBodyIk::check_task(int task) const {
   if (task < 0 || task >= static_cast<int>(tasks_.size()))
     throw std::invalid_argument("IK task index " + std::to_string(task) + " out of range (0.." +
@@ -169,6 +178,7 @@ int WholeBodyIk::check_task(int task) const {
 }
 
 int WholeBodyIk::base_elimination_task(const IkData& data) const {
+  check_data(data);
   for (size_t t = 0; t < tasks_.size(); ++t) {
     if (tasks_[t].type != TaskType::FramePose || !data.active[t]) continue;
     const auto& h = data.hard[t];
@@ -178,7 +188,8 @@ int WholeBodyIk::base_elimination_task(const IkData& data) const {
 }
 
 IkData::IkData(const WholeBodyIk& ik)
-    : target_position(ik.tasks().size(), Eigen::Vector3d::Zero()),
+    : ik_id(ik.id()),
+      target_position(ik.tasks().size(), Eigen::Vector3d::Zero()),
       target_orientation(ik.tasks().size(), Quat(1.0, 0.0, 0.0, 0.0)),
       target_velocity(ik.tasks().size(), Eigen::Vector3d::Zero()),
       target_posture(Eigen::VectorXd::Zero(ik.model().njoints)),
@@ -216,11 +227,13 @@ IkData::IkData(const WholeBodyIk& ik)
 }
 
 void WholeBodyIk::set_target(IkData& data, int task, const Eigen::Vector3d& position, const Quat& orientation) const {
+  check_data(data);
   set_position_target(data, task, position);
   set_orientation_target(data, task, orientation);
 }
 
 void WholeBodyIk::set_position_target(IkData& data, int task, const Eigen::Vector3d& position) const {
+  check_data(data);
   check_task(task);
   if (!position.allFinite())
     throw std::invalid_argument("IK task '" + tasks_[task].name + "': position target is not finite");
@@ -228,6 +241,7 @@ void WholeBodyIk::set_position_target(IkData& data, int task, const Eigen::Vecto
 }
 
 void WholeBodyIk::set_orientation_target(IkData& data, int task, const Quat& orientation) const {
+  check_data(data);
   check_task(task);
   if (!orientation.allFinite() || std::abs(orientation.norm() - 1.0) > 1e-6)
     throw std::invalid_argument("IK task '" + tasks_[task].name +
@@ -237,6 +251,7 @@ void WholeBodyIk::set_orientation_target(IkData& data, int task, const Quat& ori
 }
 
 void WholeBodyIk::set_velocity_target(IkData& data, int task, const Eigen::Vector3d& velocity) const {
+  check_data(data);
   check_task(task);
   if (tasks_[task].type != TaskType::CenterOfMassVelocity)
     throw std::invalid_argument("IK task '" + tasks_[task].name + "': a velocity target needs a com_velocity task, not " +
@@ -246,6 +261,7 @@ void WholeBodyIk::set_velocity_target(IkData& data, int task, const Eigen::Vecto
 }
 
 void WholeBodyIk::set_posture_target(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& posture) const {
+  check_data(data);
   if (posture.size() != model_.njoints || !posture.allFinite())
     throw std::invalid_argument("IK posture target must be finite with njoints = " + std::to_string(model_.njoints) +
                                 " entries, got " + std::to_string(posture.size()));
@@ -253,6 +269,7 @@ void WholeBodyIk::set_posture_target(IkData& data, const Eigen::Ref<const Eigen:
 }
 
 void WholeBodyIk::set_weight(IkData& data, int task, const Eigen::Ref<const Eigen::VectorXd>& weight) const {
+  check_data(data);
   check_task(task);
   const int rows = rows_[task];
   auto where = [&] { return "IK task '" + tasks_[task].name + "': weight"; };  // built only on error: no allocation
@@ -268,11 +285,13 @@ void WholeBodyIk::set_weight(IkData& data, int task, const Eigen::Ref<const Eige
 }
 
 void WholeBodyIk::set_hard(IkData& data, int task, bool hard) const {
+  check_data(data);
   check_task(task);
   for (int r = 0; r < rows_[task]; ++r) set_hard_row(data, task, r, hard);
 }
 
 void WholeBodyIk::set_hard_row(IkData& data, int task, int row, bool hard) const {
+  check_data(data);
   check_task(task);
   if (row < 0 || row >= rows_[task])
     throw std::invalid_argument("IK task '" + tasks_[task].name + "': row " + std::to_string(row) + " out of range (0.." +
@@ -283,11 +302,13 @@ void WholeBodyIk::set_hard_row(IkData& data, int task, int row, bool hard) const
 }
 
 void WholeBodyIk::set_active(IkData& data, int task, bool active) const {
+  check_data(data);
   check_task(task);
   data.active[task] = active ? 1 : 0;
 }
 
 void WholeBodyIk::set_targets_from_configuration(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const {
+  check_data(data);
   data.kinematics_valid = false;
   kinematics_at(data, q);
   const Eigen::Vector3d com = data.robot.com;
@@ -364,6 +385,7 @@ void WholeBodyIk::task_error(IkData& data, int t, Eigen::Ref<Eigen::VectorXd> e,
 
 void WholeBodyIk::task_error_jacobian(IkData& data, int task, const Eigen::Ref<const Eigen::VectorXd>& q,
                                       Eigen::Ref<Eigen::VectorXd> error, Eigen::Ref<Eigen::MatrixXd> jacobian) const {
+  check_data(data);
   check_task(task);
   const int rows = rows_[task], nv = model_.nv;
   if (error.size() != rows || jacobian.rows() != rows || jacobian.cols() != nv)
@@ -383,6 +405,7 @@ void WholeBodyIk::task_error_jacobian(IkData& data, int task, const Eigen::Ref<c
 }
 
 void WholeBodyIk::start(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start) const {
+  check_data(data);
   check_configuration(model_, q_start);
   data.q_start = q_start;
   for (int j = 0; j < model_.njoints; ++j) data.q_start[7 + j] = std::clamp(data.q_start[7 + j], lower_[j], upper_[j]);
@@ -399,6 +422,7 @@ void WholeBodyIk::kinematics_at(IkData& data, const Eigen::Ref<const Eigen::Vect
 }
 
 void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, bool hard_as_soft) const {
+  check_data(data);
   const int nv = model_.nv, nj = model_.njoints;
   kinematics_at(data, q);
   // Base elimination (exact: the base has no bounds): the hard pose rows J_b dq_b + J_j dq_j = e
@@ -555,6 +579,7 @@ void WholeBodyIk::residuals(IkData& data, const Eigen::Ref<const Eigen::VectorXd
 
 const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q_start,
                                    Eigen::Ref<Eigen::VectorXd> q_out) const {
+  check_data(data);
   if (q_out.size() != model_.nq) throw std::invalid_argument("IK solve: q_out must have size nq");
   start(data, q_start);
   IkResult& result = data.result;
@@ -574,8 +599,10 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
       data.previous_base_task = data.base_task;
       data.previous_hard_rows = h;
       QpWorkspace& workspace = data.base_eliminated ? data.qp_joints : data.qp;
-      const QpStatus s = solve_qp(data.H.topLeftCorner(n, n), data.g.head(n), data.A.topLeftCorner(h, n), data.b.head(h),
-                                  data.lower.head(n), data.upper.head(n), workspace, data.x_qp.head(n), &data.previous_active);
+      // H = J'WJ + damping I is symmetric by construction: the symmetry check is skipped.
+      const QpStatus s = solve_qp_symmetric(data.H.topLeftCorner(n, n), data.g.head(n), data.A.topLeftCorner(h, n), data.b.head(h),
+                                            data.lower.head(n), data.upper.head(n), workspace, data.x_qp.head(n),
+                                            &data.previous_active);
       qp_iterations = workspace.iterations;
       if (s == QpStatus::Optimal) data.previous_active = workspace.active;
       return s;

@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "dshumanoid/ik/feasibility.hpp"
 #include "dshumanoid/ik/whole_body_ik.hpp"
@@ -217,4 +219,77 @@ TEST(TaskSet, SupportPolygonComesFromTheHardFeet) {
   ik.set_active(data.ik, ik.task_id("left_foot"), false);
   EXPECT_EQ(checker.contact_mask(data.ik), 0u);
   EXPECT_TRUE(std::isinf(checker.com_margin(data, rd)) && checker.com_margin(data, rd) < 0) << "no contact, no support";
+}
+
+// Data belongs to the IK (or checker) that created it: another one refuses it before touching it
+// (data of an IK with fewer tasks used to be written out of bounds), and a copy of the IK accepts it.
+TEST(TaskSet, DataOfAnotherIkOrCheckerIsRefused) {
+  const RobotModel& model = icub();
+  WholeBodyIk ik_a(model, default_humanoid_tasks());
+  std::vector<TaskSpec> fewer;
+  for (const TaskSpec& t : default_humanoid_tasks())
+    if (t.name == "com" || t.name.find("foot") != std::string::npos) fewer.push_back(t);
+  WholeBodyIk ik_b(model, fewer);
+  IkData data = ik_a.create_data();
+  const Eigen::VectorXd q0 = standing(model);
+  Eigen::VectorXd out(model.nq), e(3);
+  Eigen::MatrixXd J(3, model.nv);
+  const std::string a = "IK #" + std::to_string(ik_a.id()), b = "this is IK #" + std::to_string(ik_b.id());
+  const std::initializer_list<std::string> message = {"IkData was created by another WholeBodyIk (" + a + ", " + b +
+                                                      "): use this ik's create_data()"};
+  const std::vector<std::function<void()>> calls = {
+      [&] { ik_b.set_position_target(data, 0, Eigen::Vector3d::Zero()); },
+      [&] { ik_b.set_orientation_target(data, 1, Quat(1, 0, 0, 0)); },
+      [&] { ik_b.set_target(data, 1, Eigen::Vector3d::Zero(), Quat(1, 0, 0, 0)); },
+      [&] { ik_b.set_velocity_target(data, 0, Eigen::Vector3d::Zero()); },
+      [&] { ik_b.set_posture_target(data, q0.tail(model.njoints)); },
+      [&] { ik_b.set_weight(data, 0, Eigen::VectorXd::Ones(1)); },
+      [&] { ik_b.set_hard(data, 0, true); },
+      [&] { ik_b.set_hard_row(data, 0, 0, true); },
+      [&] { ik_b.set_active(data, 0, false); },
+      [&] { ik_b.set_targets_from_configuration(data, q0); },
+      [&] { ik_b.base_elimination_task(data); },
+      [&] { ik_b.task_error_jacobian(data, 0, q0, e, J); },
+      [&] { ik_b.start(data, q0); },
+      [&] { ik_b.build_qp(data, q0); },
+      [&] { ik_b.solve(data, q0, out); },
+  };
+  for (const auto& call : calls) expect_error(call, message);
+  const WholeBodyIk copy = ik_a;  // the same tasks and sizes: interchangeable
+  EXPECT_EQ(copy.id(), ik_a.id());
+  copy.set_targets_from_configuration(data, q0);
+  EXPECT_EQ(copy.solve(data, q0, out).status, IkStatus::Converged);
+  IkData data_b = ik_b.create_data();
+  ik_b.set_targets_from_configuration(data_b, q0);
+  EXPECT_EQ(ik_b.solve(data_b, q0, out).status, IkStatus::Converged);
+
+  std::vector<FootPatch> feet(1);
+  feet[0].frame = "l_sole";
+  feet[0].corners = {{0.1, 0.03, 0.0}, {0.1, -0.03, 0.0}, {-0.05, 0.0, 0.0}};
+  FeasibilityChecker checker_a(ik_a, feet), checker_b(ik_a, feet);
+  FeasibilityData fdata = checker_a.create_data(q0);
+  RobotData rd = model.create_data();
+  forward_kinematics(model, rd, q0);
+  const std::initializer_list<std::string> fmessage = {
+      "FeasibilityData was created by another FeasibilityChecker (checker #" + std::to_string(checker_a.id()) +
+      ", this is checker #" + std::to_string(checker_b.id()) + "): use this checker's create_data()"};
+  const Eigen::Vector3d p(0.2, 0.1, 0.5);
+  const Quat o(1, 0, 0, 0);
+  for (const auto& call : std::vector<std::function<void()>>{
+           [&] { checker_b.check(fdata, q0, p, o, p, o); }, [&] { checker_b.solve(fdata, q0, p, o, p, o); },
+           [&] { checker_b.evaluate(fdata); }, [&] { checker_b.com_margin(fdata, rd); },
+           [&] { checker_b.support_margin(fdata, rd, Eigen::Vector2d::Zero()); }})
+    expect_error(call, fmessage);
+  // contact_mask reads only the flags: the IkData of an ik with the same tasks will do (the
+  // controller's case), one of another task layout is refused
+  FeasibilityChecker checker_on_b(ik_b, feet, [] {
+    FeasibilitySettings s;
+    s.left_hand_task = s.right_hand_task = "left_foot";  // ik_b has no hand task; any frame pose will do
+    return s;
+  }());
+  expect_error([&] { checker_on_b.contact_mask(data); },
+               {"contact_mask: IkData holds 9 tasks, this checker's ik has 3 (it needs the IkData of an ik with the same tasks)"});
+  WholeBodyIk twin(model, default_humanoid_tasks());
+  EXPECT_EQ(checker_a.contact_mask(twin.create_data()), 1u);
+  EXPECT_TRUE(std::isfinite(checker_a.com_margin(fdata, rd)));  // its own checker still works
 }

@@ -5,6 +5,7 @@
 // (3) the posture has no self-collision (when a CollisionModel is given).
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -50,6 +51,7 @@ class FeasibilityChecker;
 class FeasibilityData {
  public:
   FeasibilityData(const FeasibilityChecker& checker, const Eigen::Ref<const Eigen::VectorXd>& q_reference);
+  uint64_t checker_id = 0;  // FeasibilityChecker::id() of its creator, checked by every method taking it
   IkData ik;
   std::unique_ptr<CollisionData> collision;
   Eigen::VectorXd q;  // the posture found by the last check (nq)
@@ -66,6 +68,10 @@ class FeasibilityChecker {
                      const CollisionModel* collision = nullptr);
   const WholeBodyIk& ik() const { return ik_; }
   const CollisionModel* collision() const { return collision_; }
+  /// Unique per constructed checker (copies share it).
+  uint64_t id() const { return id_; }
+  /// std::invalid_argument unless data was created by this checker (or a copy of it).
+  void check_data(const FeasibilityData& data) const;
   /// Data whose non-hand task targets come from the reference posture (e.g. standing).
   FeasibilityData create_data(const Eigen::Ref<const Eigen::VectorXd>& q_reference) const {
     return FeasibilityData(*this, q_reference);
@@ -74,7 +80,8 @@ class FeasibilityChecker {
   /// the feet in contact, i.e. those whose frame pose task in data.ik is active and all hard (a
   /// foot without such a task always counts).
   double com_margin(FeasibilityData& data, RobotData& robot) const;
-  /// The feet in contact by that rule, bit f for foot patch f.
+  /// The feet in contact by that rule, bit f for foot patch f. ik_data: of this checker's ik or
+  /// of another with the same tasks (only the flags are read); std::invalid_argument otherwise.
   unsigned contact_mask(const IkData& ik_data) const;
   /// Signed distance [m] of a point's xy to the support polygon of the feet in contact_mask (bit f:
   /// foot patch f), placed at robot data (after forward kinematics); positive inside. Needs at
@@ -97,6 +104,7 @@ class FeasibilityChecker {
 
  private:
   const WholeBodyIk& ik_;
+  uint64_t id_;
   std::vector<FootPatch> feet_;
   std::vector<int> foot_frames_;
   std::vector<int> foot_tasks_;  // per foot patch: the IK's frame pose task on its frame, or -1

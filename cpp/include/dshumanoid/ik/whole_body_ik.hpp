@@ -6,6 +6,7 @@
 // settings (immutable), IkData the targets and all work memory (no allocation in solve()).
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -84,6 +85,9 @@ class WholeBodyIk;
 class IkData {
  public:
   explicit IkData(const WholeBodyIk& ik);
+  /// WholeBodyIk::id() of the IK that created it; every method taking IkData checks it (data of
+  /// another IK has other sizes: using it would write out of bounds).
+  uint64_t ik_id = 0;
   // ---- runtime task set (one entry per task; initial values from the TaskSpec)
   std::vector<Eigen::Vector3d> target_position;  // frame, CoM, relative tasks [m]
   std::vector<Quat> target_orientation;          // frame, relative tasks, unit (w, x, y, z)
@@ -130,6 +134,10 @@ class WholeBodyIk {
   WholeBodyIk(const RobotModel& model, std::vector<TaskSpec> tasks, IkSettings settings = {});
 
   const RobotModel& model() const { return model_; }
+  /// Unique per constructed IK (copies share it: their data is interchangeable).
+  uint64_t id() const { return id_; }
+  /// std::invalid_argument unless data was created by this IK (or a copy of it).
+  void check_data(const IkData& data) const;
   const std::vector<TaskSpec>& tasks() const { return tasks_; }
   const IkSettings& settings() const { return settings_; }
   int task_id(const std::string& name) const;
@@ -180,6 +188,7 @@ class WholeBodyIk {
 
  private:
   const RobotModel& model_;
+  uint64_t id_;
   std::vector<TaskSpec> tasks_;
   IkSettings settings_;
   std::vector<int> rows_, frames_, reference_frames_;
