@@ -9,11 +9,17 @@ exactly from the hard left foot (`build_qp`'s base elimination); the full QP ove
 velocities (each foot as hard position + orientation tasks, which keeps the base) is timed too,
 in C++. Pink solves the same tasks with its soft costs (weights squared:
 pink's cost multiplies the error) and the feet as equality constraints; its CoM x/y get cost
-1e3 since pink has no per-row hard CoM."""
+1e3 since pink has no per-row hard CoM.
+
+Threads: IK solves (one WholeBodyIk, one IkData per thread; solve releases the GIL) from 1 and
+from 2 Python threads, throughput ratio, best of a few alternated rounds (the machine may be
+shared: on 2 free cores the ratio approaches 2)."""
 from __future__ import annotations
 
 import json
+import os
 import platform
+import threading
 import time
 
 import numpy as np
@@ -81,6 +87,44 @@ def tasks_without_base_elimination():
     return tasks
 
 
+def thread_throughput(ik, q0, targets, threads: int, solves: int) -> float:
+    """IK solves per second from `threads` Python threads, each with its own IkData (set to its
+    own targets once) solving `solves` times from q0, all started together."""
+    datas = []
+    for k in range(threads):
+        data = ik.create_data()
+        ik.set_targets_from_configuration(data, targets[k % len(targets)])
+        ik.solve(data, q0)  # first solve outside the timing (warm caches, sized memory)
+        datas.append(data)
+    barrier = threading.Barrier(threads + 1)
+
+    def work(data):
+        barrier.wait()
+        for _ in range(solves):
+            ik.solve(data, q0)
+
+    workers = [threading.Thread(target=work, args=(d,)) for d in datas]
+    for w in workers:
+        w.start()
+    barrier.wait()
+    t0 = time.perf_counter()
+    for w in workers:
+        w.join()
+    return threads * solves / (time.perf_counter() - t0)
+
+
+def threads_benchmark(ik, q0, targets, solves: int = 300, rounds: int = 3) -> dict:
+    """1 vs 2 threads, alternated `rounds` times; the best throughput of each (least disturbed)."""
+    one, two = [], []
+    for _ in range(rounds):
+        one.append(thread_throughput(ik, q0, targets, 1, solves))
+        two.append(thread_throughput(ik, q0, targets, 2, solves))
+    return {"solves_per_thread": solves, "rounds": rounds, "cpus": os.cpu_count(),
+            "one_thread_solves_per_s": max(one), "two_threads_solves_per_s": max(two),
+            "ratio_two_vs_one_thread": max(two) / max(one),
+            "all_rounds_solves_per_s": {"one": one, "two": two}}
+
+
 def run(samples: int = 100, seed: int = 0, repeats: int = 5) -> dict:
     import qpsolvers
 
@@ -139,6 +183,7 @@ def run(samples: int = 100, seed: int = 0, repeats: int = 5) -> dict:
               "pink_iterations_median": float(np.median(pink_iterations)),
               "ours_max_hand_error": float(np.max(hand_errors)), "pink_max_hand_error": float(np.max(pink_hand_errors))}
     result.update({k: stats_us(v) for k, v in times.items()})
+    result["ik_threads"] = threads_benchmark(ik, q0, targets, solves=max(100, 10 * samples))
     result["ratio_qp_vs_daqp"] = result["ours_qp"]["median_us"] / result["daqp_qp"]["median_us"]
     result["ratio_qp_cpp_vs_daqp_python"] = result["ours_cpp_qp"]["median_us"] / result["daqp_qp"]["median_us"]
     result["ratio_ik_vs_pink"] = result["ours_ik"]["median_us"] / result["pink_ik"]["median_us"]
@@ -162,6 +207,10 @@ def format_table(r: dict) -> str:
     lines.append(f"  QP solutions ours vs DAQP: max |dx| = {r['max_abs_diff_qp_vs_daqp']:.1e}")
     lines.append(f"  Gauss-Newton iterations (median): ours {r['ours_iterations_median']:.0f}, pink {r['pink_iterations_median']:.0f}")
     lines.append(f"  max hand error at the end: ours {r['ours_max_hand_error']:.1e} m|rad, pink {r['pink_max_hand_error']:.1e}")
+    t = r["ik_threads"]
+    lines.append(f"  IK solves/s, 1 thread {t['one_thread_solves_per_s']:.0f}, 2 threads {t['two_threads_solves_per_s']:.0f} "
+                 f"(same WholeBodyIk, one IkData each; {t['cpus']} CPUs, best of {t['rounds']}): "
+                 f"ratio {t['ratio_two_vs_one_thread']:.2f}")
     return "\n".join(lines)
 
 
