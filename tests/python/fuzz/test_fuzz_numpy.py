@@ -73,7 +73,7 @@ def qps(draw):
     R = np.array(draw(st.lists(st.floats(-3, 3), min_size=n * n, max_size=n * n))).reshape(n, n)
     kind = draw(st.sampled_from(["spd", "spd", "asymmetric", "indefinite", "special"]))
     H = R @ R.T + 0.1 * np.eye(n)
-    if kind == "asymmetric":
+    if kind == "asymmetric" and n >= 2:
         H = H + np.triu(np.ones((n, n)), 1)
     elif kind == "indefinite":
         H = R + R.T - 5 * np.eye(n)
@@ -89,15 +89,30 @@ def qps(draw):
     return [None if v is None else {"data": v.tolist()} for v in args], kind
 
 
+def convex_on_null_space(H, A) -> bool:
+    """H positive definite on the null space of A (the QP has one minimiser)."""
+    if A is None or not len(A):
+        Z = np.eye(len(H))
+    else:
+        u, sv, vt = np.linalg.svd(A)
+        rank = int(np.sum(sv > 1e-10 * max(1.0, sv.max(initial=0.0))))
+        Z = vt[rank:].T
+    return Z.shape[1] == 0 or bool(np.linalg.eigvalsh(Z.T @ (0.5 * (H + H.T)) @ Z).min() > 1e-9)
+
+
 @given(qps())
 def test_solve_qp(worker, qp):
     args, kind = qp
     case = {"kind": "numpy", "fn": "solve_qp", "args": args}
     a = judge(worker.run(case), case)
+    H = np.array(args[0]["data"])
+    if not np.all(np.isfinite(H)) or not np.allclose(H, H.T, rtol=1e-10, atol=0):
+        assert a["status"] == "error", f"a non-finite or non-symmetric H accepted: {a}"
     if a["status"] == "ok" and a["qp_status"] == "optimal":
         assert a["finite"], a
         assert a["violation"] < 1e-6, a
-        assert kind in ("spd", "special"), f"an {kind} H solved as 'optimal': {a}"
+        A = None if args[2] is None else np.array(args[2]["data"])
+        assert convex_on_null_space(H, A), f"a QP without a unique minimiser solved as 'optimal': {a}"
 
 
 @given(st.sampled_from(["left_hand", "com", "posture", "pelvis", "nosuchtask"]),
