@@ -109,7 +109,10 @@ class LpvDS:
         """dV/dt = 2 (x - x*)' P f(x): (M,) -> float or (N, M) -> (N,)."""
     def rollout(self, x0: ArrayLike, dt: float = 0.01, max_steps: int = 10000,
                 tolerance: float = 1e-3) -> NDArray[np.float64]:
-        """Explicit Euler from x0 (M,): trajectory (n, M) including x0; stops when |x - x*| < tolerance."""
+        """Explicit Euler from x0 (M,): trajectory (n, M) including x0; stops when |x - x*| < tolerance.
+
+        ValueError when the trajectory max_steps allow would exceed 256 MiB; runs without the GIL and
+        checks for signals about every 20 ms (Ctrl-C raises KeyboardInterrupt)."""
     @property
     def M(self) -> int: ...
     @property

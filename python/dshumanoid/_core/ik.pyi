@@ -10,7 +10,13 @@ from .model import RobotModel
 def solve_qp(H: ArrayLike, g: ArrayLike, A: ArrayLike | None = None, b: ArrayLike | None = None,
              lower: ArrayLike | None = None, upper: ArrayLike | None = None,
              warm_start: Sequence[int] | None = None) -> dict[str, Any]:
-    """min 1/2 x'Hx + g'x s.t. A x = b, lower <= x <= upper: x, status, active, iterations, objective."""
+    """min 1/2 x'Hx + g'x s.t. A x = b, lower <= x <= upper: x, status, active, iterations, objective.
+
+    ValueError (naming the entry) for a non-symmetric or non-finite H, non-finite g, A or b, and
+    bounds that are unordered, NaN or infinite the wrong way. status: 'optimal', 'infeasible',
+    'not_convex' (H not positive definite on the null space of A), 'max_iterations',
+    'numerical_error' (the result overflowed); on any status but 'optimal' x is NaN, active empty
+    and objective +inf (infeasible) or NaN. Releases the GIL."""
 
 class TaskSpec:
     """type: frame_pose, frame_position, frame_orientation, com, com_velocity, relative_pose, posture."""
