@@ -1,6 +1,7 @@
 #pragma once
 // Checks of Python arguments shared by the bindings: each error names the argument and its value.
 
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
 #include <Eigen/Core>
@@ -56,7 +57,8 @@ inline const Eigen::Matrix3d& checked_rotation(const Eigen::Matrix3d& R, const c
 inline long long checked_integer(const pybind11::handle& h, const char* argument, long long lo, long long hi) {
   namespace py = pybind11;
   const std::string shown = py::repr(h).cast<std::string>();
-  if (PyBool_Check(h.ptr()) || !PyIndex_Check(h.ptr()))
+  const bool array = py::isinstance<py::array>(h) && py::reinterpret_borrow<py::array>(h).ndim() > 0;
+  if (PyBool_Check(h.ptr()) || array || !PyIndex_Check(h.ptr()))
     throw std::invalid_argument(std::string(argument) + " must be an integer, got " + shown + " (" +
                                 py::str(py::type::handle_of(h).attr("__name__")).cast<std::string>() + ")");
   const py::int_ v = py::reinterpret_steal<py::int_>(PyNumber_Index(h.ptr()));

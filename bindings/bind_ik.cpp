@@ -77,21 +77,39 @@ void bind_ik(py::module_& m) {
                        "e.g. one hand relative to the other), 'posture' (njoints). weight: scalar or one per row;\n"
                        "hard: bool or one per row (hard rows are equality constraints); active: initial runtime flag.\n"
                        "tolerance [m or rad]: residual above which the task is reported unmet.")
-      .def(py::init([](const std::string& name, const std::string& type, const std::string& frame, const Eigen::VectorXd& weight,
-                       const std::vector<bool>& hard, double tolerance, const std::string& reference_frame, bool active) {
+      .def(py::init([](const std::string& name, const std::string& type, const std::string& frame, const py::object& weight,
+                       const py::object& hard, double tolerance, const std::string& reference_frame, bool active) {
              TaskSpec t;
              t.name = name;
              t.type = task_type(type);
              t.frame = frame;
              t.reference_frame = reference_frame;
-             t.weight = weight;
-             t.hard = hard;
+             // as documented: a scalar weight or hard flag is one for every row
+             const bool listed = py::isinstance<py::array>(weight) || py::isinstance<py::sequence>(weight);
+             if (!listed && !PyBool_Check(weight.ptr()) && PyNumber_Check(weight.ptr()))
+               t.weight = Eigen::VectorXd::Constant(1, py::float_(weight).cast<double>());
+             else
+               try {
+                 t.weight = weight.cast<Eigen::VectorXd>();
+               } catch (const py::cast_error&) {
+                 throw std::invalid_argument("TaskSpec '" + name + "': weight must be a number or one number per row, got " +
+                                             py::repr(weight).cast<std::string>().substr(0, 80));
+               }
+             if (PyBool_Check(hard.ptr()))
+               t.hard = {hard.cast<bool>()};
+             else
+               try {
+                 t.hard = hard.cast<std::vector<bool>>();
+               } catch (const py::cast_error&) {
+                 throw std::invalid_argument("TaskSpec '" + name + "': hard must be True/False or one per row, got " +
+                                             py::repr(hard).cast<std::string>().substr(0, 80));
+               }
              t.tolerance = tolerance;
              t.active = active;
              return t;
            }),
-           py::arg("name"), py::arg("type"), py::arg("frame") = "", py::arg("weight") = Eigen::VectorXd::Ones(1),
-           py::arg("hard") = std::vector<bool>{false}, py::arg("tolerance") = 1e-3, py::kw_only(),
+           py::arg("name"), py::arg("type"), py::arg("frame") = "", py::arg("weight") = 1.0,
+           py::arg("hard") = false, py::arg("tolerance") = 1e-3, py::kw_only(),
            py::arg("reference_frame") = "", py::arg("active") = true)
       .def_readonly("name", &TaskSpec::name)
       .def_readonly("reference_frame", &TaskSpec::reference_frame)

@@ -35,8 +35,8 @@ def test_wrong_kinds_and_keywords_are_named(icub):
         solver.set_target(data, "left_hand", position=np.zeros(4))
     with pytest.raises(TypeError, match=r"solve\(\): argument 'data' must be an IkData, got RobotData"):
         solver.solve(d, q0)
-    with pytest.raises(TypeError, match=r"__init__\(\): argument 'weight' must be a numeric array"):
-        ik.TaskSpec("com", "com", weight="heavy")
+    with pytest.raises(TypeError, match=r"__init__\(\): argument 'tolerance' must be a number, got str"):
+        ik.TaskSpec("com", "com", tolerance="tight")
 
 
 def test_good_calls_are_unchanged(icub):

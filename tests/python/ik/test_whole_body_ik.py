@@ -257,3 +257,16 @@ def test_bad_ik_input(setup):
         ik.set_target(data, "left_hnd", position=[0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="size 38, expected nq = 39"):
         ik.solve(data, q0[:-1])
+
+
+def test_task_spec_takes_a_scalar_weight_and_hard_flag_as_documented():
+    TaskSpec = dik.TaskSpec
+    t = TaskSpec("com", "com", weight=1.0, hard=True)
+    np.testing.assert_array_equal(t.weight, [1.0])
+    assert list(t.hard) == [True]
+    t = TaskSpec("com", "com", weight=np.array([1.0, 1.0, 0.01]), hard=[True, True, False])
+    np.testing.assert_array_equal(t.weight, [1.0, 1.0, 0.01])
+    with pytest.raises(ValueError, match=r"TaskSpec 'com': weight must be a number or one number per row, got 'x'"):
+        TaskSpec("com", "com", weight="x")
+    with pytest.raises(ValueError, match=r"TaskSpec 'com': hard must be True/False or one per row"):
+        TaskSpec("com", "com", hard="maybe")
