@@ -15,6 +15,7 @@
 #include "dshumanoid/ds/lpv_ds.hpp"
 #include "dshumanoid/ds/lpv_ds_io.hpp"
 #include "ndarray_rows.hpp"
+#include "signals.hpp"
 
 namespace py = pybind11;
 using namespace dshumanoid;
@@ -213,10 +214,7 @@ void bind_ds_lpv(py::module_& m) {
             const Eigen::Map<const Eigen::VectorXd> x(x0.data(), x0.shape(0));
             // Every ~20 ms: Ctrl-C (a pending signal) ends the rollout with KeyboardInterrupt, or
             // whatever the signal handler raised.
-            const std::function<void()> poll = [] {
-              py::gil_scoped_acquire acquire;
-              if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-            };
+            const std::function<void()> poll = dshumanoid_bindings::python_signal_poll();
             py::gil_scoped_release release;
             return ds.integrate(x, dt, max_steps, tolerance, poll);
           },

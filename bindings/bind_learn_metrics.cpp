@@ -13,6 +13,7 @@
 
 #include "dshumanoid/learn/trajectory_metrics.hpp"
 #include "ndarray_rows.hpp"
+#include "signals.hpp"
 
 namespace py = pybind11;
 using namespace dshumanoid;
@@ -108,7 +109,7 @@ void bind_learn_metrics(py::module_& m) {
         std::vector<LpvPoints> paths;
         {
           py::gil_scoped_release release;
-          paths = lpv_rollouts(ds, S.map, dt, max_steps, tolerance);
+          paths = lpv_rollouts(ds, S.map, dt, max_steps, tolerance, dshumanoid_bindings::python_signal_poll());
         }
         return to_list(paths);
       },
@@ -133,6 +134,7 @@ void bind_learn_metrics(py::module_& m) {
         settings.start_index = start_index;
         settings.dtw_window = window_arg(dtw_window);
         settings.compare_from_start = compare_from_start;
+        settings.poll = dshumanoid_bindings::python_signal_poll();
         RolloutEvaluation r;
         {
           py::gil_scoped_release release;

@@ -92,7 +92,7 @@ double dtw_distance(const Eigen::Ref<const LpvPoints>& s, const Eigen::Ref<const
 }
 
 std::vector<LpvPoints> lpv_rollouts(const LpvDS& ds, const Eigen::Ref<const LpvPoints>& starts, double dt,
-                                    int max_steps, double tolerance) {
+                                    int max_steps, double tolerance, const std::function<void()>& poll) {
   if (starts.cols() != ds.M())
     throw std::invalid_argument("lpv_rollouts: starts must have M = " + std::to_string(ds.M()) +
                                 " columns, got " + std::to_string(starts.cols()));
@@ -100,7 +100,7 @@ std::vector<LpvPoints> lpv_rollouts(const LpvDS& ds, const Eigen::Ref<const LpvP
   out.reserve(static_cast<size_t>(starts.rows()));
   for (Eigen::Index r = 0; r < starts.rows(); ++r) {
     try {
-      out.push_back(ds.integrate(starts.row(r).transpose(), dt, max_steps, tolerance));
+      out.push_back(ds.integrate(starts.row(r).transpose(), dt, max_steps, tolerance, poll));
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument("lpv_rollouts: start " + std::to_string(r) + ": " + e.what());
     } catch (const std::runtime_error& e) {
@@ -141,7 +141,7 @@ RolloutEvaluation evaluate_rollouts(const LpvDS& ds, const std::vector<LpvPoints
     const LpvPoints& demo = demos[static_cast<size_t>(d)];
     const Eigen::VectorXd x0 = demo.row(settings.start_index).transpose();
     try {
-      out.rollouts.push_back(ds.integrate(x0, settings.dt, settings.max_steps, settings.tolerance));
+      out.rollouts.push_back(ds.integrate(x0, settings.dt, settings.max_steps, settings.tolerance, settings.poll));
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(tag + ": demo " + std::to_string(d) + ": " + e.what());
     } catch (const std::runtime_error& e) {

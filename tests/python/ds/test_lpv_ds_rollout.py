@@ -43,6 +43,7 @@ CHILD = textwrap.dedent("""
     import time
     import numpy as np
     from dshumanoid._core.ds import LpvDS
+    from dshumanoid._core.learn import evaluate_rollouts, lpv_rollouts
 """) + inspect.getsource(stable_ds) + textwrap.dedent("""
     # M = 20, K = 60: ~10-30 us a step, so the longest allowed rollout (1.67 M steps) takes >10 s
     ds = stable_ds(20, 60, seed=2)
@@ -50,7 +51,7 @@ CHILD = textwrap.dedent("""
     print("started", flush=True)
     t0 = time.monotonic()
     try:
-        ds.rollout(x0, dt=1e-3, max_steps=1_677_720, tolerance=1e-300)
+        CALL
         print(f"finished after {time.monotonic() - t0:.1f} s", flush=True)
     except KeyboardInterrupt:
         print(f"interrupted after {time.monotonic() - t0:.1f} s", flush=True)
@@ -58,8 +59,14 @@ CHILD = textwrap.dedent("""
 """)
 
 
-def test_ctrl_c_interrupts_a_long_rollout():
-    proc = subprocess.Popen([sys.executable, "-c", CHILD],
+@pytest.mark.parametrize("call", [
+    "ds.rollout(x0, dt=1e-3, max_steps=1_677_720, tolerance=1e-300)",
+    "lpv_rollouts(ds, x0[None, :], dt=1e-3, max_steps=1_677_720, tolerance=1e-300)",
+    "evaluate_rollouts(ds, [np.tile(x0, (30, 1))], dt=1e-3, max_steps=1_677_720, tolerance=1e-300)",
+])
+def test_ctrl_c_interrupts_a_long_rollout(call):
+    """LpvDS.rollout and the learning metrics' rollouts (lpv_rollouts, evaluate_rollouts)."""
+    proc = subprocess.Popen([sys.executable, "-c", CHILD.replace("CALL", call)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert proc.stdout.readline().strip() == "started", proc.stderr.read()

@@ -18,6 +18,7 @@
 // Memory O(n_t) (two rows of D), time O(n_s * min(n_t, 2 w + 1)).
 
 #include <Eigen/Core>
+#include <functional>
 #include <vector>
 
 #include "dshumanoid/ds/lpv_ds.hpp"
@@ -43,6 +44,7 @@ struct RolloutSettings {
   int dtw_window = 20;            // Sakoe-Chiba half-width (widened to |n_s - n_t|); -1 = none
   bool compare_from_start = false;  // DTW against the whole demo (false, as the reference evaluation
                                     // code does) or only its rows start_index.. (true)
+  std::function<void()> poll;       // run about every 20 ms by the rollouts (LpvDS::integrate), e.g. Ctrl-C
 };
 
 /// Rollouts of one DS from every demonstration and their scores (one entry per demonstration).
@@ -56,7 +58,8 @@ struct RolloutEvaluation {
 
 /// Explicit-Euler rollouts of ds from each row of starts (n x M): LpvDS::integrate per start.
 std::vector<LpvPoints> lpv_rollouts(const LpvDS& ds, const Eigen::Ref<const LpvPoints>& starts, double dt,
-                                    int max_steps, double tolerance);
+                                    int max_steps, double tolerance,
+                                    const std::function<void()>& poll = {});
 
 /// Rolls ds out from row settings.start_index of every demonstration (n_i x M, n_i > start_index)
 /// and scores each rollout against its demo. std::invalid_argument naming the demo index for a
