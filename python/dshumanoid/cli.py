@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 # name -> (module, one-line description); modules are imported only when used.
@@ -23,6 +24,37 @@ BENCHMARKS = {
 }
 
 
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {v}")
+    return v
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {v}")
+    return v
+
+
+def _folder(text: str) -> str:
+    if not os.path.isdir(text):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a folder" if os.path.exists(text) else f"no folder {text!r}")
+    return text
+
+
+def _version() -> str:
+    from . import __version__
+    return __version__
+
+
 def _table(entries: dict) -> str:
     return "\n".join(f"  {name:<14} {desc}" for name, (_, desc) in entries.items())
 
@@ -30,6 +62,7 @@ def _table(entries: dict) -> str:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="dshumanoid", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"dshumanoid {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a scenario", description="scenarios:\n" + _table(SCENARIOS),
                          formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -40,31 +73,52 @@ def build_parser() -> argparse.ArgumentParser:
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     bench.add_argument("name", help="benchmark name (see `dshumanoid list`)")
     bench.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
-    bench.add_argument("--samples", type=int, default=None,
-                       help="number of random configurations (scenario-grasp: simulated seconds)")
-    bench.add_argument("--seed", type=int, default=0)
-    bench.add_argument("--data", default=None, help="dataset folder for benchmarks that read one (lpvds: LASA .mat files)")
+    bench.add_argument("--samples", type=_positive_int, default=None,
+                       help="size of the run, >= 1: random configurations (kinematics 1000, ik 100, collision "
+                            "1000), evaluation points (ds 1000), simulated seconds (scenario-grasp 15), the "
+                            "first n LASA shapes (lpvds 26)")
+    bench.add_argument("--seed", type=_seed, default=0, help="random seed, >= 0 (default 0)")
+    bench.add_argument("--data", type=_folder, default=None,
+                       help="dataset folder for benchmarks that read one (lpvds: LASA .mat files)")
     sub.add_parser("list", help="list scenarios and benchmarks")
     return parser
 
 
-def _lookup(kind: str, entries: dict, name: str):
+def _lookup(parser: argparse.ArgumentParser, kind: str, entries: dict, name: str):
     if name not in entries:
-        raise SystemExit(f"dshumanoid: unknown {kind} {name!r}; available: {', '.join(entries)}")
+        parser.error(f"unknown {kind} {name!r}; available: {', '.join(entries)}")
     return importlib.import_module(entries[name][0])
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    """Exit status 0 on success, 2 on a usage error (argparse's), 1 when the run fails (one line on
+    stderr naming the problem, no traceback), 130 on Ctrl-C."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
     if args.command == "list":
         print("scenarios:\n" + _table(SCENARIOS) + "\nbenchmarks:\n" + _table(BENCHMARKS))
         return 0
     if args.command == "run":
-        module = _lookup("scenario", SCENARIOS, args.scenario)
-        return module.main(out=args.out or f"out/{args.scenario}", model_name=args.model)
-    module = _lookup("benchmark", BENCHMARKS, args.name)
-    extra = {"data": args.data} if args.data else {}
-    return module.main(json_output=args.json, samples=args.samples, seed=args.seed, **extra)
+        if args.model is not None:
+            from .models import icub_names
+            if args.model not in icub_names():
+                parser.error(f"unknown --model {args.model!r}; icub-models has: {', '.join(icub_names())}")
+        module = _lookup(parser, "scenario", SCENARIOS, args.scenario)
+        call = lambda: module.main(out=args.out or f"out/{args.scenario}", model_name=args.model)  # noqa: E731
+    else:
+        module = _lookup(parser, "benchmark", BENCHMARKS, args.name)
+        if args.data and args.name != "lpvds":
+            parser.error(f"--data is for the lpvds benchmark, not {args.name!r}")
+        extra = {"data": args.data} if args.data else {}
+        call = lambda: module.main(json_output=args.json, samples=args.samples, seed=args.seed, **extra)  # noqa: E731
+    try:
+        return call()
+    except KeyboardInterrupt:
+        print("dshumanoid: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, TypeError, OSError, RuntimeError, ImportError) as e:
+        print(f"dshumanoid: error: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -135,8 +135,9 @@ def load_lasa_shape(name: str, directory: str | os.PathLike[str] | None = None, 
     path = folder / f"{name}.mat"
     if not path.is_file():
         available = [p.stem for p in folder.glob("*.mat")]
-        raise FileNotFoundError(f"LASA dataset: no motion {name!r} in {folder} ({path.name} not found)"
-                                + _suggestion(name, available or list(_ALL_NAMES)))
+        hint = (_suggestion(name, available) if available
+                else " (the folder holds no .mat file: is it the LASA dataset's folder?)")
+        raise FileNotFoundError(f"LASA dataset: no motion {name!r} in {folder} ({path.name} not found){hint}")
     return _read_mat(path, name)
 
 

@@ -1,0 +1,47 @@
+"""The command line: usage errors exit 2 with one line naming the argument, failed runs exit 1
+with one line (no traceback), --version (issue 12, CLI part)."""
+import subprocess
+import sys
+
+import pytest
+
+import dshumanoid
+from dshumanoid import cli
+
+
+def run(*args):
+    p = subprocess.run([sys.executable, "-m", "dshumanoid", *args], capture_output=True, text=True, timeout=300)
+    return p.returncode, p.stdout, p.stderr
+
+
+@pytest.mark.parametrize("args,message", [
+    (["bench", "kinematics", "--samples", "-1"], r"argument --samples: expected a whole number >= 1, got -1"),
+    (["bench", "kinematics", "--samples", "0"], r"argument --samples: expected a whole number >= 1, got 0"),
+    (["bench", "ik", "--seed", "1.5"], r"argument --seed: expected a whole number >= 0, got '1.5'"),
+    (["bench", "ds", "--data", "foo"], r"argument --data: no folder 'foo'"),
+    (["bench", "lpvds", "--data", "/nonexistent"], r"argument --data: no folder '/nonexistent'"),
+    (["bench", "kinematics", "--data", "."], r"--data is for the lpvds benchmark, not 'kinematics'"),
+    (["run", "model", "--model", "iCubFoo"], r"unknown --model 'iCubFoo'; icub-models has: .*iCubGazeboV2_5"),
+    (["bench", "nope"], r"unknown benchmark 'nope'; available: kinematics"),
+    (["run", "nope"], r"unknown scenario 'nope'; available: grasp, model"),
+])
+def test_usage_errors_exit_2_with_one_line(args, message):
+    import re
+    with pytest.raises(SystemExit) as e:
+        cli.main(args)
+    assert e.value.code == 2
+    code, out, err = run(*args)
+    assert code == 2 and "Traceback" not in err, err
+    assert re.search(message, err.strip().splitlines()[-1]), err
+
+
+def test_a_failed_run_is_one_line_exit_1(tmp_path):
+    code, out, err = run("bench", "lpvds", "--data", str(tmp_path), "--samples", "1")
+    assert code == 1 and "Traceback" not in err, err
+    assert err.strip().splitlines()[-1].startswith("dshumanoid: error: FileNotFoundError: LASA dataset: no motion"), err
+    assert "holds no .mat file" in err
+
+
+def test_version():
+    code, out, _ = run("--version")
+    assert code == 0 and out.strip() == f"dshumanoid {dshumanoid.__version__}"
