@@ -185,6 +185,14 @@ void bind_ik(py::module_& m) {
              std::optional<Eigen::Vector4d> quaternion, std::optional<Eigen::VectorXd> posture) {
             check_ik_data(ik, data);
             const int t = task_of(ik, task);
+            const TaskSpec& spec = ik.tasks()[t];
+            if (!position && !quaternion && !posture)
+              throw std::invalid_argument("set_target: give position, quaternion or posture for task '" + spec.name + "'");
+            if (posture && spec.type != TaskType::Posture)
+              throw std::invalid_argument("set_target: posture applies to a posture task; task '" + spec.name + "' is " +
+                                          to_string(spec.type));
+            if (spec.type == TaskType::Posture && (position || quaternion))
+              throw std::invalid_argument("set_target: task '" + spec.name + "' is a posture task: give posture=");
             if (position) ik.set_position_target(data, t, *position);
             if (quaternion) ik.set_orientation_target(data, t, *quaternion);
             if (posture) ik.set_posture_target(data, *posture);

@@ -14,6 +14,8 @@ namespace dshumanoid {
 namespace {
 
 constexpr double kHardTolerance = 1e-8;
+// Relative merit decrease below which an iteration counts as stalled.
+constexpr double kStallRelative = 1e-10;
 // L1 penalty on hard-row errors in the step-acceptance merit (exact for multipliers below it).
 constexpr double kHardPenalty = 10.0;
 // Steps shorter than this are always taken: near the solution Gauss-Newton converges
@@ -25,6 +27,21 @@ bool is_frame_task(TaskType t) {
 }
 bool is_com_task(TaskType t) { return t == TaskType::CenterOfMass || t == TaskType::CenterOfMassVelocity; }
 
+// IkData::targets_set bits, and the ones each task type needs
+constexpr unsigned char kPositionSet = 1, kOrientationSet = 2, kValueSet = 4;
+unsigned char targets_needed(TaskType t) {
+  switch (t) {
+    case TaskType::FramePose:
+    case TaskType::RelativePose: return kPositionSet | kOrientationSet;
+    case TaskType::FramePosition:
+    case TaskType::CenterOfMass: return kPositionSet;
+    case TaskType::FrameOrientation: return kOrientationSet;
+    case TaskType::CenterOfMassVelocity:
+    case TaskType::Posture: return kValueSet;
+  }
+  return 0;
+}
+
 std::atomic<uint64_t> g_next_ik_id{1};
 
 }  // namespace
@@ -32,6 +49,7 @@ std::atomic<uint64_t> g_next_ik_id{1};
 const char* to_string(IkStatus status) {
   switch (status) {
     case IkStatus::Converged: return "converged";
+    case IkStatus::Stationary: return "stationary";
     case IkStatus::MaxIterations: return "max_iterations";
     case IkStatus::HardTasksRelaxed: return "hard_tasks_relaxed";
     case IkStatus::Failed: return "failed";
@@ -219,6 +237,7 @@ IkData::IkData(const WholeBodyIk& ik)
     hard.push_back(t.hard);
     active.push_back(t.active ? 1 : 0);
   }
+  targets_set.assign(ik.tasks().size(), 0);
   q_start = ik.model().neutral();
   previous_active.reserve(2 * ik.model().nv + ik.max_hard_rows());
   result.residuals = Eigen::VectorXd::Zero(ik.tasks().size());
@@ -235,19 +254,27 @@ void WholeBodyIk::set_target(IkData& data, int task, const Eigen::Vector3d& posi
 void WholeBodyIk::set_position_target(IkData& data, int task, const Eigen::Vector3d& position) const {
   check_data(data);
   check_task(task);
+  if (!(targets_needed(tasks_[task].type) & kPositionSet))
+    throw std::invalid_argument("IK task '" + tasks_[task].name + "' (" + to_string(tasks_[task].type) +
+                                ") takes no position target");
   if (!position.allFinite())
     throw std::invalid_argument("IK task '" + tasks_[task].name + "': position target is not finite");
   data.target_position[task] = position;
+  data.targets_set[task] |= kPositionSet;
 }
 
 void WholeBodyIk::set_orientation_target(IkData& data, int task, const Quat& orientation) const {
   check_data(data);
   check_task(task);
+  if (!(targets_needed(tasks_[task].type) & kOrientationSet))
+    throw std::invalid_argument("IK task '" + tasks_[task].name + "' (" + to_string(tasks_[task].type) +
+                                ") takes no orientation target");
   if (!orientation.allFinite() || std::abs(orientation.norm() - 1.0) > 1e-6)
     throw std::invalid_argument("IK task '" + tasks_[task].name +
                                 "': orientation target must be a finite unit quaternion (w, x, y, z), norm " +
                                 std::to_string(orientation.norm()));
   data.target_orientation[task] = orientation / orientation.norm();
+  data.targets_set[task] |= kOrientationSet;
 }
 
 void WholeBodyIk::set_velocity_target(IkData& data, int task, const Eigen::Vector3d& velocity) const {
@@ -258,6 +285,7 @@ void WholeBodyIk::set_velocity_target(IkData& data, int task, const Eigen::Vecto
                                 to_string(tasks_[task].type));
   if (!velocity.allFinite()) throw std::invalid_argument("IK task '" + tasks_[task].name + "': velocity target is not finite");
   data.target_velocity[task] = velocity;
+  data.targets_set[task] |= kValueSet;
 }
 
 void WholeBodyIk::set_posture_target(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& posture) const {
@@ -266,6 +294,8 @@ void WholeBodyIk::set_posture_target(IkData& data, const Eigen::Ref<const Eigen:
     throw std::invalid_argument("IK posture target must be finite with njoints = " + std::to_string(model_.njoints) +
                                 " entries, got " + std::to_string(posture.size()));
   data.target_posture = posture;
+  for (size_t t = 0; t < tasks_.size(); ++t)
+    if (tasks_[t].type == TaskType::Posture) data.targets_set[t] |= kValueSet;
 }
 
 void WholeBodyIk::set_weight(IkData& data, int task, const Eigen::Ref<const Eigen::VectorXd>& weight) const {
@@ -331,6 +361,7 @@ void WholeBodyIk::set_targets_from_configuration(IkData& data, const Eigen::Ref<
     }
   }
   data.target_posture = q.tail(model_.njoints);
+  for (size_t t = 0; t < tasks_.size(); ++t) data.targets_set[t] = targets_needed(tasks_[t].type);
 }
 
 void WholeBodyIk::task_error(IkData& data, int t, Eigen::Ref<Eigen::VectorXd> e, bool J_rows) const {
@@ -581,6 +612,20 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
                                    Eigen::Ref<Eigen::VectorXd> q_out) const {
   check_data(data);
   if (q_out.size() != model_.nq) throw std::invalid_argument("IK solve: q_out must have size nq");
+  check_data(data);
+  for (size_t t = 0; t < tasks_.size(); ++t) {
+    const unsigned char need = targets_needed(tasks_[t].type);
+    if (data.active[t] && (data.targets_set[t] & need) != need) {
+      const unsigned char missing = need & ~data.targets_set[t];
+      throw std::invalid_argument(
+          "IK solve: task '" + tasks_[t].name + "' has no " +
+          std::string(missing & kPositionSet ? (missing & kOrientationSet ? "position and orientation" : "position")
+                      : missing & kOrientationSet ? "orientation"
+                      : tasks_[t].type == TaskType::Posture ? "posture" : "velocity") +
+          " target: set it (set_target, set_velocity_target) or all of them (set_targets_from_configuration), "
+          "or make the task inactive");
+    }
+  }
   start(data, q_start);
   IkResult& result = data.result;
   result.iterations = 0;
@@ -589,7 +634,9 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
   bool relaxed = false, converged = false;
   data.damping = settings_.damping;
   double current_merit = merit(data, data.q);
+  int stalled = 0;  // consecutive iterations that lowered the merit by (relatively) nothing
   for (int it = 0; it < settings_.max_iterations; ++it) {
+    const double merit_before = current_merit;
     build_qp(data, data.q, relaxed);
     int qp_iterations = 0;
     auto solve_once = [&] {
@@ -648,10 +695,20 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
       converged = true;
       break;
     }
+    // A merit that stopped falling is a stationary point too (an unreachable target keeps the
+    // damped steps from vanishing): three such iterations end the solve.
+    stalled = merit_before - current_merit <= kStallRelative * merit_before ? stalled + 1 : 0;
+    if (stalled >= 3) {
+      converged = true;
+      break;
+    }
   }
   q_out = data.q;
   residuals(data, q_out, result);
-  result.status = relaxed ? IkStatus::HardTasksRelaxed : converged ? IkStatus::Converged : IkStatus::MaxIterations;
+  result.status = relaxed     ? IkStatus::HardTasksRelaxed
+                  : !converged ? IkStatus::MaxIterations
+                  : result.unmet_tasks.empty() ? IkStatus::Converged
+                                               : IkStatus::Stationary;
   return result;
 }
 

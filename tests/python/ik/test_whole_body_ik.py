@@ -270,3 +270,56 @@ def test_task_spec_takes_a_scalar_weight_and_hard_flag_as_documented():
         TaskSpec("com", "com", weight="x")
     with pytest.raises(ValueError, match=r"TaskSpec 'com': hard must be True/False or one per row"):
         TaskSpec("com", "com", hard="maybe")
+
+
+# --- the IK contract (issue 12) ----------------------------------------------------------------
+
+def test_solve_refuses_tasks_whose_targets_were_never_set(setup):
+    """It solved toward zero targets (pelvis error 2.7 rad) before."""
+    model, ik, _, q0 = setup
+    data = ik.create_data()
+    with pytest.raises(ValueError, match=r"IK solve: task 'com' has no position target: set it"):
+        ik.solve(data, q0)
+    ik.set_target(data, "left_hand", position=np.array([0.3, 0.1, 0.6]))  # orientation still unset
+    ik.set_targets_from_configuration(data, q0)
+    data2 = ik.create_data()
+    for name in ik.task_names:
+        if name != "left_hand":
+            ik.set_active(data2, name, False)
+    ik.set_target(data2, "left_hand", position=np.array([0.3, 0.1, 0.6]))
+    with pytest.raises(ValueError, match=r"task 'left_hand' has no orientation target"):
+        ik.solve(data2, q0)
+    ik.set_active(data2, "left_hand", False)  # inactive tasks need no target
+    assert ik.solve(data2, q0)["status"] in ("converged", "stationary")
+
+
+def test_set_target_refuses_arguments_that_do_not_apply(setup):
+    model, ik, data, q0 = setup
+    ik.set_targets_from_configuration(data, q0)
+    with pytest.raises(ValueError, match=r"give position, quaternion or posture for task 'left_hand'"):
+        ik.set_target(data, "left_hand")
+    with pytest.raises(ValueError, match=r"posture applies to a posture task; task 'left_hand' is frame_pose"):
+        ik.set_target(data, "left_hand", posture=q0[7:])
+    with pytest.raises(ValueError, match=r"task 'posture' is a posture task: give posture="):
+        ik.set_target(data, "posture", position=np.zeros(3))
+    with pytest.raises(ValueError, match=r"IK task 'com' \(com\) takes no orientation target"):
+        ik.set_target(data, "com", quaternion=np.array([1.0, 0, 0, 0]))
+    with pytest.raises(ValueError, match=r"IK task 'pelvis' \(frame_orientation\) takes no position target"):
+        ik.set_target(data, "pelvis", position=np.zeros(3))
+
+
+def test_stationary_is_told_apart_from_converged_and_still_moving(setup):
+    """An unreachable hand target: the step vanishes with the hand task unmet -> 'stationary'."""
+    model, ik, data, q0 = setup
+    ik.set_targets_from_configuration(data, q0)
+    ik.set_target(data, "left_hand", position=np.array([2.0, 0.5, 0.6]))  # 2 m ahead: out of reach
+    r = ik.solve(data, q0)
+    assert r["status"] in ("stationary", "max_iterations")
+    many = dik.WholeBodyIk(model, max_iterations=1000)
+    d = many.create_data()
+    many.set_targets_from_configuration(d, q0)
+    many.set_target(d, "left_hand", position=np.array([2.0, 0.5, 0.6]))
+    r = many.solve(d, q0)
+    assert r["status"] == "stationary" and "left_hand" in r["unmet"], r["status"]
+    many.set_targets_from_configuration(d, q0)  # reachable (the start itself): converged
+    assert many.solve(d, q0)["status"] == "converged"

@@ -63,7 +63,10 @@ struct IkSettings {
   Eigen::VectorXd upper_limits;
 };
 
-enum class IkStatus { Converged, MaxIterations, HardTasksRelaxed, Failed };
+/// Converged: the step vanished and every active task is within its tolerance; Stationary: the
+/// step vanished with tasks unmet (a conflict or an unreachable target, not more iterations);
+/// MaxIterations: still moving.
+enum class IkStatus { Converged, Stationary, MaxIterations, HardTasksRelaxed, Failed };
 const char* to_string(IkStatus status);
 
 struct IkResult {
@@ -96,6 +99,9 @@ class IkData {
   std::vector<Eigen::VectorXd> weight;           // per task, one per row (>= 0)
   std::vector<std::vector<bool>> hard;           // per task, one per row
   std::vector<char> active;                      // per task (0/1)
+  // per task, which targets were set (bit 0 position, 1 orientation, 2 velocity or posture);
+  // solve() refuses an active task whose targets were never set
+  std::vector<unsigned char> targets_set;
   RobotData robot;
 
   // ---- written by solve() / build_qp()
