@@ -69,7 +69,10 @@ class WholeBodyIk:
         """(error (rows,), Jacobian (rows, nv)): e(q (+) dq) = e(q) - J dq + O(dq^2)."""
     def start(self, data: IkData, q: ArrayLike) -> None: ...
     def solve(self, data: IkData, q: ArrayLike) -> dict[str, Any]:
-        """q (nq,), status, iterations, qp_iterations, hard_met, residuals {task: norm}, unmet, active_limits"""
+        """q (nq,), status, iterations, qp_iterations, hard_met, residuals {task: norm}, unmet, active_limits.
+
+        status: 'converged', 'stationary' (stopped with tasks unmet), 'max_iterations',
+        'hard_tasks_relaxed', 'failed'. ValueError when an active task's target was never set."""
     def build_qp(self, data: IkData, q: ArrayLike, hard_as_soft: bool = False) -> dict[str, NDArray[np.float64] | bool]: ...
 
 class ForceTrackingState:
