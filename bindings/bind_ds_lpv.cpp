@@ -96,6 +96,12 @@ LpvDS make_lpv_ds(const Array& priors, const Array& mu, const Array& sigma, cons
 }
 
 // f applied to (M,) -> (cols,) or (N, M) -> (N, cols) through the batch function.
+[[noreturn]] void overflow(const char* what, long row, double x_norm) {
+  throw std::invalid_argument(std::string("LpvDS.") + what + ": the result overflows" +
+                              (row >= 0 ? " at row " + std::to_string(row) : std::string()) + " (|x| = " +
+                              std::to_string(x_norm) + "): x is too far from the model for doubles");
+}
+
 template <typename Single, typename Batch>
 py::array points_call(const LpvDS& ds, const Array& x, long cols, const char* what, Single single, Batch batch) {
   if (x.ndim() == 1) {
@@ -103,6 +109,7 @@ py::array points_call(const LpvDS& ds, const Array& x, long cols, const char* wh
     Array out({static_cast<py::ssize_t>(cols)});
     Eigen::Map<Eigen::VectorXd> ov(out.mutable_data(), cols);
     single(xv, ov);
+    if (!ov.allFinite()) overflow(what, -1, xv.norm());
     return out;
   }
   if (x.ndim() != 2) bad_points(ds, x, what);
@@ -113,6 +120,9 @@ py::array points_call(const LpvDS& ds, const Array& x, long cols, const char* wh
     py::gil_scoped_release release;
     batch(X, O);
   }
+  if (!O.allFinite())  // finite inputs (checked) so far out that the result leaves the doubles
+    for (Eigen::Index r = 0; r < O.rows(); ++r)
+      if (!O.row(r).allFinite()) overflow(what, static_cast<long>(r), X.row(r).norm());
   return out;
 }
 

@@ -40,7 +40,7 @@ Eigen::Vector3d quat_log(const Quat& q) {
 }
 
 Quat quat_exp(const Eigen::Vector3d& r) {
-  const double n = r.norm();
+  const double n = std::hypot(r.x(), r.y(), r.z());  // no overflow of the squares for |r| near 1e308
   if (n == 0.0) return quat_identity();
   // sin(n)/n by its series below 1e-4 keeps full precision for tiny rotations.
   const double sinc = n < 1e-4 ? 1.0 - n * n / 6.0 : std::sin(n) / n;
