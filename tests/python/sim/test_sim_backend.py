@@ -241,8 +241,9 @@ def test_bad_object_poses_and_paths_are_named(backend):
     backend.actors.clear()
 
 
-def test_a_diverging_simulation_is_reported_not_reset_silently(backend):
+def test_a_diverging_simulation_is_reported_not_reset_silently(backend, tmp_path, monkeypatch):
     """A push far too large: MuJoCo flags the accelerations and resets its state by itself."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the warning to MUJOCO_LOG.TXT in the working directory
     backend.reset()
     backend.push("root_link", (1e30, 0.0, 0.0), 0.05)
     with pytest.raises(mujoco_sim.SimulationError, match=r"diverged between t = .* MuJoCo warned BADQACC"):
