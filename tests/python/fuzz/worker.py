@@ -118,9 +118,12 @@ def case_numpy(c):
                 viol = max(viol, float(np.max(np.asarray(kw["lower"], float) - x, initial=0.0)))
             if kw.get("upper") is not None:
                 viol = max(viol, float(np.max(x - np.asarray(kw["upper"], float), initial=0.0)))
+            # relative to the problem's scale and the solution's: an ill-conditioned A with |x| ~ 1e14
+            # satisfies A x = b only to |A| |x| eps
             finite_entries = [np.abs(a[np.isfinite(a)]) for a in (np.asarray(v, float) for v in kw.values()
                                                                    if v is not None and np.size(v))]
-            scale = 1.0 + max((float(np.max(a, initial=0.0)) for a in finite_entries), default=0.0)
+            scale = (1.0 + max((float(np.max(a, initial=0.0)) for a in finite_entries), default=0.0)) * \
+                (1.0 + float(np.max(np.abs(x), initial=0.0)))
             out["violation"] = viol / scale
         return out
     if fn == "ik_set_target":
