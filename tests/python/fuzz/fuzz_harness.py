@@ -8,6 +8,7 @@ from pathlib import Path
 
 WORKER = Path(__file__).with_name("worker.py")
 CASE_TIMEOUT_S = 30.0  # a case slower than this is a hang
+STARTUP_TIMEOUT_S = 300.0  # the worker's imports (slow on a loaded machine) are not a case
 
 
 class Worker:
@@ -23,6 +24,13 @@ class Worker:
         env = dict(os.environ, DSH_FUZZ_TMP=str(self.tmp))
         self.proc = subprocess.Popen([sys.executable, str(WORKER)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True, env=env, bufsize=1)
+        ready, _, _ = select.select([self.proc.stdout], [], [], STARTUP_TIMEOUT_S)
+        line = self.proc.stdout.readline() if ready else ""
+        if line.strip() != "ready":
+            self.proc.kill()
+            err = self.proc.stderr.read()[-2000:]
+            self.proc.wait()
+            raise RuntimeError(f"fuzz worker did not start within {STARTUP_TIMEOUT_S:.0f} s: {line!r} {err}")
 
     def run(self, case: dict) -> dict:
         self.cases += 1

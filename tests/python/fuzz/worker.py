@@ -144,6 +144,8 @@ CASES = {"urdf": case_urdf, "settings_yaml": case_settings_yaml, "description_ya
 
 
 def main():
+    sys.stdout.write("ready\n")  # imports done: the harness times cases from here on
+    sys.stdout.flush()
     for line in sys.stdin:
         c = json.loads(line)
         try:
