@@ -3,7 +3,7 @@ case, then the worker restarts), hypothesis generates them.
 
 Default run (CI): hypothesis profile "ci", a fixed seed (derandomize) and a few hundred cases per
 test, a few minutes in all. `pytest -m fuzz` selects only this suite and uses the profile "long"
-(random seed, DSH_FUZZ_EXAMPLES cases per test, default 3000; about 30 min in all).
+(random seed, DSH_FUZZ_EXAMPLES cases per test, default 3000: about 9 min here; 10 000 for ~30 min).
 """
 import os
 from pathlib import Path
