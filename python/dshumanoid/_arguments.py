@@ -157,7 +157,6 @@ def _wrap(f, name: str):
             if not any(g in str(e) for g in _GENERIC):
                 raise
             raise _explain(name, f.__doc__, args, kwargs) from None
-    call.__wrapped_by_dshumanoid__ = True
     return call
 
 

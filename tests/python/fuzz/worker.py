@@ -92,10 +92,8 @@ def case_numpy(c):
         _model.forward_kinematics(m, d, args[0])
         return {"finite": finite(_model.frame_placement(m, d, "l_sole"))}
     if fn in ("quat_log", "quat_to_matrix", "quat_conjugate", "quat_from_matrix", "rotation_log", "quat_exp",
-              "quat_normalize"):
+              "quat_normalize", "quat_multiply"):
         return {"finite": finite(getattr(dsh, fn)(*args))}
-    if fn == "quat_multiply":
-        return {"finite": finite(dsh.quat_multiply(*args))}
     if fn == "orientation_error":
         return {"finite": finite(dsh.ds.orientation_error(*args))}
     if fn == "grasp_position_velocity":
