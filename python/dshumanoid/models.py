@@ -1,4 +1,5 @@
-"""Robot models shipped by other packages (the official iCub URDF from `icub-models`)."""
+"""Models: the robots shipped by other packages (the official iCub URDF from `icub-models`) and
+the example LPV-DS shipped with this package."""
 from __future__ import annotations
 
 import os
@@ -12,6 +13,9 @@ DEFAULT_ICUB = "iCubGazeboV2_5"
 
 #: The iCub's robot description (frames and F/T sensors the controller uses), shipped with the package.
 ICUB_DESCRIPTION = Path(__file__).resolve().parent / "data" / "robots" / "icub.yaml"
+
+#: The example LPV-DS, learned by dshumanoid.learn.example from demonstrations it generates.
+EXAMPLE_LPVDS_FILE = Path(__file__).resolve().parent / "data" / "models" / "example_lpvds.yml"
 
 # Standing posture of the reference facts: knees bent so the iCub stands on PD position control
 # (hip pitch 0.35, knee -0.7, ankle pitch -0.35 [rad]); elbows bent to keep hands off the thighs.
@@ -111,3 +115,15 @@ def foot_patches(model: RobotModel, feet=(("l_sole", "l_foot"), ("r_sole", "r_fo
         in_sole[:, 2] = 0.0  # on the sole plane
         patches.append((sole, in_sole))
     return patches
+
+
+def example_lpvds():
+    """The example LPV-DS (eq. 19) shipped with the package, as an ``LpvDS`` (stability checked for its P).
+
+    A planar navigation flow: a walking robot's base (x, y) [m] goes around an obstacle to the origin
+    at up to ~0.4 m/s; learned by ``dshumanoid.learn.example`` from three demonstrations that module
+    generates (their starts are ``.starts``), so no third-party data is involved.
+    """
+    from ._core.ds import LpvDS
+
+    return LpvDS.load(EXAMPLE_LPVDS_FILE)

@@ -8,9 +8,9 @@ import pytest
 pytest.importorskip("cvxpy", reason="cvxpy is a benchmark/test dependency: install .[test]")
 
 
-def test_bench_lpvds_json(shared_data):
+def test_bench_lpvds_json(lasa_dir):
     proc = subprocess.run([sys.executable, "-m", "dshumanoid", "bench", "lpvds", "--json", "--samples", "2",
-                           "--data", str(shared_data / "lasa")], capture_output=True, text=True, timeout=900)
+                           "--data", str(lasa_dir)], capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr
     r = json.loads(proc.stdout)
     assert [row["shape"] for row in r["rows"]] == ["Angle", "BendedLine"]

@@ -57,16 +57,16 @@ def test_recovers_a_known_stable_lpvds(M):
     assert np.all(ro["converged"]), ro["final_distance"]
 
 
-def lasa(shared_data, name="Sshape"):
-    shape = learn.load_lasa_shape(name, shared_data / "lasa")
+def lasa(lasa_dir, name="Sshape"):
+    shape = learn.load_lasa_shape(name, lasa_dir)
     p = learn.subsample(shape.positions([0, 1, 2, 3]), 2, keep_last=False)
     v = learn.subsample(shape.velocities([0, 1, 2, 3]), 2, keep_last=False)
     return shape, p, v
 
 
 @pytest.mark.parametrize("name", ["Angle", "GShape", "Snake", "WShape"])
-def test_lasa_fits_are_certified_and_converge(shared_data, name):
-    shape, p, v = lasa(shared_data, name)
+def test_lasa_fits_are_certified_and_converge(lasa_dir, name):
+    shape, p, v = lasa(lasa_dir, name)
     for lyapunov in ("estimate", "identity"):
         fit = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=0, lyapunov=lyapunov)
         P = fit.P
@@ -82,8 +82,8 @@ def test_lasa_fits_are_certified_and_converge(shared_data, name):
             assert np.all(vdot < 0)
 
 
-def test_same_seed_same_model_other_seed_runs(shared_data):
-    shape, p, v = lasa(shared_data)
+def test_same_seed_same_model_other_seed_runs(lasa_dir):
+    shape, p, v = lasa(lasa_dir)
     a = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=3)
     b = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=3)
     assert a.K == b.K
@@ -94,9 +94,9 @@ def test_same_seed_same_model_other_seed_runs(shared_data):
     assert c.ds.stable and c.K >= 2
 
 
-def test_a_step_matches_a_cvxpy_sdp_within_one_percent(shared_data):
+def test_a_step_matches_a_cvxpy_sdp_within_one_percent(lasa_dir):
     cp = pytest.importorskip("cvxpy", reason="cvxpy is a test dependency: install .[test]")
-    shape, p, v = lasa(shared_data, "NShape")
+    shape, p, v = lasa(lasa_dir, "NShape")
     fit = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=0)  # estimated P
     X, V = np.vstack(fit.positions), np.vstack(fit.velocities)
     gamma = fit.ds.posteriors(X)
@@ -113,8 +113,8 @@ def test_a_step_matches_a_cvxpy_sdp_within_one_percent(shared_data):
     assert abs(ours - problem.value) <= 0.01 * problem.value, (ours, problem.value)
 
 
-def test_velocities_estimated_when_not_given(shared_data):
-    shape, _, _ = lasa(shared_data)
+def test_velocities_estimated_when_not_given(lasa_dir):
+    shape, _, _ = lasa(lasa_dir)
     pos = shape.positions([0, 1, 2])
     fit = learn.fit_lpvds(pos, dt=shape.dt, subsample=2, seed=0)
     assert fit.ds.stable
@@ -156,8 +156,8 @@ def test_degenerate_input_gives_a_sane_model_or_a_clear_error():
         learn.fit_lpvds(line, dt=0.01, lyapunov="cholesky")
 
 
-def test_learned_model_saves_loads_and_exports(shared_data, tmp_path):
-    shape, p, v = lasa(shared_data, "Angle")
+def test_learned_model_saves_loads_and_exports(lasa_dir, tmp_path):
+    shape, p, v = lasa(lasa_dir, "Angle")
     fit = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=0, name="Angle")
     fit.ds.save(tmp_path / "angle.yml")
     back = LpvDS.load(tmp_path / "angle.yml")
@@ -170,10 +170,10 @@ def test_learned_model_saves_loads_and_exports(shared_data, tmp_path):
     assert np.max(np.abs(text.velocity(X) - fit.ds.velocity(X))) < 1e-3 * np.max(np.abs(fit.ds.velocity(X)))
 
 
-def test_plot_draws_clusters_and_streamlines(shared_data):
+def test_plot_draws_clusters_and_streamlines(lasa_dir):
     matplotlib = pytest.importorskip("matplotlib", reason="matplotlib is a test dependency: install .[test]")
     matplotlib.use("Agg")
-    shape, p, v = lasa(shared_data, "Angle")
+    shape, p, v = lasa(lasa_dir, "Angle")
     fit = learn.fit_lpvds(p, shape.attractor, velocities=v, seed=0)
     ax = learn.plot_lpvds(fit)
     assert len(ax.patches) >= fit.K  # one ellipse per Gaussian (+ streamline arrows)

@@ -177,7 +177,7 @@ def test_validation_converts_to_float_arrays():
 
 # ---------------------------------------------------------------- real demonstrations
 
-def test_estimated_velocities_of_every_lasa_demo_match_the_files(shared_data):
+def test_estimated_velocities_of_every_lasa_demo_match_the_files(lasa_dir):
     """On all 26 x 7 LASA demos the estimate agrees with the velocities stored in the files to
     within 1 % of the mean speed (both come from the same positions; the files' own method is
     not documented), and the demo ends at rest as in the files."""
@@ -185,7 +185,7 @@ def test_estimated_velocities_of_every_lasa_demo_match_the_files(shared_data):
 
     worst = 0.0
     for name in LASA_SHAPE_NAMES:
-        for demo in load_lasa_shape(name, shared_data / "lasa").demos:
+        for demo in load_lasa_shape(name, lasa_dir).demos:
             est = estimate_velocities(demo.pos, demo.dt)
             np.testing.assert_array_equal(est[-1], demo.vel[-1])
             inner = slice(5, -5)  # the files treat the first and last samples their own way

@@ -14,9 +14,12 @@ def test_there_are_notebooks():
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_notebook_executes(path, tmp_path, shared_data, monkeypatch):
+def test_notebook_executes(path, tmp_path, optional_shared_data, monkeypatch):
     nb = nbformat.read(path, as_version=4)
-    monkeypatch.setenv("DSH_SHARED_DATA", str(shared_data))  # the kernel inherits it
+    if optional_shared_data is None:  # a bare clone: the notebooks fall back to the shipped/pip data
+        monkeypatch.delenv("DSH_SHARED_DATA", raising=False)
+    else:
+        monkeypatch.setenv("DSH_SHARED_DATA", str(optional_shared_data))  # the kernel inherits it
     monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's inline backend shows the figures
     client = nbclient.NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
     client.execute()
