@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import os
 import sys
 
@@ -64,7 +65,11 @@ def build_parser() -> argparse.ArgumentParser:
                          formatter_class=argparse.RawDescriptionHelpFormatter)
     run.add_argument("scenario", help="scenario name (see `dshumanoid list`)")
     run.add_argument("--out", default=None, help="output folder (default: out/<scenario>)")
-    run.add_argument("--model", default=None, help="icub-models robot name (default iCubGazeboV2_5)")
+    run.add_argument("--model", default=None, help="icub-models robot name for `run model` (default iCubGazeboV2_5; "
+                                                   "the grasp scenario supports that one only)")
+    run.add_argument("--viewer", action="store_true",
+                     help="show the simulation in MuJoCo's viewer at real time (needs a display; scenarios that "
+                          "simulate)")
     bench = sub.add_parser("bench", help="run a benchmark", description="benchmarks:\n" + _table(BENCHMARKS),
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     bench.add_argument("name", help="benchmark name (see `dshumanoid list`)")
@@ -101,7 +106,15 @@ def main(argv: list[str] | None = None) -> int:
             if args.model not in icub_names():
                 parser.error(f"unknown --model {args.model!r}; icub-models has: {', '.join(icub_names())}")
         module = _lookup(parser, "scenario", SCENARIOS, args.scenario)
-        call = lambda: module.main(out=args.out or f"out/{args.scenario}", model_name=args.model)  # noqa: E731
+        options = {"out": args.out or f"out/{args.scenario}", "model_name": args.model}
+        if args.viewer:
+            from .sim._gl import has_display
+            if "viewer" not in inspect.signature(module.main).parameters:
+                parser.error(f"--viewer: scenario {args.scenario!r} does not simulate")
+            if not has_display():
+                parser.error("--viewer needs a display: neither DISPLAY nor WAYLAND_DISPLAY is set")
+            options["viewer"] = True
+        call = lambda: module.main(**options)  # noqa: E731
     else:
         module = _lookup(parser, "benchmark", BENCHMARKS, args.name)
         if args.data and args.name != "lpvds":
@@ -113,6 +126,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("dshumanoid: interrupted", file=sys.stderr)
         return 130
+    except ModuleNotFoundError as e:
+        hint = (" (the benchmarks' reference libraries: pip install 'dshumanoid[bench]')"
+                if args.command == "bench" else "")
+        print(f"dshumanoid: error: {type(e).__name__}: {e}{hint}", file=sys.stderr)
+        return 1
     except (ValueError, TypeError, OSError, RuntimeError, ImportError) as e:
         print(f"dshumanoid: error: {type(e).__name__}: {e}", file=sys.stderr)
         return 1

@@ -45,3 +45,25 @@ def test_a_failed_run_is_one_line_exit_1(tmp_path):
 def test_version():
     code, out, _ = run("--version")
     assert code == 0 and out.strip() == f"dshumanoid {dshumanoid.__version__}"
+
+
+@pytest.mark.parametrize("scenario,message", [
+    ("grasp", r"--viewer needs a display: neither DISPLAY nor WAYLAND_DISPLAY is set"),
+    ("model", r"--viewer: scenario 'model' does not simulate"),
+])
+def test_viewer_without_a_display_or_a_simulation_is_a_usage_error(scenario, message, monkeypatch, capsys):
+    import re
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(SystemExit) as e:
+        cli.main(["run", scenario, "--viewer"])
+    assert e.value.code == 2
+    assert re.search(message, capsys.readouterr().err.strip().splitlines()[-1])
+
+
+def test_a_benchmark_missing_its_reference_names_the_bench_extra(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "pinocchio", None)  # as if pin were not installed
+    assert cli.main(["bench", "kinematics", "--samples", "2"]) == 1
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith("dshumanoid: error: ModuleNotFoundError:") and "pinocchio" in last, last
+    assert "pip install 'dshumanoid[bench]'" in last, last

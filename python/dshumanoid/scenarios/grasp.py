@@ -84,13 +84,14 @@ PHASES = ["idle", "approach", "grasp", "lift", "hold", "release"]
 
 def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video: str | None = None,
         progress: bool = False, control_every: int = 5, collision: bool = True,
-        pushes=(), moves=()) -> tuple[Log, dict]:
+        pushes=(), moves=(), viewer: bool | object = False) -> tuple[Log, dict]:
     """Runs the scenario; returns the log and the metrics. script=False: no person (the box stays
     where it is until the robot moves it); the run ends at `duration` [s]. pushes: (t [s], body,
     force (3,) world [N], duration [s]) applied by backend.push. moves: (phase, delay [s], delta
     (3,) sensor world [m], duration [s]): `delay` s after the controller first enters `phase`, a
     person moves the box by `delta` (kinematic path over `duration`, then the box is let go on
-    the table); independent of `script`."""
+    the table); independent of `script`. viewer: True shows the run in MuJoCo's viewer at real time
+    (needs a display), or a factory (model, data) -> viewer; closing the window ends the run."""
     from ..sim.backend import MujocoBackend
 
     model = models.load_icub()
@@ -103,6 +104,11 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video
     if video:
         from ..sim.render import VideoRecorder
         rec = VideoRecorder(backend.model, backend.data, video, fps=15, width=480, height=360)
+    view = None
+    if viewer:
+        from ..sim.viewer import RealTimeViewer
+        view = (RealTimeViewer(backend.model, backend.data) if viewer is True
+                else RealTimeViewer(backend.model, backend.data, launch=viewer))
     log = Log()
     events: list[tuple[float, str]] = []
     stage, stage_t = 0, 0.0  # 0 waiting for hold, 1 moving to a reachable place, 2 moving out of reach, 3 done
@@ -120,6 +126,11 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video
         events.append((push_t, f"push {np.round(np.asarray(force, float), 1).tolist()} N at {body} for {push_duration} s"))
     for k in range(n_steps):
         if k % control_every == 0:
+            if view is not None:
+                view()
+                if not view.is_running():
+                    events.append((backend.time, "viewer closed: run stopped"))
+                    break
             sensors = backend.read_sensors()
             q_des = ctrl.step(sensors)
             info = ctrl.info()
@@ -204,6 +215,8 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video
         sys.stdout.write("\n")
     if rec is not None:
         rec.close()
+    if view is not None:
+        view.close()
     events.sort()
     metrics = compute_metrics(log, events, wall, ctrl_time, duration)
     metrics["render_s"] = render_s
@@ -300,14 +313,14 @@ def plot(log: Log, metrics: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def main(out: str = "out/grasp", model_name: str | None = None) -> int:
+def main(out: str = "out/grasp", model_name: str | None = None, viewer: bool = False) -> int:
     if model_name not in (None, models.DEFAULT_ICUB):
         print(f"grasp scenario: only {models.DEFAULT_ICUB} is supported, got {model_name!r}", file=sys.stderr)
         return 2
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     video = out_dir / "grasp.mp4"
-    log, metrics = run(28.0, video=os.fspath(video), progress=True)
+    log, metrics = run(28.0, video=os.fspath(video), progress=True, viewer=viewer)
     plots = out_dir / "grasp_plots.png"
     plot(log, metrics, plots)
     mpath = out_dir / "grasp_metrics.json"
