@@ -89,6 +89,30 @@ py::dict pose_dict(const Pose& p) {
 
 }  // namespace
 
+// Bound before the ik and control classes whose signatures name it (so help() shows the Python type).
+void bind_robot_description(py::module_& m) {
+  py::class_<LimbDescription>(m, "LimbDescription", "A foot or hand: task frame, F/T sensor name, F/T frame.")
+      .def_readonly("frame", &LimbDescription::frame)
+      .def_readonly("ft_sensor", &LimbDescription::ft_sensor)
+      .def_readonly("ft_frame", &LimbDescription::ft_frame);
+  py::class_<RobotDescription>(m, "RobotDescription",
+                               "Frames and sensors the controller uses (YAML: dshumanoid/data/robots/icub.yaml).")
+      .def(py::init<>(), "the iCub's")
+      .def_static("from_yaml", &robot_description_from_yaml_file, py::arg("path"),
+                  "From a YAML file; ValueError naming the key (and the file) on a bad entry.")
+      .def_static("from_yaml_string", &robot_description_from_yaml, py::arg("text"))
+      .def("check", &RobotDescription::check, py::arg("model"), "ValueError naming the field of a frame the model lacks.")
+      .def_readonly("name", &RobotDescription::name)
+      .def_readonly("base_frame", &RobotDescription::base_frame)
+      .def_readonly("base_forward", &RobotDescription::base_forward)
+      .def_readonly("imu_frame", &RobotDescription::imu_frame)
+      .def_readonly("pelvis_frame", &RobotDescription::pelvis_frame)
+      .def_readonly("torso_frame", &RobotDescription::torso_frame)
+      .def_readonly("head_frame", &RobotDescription::head_frame)
+      .def_readonly("feet", &RobotDescription::feet)
+      .def_readonly("hands", &RobotDescription::hands);
+}
+
 void bind_control(py::module_& m) {
   m.doc() = "The grasp controller of issue 5 (one call per tick: sensors -> joint position targets).";
 
@@ -283,27 +307,6 @@ void bind_control(py::module_& m) {
           },
           "What the last tick did (ControllerData; controller world; forces [N], positions (2, 3) rows left,\n"
           "right; stage_seconds: {validate, estimate, feasibility, supervise, behaviours, ik, gate, command} [s]).");
-
-  py::class_<LimbDescription>(m, "LimbDescription", "A foot or hand: task frame, F/T sensor name, F/T frame.")
-      .def_readonly("frame", &LimbDescription::frame)
-      .def_readonly("ft_sensor", &LimbDescription::ft_sensor)
-      .def_readonly("ft_frame", &LimbDescription::ft_frame);
-  py::class_<RobotDescription>(m, "RobotDescription",
-                               "Frames and sensors the controller uses (YAML: dshumanoid/data/robots/icub.yaml).")
-      .def(py::init<>(), "the iCub's")
-      .def_static("from_yaml", &robot_description_from_yaml_file, py::arg("path"),
-                  "From a YAML file; ValueError naming the key (and the file) on a bad entry.")
-      .def_static("from_yaml_string", &robot_description_from_yaml, py::arg("text"))
-      .def("check", &RobotDescription::check, py::arg("model"), "ValueError naming the field of a frame the model lacks.")
-      .def_readonly("name", &RobotDescription::name)
-      .def_readonly("base_frame", &RobotDescription::base_frame)
-      .def_readonly("base_forward", &RobotDescription::base_forward)
-      .def_readonly("imu_frame", &RobotDescription::imu_frame)
-      .def_readonly("pelvis_frame", &RobotDescription::pelvis_frame)
-      .def_readonly("torso_frame", &RobotDescription::torso_frame)
-      .def_readonly("head_frame", &RobotDescription::head_frame)
-      .def_readonly("feet", &RobotDescription::feet)
-      .def_readonly("hands", &RobotDescription::hands);
 
   py::class_<EstimatorSettings>(m, "EstimatorSettings",
                                 "Settings of StateEstimator (defaults: the iCub; see control/estimator.hpp).")

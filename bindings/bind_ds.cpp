@@ -217,7 +217,8 @@ void bind_ds(py::module_& m) {
           py::arg("q"), py::arg("q_v"), py::arg("w_v"), py::arg("q_star"), py::arg("tau_q"), py::arg("hand") = 0,
           "Eq. 6 at q (4,) or (N, 4) -> angular velocities (3,) or (N, 3) [rad/s].");
 
-  py::class_<BoxGraspState>(m, "BoxGraspState")
+  py::class_<BoxGraspState>(m, "BoxGraspState",
+                            "Memory of BoxGraspParameters between calls: the grasped axis and the approach expansion.")
       .def(py::init<>())
       .def_readwrite("axis", &BoxGraspState::axis, "object axis whose faces are grasped, -1 before the first call")
       .def_readwrite("expansion", &BoxGraspState::expansion, "1 = full approach offset, 0 = on the faces");

@@ -3,7 +3,7 @@
 Quaternions are (w, x, y, z) everywhere (see cpp/include/dshumanoid/math/quaternion.hpp).
 NumPy arrays in and out; SI units.
 """
-from . import _arguments, _core
+from . import _arguments, _core, _logging  # noqa: F401  (_logging: the NullHandler)
 
 _arguments.install(_core)  # arguments no overload takes: errors naming the argument (before re-exporting)
 
@@ -33,8 +33,13 @@ from ._core.model import (  # noqa: E402
     integrate,
     update_frame_placements,
 )
-from . import ds, learn, models  # noqa: E402
-from ._core import collision, ik  # noqa: E402
+from . import _public  # noqa: E402
+from ._core import math as _core_math, model as _core_model  # noqa: E402
+
+_public.reexport(_core_math, __name__, [n for n in dir() if hasattr(_core_math, n) and not n.startswith("_")])
+_public.reexport(_core_model, __name__, [n for n in dir() if hasattr(_core_model, n) and not n.startswith("_")])
+
+from . import collision, control, ds, ik, learn, models  # noqa: E402
 
 __version__ = "0.1.0"
 
@@ -45,6 +50,7 @@ __all__ = [
     "check_configuration",
     "collision",
     "com_jacobian",
+    "control",
     "forward_kinematics",
     "frame_jacobian",
     "frame_jacobians",

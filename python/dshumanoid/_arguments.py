@@ -148,7 +148,7 @@ def _explain(name: str, doc: str, args, kwargs) -> Exception:
     return TypeError(f"{name}(): the arguments match none of its signatures {sigs}")
 
 
-def _wrap(f, name: str):
+def _wrap(f, name: str, qualname: str | None = None):
     @functools.wraps(f)
     def call(*args, **kwargs):
         try:
@@ -157,6 +157,7 @@ def _wrap(f, name: str):
             if not any(g in str(e) for g in _GENERIC):
                 raise
             raise _explain(name, f.__doc__, args, kwargs) from None
+    call.__qualname__ = qualname or name  # pybind11's own is its internal function-record type's
     return call
 
 
@@ -171,11 +172,11 @@ def install(core) -> None:
             v = getattr(mod, attr)
             if _is_pybind_builtin(v):
                 setattr(mod, attr, _wrap(v, attr))
-            elif isinstance(v, type) and v.__module__.startswith("dshumanoid._core"):
+            elif isinstance(v, type) and v.__module__.startswith("dshumanoid"):  # bound here, public module
                 for m_name, m in list(vars(v).items()):
                     if m_name.startswith("__") and m_name != "__init__":
                         continue
                     if type(m).__name__ == "instancemethod":
-                        setattr(v, m_name, _wrap(m.__func__, m_name))
+                        setattr(v, m_name, _wrap(m.__func__, m_name, f"{v.__name__}.{m_name}"))
                     elif isinstance(m, staticmethod) and _is_pybind_builtin(m.__func__):
-                        setattr(v, m_name, staticmethod(_wrap(m.__func__, m_name)))
+                        setattr(v, m_name, staticmethod(_wrap(m.__func__, m_name, f"{v.__name__}.{m_name}")))

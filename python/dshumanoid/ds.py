@@ -9,8 +9,13 @@ from typing import Callable
 
 import numpy as np
 
-from ._core.ds import *  # noqa: F401,F403  (re-export the C++ classes)
+from ._core import ds as _core_ds
 from ._core.ds import BoxGraspParameters, BoxGraspState, GraspDs, GraspDsState, VirtualObjectDs, WalkDs
+from ._public import public_dir as _public_dir
+from ._public import reexport as _reexport
+
+__all__ = _reexport(_core_ds, __name__) + ["grasp_rollout", "rollout", "walk_rollout"]
+__dir__ = _public_dir(__all__)
 
 
 def rollout(velocity: Callable[[np.ndarray], np.ndarray], x0, *, dt: float = 0.01, max_steps: int = 10_000,

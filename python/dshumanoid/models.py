@@ -8,6 +8,12 @@ from pathlib import Path
 import numpy as np
 
 from ._core.model import RobotModel, forward_kinematics, frame_placement
+from ._public import public_dir as _public_dir
+
+__all__ = ["DEFAULT_ICUB", "EXAMPLE_LPVDS_FILE", "ICUB_DESCRIPTION", "ICUB_STANDING_JOINTS", "example_lpvds",
+           "foot_patches", "icub_names", "icub_package_dirs", "icub_urdf", "load_icub", "random_configuration",
+           "standing_configuration"]
+__dir__ = _public_dir(__all__)  # RobotModel, forward_kinematics, ... are dshumanoid's, imported here for use
 
 DEFAULT_ICUB = "iCubGazeboV2_5"
 

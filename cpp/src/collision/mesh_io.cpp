@@ -13,6 +13,8 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "dshumanoid/io/file_not_found.hpp"
+
 namespace dshumanoid {
 
 namespace fs = std::filesystem;
@@ -419,7 +421,7 @@ class QuickHull {
 
 TriangleMesh read_stl(const std::string& path, const Eigen::Vector3d& scale) {
   std::error_code ec;
-  if (!fs::exists(path, ec)) throw std::invalid_argument("STL file '" + path + "' does not exist");
+  if (!fs::exists(path, ec)) throw FileNotFound("STL file '" + path + "' does not exist");
   if (fs::is_directory(path, ec)) throw std::invalid_argument("STL path '" + path + "' is a directory");
   if (!scale.allFinite()) throw std::invalid_argument("STL file '" + path + "': scale has a NaN/Inf entry");
   std::ifstream file(path, std::ios::binary);

@@ -17,6 +17,8 @@
 
 #include "dshumanoid/io/yaml_checks.hpp"
 
+#include "dshumanoid/io/file_not_found.hpp"
+
 namespace dshumanoid {
 namespace {
 
@@ -106,7 +108,7 @@ TextTable read_table(const fs::path& folder, const std::string& file, const std:
   const fs::path path = folder / file;
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
-    throw std::invalid_argument(source + ": missing file " + in_quotes(file) + " (expected " + expected + ")");
+    throw FileNotFound(source + ": missing file " + in_quotes(file) + " (expected " + expected + ")");
   std::ifstream in(path);
   if (!in) throw std::invalid_argument(source + ": cannot read file " + in_quotes(file));
   TextTable table;
@@ -186,7 +188,7 @@ std::string yaml_where(const std::string& source, const std::string& field, cons
 YAML::Node load_yaml_file(const std::string& path, const std::string& source) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw std::invalid_argument(source + ": is a directory, not a YAML file");
-  if (!fs::is_regular_file(path, ec)) throw std::invalid_argument(source + ": no such file");
+  if (!fs::is_regular_file(path, ec)) throw FileNotFound(source + ": no such file");
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
@@ -456,7 +458,7 @@ LpvDsParameters read_lpv_ds_text_folder(const std::string& folder_str) {
   const fs::path folder(folder_str);
   const std::string source = text_source(folder_str);
   std::error_code ec;
-  if (!fs::is_directory(folder, ec)) throw std::invalid_argument(source + ": no such folder");
+  if (!fs::is_directory(folder, ec)) throw FileNotFound(source + ": no such folder");
   const TextTable dims = read_table(folder, "dimensions", source, "2 numbers: K then M");
   if (dims.count() != 2) {
     std::ostringstream msg;
@@ -525,7 +527,7 @@ LpvDS load_lpv_ds(const std::string& path, bool check_stability) {
   std::string ext = fs::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   if (!fs::exists(path, ec))
-    throw std::invalid_argument("LPV-DS model " + in_quotes(path) + ": no such file or folder");
+    throw FileNotFound("LPV-DS model " + in_quotes(path) + ": no such file or folder");
   if (ext != ".yml" && ext != ".yaml")
     throw std::invalid_argument("LPV-DS model " + in_quotes(path) +
                                 ": expected a text folder (lpvDS-lib) or a .yml/.yaml file, found extension " +

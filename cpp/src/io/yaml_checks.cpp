@@ -1,4 +1,5 @@
 #include "dshumanoid/io/yaml_checks.hpp"
+#include "dshumanoid/io/file_not_found.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -13,7 +14,7 @@ std::string read_yaml_file(const std::string& path, const std::string& what) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
-  if (ec || !fs::exists(st)) throw std::invalid_argument(what + ": no such file '" + path + "'");
+  if (ec || !fs::exists(st)) throw FileNotFound(what + ": no such file '" + path + "'");
   if (fs::is_directory(st)) throw std::invalid_argument(what + ": '" + path + "' is a directory, not a YAML file");
   if (!fs::is_regular_file(st)) throw std::invalid_argument(what + ": '" + path + "' is not a regular file");
   std::ifstream f(path, std::ios::binary);

@@ -21,6 +21,8 @@
 #include <thread>
 #include <unordered_map>
 
+#include "dshumanoid/io/file_not_found.hpp"
+
 namespace dshumanoid {
 namespace fs = std::filesystem;
 namespace {
@@ -767,9 +769,10 @@ RobotModel build_model(const urdf::ModelInterface& urdf, const UrdfOptions& opti
 }
 
 std::string read_file(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw FileNotFound(escape_invalid_utf8("URDF file '" + path + "' does not exist"));
   std::ifstream file(path, std::ios::binary);
-  if (!file)
-    throw std::invalid_argument(escape_invalid_utf8("URDF file '" + path + "' cannot be opened (missing or unreadable)"));
+  if (!file) throw std::invalid_argument(escape_invalid_utf8("URDF file '" + path + "' cannot be opened (unreadable)"));
   if (fs::is_directory(path)) throw std::invalid_argument(escape_invalid_utf8("URDF path '" + path + "' is a directory"));
   std::stringstream buffer;
   buffer << file.rdbuf();

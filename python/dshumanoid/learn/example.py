@@ -14,9 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .._public import public_dir as _public_dir
 from ..models import EXAMPLE_LPVDS_FILE
 
-__all__ = ["example_demonstrations", "learn_example_lpvds"]
+__all__ = ["EXAMPLE_LPVDS_FILE", "example_demonstrations", "learn_example_lpvds", "main"]
+__dir__ = _public_dir(__all__)
 
 
 # (start x [m], start y [m], sideways bump [m]): three ways round an obstacle near (-1.1, 0.2).
@@ -50,6 +52,7 @@ def learn_example_lpvds(seed: int = 0, dt: float = 0.05):
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Learn the example model and write it to argv[0] (default: the shipped file); exit status 0."""
     argv = sys.argv[1:] if argv is None else argv
     path = Path(argv[0]) if argv else EXAMPLE_LPVDS_FILE
     fit = learn_example_lpvds()

@@ -19,13 +19,14 @@ The result wraps an ``LpvDS`` (dshumanoid.ds.LpvDS), which can be saved in our Y
 from __future__ import annotations
 
 import difflib
-import sys
+import logging
 import time
 from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
 
+from .. import _logging
 from .._core import learn as _learn
 from .._core.ds import LpvDS
 from .preprocess import align_to_attractor, estimate_velocities, subsample as _subsample, validate_demonstrations
@@ -53,9 +54,15 @@ class LpvDsFit:
         return self.ds.K
 
 
+_LOG = logging.getLogger(__name__)
+
+
 def _log(verbose: bool, message: str) -> None:
+    """Progress on the logger dshumanoid.learn.fit: INFO with verbose=True (shown on stderr when the
+    application configured no logging), DEBUG otherwise."""
     if verbose:
-        print(f"[fit_lpvds] {message}", file=sys.stderr, flush=True)
+        _logging.ensure_visible()
+    _LOG.log(logging.INFO if verbose else logging.DEBUG, "[fit_lpvds] %s", message)
 
 
 def _dilate(sigma: np.ndarray, floor: float) -> np.ndarray:
@@ -102,7 +109,8 @@ def fit_lpvds(trajectories: Sequence[np.ndarray] | np.ndarray, attractor=None, *
     attractor_component: move the component nearest to the attractor onto it and give it a
         symmetric A (ds-opt's "first Gaussian at the attractor").
     clustering: keyword arguments for fit_pc_gmm (alpha, prior_spread, neighbours, sweeps, ...).
-    verbose: print progress to stderr.
+    verbose: log progress at INFO on the logger ``dshumanoid.learn.fit`` (printed to stderr when the
+        application has not configured logging); without it the same lines go to DEBUG.
 
     ValueError naming the demonstration and field for bad input (NaN, shapes, too few points).
     """

@@ -121,6 +121,7 @@ def render_frame(model: mujoco.MjModel, data: mujoco.MjData, *, width: int = 640
 
 
 def has_display() -> bool:
+    """True when an X11 or Wayland display is available (the interactive viewer needs one)."""
     return _gl.has_display()
 
 
@@ -130,27 +131,15 @@ def launch_viewer(model: mujoco.MjModel, data: mujoco.MjData, *,
     """Interactive viewer (needs a display). With `step`, runs the simulation by calling `step()`
     (e.g. one controller tick + `backend.step()`) in real time until the window closes or
     `duration` simulated seconds pass; without, opens a passive view of `data`."""
-    if not _gl.has_display():
-        raise RuntimeError("the interactive viewer needs a display (DISPLAY or WAYLAND_DISPLAY unset); "
-                           "use VideoRecorder for head-less runs")
-    import mujoco.viewer
+    from .viewer import RealTimeViewer
 
     t_end = None if duration is None else data.time + duration
-    with mujoco.viewer.launch_passive(model, data) as viewer:
-        wall0, sim0 = time.perf_counter(), data.time
-        last_sync = -math.inf
-        while viewer.is_running() and (t_end is None or data.time < t_end):
+    with RealTimeViewer(model, data, speed=1.0 if realtime and step is not None else None) as view:
+        while view.is_running() and (t_end is None or data.time < t_end):
             if step is not None:
                 step()
-            now = time.perf_counter()
-            if now - last_sync >= 1 / 60 or step is None:   # redraw at about 60 Hz
-                viewer.sync()
-                last_sync = now
-            if realtime:
-                lag = (data.time - sim0) - (time.perf_counter() - wall0)
-                if lag > 0:
-                    time.sleep(lag)
-            elif step is None:
+            view()
+            if step is None:
                 time.sleep(1 / 60)
 
 

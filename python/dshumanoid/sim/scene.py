@@ -168,6 +168,9 @@ class SceneSettings:
 
 @dataclass
 class SceneInfo:
+    """What build_scene made: the robot's model info, the boxes, the object the scenario targets (its
+    body name, or None) and the table (or None)."""
+
     robot: IcubModelInfo
     boxes: tuple[BoxSpec, ...]
     target_object: str | None

@@ -13,30 +13,37 @@ from __future__ import annotations
 
 import time
 
+from .._public import public_dir as _public_dir
 from ._gl import has_display
 
 __all__ = ["RealTimeViewer", "has_display"]
+__dir__ = _public_dir(__all__)
 
 
 class RealTimeViewer:
     """A passive MuJoCo viewer over (model, data); calling it syncs the window and paces to real time."""
 
-    def __init__(self, model, data, *, speed: float = 1.0, launch=None):
+    def __init__(self, model, data, *, speed: float | None = 1.0, fps: float = 60.0, launch=None):
         """model, data: the MjModel/MjData being simulated. speed: simulated seconds per wall second
-        (> 0). launch: the viewer factory (default mujoco.viewer.launch_passive; tests pass a fake)."""
-        if not speed > 0:
+        (> 0), None: no pacing. fps: the window is redrawn at most this often [1/s] (calls in between
+        only pace). launch: the viewer factory (default mujoco.viewer.launch_passive; tests pass a fake)."""
+        if speed is not None and not speed > 0:
             raise ValueError(f"RealTimeViewer: speed must be > 0 simulated seconds per wall second, got {speed!r}")
+        if not fps > 0:
+            raise ValueError(f"RealTimeViewer: fps must be > 0 [1/s], got {fps!r}")
         if launch is None:
             if not has_display():
                 raise RuntimeError("the viewer needs a display: neither DISPLAY nor WAYLAND_DISPLAY is set "
-                                   "(run without --viewer: the scenarios write a video instead)")
+                                   "(head-less runs write a video: VideoRecorder, or a scenario without --viewer)")
             import mujoco.viewer
 
             launch = mujoco.viewer.launch_passive
         self._data = data
-        self._speed = float(speed)
+        self._speed = None if speed is None else float(speed)
+        self._period = 1.0 / fps
         self._handle = launch(model, data)
-        self._wall0 = time.perf_counter()
+        self._wall0 = self._last_sync = time.perf_counter()
+        self._last_sync -= self._period  # the first call draws
         self._sim0 = float(data.time)
 
     def is_running(self) -> bool:
@@ -44,13 +51,18 @@ class RealTimeViewer:
         return bool(self._handle.is_running())
 
     def __call__(self, *_ignored) -> None:
-        """Show the current state; sleep while the simulation is ahead of the wall clock."""
+        """Show the current state (at most fps times a second); sleep while the simulation is ahead
+        of the wall clock."""
         if not self.is_running():
             return
-        self._handle.sync()
-        ahead = (float(self._data.time) - self._sim0) / self._speed - (time.perf_counter() - self._wall0)
-        if ahead > 0:
-            time.sleep(ahead)
+        now = time.perf_counter()
+        if now - self._last_sync >= self._period:
+            self._handle.sync()
+            self._last_sync = now
+        if self._speed is not None:
+            ahead = (float(self._data.time) - self._sim0) / self._speed - (now - self._wall0)
+            if ahead > 0:
+                time.sleep(ahead)
 
     def close(self) -> None:
         self._handle.close()

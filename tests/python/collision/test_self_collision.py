@@ -273,7 +273,7 @@ def test_bad_input(icub, cmodel, tmp_path):
         "</geometry></collision></link></robot>")
     with pytest.raises(ValueError, match=r"link 'base'.*broken\.stl"):
         C.CollisionModel.from_robot(RobotModel.from_urdf(tmp_path / "robot.urdf"))
-    with pytest.raises(ValueError, match=r"missing\.stl.*does not exist"):
+    with pytest.raises(FileNotFoundError, match=r"missing\.stl.*does not exist"):
         C.read_stl(tmp_path / "missing.stl")
     good = bytearray(84 + 50)
     good[80] = 1

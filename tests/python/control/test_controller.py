@@ -172,5 +172,5 @@ def test_robot_description_file_errors(tmp_path):
         RobotDescription.from_yaml_string("feet:\n  left:\n    frame: l_sole\n    frame: r_sole\n")
     with pytest.raises(ValueError, match="is a directory"):
         RobotDescription.from_yaml(str(tmp_path))
-    with pytest.raises(ValueError, match="no such file"):
+    with pytest.raises(FileNotFoundError, match="no such file"):
         RobotDescription.from_yaml(str(tmp_path / "none.yaml"))

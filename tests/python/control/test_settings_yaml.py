@@ -85,7 +85,7 @@ def test_bad_documents(tmp_path):
         GraspControllerSettings.from_yaml_string("- dt\n- 0.005\n")
     with pytest.raises(ValueError, match="parse"):
         GraspControllerSettings.from_yaml_string("dt: [0.005\n")
-    with pytest.raises(ValueError, match="no such file"):
+    with pytest.raises(FileNotFoundError, match="no such file"):
         GraspControllerSettings.from_yaml(str(tmp_path / "missing.yaml"))
     with pytest.raises(ValueError, match="is a directory"):
         GraspControllerSettings.from_yaml(str(tmp_path))

@@ -28,7 +28,7 @@ def two_links(joint_type="revolute", limit=LIMIT, extra=""):
 
 
 def test_missing_file(tmp_path):
-    with pytest.raises(ValueError, match="nowhere.urdf.*cannot be opened"):
+    with pytest.raises(FileNotFoundError, match="nowhere.urdf.* does not exist"):
         dsh.RobotModel.from_urdf(tmp_path / "nowhere.urdf")
 
 
