@@ -1,7 +1,8 @@
 // LPV-DS (eq. 19-20): posteriors against a direct evaluation, far-field behaviour, convergence and
-// the Lyapunov function on random stable models, the example models in the lpvDS-lib and ds-opt
-// formats (read from DSH_SHARED_DATA_DIR, never copied into the repository), our YAML round trip,
-// bad input, and no allocation on the single-point path.
+// the Lyapunov function on random stable models, the lpvDS-lib and ds-opt file formats on files this
+// test writes from models with known parameters (LpvFormats), the original example models' own values
+// (LpvModels: read from the shared data folder, never copied into the repository; skipped without
+// it, failed with CI=true), our YAML round trip, bad input, and no allocation on the single-point path.
 //
 // This binary links tests/cpp/support/allocation_counter.cpp, which replaces the global operator
 // new and (on glibc) malloc/calloc/realloc to count allocations while a flag is on.
@@ -11,7 +12,10 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -21,12 +25,14 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dshumanoid/ds/lpv_ds.hpp"
 #include "dshumanoid/ds/lpv_ds_io.hpp"
 #include "support/allocation_counter.hpp"
 #include "support/expect_error.hpp"
+#include "support/shared_data.hpp"
 
 namespace {
 
@@ -43,13 +49,10 @@ using Eigen::VectorXd;
 const char* const kModels[] = {"coManip-DS-0", "iCub-Narrow-Passage", "iCub-Object-Conveyor", "nav-target1-left",
                                "nav-target1-right"};
 
-fs::path models_dir() {
-  const fs::path dir = fs::path(DSH_SHARED_DATA_DIR) / "icub-assistant-models";
-  if (!fs::is_directory(dir))
-    throw std::runtime_error("example LPV-DS models not found at " + dir.string() +
-                             ": configure with -DDSH_SHARED_DATA_DIR=<folder holding icub-assistant-models>");
-  return dir;
-}
+const char* const kModelsFolder = "icub-assistant-models";
+
+// Only called by the LpvModels tests, whose fixture has checked that the folder exists.
+fs::path models_dir() { return dsh_test::shared_data_path(kModelsFolder); }
 
 std::string model_path(const std::string& name) { return (models_dir() / name).string(); }
 
@@ -112,7 +115,7 @@ VectorXd direct_velocity(const LpvDsParameters& p, const VectorXd& x) {
   return f;
 }
 
-// A fresh, writable copy of an example folder in a temporary directory (the shared files are read-only).
+// A temporary directory for the generated model files, removed with its contents.
 class TempDir {
  public:
   TempDir() {
@@ -125,15 +128,6 @@ class TempDir {
     fs::remove_all(path_, ec);
   }
   const fs::path& path() const { return path_; }
-  fs::path copy_model(const std::string& name, const std::string& as) const {
-    const fs::path to = path_ / as;
-    fs::create_directories(to);
-    for (const auto& entry : fs::directory_iterator(models_dir() / name)) {
-      fs::copy_file(entry.path(), to / entry.path().filename());
-      fs::permissions(to / entry.path().filename(), fs::perms::owner_read | fs::perms::owner_write);
-    }
-    return to;
-  }
 
  private:
   fs::path path_;
@@ -172,6 +166,171 @@ void expect_same_parameters(const LpvDS& a, const LpvDS& b, double tol) {
     near(a.A()[k], b.A()[k], "A[" + std::to_string(k) + "]");
   }
 }
+
+// ---------------------------------------------------------------- generated model files
+
+double round6(double x) { return std::round(x * 1e6) / 1e6; }
+
+// A model stable for P = I whose numbers lie on the 6-decimal grid of the text files (so a text
+// folder holds them exactly), with unnormalised priors summing to prior_scale, demo starts and dt.
+LpvDsParameters known_model(int M, int K, std::mt19937_64& rng, const std::string& name) {
+  LpvDsParameters p = random_stable(M, K, false, rng);
+  p.name = name;
+  p.mu = p.mu.unaryExpr(&round6);
+  p.attractor = p.attractor.unaryExpr(&round6);
+  for (int k = 0; k < K; ++k) {
+    p.A[k] = p.A[k].unaryExpr(&round6);
+    p.sigma[k] = (0.5 * (p.sigma[k] + p.sigma[k].transpose())).unaryExpr(&round6);  // symmetric bit for bit
+  }
+  VectorXd raw(K);
+  for (int k = 0; k < K; ++k) raw[k] = round6(0.37 * p.priors[k]);
+  p.prior_scale = raw.sum();
+  p.priors = raw / p.prior_scale;
+  p.starts = LpvPoints(3, M);
+  for (Eigen::Index n = 0; n < p.starts.size(); ++n) p.starts.data()[n] = uniform(rng, -3.0, 3.0);
+  p.starts.rowwise() += p.attractor.transpose();
+  p.dt = 1.0 / 96.0;
+  return p;
+}
+
+// The lpvDS-lib text folder printed as the shared files are ("%.6f", one space between the numbers
+// of a row): dimensions (K, M), Priors (times prior_scale), Mu (M rows of K), Sigma and A_k (K
+// stacked M x M blocks, rows of the block = rows of the matrix), attractor.
+void write_text_folder_6_decimals(const LpvDsParameters& p, const fs::path& dir) {
+  fs::create_directories(dir);
+  auto six = [](double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.6f", v);
+    return std::string(buf);
+  };
+  auto write_rows = [&](const std::string& file, const MatrixXd& m) {
+    std::string text;
+    for (Eigen::Index i = 0; i < m.rows(); ++i) {
+      for (Eigen::Index j = 0; j < m.cols(); ++j) text += (j ? " " : "") + six(m(i, j));
+      text += "\n";
+    }
+    write_file(dir / file, text);
+  };
+  const int M = static_cast<int>(p.mu.rows()), K = static_cast<int>(p.mu.cols());
+  write_rows("dimensions", (VectorXd(2) << K, M).finished());
+  write_rows("Priors", (p.priors * p.prior_scale).transpose());
+  write_rows("Mu", p.mu);
+  MatrixXd sigma(K * M, M), A(K * M, M);
+  for (int k = 0; k < K; ++k) {
+    sigma.middleRows(k * M, M) = p.sigma[k];
+    A.middleRows(k * M, M) = p.A[k];
+  }
+  write_rows("Sigma", sigma);
+  write_rows("A_k", A);
+  write_rows("attractor", p.attractor);
+}
+
+// Java's Double.toString, which ds-opt's YAML export prints: the shortest digits that read back to
+// the same double, plain for 1e-3 <= |x| < 1e7 with at least one decimal ("5.0"), else "d.dddE-5".
+std::string java_double(double x) {
+  if (x == 0.0) return std::signbit(x) ? "-0.0" : "0.0";
+  char buf[64];
+  const auto end = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::scientific).ptr;  // shortest
+  std::string s(buf, end);
+  const bool negative = s[0] == '-';
+  if (negative) s.erase(0, 1);
+  const size_t e = s.find('e');
+  const int exponent = std::stoi(s.substr(e + 1));
+  std::string digits = s.substr(0, e);
+  if (digits.size() > 1) digits.erase(1, 1);  // the '.'
+  std::string out;
+  if (std::abs(x) >= 1e-3 && std::abs(x) < 1e7) {
+    if (exponent < 0) {
+      out = "0." + std::string(-exponent - 1, '0') + digits;
+    } else {
+      if (static_cast<int>(digits.size()) <= exponent + 1) digits += std::string(exponent + 2 - digits.size(), '0');
+      out = digits.substr(0, exponent + 1) + "." + digits.substr(exponent + 1);
+    }
+  } else {
+    out = digits.substr(0, 1) + "." + (digits.size() > 1 ? digits.substr(1) : "0") + "E" + std::to_string(exponent);
+  }
+  return (negative ? "-" : "") + out;
+}
+
+// ds-opt's YAML export as in the shared .yml files: name, K and M as floats, then flat flow lists
+// Priors (times prior_scale), Mu (K means of M), Sigma and A (K blocks, each COLUMN-major), attractor,
+// x0_all (the starts as [x1 y1 x2 y2 ...]) and dt; a list breaks after the comma that passes column 80.
+void write_ds_opt_yaml(const LpvDsParameters& p, const fs::path& path) {
+  const int M = static_cast<int>(p.mu.rows()), K = static_cast<int>(p.mu.cols());
+  std::string text = "name: " + p.name + "\nK: " + java_double(K) + "\nM: " + java_double(M) + "\n";
+  auto list = [&](const std::string& key, const std::vector<double>& v) {
+    std::string line = key + ": [";
+    size_t column = line.size();
+    for (size_t i = 0; i < v.size(); ++i) {
+      const std::string item = java_double(v[i]) + (i + 1 < v.size() ? "," : "]");
+      line += item;
+      column += item.size();
+      if (i + 1 == v.size()) break;
+      if (column > 80) {
+        line += "\n  ";
+        column = 2;
+      } else {
+        line += " ";
+        column += 1;
+      }
+    }
+    text += line + "\n";
+  };
+  std::vector<double> priors, mu, sigma, A, attractor, x0;
+  for (int k = 0; k < K; ++k) {
+    priors.push_back(p.priors[k] * p.prior_scale);
+    for (int i = 0; i < M; ++i) mu.push_back(p.mu(i, k));
+    for (int j = 0; j < M; ++j)
+      for (int i = 0; i < M; ++i) {
+        sigma.push_back(p.sigma[k](i, j));
+        A.push_back(p.A[k](i, j));
+      }
+  }
+  for (int i = 0; i < M; ++i) attractor.push_back(p.attractor[i]);
+  for (Eigen::Index n = 0; n < p.starts.rows(); ++n)
+    for (int i = 0; i < M; ++i) x0.push_back(p.starts(n, i));
+  list("Priors", priors);
+  list("Mu", mu);
+  list("Sigma", sigma);
+  list("A", A);
+  list("attractor", attractor);
+  if (!x0.empty()) list("x0_all", x0);
+  if (p.dt > 0.0) text += "dt: " + java_double(p.dt) + "\n";
+  write_file(path, text);
+}
+
+// The loaded model holds the known parameters: exactly, except the priors (normalised on load).
+void expect_known_parameters(const LpvDsParameters& known, const LpvDS& ds, const std::string& what) {
+  ASSERT_EQ(ds.M(), known.mu.rows()) << what;
+  ASSERT_EQ(ds.K(), known.mu.cols()) << what;
+  auto same = [&](const MatrixXd& loaded, const MatrixXd& expected, const std::string& field) {
+    ASSERT_EQ(loaded.rows(), expected.rows()) << what << " " << field;
+    ASSERT_EQ(loaded.cols(), expected.cols()) << what << " " << field;
+    for (Eigen::Index i = 0; i < loaded.rows(); ++i)
+      for (Eigen::Index j = 0; j < loaded.cols(); ++j)
+        EXPECT_EQ(loaded(i, j), expected(i, j)) << what << " " << field << "(" << i << ", " << j << ")";
+  };
+  same(ds.mu(), known.mu, "mu");
+  same(ds.attractor(), known.attractor, "attractor");
+  for (int k = 0; k < ds.K(); ++k) {
+    same(ds.sigma()[k], known.sigma[k], "sigma[" + std::to_string(k) + "]");
+    same(ds.A()[k], known.A[k], "A[" + std::to_string(k) + "]");
+  }
+  EXPECT_NEAR(ds.prior_scale(), known.prior_scale, 1e-15) << what;
+  EXPECT_NEAR(ds.priors().sum(), 1.0, 1e-15) << what;
+  for (int k = 0; k < ds.K(); ++k) {
+    EXPECT_NEAR(ds.priors()[k], known.priors[k], 1e-15) << what << " prior " << k;
+    EXPECT_NEAR(ds.priors()[k] * ds.prior_scale(), known.priors[k] * known.prior_scale, 1e-15)
+        << what << " prior " << k;
+  }
+  EXPECT_TRUE(ds.P().isIdentity(0.0)) << what;
+}
+
+// The original example models (their own values): skipped without the shared folder, failed with CI=true.
+class LpvModels : public ::testing::Test {
+ protected:
+  void SetUp() override { DSH_REQUIRE_SHARED_DATA(kModelsFolder); }
+};
 
 // ---------------------------------------------------------------- posteriors
 
@@ -254,10 +413,6 @@ TEST(LpvVelocity, ZeroAtTheAttractor) {
     EXPECT_EQ(ds.lyapunov(ds.attractor()), 0.0);
     EXPECT_EQ(ds.lyapunov_derivative(ds.attractor()), 0.0);
     EXPECT_EQ(ds.integrate(ds.attractor(), 0.01, 100, 1e-3).rows(), 1);
-  }
-  for (const char* name : kModels) {
-    const LpvDS ds = dshumanoid::load_lpv_ds_text_folder(model_path(name), false);
-    EXPECT_EQ(ds.velocity(ds.attractor()).norm(), 0.0) << name;
   }
 }
 
@@ -372,9 +527,228 @@ TEST(LpvStability, CheckUsesP) {
   EXPECT_NEAR(unchecked.stability_margins()[0], Eigen::SelfAdjointEigenSolver<MatrixXd>(Q).eigenvalues()(1), 1e-10);
 }
 
-// ---------------------------------------------------------------- example models
+// ---------------------------------------------------------------- file formats (files written here)
 
-TEST(LpvModels, FiveTextFoldersLoad) {
+// (M, K) pairs with M != K, so a transposed Mu or swapped dimensions cannot load as the known model.
+const std::pair<int, int> kShapes[] = {{1, 3}, {2, 3}, {2, 6}, {3, 4}, {3, 2}};
+
+std::string shape_name(const char* prefix, int M, int K) {
+  return std::string(prefix) + "-M" + std::to_string(M) + "-K" + std::to_string(K);
+}
+
+TEST(LpvFormats, TextFolderPrintedLikeTheOriginalsLoads) {
+  TempDir tmp;
+  std::mt19937_64 rng(20);
+  for (const auto& [M, K] : kShapes) {
+    const std::string name = shape_name("text", M, K);
+    const LpvDsParameters known = known_model(M, K, rng, name);
+    const fs::path dir = tmp.path() / name;
+    write_text_folder_6_decimals(known, dir);
+    const LpvDS ds = dshumanoid::load_lpv_ds_text_folder(dir.string());
+    EXPECT_EQ(ds.name(), name);
+    EXPECT_NE(ds.prior_scale(), 1.0);  // the file's priors sum to 0.37, not 1
+    expect_known_parameters(known, ds, name);
+    EXPECT_EQ(ds.starts().rows(), 0);  // the text format has no starts nor dt
+    EXPECT_EQ(ds.dt(), 0.0);
+    EXPECT_EQ(ds.velocity(ds.attractor()).norm(), 0.0) << name;
+    // Dispatch on a folder, with and without the trailing separator.
+    expect_same_parameters(dshumanoid::load_lpv_ds(dir.string()), ds, 0.0);
+    expect_same_parameters(dshumanoid::load_lpv_ds(dir.string() + "/"), ds, 0.0);
+  }
+}
+
+TEST(LpvFormats, DsOptYamlLoadsColumnMajorBlocksStartsAndDt) {
+  TempDir tmp;
+  std::mt19937_64 rng(21);
+  for (const auto& [M, K] : kShapes) {
+    const std::string name = shape_name("yaml", M, K);
+    const LpvDsParameters known = known_model(M, K, rng, name);
+    const fs::path path = tmp.path() / (name + ".yml");
+    write_ds_opt_yaml(known, path);
+    const LpvDS ds = dshumanoid::load_lpv_ds_ds_opt_yaml(path.string());
+    EXPECT_EQ(ds.name(), name);
+    expect_known_parameters(known, ds, name);  // A_k not symmetric: a row-major reading would differ
+    ASSERT_EQ(ds.starts().rows(), known.starts.rows()) << name;
+    ASSERT_EQ(ds.starts().cols(), M) << name;
+    for (Eigen::Index n = 0; n < known.starts.rows(); ++n)
+      for (int i = 0; i < M; ++i) EXPECT_EQ(ds.starts()(n, i), known.starts(n, i)) << name << " start " << n;
+    EXPECT_EQ(ds.dt(), known.dt);
+    // Dispatch on a .yml without the `format` tag: ds-opt's reader.
+    const LpvDS via_load = dshumanoid::load_lpv_ds(path.string());
+    expect_same_parameters(via_load, ds, 0.0);
+    EXPECT_EQ(via_load.dt(), ds.dt());
+    EXPECT_EQ(via_load.starts().rows(), ds.starts().rows());
+  }
+}
+
+TEST(LpvFormats, DsOptYamlAgreesWithTextFolder) {
+  TempDir tmp;
+  std::mt19937_64 rng(22);
+  for (const auto& [M, K] : {std::pair{2, 5}, std::pair{3, 3}}) {
+    // Off the 6-decimal grid, as a learned model is: the text folder rounds, the YAML does not.
+    LpvDsParameters known = random_stable(M, K, false, rng);
+    known.name = shape_name("both", M, K);
+    known.prior_scale = 0.333827;
+    known.starts = 2.0 * randn(3, M, rng);
+    known.dt = 0.010438519507774493;
+    write_text_folder_6_decimals(known, tmp.path() / known.name);
+    write_ds_opt_yaml(known, tmp.path() / (known.name + ".yml"));
+    const LpvDS text = dshumanoid::load_lpv_ds_text_folder((tmp.path() / known.name).string());
+    const LpvDS yaml = dshumanoid::load_lpv_ds_ds_opt_yaml((tmp.path() / (known.name + ".yml")).string());
+    expect_known_parameters(known, yaml, known.name + ".yml");  // shortest round-trip digits: exact
+    // 6 decimals: each text number within 5e-7 of the known one, so of the YAML's (which equals it);
+    // the priors as stored (priors * prior_scale).
+    const double tol = 5.1e-7;
+    auto close = [&](const MatrixXd& a, const MatrixXd& b, const std::string& field) {
+      EXPECT_LE((a - b).cwiseAbs().maxCoeff(), tol) << known.name << " " << field;
+    };
+    close(text.priors() * text.prior_scale(), known.priors * known.prior_scale, "priors");
+    close(text.priors() * text.prior_scale(), yaml.priors() * yaml.prior_scale(), "priors");
+    EXPECT_NEAR(text.prior_scale(), known.prior_scale, K * tol);
+    close(text.mu(), known.mu, "mu");
+    close(text.mu(), yaml.mu(), "mu");
+    close(text.attractor(), known.attractor, "attractor");
+    for (int k = 0; k < K; ++k) {
+      close(text.sigma()[k], known.sigma[k], "sigma " + std::to_string(k));
+      close(text.A()[k], known.A[k], "A " + std::to_string(k));
+      close(text.A()[k], yaml.A()[k], "A " + std::to_string(k));
+    }
+  }
+}
+
+TEST(LpvFormats, IdentityConditionRefusalNamesComponentAndEigenvalue) {
+  TempDir tmp;
+  std::mt19937_64 rng(23);
+  LpvDsParameters known = known_model(2, 4, rng, "unstable-for-identity");
+  // A_1' + A_1 = diag(0.25, -2) and A_3' + A_3 = diag(-2, 0.075), entries exact in 6 decimals.
+  known.A[1] << 0.125, 0.5, -0.5, -1.0;
+  known.A[3] << -1.0, 0.25, -0.25, 0.0375;
+  const fs::path folder = tmp.path() / known.name, yml = tmp.path() / (known.name + ".yml");
+  write_text_folder_6_decimals(known, folder);
+  write_ds_opt_yaml(known, yml);
+  const std::vector<std::string> pieces = {"component 1 (0-based, of K = 4): largest eigenvalue 0.25",
+                                           "also violated by component 3 (0.075)", "with P = I",
+                                           "check_stability = false"};
+  auto expect_refused = [&](const std::function<void()>& load, const std::string& source) {
+    expect_error(load, {source, pieces[0], pieces[1], pieces[2], pieces[3]});
+  };
+  expect_refused([&] { dshumanoid::load_lpv_ds_text_folder(folder.string()); }, folder.string());
+  expect_refused([&] { dshumanoid::load_lpv_ds(folder.string()); }, folder.string());
+  expect_refused([&] { dshumanoid::load_lpv_ds_ds_opt_yaml(yml.string()); }, "unstable-for-identity.yml");
+  expect_refused([&] { dshumanoid::load_lpv_ds(yml.string()); }, "unstable-for-identity.yml");
+  for (const LpvDS& ds : {dshumanoid::load_lpv_ds_text_folder(folder.string(), false),
+                          dshumanoid::load_lpv_ds(yml.string(), false)}) {
+    expect_known_parameters(known, ds, "unchecked");
+    EXPECT_FALSE(ds.stable());
+    EXPECT_NEAR(ds.stability_margins()[1], 0.25, 1e-15);
+    EXPECT_NEAR(ds.stability_margins()[3], 0.075, 1e-15);
+    EXPECT_LT(ds.stability_margins()[0], 0.0);
+    EXPECT_LT(ds.stability_margins()[2], 0.0);
+  }
+}
+
+TEST(LpvFormats, DemoStartRolloutsConverge) {
+  TempDir tmp;
+  std::mt19937_64 rng(24);
+  for (const auto& [M, K] : {std::pair{2, 5}, std::pair{3, 3}}) {
+    const LpvDsParameters known = known_model(M, K, rng, shape_name("demo", M, K));
+    const fs::path path = tmp.path() / (known.name + ".yml");
+    write_ds_opt_yaml(known, path);
+    const LpvDS ds = dshumanoid::load_lpv_ds(path.string());
+    ASSERT_EQ(ds.starts().rows(), 3) << known.name;
+    ASSERT_EQ(ds.dt(), known.dt);
+    for (Eigen::Index s = 0; s < ds.starts().rows(); ++s) {
+      const LpvPoints path_s = ds.integrate(ds.starts().row(s).transpose(), ds.dt(), 200000, 1e-3);
+      EXPECT_GT(path_s.rows(), 1) << known.name << " start " << s;  // the starts lie away from the attractor
+      const double err = (path_s.row(path_s.rows() - 1).transpose() - ds.attractor()).norm();
+      EXPECT_LT(err, 1e-3) << known.name << " start " << s << " after " << path_s.rows() - 1 << " steps";
+    }
+  }
+}
+
+TEST(LpvFormats, OurYamlRoundTripsExactly) {
+  TempDir tmp;
+  std::mt19937_64 rng(7);
+  std::vector<LpvDS> models;
+  {
+    // Models as read from the two original formats (normalised priors, prior_scale, starts, dt).
+    const LpvDsParameters text = known_model(2, 4, rng, "text-model"), yaml = known_model(3, 2, rng, "yaml-model");
+    write_text_folder_6_decimals(text, tmp.path() / text.name);
+    write_ds_opt_yaml(yaml, tmp.path() / "yaml-model.yml");
+    models.push_back(dshumanoid::load_lpv_ds_text_folder((tmp.path() / text.name).string()));
+    models.push_back(dshumanoid::load_lpv_ds_ds_opt_yaml((tmp.path() / "yaml-model.yml").string()));
+  }
+  for (int M : {1, 3, 4}) {
+    LpvDsParameters p = random_stable(M, 3, true, rng);
+    p.starts = randn(5, M, rng);
+    p.dt = 0.002;
+    p.name = "quote \" backslash \\ newline \n tab \t, colon: # hash";
+    models.emplace_back(p);
+  }
+  int i = 0;
+  for (const LpvDS& ds : models) {
+    const std::string path = (tmp.path() / ("model" + std::to_string(i++) + ".yml")).string();
+    dshumanoid::save_lpv_ds_yaml(ds, path);
+    const LpvDS back = dshumanoid::load_lpv_ds_yaml(path, false);
+    expect_same_parameters(ds, back, 0.0);  // bit for bit
+    EXPECT_EQ(back.name(), ds.name());
+    EXPECT_EQ(back.prior_scale(), ds.prior_scale());
+    EXPECT_EQ(back.dt(), ds.dt());
+    ASSERT_EQ(back.starts().rows(), ds.starts().rows());
+    for (Eigen::Index n = 0; n < ds.starts().size(); ++n) EXPECT_EQ(back.starts().data()[n], ds.starts().data()[n]);
+    for (int k = 0; k < ds.K(); ++k) EXPECT_EQ(back.stability_margins()[k], ds.stability_margins()[k]);
+    expect_same_parameters(dshumanoid::load_lpv_ds(path, false), ds, 0.0);
+  }
+  EXPECT_NE(models[0].prior_scale(), 1.0);
+  EXPECT_EQ(models[1].starts().rows(), 3);
+}
+
+// Export, load back: exact except the priors (multiplied by prior_scale on export, normalised on load).
+void expect_export_round_trip(const LpvDS& ds, const fs::path& out, const std::string& what) {
+  dshumanoid::export_lpv_ds_text_folder(ds, out.string());
+  EXPECT_FALSE(fs::exists(out / "P")) << what;
+  const LpvDS back = dshumanoid::load_lpv_ds_text_folder(out.string(), false);
+  LpvDsParameters a = ds.parameters(), b = back.parameters();
+  for (int k = 0; k < ds.K(); ++k) {
+    EXPECT_NEAR(b.priors[k], a.priors[k], 4e-16) << what;
+    EXPECT_NEAR(b.priors[k] * b.prior_scale, a.priors[k] * a.prior_scale, 4e-16) << what;
+  }
+  b.priors = a.priors;
+  expect_same_parameters(ds, LpvDS(b, false), 0.0);
+}
+
+TEST(LpvFormats, TextFolderExportRoundTrips) {
+  TempDir tmp;
+  std::mt19937_64 rng(8);
+  for (const auto& [M, K] : kShapes) {
+    const LpvDsParameters known = known_model(M, K, rng, shape_name("export", M, K));
+    write_text_folder_6_decimals(known, tmp.path() / "six");
+    const LpvDS ds = dshumanoid::load_lpv_ds_text_folder((tmp.path() / "six").string());
+    const fs::path out = tmp.path() / known.name;
+    expect_export_round_trip(ds, out, known.name);
+    // The file holds the 6-decimal numbers again (they survive 17-digit printing).
+    std::istringstream priors(read_file(out / "Priors"));
+    double x = 0;
+    for (int k = 0; k < K; ++k) {
+      ASSERT_TRUE(bool(priors >> x)) << known.name;
+      EXPECT_NEAR(x, known.priors[k] * known.prior_scale, 1e-16) << known.name;
+    }
+    EXPECT_FALSE(bool(priors >> x)) << known.name;
+  }
+  // Off the 6-decimal grid, with prior_scale != 1: 17 digits keep every number.
+  LpvDsParameters p = random_stable(2, 3, false, rng);
+  p.prior_scale = 0.37;
+  expect_export_round_trip(LpvDS(p), tmp.path() / "random", "random");
+  // A general P is written to an extra file P and read back.
+  const LpvDS ds(random_stable(3, 2, true, rng));
+  dshumanoid::export_lpv_ds_text_folder(ds, (tmp.path() / "withP").string());
+  ASSERT_TRUE(fs::exists(tmp.path() / "withP" / "P"));
+  expect_same_parameters(dshumanoid::load_lpv_ds(tmp.path().string() + "/withP/"), ds, 1e-15);
+}
+
+// ---------------------------------------------------------------- example models (the shared originals' own values)
+
+TEST_F(LpvModels, FiveTextFoldersLoad) {
   struct Expected {
     const char* name;
     int K, M;
@@ -396,6 +770,7 @@ TEST(LpvModels, FiveTextFoldersLoad) {
     EXPECT_EQ(ds.stable(), e.stable_for_identity) << e.name;
     EXPECT_TRUE(ds.P().isIdentity(0.0));
     EXPECT_EQ(ds.starts().rows(), 0);
+    EXPECT_EQ(ds.velocity(ds.attractor()).norm(), 0.0) << e.name;
     if (e.stable_for_identity) {
       EXPECT_NO_THROW(dshumanoid::load_lpv_ds_text_folder(model_path(e.name)));
       EXPECT_NO_THROW(dshumanoid::load_lpv_ds(model_path(e.name)));
@@ -412,7 +787,7 @@ TEST(LpvModels, FiveTextFoldersLoad) {
   EXPECT_EQ(c.attractor()[1], 1.236140);
 }
 
-TEST(LpvModels, OriginalModelsViolatingTheIdentityConditionAreRefused) {
+TEST_F(LpvModels, OriginalModelsViolatingTheIdentityConditionAreRefused) {
   // coManip-DS-0: component 3 (0-based), A_3' + A_3 has eigenvalue 0.0749221 > 0.
   expect_error([] { dshumanoid::load_lpv_ds_text_folder(model_path("coManip-DS-0")); },
                {"coManip-DS-0", "component 3", "largest eigenvalue 0.0749221", "check_stability = false"});
@@ -424,7 +799,7 @@ TEST(LpvModels, OriginalModelsViolatingTheIdentityConditionAreRefused) {
   EXPECT_NO_THROW(dshumanoid::load_lpv_ds(model_path("nav-target1-left.yml"), false));
 }
 
-TEST(LpvModels, DsOptYamlAgreesWithTextFolder) {
+TEST_F(LpvModels, DsOptYamlAgreesWithTextFolder) {
   for (const char* name : {"nav-target1-left", "nav-target1-right"}) {
     const LpvDS text = dshumanoid::load_lpv_ds_text_folder(model_path(name), false);
     const LpvDS yaml = dshumanoid::load_lpv_ds_ds_opt_yaml(model_path(std::string(name) + ".yml"), false);
@@ -459,7 +834,7 @@ TEST(LpvModels, DsOptYamlAgreesWithTextFolder) {
   EXPECT_EQ(left.A()[0](0, 1), -4.302693834820923E-5);
 }
 
-TEST(LpvModels, DemoStartRolloutsConverge) {
+TEST_F(LpvModels, DemoStartRolloutsConverge) {
   for (const char* name : {"nav-target1-left", "nav-target1-right"}) {
     const LpvDS ds = dshumanoid::load_lpv_ds_ds_opt_yaml(model_path(std::string(name) + ".yml"), false);
     const double dt = ds.dt() > 0.0 ? ds.dt() : 0.01;
@@ -473,24 +848,16 @@ TEST(LpvModels, DemoStartRolloutsConverge) {
   }
 }
 
-TEST(LpvModels, OurYamlRoundTripsExactly) {
+TEST_F(LpvModels, OriginalModelsRoundTripThroughOurYaml) {
   TempDir tmp;
   std::vector<LpvDS> models;
   for (const char* name : kModels) models.push_back(dshumanoid::load_lpv_ds_text_folder(model_path(name), false));
   models.push_back(dshumanoid::load_lpv_ds_ds_opt_yaml(model_path("nav-target1-left.yml"), false));
-  std::mt19937_64 rng(7);
-  for (int M : {1, 3, 4}) {
-    LpvDsParameters p = random_stable(M, 3, true, rng);
-    p.starts = randn(5, M, rng);
-    p.dt = 0.002;
-    p.name = "quote \" backslash \\ newline \n tab \t, colon: # hash";
-    models.emplace_back(p);
-  }
   int i = 0;
   for (const LpvDS& ds : models) {
     const std::string path = (tmp.path() / ("model" + std::to_string(i++) + ".yml")).string();
     dshumanoid::save_lpv_ds_yaml(ds, path);
-    const LpvDS back = dshumanoid::load_lpv_ds_yaml(path, false);
+    const LpvDS back = dshumanoid::load_lpv_ds(path, false);
     expect_same_parameters(ds, back, 0.0);  // bit for bit
     EXPECT_EQ(back.name(), ds.name());
     EXPECT_EQ(back.prior_scale(), ds.prior_scale());
@@ -498,30 +865,15 @@ TEST(LpvModels, OurYamlRoundTripsExactly) {
     ASSERT_EQ(back.starts().rows(), ds.starts().rows());
     for (Eigen::Index n = 0; n < ds.starts().size(); ++n) EXPECT_EQ(back.starts().data()[n], ds.starts().data()[n]);
     for (int k = 0; k < ds.K(); ++k) EXPECT_EQ(back.stability_margins()[k], ds.stability_margins()[k]);
-    expect_same_parameters(dshumanoid::load_lpv_ds(path, false), ds, 0.0);
   }
 }
 
-TEST(LpvModels, TextFolderExportRoundTrips) {
+TEST_F(LpvModels, TextFolderExportRoundTrips) {
   TempDir tmp;
   for (const char* name : kModels) {
     const LpvDS ds = dshumanoid::load_lpv_ds_text_folder(model_path(name), false);
     const fs::path out = tmp.path() / name;
-    dshumanoid::export_lpv_ds_text_folder(ds, out.string());
-    EXPECT_FALSE(fs::exists(out / "P"));
-    const LpvDS back = dshumanoid::load_lpv_ds_text_folder(out.string(), false);
-    // Exact except the priors, multiplied by prior_scale on export and normalised again on load.
-    LpvDsParameters a = ds.parameters();
-    const LpvDS same_priors = [&] {
-      LpvDsParameters b = back.parameters();
-      for (int k = 0; k < ds.K(); ++k) {
-        EXPECT_NEAR(b.priors[k], a.priors[k], 4e-16) << name;
-        EXPECT_NEAR(b.priors[k] * b.prior_scale, a.priors[k] * a.prior_scale, 4e-16) << name;
-      }
-      b.priors = a.priors;
-      return LpvDS(b, false);
-    }();
-    expect_same_parameters(ds, same_priors, 0.0);
+    expect_export_round_trip(ds, out, name);
     // The original numbers come back in the file (6-decimal values survive 17-digit printing).
     std::istringstream priors(read_file(out / "Priors"));
     std::istringstream original(read_file(models_dir() / name / "Priors"));
@@ -531,12 +883,40 @@ TEST(LpvModels, TextFolderExportRoundTrips) {
       EXPECT_NEAR(x, y, 1e-16) << name;
     }
   }
-  // A general P is written to an extra file P and read back.
-  std::mt19937_64 rng(8);
-  const LpvDS ds(random_stable(3, 2, true, rng));
-  dshumanoid::export_lpv_ds_text_folder(ds, (tmp.path() / "withP").string());
-  ASSERT_TRUE(fs::exists(tmp.path() / "withP" / "P"));
-  expect_same_parameters(dshumanoid::load_lpv_ds(tmp.path().string() + "/withP/"), ds, 1e-15);
+}
+
+// The test-side writers of the LpvFormats tests reproduce the original files byte for byte from
+// the parameters read from them: the generated files are in the original formats.
+TEST_F(LpvModels, TestWritersPrintLikeTheOriginals) {
+  TempDir tmp;
+  for (const char* name : kModels) {
+    const LpvDS ds = dshumanoid::load_lpv_ds_text_folder(model_path(name), false);
+    write_text_folder_6_decimals(ds.parameters(), tmp.path() / name);
+    int files = 0;
+    for (const auto& entry : fs::directory_iterator(models_dir() / name)) {
+      EXPECT_EQ(read_file(tmp.path() / name / entry.path().filename()), read_file(entry.path()))
+          << name << "/" << entry.path().filename().string();
+      ++files;
+    }
+    EXPECT_EQ(files, 6) << name;
+  }
+  for (const char* name : {"nav-target1-left.yml", "nav-target1-right.yml"}) {
+    const std::string original = read_file(models_dir() / name);
+    const LpvDS ds = dshumanoid::load_lpv_ds_ds_opt_yaml(model_path(name), false);
+    // The file's priors as written: normalised then scaled back they can differ in the last digit.
+    const size_t from = original.find("Priors: [") + 9, to = original.find(']', from);
+    std::string list = original.substr(from, to - from);
+    std::replace(list.begin(), list.end(), ',', ' ');
+    std::istringstream numbers(list);
+    LpvDsParameters p = ds.parameters();
+    for (int k = 0; k < ds.K(); ++k) {
+      ASSERT_TRUE(bool(numbers >> p.priors[k])) << name;
+      EXPECT_NEAR(ds.priors()[k] * ds.prior_scale(), p.priors[k], 1e-16) << name;
+    }
+    p.prior_scale = 1.0;
+    write_ds_opt_yaml(p, tmp.path() / name);
+    EXPECT_EQ(read_file(tmp.path() / name), original) << name;
+  }
 }
 
 // ---------------------------------------------------------------- bad input
@@ -631,21 +1011,27 @@ TEST(LpvBadInput, Parameters) {
 
 TEST(LpvBadInput, BrokenTextFolders) {
   TempDir tmp;
-  const std::string name = "nav-target1-right";  // K = 3, M = 2
+  std::mt19937_64 rng(12);
+  const LpvDsParameters known = known_model(2, 3, rng, "generated");  // K = 3, M = 2
+  auto write_model = [&](const std::string& as) {
+    write_text_folder_6_decimals(known, tmp.path() / as);
+    return tmp.path() / as;
+  };
+  EXPECT_NO_THROW(dshumanoid::load_lpv_ds_text_folder(write_model("intact").string()));
   {
-    const fs::path d = tmp.copy_model(name, name);
+    const fs::path d = write_model("generated");
     fs::remove(d / "Mu");
     expect_error([&] { dshumanoid::load_lpv_ds_text_folder(d.string()); },
                  {d.string(), "missing file 'Mu'", "expected M = 2 rows of K = 3 numbers"});
   }
   {
-    const fs::path d = tmp.copy_model(name, "malformed");
+    const fs::path d = write_model("malformed");
     write_file(d / "Sigma", "0.9 0.16\n0.16 0.22\n0.16 -0.02\n-0.02 0.4x7\n0.08 0.0004\n0.0004 0.003\n");
     expect_error([&] { dshumanoid::load_lpv_ds_text_folder(d.string()); },
                  {"malformed", "file 'Sigma' line 4, entry 2", "malformed number '0.4x7'"});
   }
   {
-    const fs::path d = tmp.copy_model(name, "count");
+    const fs::path d = write_model("count");
     write_file(d / "Priors", "0.07 0.03\n");
     expect_error([&] { dshumanoid::load_lpv_ds_text_folder(d.string()); },
                  {"file 'Priors' holds 2 numbers, expected K = 3 numbers"});
@@ -666,7 +1052,7 @@ TEST(LpvBadInput, BrokenTextFolders) {
                  {"file 'dimensions' holds 1 numbers, expected 2 (K then M)"});
   }
   {
-    const fs::path d = tmp.copy_model(name, "not_spd");
+    const fs::path d = write_model("not_spd");
     write_file(d / "Sigma", "0.9 0.16\n0.16 0.22\n0.16 -0.02\n-0.02 0.47\n1 2\n2 1\n");
     expect_error([&] { dshumanoid::load_lpv_ds_text_folder(d.string(), false); },
                  {"not_spd", "sigma[2]", "not symmetric positive definite", "smallest eigenvalue -1"});
@@ -679,7 +1065,11 @@ TEST(LpvBadInput, BrokenTextFolders) {
 
 TEST(LpvBadInput, BrokenYamlFiles) {
   TempDir tmp;
-  const std::string original = read_file(models_dir() / "nav-target1-right.yml");
+  std::mt19937_64 rng(13);
+  const LpvDsParameters known = known_model(2, 3, rng, "generated");  // K = 3, M = 2
+  const fs::path generated = tmp.path() / "generated.yml";
+  write_ds_opt_yaml(known, generated);
+  const std::string original = read_file(generated);
   auto variant = [&](const std::string& file, const std::string& from, const std::string& to) {
     std::string text = original;
     const size_t at = text.find(from);
@@ -689,16 +1079,19 @@ TEST(LpvBadInput, BrokenYamlFiles) {
     write_file(path, text);
     return path.string();
   };
-  const std::string short_mu = variant("short_mu.yml", "Mu: [2.71755435559296, ", "Mu: [");
+  const std::string short_mu = variant("short_mu.yml", "Mu: [" + java_double(known.mu(0, 0)) + ", ", "Mu: [");
   expect_error([&] { dshumanoid::load_lpv_ds_ds_opt_yaml(short_mu); },
                {"short_mu.yml", "field 'Mu'", "holds 5 numbers, expected K*M = 6 numbers"});
-  const std::string bad_number = variant("bad_number.yml", "0.0876979293544458", "0.08769x");
-  expect_error([&] { dshumanoid::load_lpv_ds(bad_number); }, {"field 'Priors'", "entry 2", "malformed number '0.08769x'"});
+  const std::string prior2 = java_double(known.priors[2] * known.prior_scale), broken = prior2.substr(0, 7) + "x";
+  const std::string bad_number = variant("bad_number.yml", prior2, broken);
+  expect_error([&] { dshumanoid::load_lpv_ds(bad_number); },
+               {"field 'Priors'", "entry 2", "malformed number '" + broken + "'"});
   const std::string no_a = variant("no_a.yml", "\nA: [", "\nB: [");
   expect_error([&] { dshumanoid::load_lpv_ds_ds_opt_yaml(no_a); }, {"missing field 'A'"});
   const std::string bad_k = variant("bad_k.yml", "K: 3.0", "K: 2.5");
   expect_error([&] { dshumanoid::load_lpv_ds_ds_opt_yaml(bad_k); }, {"field 'K'", "is 2.5, expected a positive integer"});
-  const std::string bad_x0 = variant("bad_x0.yml", "x0_all: [2.8609809042535197, ", "x0_all: [");
+  const std::string bad_x0 =
+      variant("bad_x0.yml", "x0_all: [" + java_double(known.starts(0, 0)) + ", ", "x0_all: [");
   expect_error([&] { dshumanoid::load_lpv_ds_ds_opt_yaml(bad_x0); }, {"field 'x0_all'", "expected a multiple of M = 2"});
   const fs::path syntax = tmp.path() / "syntax.yml";
   write_file(syntax, "name: [unclosed\nK: 3\n");
@@ -708,7 +1101,7 @@ TEST(LpvBadInput, BrokenYamlFiles) {
   expect_error([&] { dshumanoid::load_lpv_ds(other.string()); }, {"neither our format", "'Priors'"});
 
   // Our format: tag, version, counts.
-  const LpvDS ds = dshumanoid::load_lpv_ds_ds_opt_yaml(model_path("nav-target1-right.yml"));
+  const LpvDS ds = dshumanoid::load_lpv_ds_ds_opt_yaml(generated.string());
   const fs::path ours = tmp.path() / "ours.yml";
   dshumanoid::save_lpv_ds_yaml(ds, ours.string());
   const std::string text = read_file(ours);
@@ -727,7 +1120,7 @@ TEST(LpvBadInput, BrokenYamlFiles) {
   expect_error([&] { dshumanoid::load_lpv_ds(ours_variant("K: 3", "K: 4")); },
                {"field 'priors'", "holds 3 numbers, expected K = 4 numbers"});
   expect_error([&] { dshumanoid::load_lpv_ds(ours_variant("priors:", "prior:")); }, {"unknown field 'prior'"});
-  expect_error([&] { dshumanoid::load_lpv_ds(ours_variant("    sigma: [[0.9161", "    sigma: [[-0.9161")); },
+  expect_error([&] { dshumanoid::load_lpv_ds(ours_variant("    sigma: [[", "    sigma: [[-")); },
                {"ours.yml", "sigma[0]", "not symmetric positive definite"});
   expect_error([&] { dshumanoid::load_lpv_ds(ours_variant("P: [[1, 0], [0, 1]]", "P: [[1, 0]]")); },
                {"field 'P'", "has 1 rows, expected 2 rows of 2 numbers"});
