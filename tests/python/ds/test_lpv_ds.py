@@ -273,7 +273,7 @@ def test_rollouts_converge_and_lyapunov_decreases(rng, general_P):
 def test_stability_refusal_names_component_and_eigenvalue(rng):
     p = random_stable(2, 3, rng)
     p["A"][2] = np.array([[0.25, 0.0], [0.0, -1.0]])  # A' + A = diag(0.5, -2)
-    with pytest.raises(ValueError, match=r"component 2 .*largest eigenvalue 0\.5.*check_stability = false"):
+    with pytest.raises(ValueError, match=r"component 2 .*largest eigenvalue 0\.5.*check_stability=False"):
         LpvDS(**p)
     ds = LpvDS(**p, check_stability=False)
     assert not ds.stable and "NOT certified" in repr(ds)
@@ -343,7 +343,7 @@ def test_identity_condition_refusal_names_component_and_eigenvalue(tmp_path, rng
     write_text_folder_6_decimals(known, folder)
     write_ds_opt_yaml(known, yml)
     message = (r"component 1 \(0-based, of K = 4\): largest eigenvalue 0\.25; also violated by component 3 "
-               r"\(0\.075\).*with P = I; pass check_stability = false")
+               r"\(0\.075\).*with P = I; pass check_stability=False")
     for load, path in ((LpvDS.from_text_folder, folder), (LpvDS.load, folder), (LpvDS.from_ds_opt_yaml, yml),
                        (LpvDS.load, yml)):
         with pytest.raises(ValueError, match=re.escape(str(path)) + ".*" + message):
@@ -563,7 +563,7 @@ def test_broken_model_files(tmp_path, rng):
     LpvDS.from_text_folder(_write_model(tmp_path / "intact"))
     d = _write_model(tmp_path / "missing")
     (d / "Sigma").unlink()
-    with pytest.raises(ValueError, match=r"missing.*missing file 'Sigma' \(expected K\*M = 6 rows of M = 2 numbers"):
+    with pytest.raises(FileNotFoundError, match=r"missing.*missing file 'Sigma' \(expected K\*M = 6 rows of M = 2 numbers"):
         LpvDS.from_text_folder(d)
     d = _write_model(tmp_path / "malformed")
     (d / "attractor").write_text("3.28\n0.1o5\n")
@@ -591,7 +591,7 @@ def test_broken_model_files(tmp_path, rng):
     bad.write_text(text + "K: 3\n")  # a repeated key: an error, not first-wins
     with pytest.raises(ValueError, match=r"bad\.yml.*key 'K' appears twice \(lines \d+ and \d+\)"):
         LpvDS.load(bad)
-    with pytest.raises(ValueError, match=r"no such file or folder"):
+    with pytest.raises(FileNotFoundError, match=r"no such file or folder"):
         LpvDS.load(tmp_path / "nothing.yml")
     (tmp_path / "model.txt").write_text("x")
     with pytest.raises(ValueError, match=r"expected a text folder \(lpvDS-lib\) or a \.yml/\.yaml file"):
