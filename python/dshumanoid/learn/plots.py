@@ -11,19 +11,28 @@ import numpy as np
 __all__ = ["plot_lpvds"]
 
 
+def _with_unit(name: str, unit: str) -> str:
+    return f"{name} [{unit}]" if unit else name
+
+
 def plot_lpvds(fit, ax=None, *, dims: Sequence[int] = (0, 1), grid: int = 60, margin: float = 0.15,
-               rollouts: bool = True, title: str | None = None):
+               rollouts: bool = True, title: str | None = None, units: str = "", colorbar: bool = True,
+               legend: bool = True):
     """Draw `fit` (an LpvDsFit from fit_lpvds) on a matplotlib Axes (created when None); returns it.
 
     dims: the two coordinates shown (the others are held at the attractor's values for the
     streamlines). grid: streamline grid points per axis. margin: fraction of the data's extent
-    added around it.
+    added around it. units: the positions' unit for the axis labels, e.g. "mm" for LASA ("" for
+    none); the speed's colour bar is then in units/s. colorbar: a colour bar of the streamlines'
+    speed beside the Axes. legend: a legend of demonstrations, Gaussians, streamlines, rollouts
+    and attractor. The demonstration points and the ellipses share their cluster's colour.
     """
     import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
     from matplotlib.patches import Ellipse
 
     if ax is None:
-        _, ax = plt.subplots(figsize=(6, 5))
+        _, ax = plt.subplots(figsize=(6.5, 5))
     i, j = int(dims[0]), int(dims[1])
     M = fit.ds.M
     if M < 2 or not (0 <= i < M and 0 <= j < M) or i == j:
@@ -38,24 +47,36 @@ def plot_lpvds(fit, ax=None, *, dims: Sequence[int] = (0, 1), grid: int = 60, ma
     pts[:, i], pts[:, j] = gx.ravel(), gy.ravel()
     vel = fit.ds.velocity(pts)
     speed = np.hypot(vel[:, i], vel[:, j]).reshape(gx.shape)
-    ax.streamplot(xs, ys, vel[:, i].reshape(gx.shape), vel[:, j].reshape(gx.shape), color=speed, cmap="Greys",
-                  density=1.2, linewidth=0.6, arrowsize=0.7)
+    greys = ListedColormap(plt.get_cmap("Greys")(np.linspace(0.3, 1.0, 256)))  # the slowest lines stay visible
+    stream = ax.streamplot(xs, ys, vel[:, i].reshape(gx.shape), vel[:, j].reshape(gx.shape), color=speed,
+                           cmap=greys, density=1.2, linewidth=0.6, arrowsize=0.7)
+    stream.lines.set_label("DS streamlines (shade: speed)")
+    if colorbar:
+        ax.figure.colorbar(stream.lines, ax=ax, label=_with_unit("speed", f"{units}/s" if units else ""),
+                           fraction=0.046, pad=0.03)
     colours = plt.get_cmap("tab20")(np.arange(fit.ds.K) % 20)
-    for p, lab in zip(fit.positions, fit.labels):
-        ax.scatter(p[:, i], p[:, j], c=colours[lab], s=4, zorder=3)
+    # one scatter for all demonstrations, so that they are one legend entry
+    labels = np.concatenate([np.asarray(lab, dtype=int) for lab in fit.labels])
+    ax.scatter(X[:, i], X[:, j], c=colours[labels], s=4, zorder=3, label="demonstrations (colour: cluster)")
     for k in range(fit.ds.K):
         S = fit.ds.sigma[k][np.ix_([i, j], [i, j])]
         w, V = np.linalg.eigh(S)
         angle = np.degrees(np.arctan2(V[1, 1], V[0, 1]))
         ax.add_patch(Ellipse(fit.ds.mu[k][[i, j]], 4 * np.sqrt(w[1]), 4 * np.sqrt(w[0]), angle=angle,
-                             fill=False, color=colours[k], lw=1.2, zorder=4))
+                             fill=False, color=colours[k], lw=1.2, zorder=4,
+                             label=f"Gaussians (2-sigma, K = {fit.ds.K})" if k == 0 else "_nolegend_"))
     if rollouts:
-        for p in fit.positions:
+        for n, p in enumerate(fit.positions):
             r = fit.ds.rollout(p[0], 0.01, 3000, 1e-3)
-            ax.plot(r[:, i], r[:, j], "r-", lw=1.2, zorder=5)
-    ax.plot(*fit.attractor[[i, j]], "k*", ms=12, zorder=6)
+            ax.plot(r[:, i], r[:, j], "r-", lw=1.2, zorder=5,
+                    label="rollouts from the demo starts" if n == 0 else "_nolegend_")
+    ax.plot(*fit.attractor[[i, j]], "k*", ms=12, zorder=6, label="attractor x*")
     ax.set_xlim(xs[0], xs[-1])
     ax.set_ylim(ys[0], ys[-1])
     ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel(_with_unit(f"$x_{i + 1}$", units))
+    ax.set_ylabel(_with_unit(f"$x_{j + 1}$", units))
     ax.set_title(title or f"{fit.ds.name}: K = {fit.ds.K}")
+    if legend:
+        ax.legend(loc="best", fontsize=7, framealpha=0.85)
     return ax
