@@ -272,45 +272,76 @@ def compute_metrics(log: Log, events, wall, ctrl_time, duration) -> dict:
     return m
 
 
-def plot(log: Log, metrics: dict, path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def draw(log: Log, metrics: dict):
+    """The scenario's figure (a matplotlib Figure, not shown): hand errors, squeeze forces, CoM,
+    sync parameters, phase and box lift against time, with the metrics' events as numbered
+    vertical lines listed in a legend at the bottom."""
+    from matplotlib.figure import Figure
 
     t = np.array(log.t)
-    fig, ax = plt.subplots(5, 1, figsize=(11, 15), sharex=True)
+    events = metrics.get("events", [])
+    fig = Figure(figsize=(11, 15))
+    ax = fig.subplots(5, 1, sharex=True)
     he, mhe, oe = np.array(log.hand_err), np.array(log.meas_hand_err), np.array(log.hand_ori_err)
     ax[0].plot(t, he[:, 0], label="left: IK command"); ax[0].plot(t, he[:, 1], label="right: IK command")
     ax[0].plot(t, mhe[:, 0], "--", label="left: simulated"); ax[0].plot(t, mhe[:, 1], "--", label="right: simulated")
-    ax[0].set_ylabel("hand position error [m]"); ax[0].legend(fontsize=7)
-    a2 = ax[0].twinx(); a2.plot(t, oe[:, 0], ":", color="gray"); a2.plot(t, oe[:, 1], ":", color="k")
-    a2.set_ylabel("orientation error [rad] (dotted)")
+    ax[0].set_ylabel("hand position error [m]\n(target - hand)")
+    a0 = ax[0].twinx()
+    a0.plot(t, oe[:, 0], ":", color="gray", label="left: orientation error")
+    a0.plot(t, oe[:, 1], ":", color="k", label="right: orientation error")
+    a0.set_ylabel("hand orientation error [rad] (dotted)")
+    _twin_legend(ax[0], a0)
     fd, fm = np.array(log.f_des), np.array(log.f_meas)
     ax[1].plot(t, fd[:, 0], label="F_d left"); ax[1].plot(t, fd[:, 1], label="F_d right")
     ax[1].plot(t, fm[:, 0], "--", label="measured left"); ax[1].plot(t, fm[:, 1], "--", label="measured right")
     ax[1].set_ylabel("squeeze force [N]"); ax[1].legend(fontsize=7)
     com = np.array(log.com)
-    ax[2].plot(t, log.com_margin, label="CoM margin to the support polygon")
+    ax[2].plot(t, log.com_margin, label="CoM margin to the support polygon's edge")
     ax[2].plot(t, com[:, 0], label="CoM x (command)"); ax[2].plot(t, com[:, 1], label="CoM y (command)")
     sc = np.array(log.sim_com)
     ax[2].plot(t, sc[:, 0], "--", label="CoM x (simulated)"); ax[2].plot(t, sc[:, 1], "--", label="CoM y (simulated)")
-    ax[2].axhline(0.0, color="k", lw=0.5)
-    ax[2].set_ylabel("CoM [m]; margin > 0: inside\nthe support polygon"); ax[2].legend(fontsize=7)
-    ax[3].plot(t, log.tau_x, label="tau_x"); ax[3].step(t, log.tau_q, label="tau_q", where="post")
-    ax[3].set_ylabel("sync"); ax[3].legend(fontsize=7)
-    ax[4].step(t, [PHASES.index(p) for p in log.phase], where="post")
+    ax[2].axhline(0.0, color="k", lw=0.5, label="0 (margin > 0: CoM inside the support polygon)")
+    ax[2].set_ylabel("CoM position, margin [m]"); ax[2].legend(fontsize=7)
+    ax[3].plot(t, log.tau_x, label="tau_x (position)"); ax[3].step(t, log.tau_q, label="tau_q (orientation)", where="post")
+    ax[3].set_ylabel("sync parameter [-]\n(0: free, 1: on the object)"); ax[3].legend(fontsize=7)
+    ax[4].step(t, [PHASES.index(p) for p in log.phase], where="post", color="C0", label="controller phase")
     ax[4].set_yticks(range(len(PHASES))); ax[4].set_yticklabels(PHASES)
+    ax[4].set_ylabel("controller phase")
     box = np.array(log.box_pos)
-    a4 = ax[4].twinx(); a4.plot(t, box[:, 2] - (TABLE_HEIGHT + BOX_SIZE[2] / 2), color="C1")
+    a4 = ax[4].twinx()
+    a4.plot(t, box[:, 2] - (TABLE_HEIGHT + BOX_SIZE[2] / 2), color="C1", label="box lift above the table")
     a4.set_ylabel("box lift [m]", color="C1")
+    _twin_legend(ax[4], a4)
     ax[4].set_xlabel("time [s]")
-    for e in metrics.get("events", []):
+    handles = []
+    for n, e in enumerate(events, 1):
+        label = f"E{n} at {e['t']:.2f} s: {e['what']}"
+        colour = "crimson"  # outside the colour cycle of the panels' series; the number tells events apart
         for a in ax:
-            a.axvline(e["t"], color="r", lw=0.5)
+            line = a.axvline(e["t"], color=colour, lw=0.8, ls="-.", label=label)
+        handles.append(line)
+        ax[0].text(e["t"], 1.01, f"E{n}", color=colour, fontsize=8, ha="center", va="bottom",
+                   transform=ax[0].get_xaxis_transform())
+    bottom = 0.0
+    if handles:
+        fig.legend(handles=handles, loc="lower left", fontsize=8, title="events (dash-dotted lines)",
+                   title_fontsize=8, bbox_to_anchor=(0.02, 0.0))
+        bottom = min(0.3, 0.02 + 0.012 * len(handles))  # figure fraction kept free for the events' legend
     fig.suptitle("grasp scenario")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    fig.tight_layout(rect=(0, bottom, 1, 1))
+    return fig
+
+
+def _twin_legend(ax, twin) -> None:
+    """One legend for an Axes and its twinx, drawn on the twin so that its lines do not hide it."""
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = twin.get_legend_handles_labels()
+    twin.legend(h1 + h2, l1 + l2, fontsize=7)
+
+
+def plot(log: Log, metrics: dict, path: Path) -> None:
+    """Write the figure of `draw` to `path` (PNG)."""
+    draw(log, metrics).savefig(path, dpi=90)
 
 
 def main(out: str = "out/grasp", model_name: str | None = None, viewer: bool = False) -> int:

@@ -39,49 +39,57 @@ def summarize(model, q) -> dict:
     }
 
 
-def plot_standing(model, q, path: Path) -> None:
+def draw_standing(model, q):
     """Kinematic tree (body origins joined to their parents), key frame axes and the CoM in the
-    standing posture: a 3D view, a front view (y-z) and a side view (x-z)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    standing posture: a 3D view, a front view (y-z) and a side view (x-z); a matplotlib Figure
+    (not shown) with one legend for the three views."""
+    from matplotlib.figure import Figure
 
     data = model.create_data()
     forward_kinematics(model, data, q)
     P = data.body_positions
     com = center_of_mass(model, data)
     frames = {f: frame_placement(model, data, f) for f in KEY_FRAMES if f in model.frame_names}
-    fig = plt.figure(figsize=(14, 6))
+    origins = np.array([T[:3, 3] for T in frames.values()])
+    fig = Figure(figsize=(14, 6.5))
     views = [("3D", None), ("front view (y-z)", (1, 2)), ("side view (x-z)", (0, 2))]
+    labels = ["x [m]", "y [m]", "z [m]"]
     for k, (title, axes) in enumerate(views):
         ax = fig.add_subplot(1, 3, k + 1, projection="3d" if axes is None else None)
         pick = (lambda v: v) if axes is None else (lambda v, a=axes: v[list(a)])
-        for b, parent in enumerate(model.body_parents):
-            if parent >= 0:
-                ax.plot(*zip(pick(P[parent]), pick(P[b])), color="0.3", lw=2)
+        links = [(parent, b) for b, parent in enumerate(model.body_parents) if parent >= 0]
+        for n, (parent, b) in enumerate(links):
+            ax.plot(*zip(pick(P[parent]), pick(P[b])), color="0.3", lw=2,
+                    label="kinematic tree (body to parent)" if n == 0 else "_nolegend_")
         ax.scatter(*pick(P.T), s=12, color="k", label="body origins")
+        # one quiver per axis direction, so that each is one legend entry
+        for i, (color, axis) in enumerate(zip("rgb", "xyz")):
+            tips = np.array([0.06 * T[:3, i] for T in frames.values()])
+            ax.quiver(*pick(origins.T), *pick(tips.T), color=color, label=f"key frames' {axis} axis",
+                      **({} if axes is None else {"angles": "xy", "scale_units": "xy", "scale": 1}))
         for name, T in frames.items():
-            for i, color in enumerate("rgb"):
-                ax.quiver(*pick(T[:3, 3]), *pick(0.06 * T[:3, i]), color=color,
-                          **({} if axes is None else {"angles": "xy", "scale_units": "xy", "scale": 1}))
             ax.text(*pick(T[:3, 3]), f"  {name}", fontsize=7)
         ax.scatter(*pick(com), s=80, color="m", marker="*", label="centre of mass")
-        ax.plot(*zip(pick(com), pick(np.array([com[0], com[1], 0.0]))), "m--", lw=1, label="CoM projection")
-        labels = ["x [m]", "y [m]", "z [m]"]
+        ax.plot(*zip(pick(com), pick(np.array([com[0], com[1], 0.0]))), "m--", lw=1,
+                label="CoM projection on the ground")
         if axes is None:
             ax.set(xlim=(-0.35, 0.35), ylim=(-0.35, 0.35), zlim=(0, 1.0), xlabel=labels[0], ylabel=labels[1],
                    zlabel=labels[2])
             ax.set_box_aspect((0.7, 0.7, 1.0))
-            ax.legend(loc="upper left", fontsize=8)
+            handles, names = ax.get_legend_handles_labels()
         else:
             ax.set(xlabel=labels[axes[0]], ylabel=labels[axes[1]], aspect="equal")
             ax.grid(True, lw=0.3)
         ax.set_title(title)
-    fig.suptitle(f"{model.name}: {model.njoints} joints, {model.total_mass:.2f} kg, standing posture "
-                 "(frame axes: x red, y green, z blue)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fig.legend(handles, names, loc="lower center", ncol=4, fontsize=8)
+    fig.suptitle(f"{model.name}: {model.njoints} joints, {model.total_mass:.2f} kg, standing posture")
+    fig.tight_layout(rect=(0, 0.08, 1, 1))  # the bottom 8 % for the legend
+    return fig
+
+
+def plot_standing(model, q, path: Path) -> None:
+    """Write the figure of `draw_standing` to `path` (PNG)."""
+    draw_standing(model, q).savefig(path, dpi=110)
 
 
 def main(out: str = "out/model", model_name: str | None = None) -> int:
