@@ -17,7 +17,7 @@ def _with_unit(name: str, unit: str) -> str:
 
 def plot_lpvds(fit, ax=None, *, dims: Sequence[int] = (0, 1), grid: int = 60, margin: float = 0.15,
                rollouts: bool = True, title: str | None = None, units: str = "", colorbar: bool = True,
-               legend: bool = True):
+               legend: bool = True, density: float = 1.2):
     """Draw `fit` (an LpvDsFit from fit_lpvds) on a matplotlib Axes (created when None); returns it.
 
     dims: the two coordinates shown (the others are held at the attractor's values for the
@@ -25,14 +25,15 @@ def plot_lpvds(fit, ax=None, *, dims: Sequence[int] = (0, 1), grid: int = 60, ma
     added around it. units: the positions' unit for the axis labels, e.g. "mm" for LASA ("" for
     none); the speed's colour bar is then in units/s. colorbar: a colour bar of the streamlines'
     speed beside the Axes. legend: a legend of demonstrations, Gaussians, streamlines, rollouts
-    and attractor. The demonstration points and the ellipses share their cluster's colour.
+    and attractor. density: the streamlines' density (matplotlib's streamplot; fewer below 1).
+    The demonstration points and the ellipses share their cluster's colour.
     """
     import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Ellipse
 
     if ax is None:
-        _, ax = plt.subplots(figsize=(6.5, 5))
+        _, ax = plt.subplots(figsize=(6.5, 6), layout="constrained")
     i, j = int(dims[0]), int(dims[1])
     M = fit.ds.M
     if M < 2 or not (0 <= i < M and 0 <= j < M) or i == j:
@@ -49,7 +50,7 @@ def plot_lpvds(fit, ax=None, *, dims: Sequence[int] = (0, 1), grid: int = 60, ma
     speed = np.hypot(vel[:, i], vel[:, j]).reshape(gx.shape)
     greys = ListedColormap(plt.get_cmap("Greys")(np.linspace(0.3, 1.0, 256)))  # the slowest lines stay visible
     stream = ax.streamplot(xs, ys, vel[:, i].reshape(gx.shape), vel[:, j].reshape(gx.shape), color=speed,
-                           cmap=greys, density=1.2, linewidth=0.6, arrowsize=0.7)
+                           cmap=greys, density=density, linewidth=0.6, arrowsize=0.7)
     stream.lines.set_label("DS streamlines (shade: speed)")
     if colorbar:
         ax.figure.colorbar(stream.lines, ax=ax, label=_with_unit("speed", f"{units}/s" if units else ""),
@@ -78,5 +79,6 @@ def plot_lpvds(fit, ax=None, *, dims: Sequence[int] = (0, 1), grid: int = 60, ma
     ax.set_ylabel(_with_unit(f"$x_{j + 1}$", units))
     ax.set_title(title or f"{fit.ds.name}: K = {fit.ds.K}")
     if legend:
-        ax.legend(loc="best", fontsize=7, framealpha=0.85)
+        # below the Axes: the streamlines fill the whole plot, so no place inside is free
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8, frameon=False)
     return ax

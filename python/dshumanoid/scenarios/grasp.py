@@ -303,7 +303,7 @@ def draw(log: Log, metrics: dict):
     ax[2].axhline(0.0, color="k", lw=0.5, label="0 (margin > 0: CoM inside the support polygon)")
     ax[2].set_ylabel("CoM position, margin [m]"); ax[2].legend(fontsize=7)
     ax[3].plot(t, log.tau_x, label="tau_x (position)"); ax[3].step(t, log.tau_q, label="tau_q (orientation)", where="post")
-    ax[3].set_ylabel("sync parameter [-]\n(0: free, 1: on the object)"); ax[3].legend(fontsize=7)
+    ax[3].set_ylabel("sync parameter [-]\n(1: hands to the box, 0: to standing)"); ax[3].legend(fontsize=7)
     ax[4].step(t, [PHASES.index(p) for p in log.phase], where="post", color="C0", label="controller phase")
     ax[4].set_yticks(range(len(PHASES))); ax[4].set_yticklabels(PHASES)
     ax[4].set_ylabel("controller phase")
