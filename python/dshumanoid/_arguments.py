@@ -117,7 +117,7 @@ def _problem(pname: str, ann: str, value) -> Exception | None:
         return None
     if ann == "str":
         return None if isinstance(value, str) else TypeError(f"argument {pname!r} must be a string, got {type(value).__name__}")
-    if ann.startswith("dshumanoid._core."):
+    if ann.startswith("dshumanoid.") and ann.split(".")[-1][:1].isupper():  # a bound class, by its public path
         cls = ann.split(".")[-1]
         if type(value).__name__ != cls:
             return TypeError(f"argument {pname!r} must be {'an' if cls[0] in 'AEIOU' else 'a'} {cls}, got {type(value).__name__}")

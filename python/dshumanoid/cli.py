@@ -95,6 +95,14 @@ def _lookup(parser: argparse.ArgumentParser, kind: str, entries: dict, name: str
 def main(argv: list[str] | None = None) -> int:
     """Exit status 0 on success, 2 on a usage error (argparse's), 1 when the run fails (one line on
     stderr naming the problem, no traceback), 130 on Ctrl-C."""
+    try:
+        return _main(argv)
+    except BrokenPipeError:  # output piped into a command that stopped reading (| head): not an error
+        sys.stdout = open(os.devnull, "w")
+        return 0
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command == "list":
