@@ -141,8 +141,23 @@ void update_frame_placements(const RobotModel& model, RobotData& data) {
   data.frames_valid = true;
 }
 
+ReferenceFrame reference_frame_from_string(const std::string& name) {
+  for (ReferenceFrame r : {ReferenceFrame::LocalWorldAligned, ReferenceFrame::World, ReferenceFrame::Local})
+    if (name == to_string(r)) return r;
+  throw std::invalid_argument("reference must be 'local_world_aligned', 'world' or 'local', got '" + name + "'");
+}
+
+const char* to_string(ReferenceFrame reference) {
+  switch (reference) {
+    case ReferenceFrame::LocalWorldAligned: return "local_world_aligned";
+    case ReferenceFrame::World: return "world";
+    case ReferenceFrame::Local: return "local";
+  }
+  return "unknown";
+}
+
 void frame_jacobian(const RobotModel& model, const RobotData& data, int frame,
-                    Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J) {
+                    Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J, ReferenceFrame reference) {
   require_kinematics(model, data);
   check_frame(model, frame);
   if (J.cols() != model.nv) {
@@ -167,6 +182,21 @@ void frame_jacobian(const RobotModel& model, const RobotData& data, int frame,
     } else {
       J.col(col).head<3>() = a;
     }
+  }
+  if (reference == ReferenceFrame::LocalWorldAligned) return;
+  // Column by column with fixed-size vectors: a whole-block product would need a heap temporary.
+  const std::vector<int>& columns = model.jacobian_columns(frame);
+  if (reference == ReferenceFrame::World) {
+    // Velocity of the body point at the world origin: v_o = v_p + w x (0 - p) = v_p + p x w.
+    for (int c : columns) J.col(c).head<3>() += p.cross(Eigen::Vector3d(J.col(c).tail<3>()));
+    return;
+  }
+  const Eigen::Matrix3d world_R_frame = data.world_R_body[f.body] * f.body_R_frame;
+  for (int c : columns) {
+    const Eigen::Vector3d linear = world_R_frame.transpose() * J.col(c).head<3>();
+    const Eigen::Vector3d angular = world_R_frame.transpose() * J.col(c).tail<3>();
+    J.col(c).head<3>() = linear;
+    J.col(c).tail<3>() = angular;
   }
 }
 

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iterator>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -91,10 +92,41 @@ std::vector<int> frames_under_test(const dsh::RobotModel& m, std::mt19937_64& ge
 
 namespace {
 
-// Central differences (step h) of the frame Jacobians of `frames` and of the CoM Jacobian at q:
-// q is perturbed with dshumanoid::integrate along each velocity unit vector e_i; the linear rows
-// are compared with the position difference and the angular rows with
-// rotation_log(R(q+) R(q-)^T) / (2h) (world frame). Returns the number of columns checked.
+constexpr dsh::ReferenceFrame kReferences[] = {dsh::ReferenceFrame::LocalWorldAligned, dsh::ReferenceFrame::World,
+                                               dsh::ReferenceFrame::Local};
+
+// The frame's twist [linear; angular] in `reference` by central differences of its placements Tp,
+// Tm at q+, q- (step h), with T0 its placement at q: LocalWorldAligned: origin velocity and
+// rotation_log(Rp Rm^T) / (2h), world axes; World: velocity of the body point at the world origin
+// (that point's positions at q+ and q-), world axes; Local: R0^T origin velocity and
+// rotation_log(Rm^T Rp) / (2h), frame axes.
+Eigen::Matrix<double, 6, 1> finite_difference_twist(const Eigen::Isometry3d& T0, const Eigen::Isometry3d& Tp,
+                                                    const Eigen::Isometry3d& Tm, double h,
+                                                    dsh::ReferenceFrame reference) {
+  Eigen::Matrix<double, 6, 1> twist;
+  const Eigen::Vector3d origin_velocity = (Tp.translation() - Tm.translation()) / (2.0 * h);
+  const Eigen::Vector3d world_w = dsh::rotation_log(Tp.linear() * Tm.linear().transpose()) / (2.0 * h);
+  switch (reference) {
+    case dsh::ReferenceFrame::LocalWorldAligned:
+      twist << origin_velocity, world_w;
+      break;
+    case dsh::ReferenceFrame::World: {
+      const Eigen::Vector3d point_in_frame = T0.inverse() * Eigen::Vector3d::Zero();
+      twist << (Tp * point_in_frame - Tm * point_in_frame) / (2.0 * h), world_w;
+      break;
+    }
+    case dsh::ReferenceFrame::Local:
+      twist << T0.linear().transpose() * origin_velocity,
+          dsh::rotation_log(Tm.linear().transpose() * Tp.linear()) / (2.0 * h);
+      break;
+  }
+  return twist;
+}
+
+// Central differences (step h) of the frame Jacobians of `frames`, in every ReferenceFrame, and of
+// the CoM Jacobian at q: q is perturbed with dshumanoid::integrate along each velocity unit vector
+// e_i and each Jacobian column compared with finite_difference_twist. Returns the number of
+// (column, frame, reference) triples checked, -1 at the first mismatch.
 int check_jacobians_by_finite_differences(const dsh::RobotModel& m, const Eigen::VectorXd& q,
                                           const std::vector<int>& frames, double h, double tol,
                                           const std::string& label) {
@@ -104,11 +136,14 @@ int check_jacobians_by_finite_differences(const dsh::RobotModel& m, const Eigen:
   Matrix3X Jcom(3, m.nv);
   Eigen::VectorXd q_plus(m.nq), q_minus(m.nq), e(m.nv);
   dsh::forward_kinematics(m, data, q);
-  std::vector<Matrix6X> jacobians;
-  for (int f : frames) {
-    dsh::frame_jacobian(m, data, f, J);
-    jacobians.push_back(J);
-  }
+  std::vector<std::vector<Matrix6X>> jacobians(std::size(kReferences));  // [reference][frame]
+  std::vector<Eigen::Isometry3d> placements;
+  for (int f : frames) placements.push_back(dsh::frame_placement(m, data, f));
+  for (size_t r = 0; r < std::size(kReferences); ++r)
+    for (int f : frames) {
+      dsh::frame_jacobian(m, data, f, J, kReferences[r]);
+      jacobians[r].push_back(J);
+    }
   dsh::com_jacobian(m, data, Jcom);
   int checked = 0;
   for (int i = 0; i < m.nv; ++i) {
@@ -122,19 +157,20 @@ int check_jacobians_by_finite_differences(const dsh::RobotModel& m, const Eigen:
       const int f = frames[k];
       const Eigen::Isometry3d Tp = dsh::frame_placement(m, data_plus, f);
       const Eigen::Isometry3d Tm = dsh::frame_placement(m, data_minus, f);
-      const Eigen::Vector3d dp = (Tp.translation() - Tm.translation()) / (2.0 * h);
-      const Eigen::Vector3d dw = dsh::rotation_log(Tp.linear() * Tm.linear().transpose()) / (2.0 * h);
-      const Eigen::Vector3d lin = jacobians[k].col(i).head<3>();
-      const Eigen::Vector3d ang = jacobians[k].col(i).tail<3>();
-      EXPECT_LT((lin - dp).cwiseAbs().maxCoeff(), tol)
-          << label << ", frame '" << m.frames[f].name << "', column " << i
-          << " (linear): analytic " << lin.transpose() << " vs finite difference " << dp.transpose();
-      EXPECT_LT((ang - dw).cwiseAbs().maxCoeff(), tol)
-          << label << ", frame '" << m.frames[f].name << "', column " << i
-          << " (angular): analytic " << ang.transpose() << " vs finite difference " << dw.transpose();
-      if ((lin - dp).cwiseAbs().maxCoeff() >= tol || (ang - dw).cwiseAbs().maxCoeff() >= tol)
-        return -1;  // stop at the first mismatch (one clear message, not thousands)
-      ++checked;
+      for (size_t r = 0; r < std::size(kReferences); ++r) {
+        const Eigen::Matrix<double, 6, 1> fd = finite_difference_twist(placements[k], Tp, Tm, h, kReferences[r]);
+        const Eigen::Matrix<double, 6, 1> analytic = jacobians[r][k].col(i);
+        const double lin_error = (analytic.head<3>() - fd.head<3>()).cwiseAbs().maxCoeff();
+        const double ang_error = (analytic.tail<3>() - fd.tail<3>()).cwiseAbs().maxCoeff();
+        EXPECT_LT(lin_error, tol) << label << ", frame '" << m.frames[f].name << "', " << dsh::to_string(kReferences[r])
+                                  << ", column " << i << " (linear): analytic " << analytic.head<3>().transpose()
+                                  << " vs finite difference " << fd.head<3>().transpose();
+        EXPECT_LT(ang_error, tol) << label << ", frame '" << m.frames[f].name << "', " << dsh::to_string(kReferences[r])
+                                  << ", column " << i << " (angular): analytic " << analytic.tail<3>().transpose()
+                                  << " vs finite difference " << fd.tail<3>().transpose();
+        if (!(lin_error < tol) || !(ang_error < tol)) return -1;  // stop at the first mismatch (one clear message)
+        ++checked;
+      }
     }
     const Eigen::Vector3d dcom =
         (dsh::center_of_mass(m, data_plus) - dsh::center_of_mass(m, data_minus)) / (2.0 * h);
@@ -161,7 +197,7 @@ TEST_F(IcubKinematics, FrameAndComJacobiansMatchCentralDifferences) {
     ASSERT_GE(checked, 0);
     columns_checked += checked;
   }
-  EXPECT_EQ(columns_checked, n_configurations * m.nv * static_cast<int>(frames.size()));
+  EXPECT_EQ(columns_checked, n_configurations * m.nv * static_cast<int>(frames.size() * std::size(kReferences)));
 }
 
 // The iCub has only revolute joints: the small test chain (revolute, prismatic, continuous and a
@@ -184,7 +220,7 @@ TEST(ChainKinematics, FrameAndComJacobiansMatchCentralDifferences) {
     q[9] = 3.0 * kPi * u(gen);            // j3 continuous, beyond +-pi
     const int checked =
         check_jacobians_by_finite_differences(m, q, frames, 1e-6, 1e-7, "chain configuration " + std::to_string(c));
-    ASSERT_EQ(checked, m.nv * static_cast<int>(frames.size()));
+    ASSERT_EQ(checked, m.nv * static_cast<int>(frames.size() * std::size(kReferences)));
   }
 }
 
@@ -200,14 +236,17 @@ TEST_F(IcubKinematics, JacobianColumnsOutsideSupportAreExactlyZero) {
       ASSERT_TRUE(std::is_sorted(cols.begin(), cols.end())) << m.frames[f].name;
       ASSERT_GE(cols.size(), 6u);
       for (int k = 0; k < 6; ++k) ASSERT_EQ(cols[k], k) << m.frames[f].name;
-      J.setConstant(std::numeric_limits<double>::quiet_NaN());  // must be overwritten
-      dsh::frame_jacobian(m, data, f, J);
-      ASSERT_TRUE(J.allFinite()) << m.frames[f].name;
       const std::set<int> support(cols.begin(), cols.end());
-      for (int col = 0; col < m.nv; ++col) {
-        if (support.count(col)) continue;
-        for (int r = 0; r < 6; ++r)
-          ASSERT_EQ(J(r, col), 0.0) << "frame '" << m.frames[f].name << "' column " << col;
+      for (dsh::ReferenceFrame reference : kReferences) {
+        J.setConstant(std::numeric_limits<double>::quiet_NaN());  // must be overwritten
+        dsh::frame_jacobian(m, data, f, J, reference);
+        ASSERT_TRUE(J.allFinite()) << m.frames[f].name << " " << dsh::to_string(reference);
+        for (int col = 0; col < m.nv; ++col) {
+          if (support.count(col)) continue;
+          for (int r = 0; r < 6; ++r)
+            ASSERT_EQ(J(r, col), 0.0) << "frame '" << m.frames[f].name << "' column " << col << " "
+                                      << dsh::to_string(reference);
+        }
       }
     }
   }
@@ -226,6 +265,48 @@ TEST_F(IcubKinematics, JacobianColumnsOutsideSupportAreExactlyZero) {
   EXPECT_FALSE(has("r_sole", "torso_pitch"));
   EXPECT_TRUE(has("head", "neck_yaw"));
   EXPECT_EQ(m.jacobian_columns(m.frame_id("root_link")).size(), 6u);
+}
+
+TEST(ReferenceFrameNames, RoundTripAndUnknownNamesListTheAcceptedOnes) {
+  for (dsh::ReferenceFrame reference : kReferences)
+    EXPECT_EQ(dsh::reference_frame_from_string(dsh::to_string(reference)), reference);
+  EXPECT_STREQ(dsh::to_string(dsh::ReferenceFrame::LocalWorldAligned), "local_world_aligned");
+  for (const char* bad : {"LOCAL", "world_aligned", ""}) {
+    try {
+      dsh::reference_frame_from_string(bad);
+      ADD_FAILURE() << "accepted reference '" << bad << "'";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()),
+                std::string("reference must be 'local_world_aligned', 'world' or 'local', got '") + bad + "'");
+    }
+  }
+}
+
+// The three references are one twist seen three ways: Local = blockdiag(R^T, R^T) LWA and
+// World = [I, S(p); 0, I] LWA, with (R, p) the frame's placement (and LWA itself unchanged).
+TEST_F(IcubKinematics, ReferencesAreRelatedByTheFramePlacement) {
+  const dsh::RobotModel& m = model();
+  std::mt19937_64 gen(3u);
+  dsh::RobotData data = m.create_data();
+  Matrix6X lwa(6, m.nv), world(6, m.nv), local(6, m.nv), expected(6, m.nv);
+  for (int c = 0; c < 5; ++c) {
+    dsh::forward_kinematics(m, data, random_configuration(gen));
+    for (const char* name : {"l_hand", "r_sole", "head", "root_link"}) {
+      const int f = m.frame_id(name);
+      dsh::frame_jacobian(m, data, f, lwa);
+      dsh::frame_jacobian(m, data, f, world, dsh::ReferenceFrame::World);
+      dsh::frame_jacobian(m, data, f, local, dsh::ReferenceFrame::Local);
+      const Eigen::Isometry3d T = dsh::frame_placement(m, data, f);
+      expected.topRows<3>() = T.linear().transpose() * lwa.topRows<3>();
+      expected.bottomRows<3>() = T.linear().transpose() * lwa.bottomRows<3>();
+      EXPECT_LT((local - expected).cwiseAbs().maxCoeff(), 1e-12) << name;
+      expected.topRows<3>() = lwa.topRows<3>() + dsh::skew(T.translation()) * lwa.bottomRows<3>();
+      expected.bottomRows<3>() = lwa.bottomRows<3>();
+      EXPECT_LT((world - expected).cwiseAbs().maxCoeff(), 1e-12) << name;
+      EXPECT_GT((world - lwa).cwiseAbs().maxCoeff(), 1e-3) << name << ": World must differ from LWA off the origin";
+      EXPECT_GT((local - lwa).cwiseAbs().maxCoeff(), 1e-3) << name << ": Local must differ from LWA when rotated";
+    }
+  }
 }
 
 // ---------------------------------------------------------------- mass, CoM

@@ -125,6 +125,8 @@ TEST_F(NoAllocation, KinematicsLoopAllocatesNothing) {
   // Warm-up call of every function.
   dsh::forward_kinematics(model, data, configurations[0]);
   dsh::frame_jacobian(model, data, frames[0], J);
+  dsh::frame_jacobian(model, data, frames[0], J, dsh::ReferenceFrame::World);
+  dsh::frame_jacobian(model, data, frames[0], J, dsh::ReferenceFrame::Local);
   dsh::center_of_mass(model, data);
   dsh::com_jacobian(model, data, Jc);
   dsh::update_frame_placements(model, data);
@@ -137,8 +139,11 @@ TEST_F(NoAllocation, KinematicsLoopAllocatesNothing) {
       const Eigen::VectorXd& q = configurations[it % configurations.size()];
       dsh::forward_kinematics(model, data, q);
       for (int f : frames) {
-        dsh::frame_jacobian(model, data, f, J);
-        checksum += J(0, 0);
+        for (dsh::ReferenceFrame reference :
+             {dsh::ReferenceFrame::LocalWorldAligned, dsh::ReferenceFrame::World, dsh::ReferenceFrame::Local}) {
+          dsh::frame_jacobian(model, data, f, J, reference);
+          checksum += J(0, 3);
+        }
       }
       checksum += dsh::center_of_mass(model, data).x();
       dsh::com_jacobian(model, data, Jc);
