@@ -171,14 +171,19 @@ void bind_model(py::module_& m) {
         },
         py::arg("model"), py::arg("data"), py::arg("frame"), "world_T_frame, 4x4 homogeneous [m].");
   m.def("frame_jacobian",
-        [](const RobotModel& model, RobotData& data, const py::object& f) {
-          frame_jacobian(model, data, frame_of(model, f), data.J);
+        [](const RobotModel& model, RobotData& data, const py::object& f, const std::string& reference) {
+          const ReferenceFrame r = reference_frame_from_string(reference);
+          frame_jacobian(model, data, frame_of(model, f), data.J, r);
           return Eigen::MatrixXd(data.J);
         },
-        py::arg("model"), py::arg("data"), py::arg("frame"),
-        "6 x nv world-aligned Jacobian [linear; angular] of the frame origin (base twist in world axes).");
+        py::arg("model"), py::arg("data"), py::arg("frame"), py::kw_only(), py::arg("reference") = "local_world_aligned",
+        "6 x nv Jacobian [linear; angular] of the frame for our v (base twist in world axes), in Pinocchio's\n"
+        "conventions: 'local_world_aligned' (default; velocity of the frame origin and angular velocity, world axes),\n"
+        "'world' (spatial velocity: velocity of the body point at the world origin, world axes), 'local' (frame\n"
+        "origin, frame axes). [m/s, rad/s] per unit of v.");
   m.def("frame_jacobians",
-        [](const RobotModel& model, RobotData& data, const std::vector<py::object>& frames) {
+        [](const RobotModel& model, RobotData& data, const std::vector<py::object>& frames, const std::string& reference) {
+          const ReferenceFrame r = reference_frame_from_string(reference);
           std::vector<int> ids;
           ids.reserve(frames.size());
           for (const auto& f : frames) ids.push_back(frame_of(model, f));
@@ -186,13 +191,13 @@ void bind_model(py::module_& m) {
           py::array_t<double> out({static_cast<py::ssize_t>(ids.size()), py::ssize_t(6), static_cast<py::ssize_t>(model.nv)});
           double* ptr = out.mutable_data();
           for (size_t k = 0; k < ids.size(); ++k) {
-            frame_jacobian(model, data, ids[k], data.J);
+            frame_jacobian(model, data, ids[k], data.J, r);
             Eigen::Map<Eigen::Matrix<double, 6, Eigen::Dynamic, Eigen::RowMajor>>(ptr + k * 6 * model.nv, 6, model.nv) = data.J;
           }
           return out;
         },
-        py::arg("model"), py::arg("data"), py::arg("frames"),
-        "Jacobians of several frames in one call, (len(frames), 6, nv); each as frame_jacobian.");
+        py::arg("model"), py::arg("data"), py::arg("frames"), py::kw_only(), py::arg("reference") = "local_world_aligned",
+        "Jacobians of several frames in one call, (len(frames), 6, nv); each as frame_jacobian (same reference).");
   m.def("center_of_mass", [](const RobotModel& model, RobotData& data) { return Eigen::Vector3d(center_of_mass(model, data)); },
         py::arg("model"), py::arg("data"), "Whole-body centre of mass [m], (3,).");
   m.def("com_jacobian",

@@ -33,7 +33,15 @@ from ._core.model import (  # noqa: E402
     integrate,
     update_frame_placements,
 )
-from . import ds, learn, models  # noqa: E402
+from .conventions import (  # noqa: E402
+    configuration_from_pinocchio,
+    configuration_to_pinocchio,
+    velocity_from_mujoco,
+    velocity_from_pinocchio,
+    velocity_to_mujoco,
+    velocity_to_pinocchio,
+)
+from . import conventions, ds, learn, models  # noqa: E402
 from ._core import collision, ik  # noqa: E402
 
 __version__ = "0.1.0"
@@ -45,6 +53,9 @@ __all__ = [
     "check_configuration",
     "collision",
     "com_jacobian",
+    "configuration_from_pinocchio",
+    "configuration_to_pinocchio",
+    "conventions",
     "forward_kinematics",
     "frame_jacobian",
     "frame_jacobians",
@@ -66,4 +77,8 @@ __all__ = [
     "quat_to_matrix",
     "rotation_log",
     "update_frame_placements",
+    "velocity_from_mujoco",
+    "velocity_from_pinocchio",
+    "velocity_to_mujoco",
+    "velocity_to_pinocchio",
 ]

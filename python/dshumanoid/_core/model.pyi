@@ -2,7 +2,7 @@
 # joints]; v (nv,) = [base linear velocity, base angular velocity (both world axes), joint rates].
 import os
 from collections.abc import Iterable, Mapping, Sequence
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -58,10 +58,17 @@ def forward_kinematics(model: RobotModel, data: RobotData, q: ArrayLike) -> None
 def update_frame_placements(model: RobotModel, data: RobotData) -> None: ...
 def frame_placement(model: RobotModel, data: RobotData, frame: Frame) -> NDArray[np.float64]:
     """world_T_frame (4, 4) [m]"""
-def frame_jacobian(model: RobotModel, data: RobotData, frame: Frame) -> NDArray[np.float64]:
-    """(6, nv) world-aligned [linear; angular]"""
-def frame_jacobians(model: RobotModel, data: RobotData, frames: Sequence[Frame]) -> NDArray[np.float64]:
-    """(len(frames), 6, nv)"""
+Reference = Literal["local_world_aligned", "world", "local"]
+
+def frame_jacobian(model: RobotModel, data: RobotData, frame: Frame, *,
+                   reference: Reference = "local_world_aligned") -> NDArray[np.float64]:
+    """(6, nv): J @ v = the frame's twist [linear [m/s]; angular [rad/s]] for our v (base twist in world
+    axes), as Pinocchio's ReferenceFrame: "local_world_aligned" (velocity of the frame origin and angular
+    velocity, world axes), "world" (velocity of the body point at the world origin, world axes), "local"
+    (frame origin, frame axes). ValueError naming `reference` and the accepted values for another string."""
+def frame_jacobians(model: RobotModel, data: RobotData, frames: Sequence[Frame], *,
+                    reference: Reference = "local_world_aligned") -> NDArray[np.float64]:
+    """(len(frames), 6, nv), each as frame_jacobian"""
 def center_of_mass(model: RobotModel, data: RobotData) -> NDArray[np.float64]:
     """(3,) [m]"""
 def com_jacobian(model: RobotModel, data: RobotData) -> NDArray[np.float64]:
