@@ -12,6 +12,7 @@
 #include "dshumanoid/control/estimator.hpp"
 #include "dshumanoid/model/robot_model.hpp"
 #include "in_use.hpp"
+#include "pickle_state.hpp"
 
 namespace py = pybind11;
 using namespace dshumanoid;
@@ -87,14 +88,71 @@ py::dict pose_dict(const Pose& p) {
   return d;
 }
 
+const std::vector<std::string> kLimbState = {"frame", "ft_sensor", "ft_frame"};
+const std::vector<std::string> kDescriptionState = {"name", "base_frame", "base_forward", "imu_frame", "pelvis_frame",
+                                                    "torso_frame", "head_frame", "feet", "hands"};
+
+py::dict limb_state(const LimbDescription& l) {
+  py::dict d;
+  d["frame"] = l.frame;
+  d["ft_sensor"] = l.ft_sensor;
+  d["ft_frame"] = l.ft_frame;
+  return d;
+}
+
+LimbDescription limb_from_state(const py::handle& state, const std::string& what) {
+  using dshumanoid_bindings::state_field;
+  const py::dict d = dshumanoid_bindings::checked_state(state, what, kLimbState);
+  return {state_field<std::string>(d, what, "frame"), state_field<std::string>(d, what, "ft_sensor"),
+          state_field<std::string>(d, what, "ft_frame")};
+}
+
+py::dict description_state(const RobotDescription& r) {
+  py::dict d;
+  d["name"] = r.name;
+  d["base_frame"] = r.base_frame;
+  d["base_forward"] = r.base_forward;
+  d["imu_frame"] = r.imu_frame;
+  d["pelvis_frame"] = r.pelvis_frame;
+  d["torso_frame"] = r.torso_frame;
+  d["head_frame"] = r.head_frame;
+  d["feet"] = py::make_tuple(limb_state(r.feet[0]), limb_state(r.feet[1]));
+  d["hands"] = py::make_tuple(limb_state(r.hands[0]), limb_state(r.hands[1]));
+  return d;
+}
+
+RobotDescription description_from_state(const py::object& state) {
+  using dshumanoid_bindings::state_field;
+  const char* what = "RobotDescription";
+  const py::dict d = dshumanoid_bindings::checked_state(state, what, kDescriptionState);
+  RobotDescription r;
+  r.name = state_field<std::string>(d, what, "name");
+  r.base_frame = state_field<std::string>(d, what, "base_frame");
+  r.base_forward = state_field<Eigen::Vector3d>(d, what, "base_forward");
+  r.imu_frame = state_field<std::string>(d, what, "imu_frame");
+  r.pelvis_frame = state_field<std::string>(d, what, "pelvis_frame");
+  r.torso_frame = state_field<std::string>(d, what, "torso_frame");
+  r.head_frame = state_field<std::string>(d, what, "head_frame");
+  for (const char* key : {"feet", "hands"}) {
+    const auto limbs = state_field<std::vector<py::object>>(d, what, key);
+    if (limbs.size() != 2)
+      throw std::invalid_argument(std::string(what) + " pickle state: field '" + key + "' must hold 2 limbs (left, right), got " +
+                                  std::to_string(limbs.size()));
+    auto& out = std::string(key) == "feet" ? r.feet : r.hands;
+    for (int i = 0; i < 2; ++i) out[i] = limb_from_state(limbs[i], std::string(what) + " " + key + "[" + std::to_string(i) + "]");
+  }
+  return r;
+}
+
 }  // namespace
 
 void bind_control(py::module_& m) {
   m.doc() = "The grasp controller of issue 5 (one call per tick: sensors -> joint position targets).";
 
-  py::class_<GraspControllerSettings>(m, "GraspControllerSettings",
-                                      "Parameters of GraspController (defaults: see controller.hpp).")
-      .def(py::init<>())
+  py::class_<GraspControllerSettings> grasp_settings(m, "GraspControllerSettings",
+                                                     "Parameters of GraspController (defaults: see controller.hpp).\n"
+                                                     "Picklable: the state is {attribute: value} of every attribute.");
+  grasp_settings.def(py::init<>())
       .def_readwrite("dt", &GraspControllerSettings::dt, "control period [s]")
       .def_readwrite("ik_iterations", &GraspControllerSettings::ik_iterations)
       .def_readwrite("feasibility_iterations", &GraspControllerSettings::feasibility_iterations)
@@ -142,6 +200,11 @@ void bind_control(py::module_& m) {
           "from_yaml_string", [](const std::string& text) { return grasp_settings_from_yaml(text); },
           py::arg("text"), "As from_yaml, from a YAML string.")
       .def("to_yaml", &grasp_settings_to_yaml, "All the settings as YAML (loadable by from_yaml_string).");
+  dshumanoid_bindings::def_pickle_by_attributes(
+      grasp_settings, {"dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
+                       "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
+                       "follow_threshold", "release_time", "auto_grasp", "auto_lift", "collision_check", "box_size",
+                       "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset"});
 
   py::class_<GraspController>(m, "GraspController",
                               "Grasp controller: step(sensors) -> joint targets (njoints,), model joint order.")
@@ -287,10 +350,15 @@ void bind_control(py::module_& m) {
   py::class_<LimbDescription>(m, "LimbDescription", "A foot or hand: task frame, F/T sensor name, F/T frame.")
       .def_readonly("frame", &LimbDescription::frame)
       .def_readonly("ft_sensor", &LimbDescription::ft_sensor)
-      .def_readonly("ft_frame", &LimbDescription::ft_frame);
+      .def_readonly("ft_frame", &LimbDescription::ft_frame)
+      .def(py::pickle([](const LimbDescription& l) { return limb_state(l); },
+                      [](const py::object& state) { return limb_from_state(state, "LimbDescription"); }));
   py::class_<RobotDescription>(m, "RobotDescription",
-                               "Frames and sensors the controller uses (YAML: dshumanoid/data/robots/icub.yaml).")
+                               "Frames and sensors the controller uses (YAML: dshumanoid/data/robots/icub.yaml).\n"
+                               "Picklable: the state is {field: value}, feet and hands as LimbDescription states.")
       .def(py::init<>(), "the iCub's")
+      .def(py::pickle([](const RobotDescription& d) { return description_state(d); },
+                      [](const py::object& state) { return description_from_state(state); }))
       .def_static("from_yaml", &robot_description_from_yaml_file, py::arg("path"),
                   "From a YAML file; ValueError naming the key (and the file) on a bad entry.")
       .def_static("from_yaml_string", &robot_description_from_yaml, py::arg("text"))
@@ -305,14 +373,17 @@ void bind_control(py::module_& m) {
       .def_readonly("feet", &RobotDescription::feet)
       .def_readonly("hands", &RobotDescription::hands);
 
-  py::class_<EstimatorSettings>(m, "EstimatorSettings",
-                                "Settings of StateEstimator (defaults: the iCub; see control/estimator.hpp).")
-      .def(py::init<>())
+  py::class_<EstimatorSettings> estimator_settings(m, "EstimatorSettings",
+                                                   "Settings of StateEstimator (defaults: the iCub; see control/estimator.hpp).\n"
+                                                   "Picklable: the state is {attribute: value} of every attribute.");
+  estimator_settings.def(py::init<>())
       .def_readwrite("imu_frame", &EstimatorSettings::imu_frame, "the IMU's frame in the model")
       .def_readwrite("foot_frames", &EstimatorSettings::foot_frames, "(left, right) sole frames: contact anchors")
       .def_readwrite("foot_ft_frames", &EstimatorSettings::foot_ft_frames, "(left, right) ankle F/T sensor frames")
       .def_readwrite("contact_on", &EstimatorSettings::contact_on, "normal force entering contact [N]")
       .def_readwrite("contact_off", &EstimatorSettings::contact_off, "normal force leaving contact [N]");
+  dshumanoid_bindings::def_pickle_by_attributes(estimator_settings,
+                                                {"imu_frame", "foot_frames", "foot_ft_frames", "contact_on", "contact_off"});
 
   py::class_<StateEstimator>(m, "StateEstimator",
                              "Floating-base estimate from stance-leg kinematics (contacts from the ankle F/T sensors)\n"

@@ -13,6 +13,7 @@
 #include "dshumanoid/ds/virtual_object_ds.hpp"
 #include "dshumanoid/ds/walk_ds.hpp"
 #include "ndarray_rows.hpp"
+#include "pickle_state.hpp"
 
 namespace py = pybind11;
 using namespace dshumanoid;
@@ -22,6 +23,8 @@ using dshumanoid_bindings::like_rows;
 using dshumanoid_bindings::RowMatrix;
 using dshumanoid_bindings::checked_finite;
 using dshumanoid_bindings::checked_unit;
+using dshumanoid_bindings::def_pickle_by_attributes;
+using dshumanoid_bindings::def_pickle_by_constructor;
 
 namespace {
 
@@ -48,6 +51,12 @@ Matrix26 twists_matrix(const std::array<Twist, 2>& t) {
 }
 Eigen::Matrix3d or_default(const std::optional<Eigen::Matrix3d>& A, double gain) {
   return A ? *A : Eigen::Matrix3d(gain * Eigen::Matrix3d::Identity());
+}
+
+// The bound class `name` of m, to add pickling to after its chain of definitions.
+template <class T>
+py::class_<T> bound(py::module_& m, const char* name) {
+  return py::reinterpret_borrow<py::class_<T>>(m.attr(name));
 }
 
 }  // namespace
@@ -243,6 +252,10 @@ void bind_ds(py::module_& m) {
            "grasp_R_*_hand: hand frame orientation in the grasp frame (z into the object, x forward).")
       .def_readonly("size", &BoxGraspParameters::size)
       .def_readonly("approach_offset", &BoxGraspParameters::approach_offset)
+      .def_readonly("closing_rate", &BoxGraspParameters::closing_rate)
+      .def_readonly("axis_hysteresis", &BoxGraspParameters::axis_hysteresis)
+      .def_property_readonly("grasp_R_left_hand", [](const BoxGraspParameters& p) { return p.grasp_R_hand[0]; })
+      .def_property_readonly("grasp_R_right_hand", [](const BoxGraspParameters& p) { return p.grasp_R_hand[1]; })
       .def(
           "points",
           [](const BoxGraspParameters& p, BoxGraspState& state, const Eigen::Vector3d& x_v, const Eigen::Vector4d& q_v,
@@ -290,6 +303,7 @@ void bind_ds(py::module_& m) {
       .def_property_readonly("target", [](const WalkDs& d) { return d.parameters().target; })
       .def_property_readonly("max_speed", [](const WalkDs& d) { return d.parameters().max_speed; })
       .def_property_readonly("max_turn_rate", [](const WalkDs& d) { return d.parameters().max_turn_rate; })
+      .def_property_readonly("heading_gain", [](const WalkDs& d) { return d.parameters().heading_gain; })
       .def(
           "velocity",
           [](const WalkDs& d, const Array& x) {
@@ -311,4 +325,20 @@ void bind_ds(py::module_& m) {
             return py::make_tuple(Eigen::Vector2d(x + v * dt), wrap_angle(theta + w * dt), v, w);
           },
           py::arg("x"), py::arg("theta"), py::arg("dt"), "(x_next, theta_next, x_dot, theta_dot) after dt [s].");
+
+  // Picklable (multiprocessing): state {field: value}; parameter classes rebuilt through their
+  // constructors, so a state failing their checks raises as a call would.
+  auto sync = bound<SyncVariable>(m, "SyncVariable");
+  def_pickle_by_attributes(sync, {"tau", "tau_dot"});
+  auto box_state = bound<BoxGraspState>(m, "BoxGraspState");
+  def_pickle_by_attributes(box_state, {"axis", "expansion"});
+  auto box = bound<BoxGraspParameters>(m, "BoxGraspParameters");
+  def_pickle_by_constructor(box, {"size", "approach_offset", "closing_rate", "axis_hysteresis", "grasp_R_left_hand",
+                                  "grasp_R_right_hand"});
+  auto virtual_object = bound<VirtualObjectDs>(m, "VirtualObjectDs");
+  def_pickle_by_constructor(virtual_object, {"A_x", "A_q"});
+  auto grasp = bound<GraspDs>(m, "GraspDs");
+  def_pickle_by_constructor(grasp, {"A_x", "A_q", "sync_rate"});
+  auto walk = bound<WalkDs>(m, "WalkDs");
+  def_pickle_by_constructor(walk, {"A", "target", "heading_gain", "max_speed", "max_turn_rate"});
 }

@@ -15,6 +15,7 @@
 #include "dshumanoid/ik/whole_body_ik.hpp"
 #include "dshumanoid/model/robot_model.hpp"
 #include "in_use.hpp"
+#include "pickle_state.hpp"
 
 namespace py = pybind11;
 using namespace dshumanoid;
@@ -70,14 +71,15 @@ py::dict result_dict(const WholeBodyIk& ik, const IkResult& r, const Eigen::Vect
 }  // namespace
 
 void bind_ik(py::module_& m) {
-  py::class_<TaskSpec>(m, "TaskSpec",
+  py::class_<TaskSpec> task_spec(m, "TaskSpec",
                        "An IK task. type: 'frame_pose' (6 rows: position [m]; orientation [rad]), 'frame_position',\n"
                        "'frame_orientation' (3), 'com' (3), 'com_velocity' (3: the CoM moves target velocity [m/s] x dt\n"
                        "from the solve's start), 'relative_pose' (6: frame placed at the target in reference_frame's axes,\n"
                        "e.g. one hand relative to the other), 'posture' (njoints). weight: scalar or one per row;\n"
                        "hard: bool or one per row (hard rows are equality constraints); active: initial runtime flag.\n"
-                       "tolerance [m or rad]: residual above which the task is reported unmet.")
-      .def(py::init([](const std::string& name, const std::string& type, const std::string& frame, const py::object& weight,
+                       "tolerance [m or rad]: residual above which the task is reported unmet.\n"
+                       "Picklable: the state is its constructor's keywords.");
+  task_spec.def(py::init([](const std::string& name, const std::string& type, const std::string& frame, const py::object& weight,
                        const py::object& hard, double tolerance, const std::string& reference_frame, bool active) {
              TaskSpec t;
              t.name = name;
@@ -120,6 +122,8 @@ void bind_ik(py::module_& m) {
       .def_readonly("hard", &TaskSpec::hard)
       .def_readonly("tolerance", &TaskSpec::tolerance)
       .def("__repr__", [](const TaskSpec& t) { return "<TaskSpec '" + t.name + "' " + to_string(t.type) + " " + t.frame + ">"; });
+  dshumanoid_bindings::def_pickle_by_constructor(
+      task_spec, {"name", "type", "frame", "weight", "hard", "tolerance", "reference_frame", "active"});
 
   m.def("default_humanoid_tasks", &default_humanoid_tasks, py::arg("pelvis") = "root_link", py::arg("torso") = "chest",
         py::arg("head") = "head", py::arg("left_foot") = "l_sole", py::arg("right_foot") = "r_sole",
@@ -147,7 +151,15 @@ void bind_ik(py::module_& m) {
       .def_property_readonly("com_start", [](const IkData& d) {
         check_not_in_use(&d, "IkData");
         return Eigen::Vector3d(d.com_start);
-      }, "CoM at the last solve's start [m]");
+      }, "CoM at the last solve's start [m]")
+      .def("__copy__", [](const IkData& d) {
+        check_not_in_use(&d, "IkData");
+        return IkData(d);
+      })
+      .def("__deepcopy__", [](const IkData& d, const py::dict&) {
+        check_not_in_use(&d, "IkData");
+        return IkData(d);
+      }, py::arg("memo"), "An independent IkData of the same ik, holding the same task set and targets (e.g. one per thread).");
 
   py::class_<WholeBodyIk>(m, "WholeBodyIk",
                           "Whole-body IK of eq. 17 (slack eliminated, Gauss-Newton, Goldfarb-Idnani QP).")
@@ -364,9 +376,10 @@ void bind_ik(py::module_& m) {
         for (int h = 0; h < 2; ++h) out.row(h) = s.desired_force[h].transpose();
         return out;
       });
-  py::class_<ForceTracking>(m, "ForceTracking",
-                            "Force-tracking compliant grasp (eq. 18). k_F [m/(N s)], F_max [N], k_G [1/s], max_offset [m].")
-      .def(py::init([](double k_F, double F_max, double k_G, double max_offset) {
+  py::class_<ForceTracking> force_tracking(m, "ForceTracking",
+                            "Force-tracking compliant grasp (eq. 18). k_F [m/(N s)], F_max [N], k_G [1/s], max_offset [m].\n"
+                            "Picklable: the state is its constructor's keywords.");
+  force_tracking.def(py::init([](double k_F, double F_max, double k_G, double max_offset) {
              ForceTrackingParameters p;
              p.k_F = k_F;
              p.F_max = F_max;
@@ -376,6 +389,9 @@ void bind_ik(py::module_& m) {
            }),
            py::kw_only(), py::arg("k_F") = 0.005, py::arg("F_max") = 15.0, py::arg("k_G") = 2.0, py::arg("max_offset") = 0.2)
       .def_property_readonly("F_max", [](const ForceTracking& f) { return f.parameters().F_max; })
+      .def_property_readonly("k_F", [](const ForceTracking& f) { return f.parameters().k_F; })
+      .def_property_readonly("k_G", [](const ForceTracking& f) { return f.parameters().k_G; })
+      .def_property_readonly("max_offset", [](const ForceTracking& f) { return f.parameters().max_offset; })
       .def("reset", &ForceTracking::reset, py::arg("state"))
       .def(
           "step",
@@ -390,6 +406,7 @@ void bind_ik(py::module_& m) {
           py::arg("state"), py::arg("desired"), py::arg("measured_forces"), py::arg("dt"),
           "desired (2, 3) hand positions [m], measured_forces (2, 3) forces the hands apply to the object [N];\n"
           "returns the shifted targets (2, 3) [m] and updates state.");
+  dshumanoid_bindings::def_pickle_by_constructor(force_tracking, {"k_F", "F_max", "k_G", "max_offset"});
 
   py::class_<FeasibilityData>(m, "FeasibilityData", "Work memory of a FeasibilityChecker (create with checker.create_data(q)).")
       .def_property_readonly("q", [](const FeasibilityData& d) {

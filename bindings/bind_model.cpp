@@ -9,6 +9,7 @@
 #include <string>
 
 #include "argument_checks.hpp"
+#include "pickle_state.hpp"
 #include "dshumanoid/model/kinematics.hpp"
 #include "dshumanoid/model/robot_model.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
@@ -58,6 +59,32 @@ int frame_of(const RobotModel& model, const py::object& frame) {
       dshumanoid_bindings::checked_integer(frame, "frame index", 0, static_cast<long long>(model.frames.size()) - 1));
 }
 
+// What a RobotModel is rebuilt from when unpickled: the URDF text and the loader's options.
+const std::vector<std::string> kRobotModelState = {"urdf_xml", "urdf_path", "package_dirs", "locked_joints"};
+
+py::dict robot_model_state(const RobotModel& model) {
+  py::dict state;
+  state["urdf_xml"] = model.urdf_xml;
+  state["urdf_path"] = model.urdf_path;
+  state["package_dirs"] = model.package_dirs;
+  state["locked_joints"] = model.locked_joints;
+  return state;
+}
+
+RobotModel robot_model_from_state(const py::object& state) {
+  using dshumanoid_bindings::state_field;
+  const py::dict d = dshumanoid_bindings::checked_state(state, "RobotModel", kRobotModelState);
+  UrdfOptions options;
+  options.package_dirs = state_field<std::vector<std::string>>(d, "RobotModel", "package_dirs");
+  options.locked_joints = state_field<std::map<std::string, double>>(d, "RobotModel", "locked_joints");
+  const auto xml = state_field<std::string>(d, "RobotModel", "urdf_xml");
+  const auto path = state_field<std::string>(d, "RobotModel", "urdf_path");
+  // the same source name in errors as load_urdf_file; the path keeps relative meshes resolvable
+  RobotModel model = load_urdf_string(xml, options, path.empty() ? "<string>" : "'" + path + "'");
+  model.urdf_path = path;
+  return model;
+}
+
 Eigen::Matrix4d placement_matrix(const RobotModel& model, const RobotData& data, int frame) {
   return frame_placement(model, data, frame).matrix();
 }
@@ -77,14 +104,19 @@ void bind_model(py::module_& m) {
             for (size_t i = 0; i < d.world_p_body.size(); ++i) P.row(i) = d.world_p_body[i].transpose();
             return P;
           },
-          "World positions of the body origins [m], (nbodies, 3).");
+          "World positions of the body origins [m], (nbodies, 3).")
+      .def("__copy__", [](const RobotData& d) { return RobotData(d); })
+      .def("__deepcopy__", [](const RobotData& d, const py::dict&) { return RobotData(d); }, py::arg("memo"),
+           "An independent RobotData of the same model holding the same state.");
 
   py::class_<RobotModel>(m, "RobotModel",
                          "Immutable kinematic tree of a floating-base robot loaded from URDF.\n\n"
                          "q (nq = 7 + njoints): [base xyz [m], base quaternion (w,x,y,z), joints].\n"
                          "v (nv = 6 + njoints): [base linear velocity [m/s], base angular velocity\n"
                          "[rad/s], joint rates]; both base parts in WORLD axes, the linear one of the\n"
-                         "base origin.")
+                         "base origin.\n\n"
+                         "Picklable (multiprocessing, Ray): the state is the URDF text, urdf_path, package_dirs and\n"
+                         "locked_joints, and unpickling rebuilds the same model; copy.deepcopy copies it.")
       .def_static(
           "from_urdf",
           [](const std::filesystem::path& path, py::object locked_joints,
@@ -155,6 +187,11 @@ void bind_model(py::module_& m) {
            "mesh URIs resolved to files, ValueError naming the link when one cannot be found.")
       .def("visual_geometry", [](const RobotModel& model) { return geometry_list(model, resolve_geometry(model, false)); },
            "Visual elements, as collision_geometry().")
+      .def(py::pickle([](const RobotModel& model) { return robot_model_state(model); },
+                      [](const py::object& state) { return robot_model_from_state(state); }))
+      .def("__copy__", [](const RobotModel& model) { return RobotModel(model); })
+      .def("__deepcopy__", [](const RobotModel& model, const py::dict&) { return RobotModel(model); }, py::arg("memo"),
+           "A copy of every member (pickling instead rebuilds the model from its URDF text and options).")
       .def("__repr__", [](const RobotModel& model) {
         return "<RobotModel '" + model.name + "' nq=" + std::to_string(model.nq) + " nv=" + std::to_string(model.nv) +
                " frames=" + std::to_string(model.frames.size()) + ">";

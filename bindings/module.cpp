@@ -34,4 +34,8 @@ PYBIND11_MODULE(_core, m) {
   bind_ds_lpv(ds);
   bind_learn(learn);
   bind_learn_metrics(learn);
+  // pickle finds a class by its __module__ (dshumanoid._core.model, ...): make each one importable
+  py::dict modules = py::module_::import("sys").attr("modules");
+  for (const auto& sub : {model, math, bench, ds, collision, ik, control, learn})
+    modules[py::str(sub.attr("__name__"))] = sub;
 }

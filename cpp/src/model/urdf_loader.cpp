@@ -780,7 +780,9 @@ std::string read_file(const std::string& path) {
 
 RobotModel load_urdf_string(const std::string& xml, const UrdfOptions& options, const std::string& source_name) {
   const urdf::ModelInterfaceSharedPtr urdf = parse_checked(xml, source_name);
-  return build_model(*urdf, options, source_name);
+  RobotModel model = build_model(*urdf, options, source_name);
+  model.urdf_xml = xml;
+  return model;
 }
 
 namespace {

@@ -61,6 +61,10 @@ class BoxGraspParameters:
                  grasp_R_right_hand: ArrayLike | None = None) -> None: ...
     size: NDArray[np.float64]
     approach_offset: float
+    closing_rate: float
+    axis_hysteresis: float
+    grasp_R_left_hand: NDArray[np.float64]
+    grasp_R_right_hand: NDArray[np.float64]
     def points(self, state: BoxGraspState, x_v: ArrayLike, q_v: ArrayLike, v_v: ArrayLike, w_v: ArrayLike,
                left_hand: ArrayLike, right_hand: ArrayLike, forward: ArrayLike, closing: bool, dt: float) -> dict[str, Any]: ...
 
@@ -71,6 +75,7 @@ class WalkDs:
     target: NDArray[np.float64]
     max_speed: float
     max_turn_rate: float
+    heading_gain: float
     def velocity(self, x: ArrayLike) -> NDArray[np.float64]: ...
     def heading_rate(self, theta: float, velocity: ArrayLike) -> float: ...
     def step(self, x: ArrayLike, theta: float, dt: float) -> tuple[NDArray[np.float64], float, NDArray[np.float64], float]: ...

@@ -36,7 +36,9 @@ def default_humanoid_tasks(pelvis: str = "root_link", torso: str = "chest", head
                            posture_weight: float = 1e-4) -> list[TaskSpec]: ...
 
 class IkData:
-    """The runtime task set and work memory; change it with WholeBodyIk's setters."""
+    """The runtime task set and work memory; change it with WholeBodyIk's setters. copy.deepcopy gives an
+    independent IkData of the same ik (e.g. one per thread)."""
+    def __deepcopy__(self, memo: dict[int, Any]) -> IkData: ...
     target_positions: list[NDArray[np.float64]]
     target_orientations: list[NDArray[np.float64]]
     target_velocities: list[NDArray[np.float64]]
@@ -84,6 +86,9 @@ class ForceTrackingState:
 class ForceTracking:
     def __init__(self, *, k_F: float = 0.005, F_max: float = 15.0, k_G: float = 2.0, max_offset: float = 0.2) -> None: ...
     F_max: float
+    k_F: float
+    k_G: float
+    max_offset: float
     def reset(self, state: ForceTrackingState) -> None: ...
     def step(self, state: ForceTrackingState, desired: ArrayLike, measured_forces: ArrayLike, dt: float) -> NDArray[np.float64]: ...
 

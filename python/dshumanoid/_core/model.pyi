@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 Frame = str | int
 
 class RobotData:
+    def __deepcopy__(self, memo: dict[int, Any]) -> RobotData: ...
     @property
     def q(self) -> NDArray[np.float64]: ...
     @property
@@ -19,6 +20,11 @@ class RobotData:
         """(nbodies, 3) [m]"""
 
 class RobotModel:
+    """Picklable (state: the URDF text, urdf_path, package_dirs, locked_joints; rebuilt on unpickling)
+    and deep-copyable."""
+    def __getstate__(self) -> dict[str, Any]: ...
+    def __setstate__(self, state: dict[str, Any]) -> None: ...
+    def __deepcopy__(self, memo: dict[int, Any]) -> RobotModel: ...
     @staticmethod
     def from_urdf(path: str | os.PathLike[str], *, locked_joints: Mapping[str, float] | Iterable[str] | None = None,
                   package_dirs: Sequence[str] = ...) -> RobotModel: ...

@@ -59,6 +59,7 @@ class RobotModel {
   std::string urdf_path;  // file it was loaded from ("" when built from a string)
   std::string root_link;  // URDF root link (the floating base)
   std::vector<std::string> package_dirs;  // search path for package:// URIs
+  std::string urdf_xml;   // URDF text it was built from, so a copy can be rebuilt (pickling)
 
   // ---- actuated joints, index i <-> q[7 + i], v[6 + i]
   std::vector<std::string> joint_names;

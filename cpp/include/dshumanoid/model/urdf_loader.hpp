@@ -37,7 +37,7 @@ struct UrdfOptions {
 
 /// Loads a URDF file. The root link becomes the floating base.
 RobotModel load_urdf_file(const std::string& path, const UrdfOptions& options = {});
-/// Loads URDF XML from a string; source_name is used in error messages.
+/// Loads URDF XML from a string (kept in model.urdf_xml); source_name is used in error messages.
 RobotModel load_urdf_string(const std::string& xml, const UrdfOptions& options = {},
                             const std::string& source_name = "<string>");
 
