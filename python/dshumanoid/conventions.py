@@ -41,9 +41,8 @@ def _array(name: str, value, function: str) -> np.ndarray:
     if a.ndim not in (1, 2):
         raise ValueError(f"{function}(): argument {name!r} must have shape (n,) or (N, n), got shape {a.shape}")
     a = a.astype(float)
-    bad = np.argwhere(~np.isfinite(a))
-    if len(bad):
-        index = tuple(int(i) for i in bad[0])
+    if not np.isfinite(a).all():
+        index = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
         raise ValueError(f"{function}(): argument {name!r} has a non-finite entry {a[index]} at index "
                          f"{index[0] if a.ndim == 1 else index}")
     return a
@@ -95,17 +94,17 @@ def _base_rotations(quaternions: np.ndarray) -> np.ndarray:
 
 def _rotate_base(q: np.ndarray, v: np.ndarray, batched: bool, *, linear: bool, to_base: bool) -> np.ndarray:
     """v with its angular part (and linear part when `linear`) rotated world -> base (to_base) or back."""
+    parts = [slice(0, 3), slice(3, 6)] if linear else [slice(3, 6)]
     quat = np.atleast_2d(q)[:, 3:7]
     R = _base_rotations(quat / np.linalg.norm(quat, axis=1, keepdims=True))
     v2 = np.atleast_2d(v)
     n = max(len(R), len(v2))
     R = np.broadcast_to(R, (n, 3, 3))
     out = np.broadcast_to(v2, (n, v2.shape[1])).copy()
-    parts = [slice(0, 3), slice(3, 6)] if linear else [slice(3, 6)]
     for part in parts:
         # to_base: R^T x (row form x @ R); back: R x (row form x @ R^T)
         out[:, part] = np.einsum("nj,nji->ni", out[:, part], R) if to_base else np.einsum("nij,nj->ni", R, out[:, part])
-    return out if batched else out[0]
+    return out if batched else out[0]  # one path for both: a batch equals its rows bit for bit
 
 
 def configuration_to_pinocchio(q) -> np.ndarray:
