@@ -76,4 +76,8 @@ PYBIND11_MODULE(_core, m) {
   bind_control(control);
   bind_learn(learn);
   bind_learn_metrics(learn);
+  // `import dshumanoid._core.ik` and pickles that name the core path (older ones) find the submodules
+  py::dict modules = py::module_::import("sys").attr("modules");
+  for (const auto& sub : {model, math, bench, ds, collision, ik, control, learn})
+    modules[py::str(sub.attr("__name__"))] = sub;
 }

@@ -39,7 +39,15 @@ from ._core import math as _core_math, model as _core_model  # noqa: E402
 _public.reexport(_core_math, __name__, [n for n in dir() if hasattr(_core_math, n) and not n.startswith("_")])
 _public.reexport(_core_model, __name__, [n for n in dir() if hasattr(_core_model, n) and not n.startswith("_")])
 
-from . import collision, control, ds, ik, learn, models  # noqa: E402
+from .conventions import (  # noqa: E402
+    configuration_from_pinocchio,
+    configuration_to_pinocchio,
+    velocity_from_mujoco,
+    velocity_from_pinocchio,
+    velocity_to_mujoco,
+    velocity_to_pinocchio,
+)
+from . import collision, control, conventions, ds, ik, learn, models  # noqa: E402
 
 __version__ = "0.1.0"
 
@@ -51,6 +59,9 @@ __all__ = [
     "collision",
     "com_jacobian",
     "control",
+    "configuration_from_pinocchio",
+    "configuration_to_pinocchio",
+    "conventions",
     "forward_kinematics",
     "frame_jacobian",
     "frame_jacobians",
@@ -72,4 +83,8 @@ __all__ = [
     "quat_to_matrix",
     "rotation_log",
     "update_frame_placements",
+    "velocity_from_mujoco",
+    "velocity_from_pinocchio",
+    "velocity_to_mujoco",
+    "velocity_to_pinocchio",
 ]
