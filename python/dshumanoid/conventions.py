@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._public import public_dir as _public_dir
+
 __all__ = [
     "configuration_from_pinocchio",
     "configuration_to_pinocchio",
@@ -27,6 +29,7 @@ __all__ = [
     "velocity_to_mujoco",
     "velocity_to_pinocchio",
 ]
+__dir__ = _public_dir(__all__)
 
 _QUATERNION_TOLERANCE = 1e-6  # as check_configuration
 
