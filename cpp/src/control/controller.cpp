@@ -33,6 +33,9 @@ const char* to_string(Stage stage) {
 namespace {
 
 using Controller = GraspController;
+// Wrist F/T bias: re-taken while idle with the hands this close to standing (tau_x), low-passed
+// with this time constant [s] so a brief touch does not become the new zero.
+constexpr double kFreeHandsTau = 0.05, kForceBiasTime = 0.2;
 constexpr int kIdle = static_cast<int>(Manipulation::Idle), kApproach = static_cast<int>(Manipulation::Approach),
               kGrasp = static_cast<int>(Manipulation::Grasp), kLift = static_cast<int>(Manipulation::Lift),
               kHold = static_cast<int>(Manipulation::Hold), kRelease = static_cast<int>(Manipulation::Release);
@@ -340,6 +343,10 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
       force_bias_ = F_world;  // the hands' own weight as the sensors see it standing
       grasp_->reset(data_.object);
       initialised_ = true;
+    } else if (data_.manipulation == Manipulation::Idle && data_.grasp.tau_x < kFreeHandsTau) {
+      // hands free at the standing pose: the bias follows the sensors' drift and the posture
+      const double a = dt / (kForceBiasTime + dt);
+      for (int h = 0; h < 2; ++h) force_bias_[h] += a * (F_world[h] - force_bias_[h]);
     }
     for (int h = 0; h < 2; ++h) data_.hand_force[h] = -(R_w_ * (F_world[h] - force_bias_[h]));
     data_.forward = heading(q_cmd_, description_.base_forward);

@@ -232,3 +232,32 @@ TEST(Controller, TicksRunTheStagesAndAllocateNothing) {
   expect_error<std::invalid_argument>([&] { c.step(bad); }, {"r_wrist force"});
   EXPECT_EQ((c.command() - before).norm(), 0.0);
 }
+
+// A wrist F/T offset that appears while the hands are free (sensor drift, a posture change) is taken
+// into the bias in Idle; the same offset during an approach is not (it reads as a force on the hand).
+TEST(Controller, WristForceBiasIsRetakenWhileTheHandsAreFree) {
+  const RobotModel& model = icub();
+  const Eigen::VectorXd q0 = standing(model);
+  GraspControllerSettings s;
+  s.box.size = Eigen::Vector3d(0.12, 0.20, 0.12);
+  s.reach_tolerance = 0.03;
+  const Eigen::Vector3d phantom(0.0, 22.0, 0.0);  // [N] in the sensor frame
+  auto run = [&](const Eigen::Vector3d& box, double offset_from, double until) {
+    GraspController c(model, nullptr, feet(), q0, s);
+    RobotSensors in = standing_sensors(model, q0, 0.0, box);
+    for (double t = 0.0; t < until; t += s.dt) {
+      in.time = t;
+      in.hand_ft[0].force = t >= offset_from ? phantom : Eigen::Vector3d::Zero();
+      c.step(in);
+    }
+    return std::make_pair(c.manipulation(), c.data().hand_force[0].norm());
+  };
+  // out of reach: Idle throughout; 1.5 s (7.5 time constants) after the offset it is the new zero
+  const auto [idle_state, idle_force] = run(Eigen::Vector3d(1.5, 0.0, 0.56), 0.5, 2.0);
+  EXPECT_EQ(idle_state, Manipulation::Idle);
+  EXPECT_LT(idle_force, 0.1) << "[N] the idle hands' offset stays a phantom force";
+  // reachable: the approach starts at 0.5 s; an offset from 0.7 s is a force on the hand
+  const auto [approach_state, approach_force] = run(Eigen::Vector3d(0.31, 0.0, 0.56), 0.7, 1.0);
+  EXPECT_EQ(approach_state, Manipulation::Approach);
+  EXPECT_NEAR(approach_force, phantom.norm(), 1e-6) << "[N] the bias is frozen once the hands move";
+}

@@ -46,7 +46,7 @@ struct TaskSpec {
 struct IkSettings {
   // R of eq. 17 on every DoF, adapted Levenberg-Marquardt style: it starts at the reference
   // code's 0.01 and is multiplied by 0.3 (down to damping_min) after each step that lowers the
-  // merit (soft energy + 1e3 |hard error|_1, tried at step 1, 1/2, 1/4, 1/8), by 10 otherwise.
+  // merit (soft energy + 10 |hard error|_1, tried at step 1, 1/2, 1/4, 1/8), by 10 otherwise.
   // A constant 0.01 would slow Gauss-Newton in the directions only weak tasks control (rate
   // damping / (w s^2 + damping) per iteration); the merit test keeps unreachable targets from
   // making it diverge.
