@@ -6,9 +6,10 @@ stands in front of the robot (+x); boxes are free bodies on it. The scene is bui
 one scene builder for one robot and for several. This module holds the pieces a world is made of
 (BoxSpec, TableSpec, the cameras) and the one-robot SceneSettings that MujocoBackend takes.
 
-Friction. Box and hand geoms have sliding friction 1.0 (MuJoCo takes the larger of the two
-geoms' coefficients) and torsional friction 0.02 m (condim 4, so a box squeezed between two palms
-does not spin about the line through the contacts). Two palms squeezing with 15 N each hold up to
+Friction. Box and hand geoms have sliding friction 1.0 and torsional friction 0.02 m (condim 4,
+so a box squeezed between two palms does not spin about the line through the contacts). Box geoms
+have contact priority 1, so a box's own coefficients (BoxSpec.friction) govern its contacts with
+the hands, the table and the floor (MuJoCo would otherwise take the larger of the two geoms'). Two palms squeezing with 15 N each hold up to
 2 * mu * 15 N = 30 N, three times the weight of the heaviest default box (1 kg); tested with two
 pads in `tests/python/sim/test_sim_scene.py`.
 
@@ -189,6 +190,8 @@ def _lookat_xyaxes(pos: Sequence[float], target: Sequence[float]) -> list[float]
 #: Named cameras of the scene: name -> (position, point looked at).
 CAMERAS = {
     "front": ((1.25, -1.45, 1.15), (0.28, 0.0, 0.5)),
+    # from the robot's right and a little ahead: the whole standing robot, legs clear of the table
+    "robot": ((0.5, -1.6, 0.8), (0.2, 0.0, 0.5)),
     "side": ((0.3, -2.2, 0.8), (0.3, 0.0, 0.5)),
     "top": ((0.9, 0.0, 2.2), (0.35, 0.0, 0.4)),
 }
