@@ -4,15 +4,26 @@ and later out of reach: the hands follow, then return to the standing posture.
 
 MuJoCo simulation at 1 kHz, the C++ GraspController at 200 Hz (every 5 physics steps). Outputs in
 `out`: grasp.mp4, grasp_plots.png, grasp_metrics.json.
+
+Success is read from the physics (`PhysicalProbe`, `compute_metrics`): the box counts as held
+by the robot on a tick when MuJoCo has contacts between the box and BOTH hand geoms (l_hand,
+r_hand), none between the box and the table or the floor, the box is >= 1 cm above its start,
+and the person's weld is off (while the scripted person carries the box it is the person's, not
+the robot's). A run succeeds when the robot did not fall and held the box that way for
+HOLD_MIN_S without a break, lifted >= LIFT_MIN_M (median while held in the controller's hold
+phase), tilted <= TILT_MAX_RAD, and still holds it at the end (or a person has taken it).
+Otherwise `failure_mode` names the first reason of FAILURE_MODES that applies.
 """
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
+from typing import Mapping
 
 import numpy as np
 
@@ -20,37 +31,90 @@ from .. import models
 
 BOX = "box"
 BOX_SIZE = (0.12, 0.20, 0.12)
+BOX_MASS = 0.5
 TABLE_HEIGHT = 0.50
+TABLE_CENTER_XY = (0.40, 0.0)
+TABLE_TOP_SIZE = (0.34, 0.80)
 BOX_START = (0.31, 0.0, TABLE_HEIGHT + BOX_SIZE[2] / 2)
 
+# Success thresholds (module docstring), read from MuJoCo's state.
+HELD_CLEARANCE_M = 0.01   # box this far above its start (and off the table) to count as held
+LIFT_MIN_M = 0.08         # median lift while held in the hold phase
+HOLD_MIN_S = 3.0          # longest unbroken physical hold
+TILT_MAX_RAD = 0.3        # box tilt while held (a wedged, pitched box is not a grasp)
 
-def make_scene(box_pos=BOX_START):
-    """Scene: a table 0.50 m high whose front edge is 0.23 m in front of the robot, the 0.5 kg box on it."""
+#: failure_mode values, in the order they are tested ("" on success).
+FAILURE_MODES = {
+    "fell": "the robot fell (root_link below 0.40 m or its tilt 0.5 rad off the commanded one)",
+    "unreachable_object": "both hands never touched the box, and the start reach check found it out of reach",
+    "not_reached": "both hands never touched the box although the start reach check found it reachable",
+    "not_lifted": "both hands touched the box but never held it off the table, or lifted it less than LIFT_MIN_M",
+    "dropped": "the robot held the box, and at the end neither it nor the person holds it",
+    "tilted": "the box tilted more than TILT_MAX_RAD while held",
+    "hold_too_short": "held, but never HOLD_MIN_S without a break (e.g. a run too short)",
+}
+
+
+def box_quat(yaw: float) -> tuple[float, float, float, float]:
+    """(w, x, y, z) of a box turned by `yaw` [rad] about the vertical."""
+    return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+
+
+def make_scene(box_pos=BOX_START, *, size=BOX_SIZE, mass=BOX_MASS, yaw=0.0, friction=1.0):
+    """Scene: a table 0.50 m high whose front edge is 0.23 m in front of the robot, the box on it
+    (default 0.5 kg, 12 x 20 x 12 cm, friction 1.0)."""
     from ..sim.scene import BoxSpec, SceneSettings, TableSpec
 
-    table = TableSpec(center_xy=(0.40, 0.0), top_size=(0.34, 0.80), height=TABLE_HEIGHT)
-    box = BoxSpec(BOX, BOX_SIZE, 0.5, tuple(box_pos), rgba=(0.85, 0.45, 0.1, 1.0))
+    table = TableSpec(center_xy=TABLE_CENTER_XY, top_size=TABLE_TOP_SIZE, height=TABLE_HEIGHT)
+    box = BoxSpec(BOX, tuple(float(v) for v in size), float(mass), tuple(float(v) for v in box_pos),
+                  quat=box_quat(yaw), friction=float(friction), rgba=(0.85, 0.45, 0.1, 1.0))
     return SceneSettings(table=table, boxes=(box,), target_object=BOX)
 
 
-def make_controller(model, q_standing, *, dt=0.005, collision=True, cache_dir=None):
-    """The GraspController for the iCub with the scenario's settings."""
+def make_controller(model, q_standing, *, dt=0.005, collision=True, cache_dir=None, box_size=BOX_SIZE,
+                    **settings):
+    """The GraspController for the iCub with the scenario's settings; `settings` override
+    GraspControllerSettings attributes (e.g. auto_grasp=False)."""
     from .._core.collision import CollisionModel
     from .._core.control import GraspController, GraspControllerSettings
 
     s = GraspControllerSettings()
     s.dt = dt
-    s.box_size = np.array(BOX_SIZE)
+    s.box_size = np.array(box_size, dtype=float)
     s.reach_tolerance = 0.03
     # The simulated hands sit 1-2 cm below the IK command under the box's weight (PD position
     # control): command 12 cm for a ~10 cm lift.
     s.lift_height = 0.12
+    for name, value in settings.items():
+        setattr(s, name, value)
     cm = None
     if collision:
-        cache = cache_dir or os.path.join(os.path.expanduser("~"), ".cache", "dshumanoid")
-        cm = CollisionModel.from_robot(model, cache_dir=cache)
+        cm = CollisionModel.from_robot(model, cache_dir=cache_dir or _cache_dir())
     ctrl = GraspController(model, q_standing, models.foot_patches(model), cm, s)
     return ctrl
+
+
+def _cache_dir() -> str:
+    return os.path.join(os.path.expanduser("~"), ".cache", "dshumanoid")
+
+
+def reach_check(model, q_standing, sensors: Mapping, *, box_size=BOX_SIZE, collision=True, dt=0.005) -> dict:
+    """Is the object of `sensors` (the robot standing at the start) in the controller's reach set?
+    A GraspController with auto_grasp off and a full reachability IK (50 iterations, a check every
+    other tick) is ticked on these sensors: its FeasibilityChecker's verdict (the grasp poses on
+    the box's faces: hands within reach_tolerance, balanced, free of self-collision).
+    Returns {reachable, reach_position_error_m (max of the two hands)}."""
+    ctrl = make_controller(model, q_standing, dt=dt, collision=collision, box_size=box_size, auto_grasp=False,
+                           feasibility_iterations=50, check_period=0.0)
+    s = dict(sensors)
+    t0 = float(s["time"])
+    info = {}
+    for k in range(4):  # a check is solved on one tick and evaluated on the next
+        s["time"] = t0 + k * dt
+        ctrl.step(s)
+        info = ctrl.info()
+    err = np.asarray(info.get("reach_position_error", [np.nan, np.nan]), float)
+    return {"reachable": bool(info["reachable"]), "reach_position_error_m": float(np.max(err))}
 
 
 @dataclass
@@ -77,33 +141,130 @@ class Log:
     hand_box: list = field(default_factory=list)      # box position relative to the hands' midpoint (3,)
     q_cmd: list = field(default_factory=list)         # commanded configuration (nq), controller world
     cmd_hands: list = field(default_factory=list)     # (2, 3) hands at the command, controller world
+    # physics (MuJoCo ground truth, sensor world), see PhysicalProbe
+    hand_contact: list = field(default_factory=list)  # (2,) box touches the left / right hand geom
+    box_on_table: list = field(default_factory=list)  # box touches the table or the floor
+    person: list = field(default_factory=list)        # the person's weld holds the box
+    held: list = field(default_factory=list)          # held by the robot (module docstring)
+    box_lift: list = field(default_factory=list)      # box centre above its start [m]
+    box_tilt: list = field(default_factory=list)      # angle of the box's z axis from the vertical [rad]
+    squeeze_contact: list = field(default_factory=list)  # (2,) horizontal contact force of each hand on the box [N]
+    sim_com_margin: list = field(default_factory=list)   # simulated CoM to the edge of the soles in floor contact [m]
+    est_com_margin: list = field(default_factory=list)   # the controller's estimated CoM, same margin [m]
+
+
+class PhysicalProbe:
+    """Reads from MuJoCo whether the robot holds the box: contacts of the box with each hand geom,
+    the table and the floor; the person's weld; the box's lift and tilt; the hands' squeeze from
+    the contact forces; the simulated CoM's margin in the support polygon of the soles touching
+    the floor (positive inside)."""
+
+    def __init__(self, backend, box: str = BOX):
+        m = backend.model
+        self.backend, self.world, self.m, self.d, self.box = backend, backend.world, m, backend.data, box
+        self.box_id = m.body(box).id
+        self.hand_ids = (m.body("l_hand").id, m.body("r_hand").id)
+        self.support_ids = {m.body("table").id, 0}          # table and the world body (the floor)
+        self.floor_geom = m.geom("floor").id
+        self.soles = [m.geom(f"{side}_sole_collision").id for side in ("l", "r")]
+        self.start_z = float(backend.object_pose(box)[0][2])
+        self._f6 = np.zeros(6)
+
+    def read(self) -> dict:
+        import mujoco
+
+        m, d = self.m, self.d
+        n = d.ncon
+        g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
+        b1, b2 = m.geom_bodyid[g1], m.geom_bodyid[g2]
+        on_box = (b1 == self.box_id) | (b2 == self.box_id)
+        other = np.where(b1 == self.box_id, b2, b1)
+        hands = [bool(np.any(on_box & (other == h))) for h in self.hand_ids]
+        on_support = bool(np.any(on_box & np.isin(other, list(self.support_ids))))
+        person = self.world.object_held(self.box)
+        pos, quat = self.backend.object_pose(self.box)
+        lift = float(pos[2] - self.start_z)
+        tilt = float(math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (quat[1] ** 2 + quat[2] ** 2)))))
+        held = hands[0] and hands[1] and not on_support and not person and lift >= HELD_CLEARANCE_M
+        push = np.zeros((2, 3))
+        if hands[0] and hands[1]:
+            for i in np.nonzero(on_box)[0]:
+                for k, h in enumerate(self.hand_ids):
+                    if other[i] == h:
+                        mujoco.mj_contactForce(m, d, int(i), self._f6)
+                        # all of one hand's contacts act on the box with one sign: its size is the push
+                        push[k] += d.contact.frame[i].reshape(3, 3).T @ self._f6[:3]
+        squeeze = [float(np.linalg.norm(f[:2])) for f in push]  # horizontal: the vertical part carries the box
+        soles_down = [g for g in self.soles
+                      if np.any(((g1 == g) & (g2 == self.floor_geom)) | ((g2 == g) & (g1 == self.floor_geom)))]
+        margin = support_margin(self.backend.robot_com()[:2], [self._sole_corners(g) for g in soles_down])
+        return {"hands": hands, "on_support": on_support, "person": person, "held": held, "lift": lift,
+                "tilt": tilt, "squeeze": squeeze, "com_margin": margin}
+
+    def _sole_corners(self, g: int) -> np.ndarray:
+        c, R, h = self.d.geom_xpos[g], self.d.geom_xmat[g].reshape(3, 3), self.m.geom_size[g]
+        return np.array([c + R @ [sx * h[0], sy * h[1], -h[2]] for sx in (-1, 1) for sy in (-1, 1)])[:, :2]
+
+
+def support_margin(point, patches) -> float:
+    """Signed distance [m] of a 2D point to the edge of the convex hull of the patches' corners
+    (positive inside); -inf without a patch (no foot on the floor)."""
+    pts = np.concatenate([np.asarray(p, float) for p in patches]) if patches else np.zeros((0, 2))
+    if len(pts) < 3:
+        return -math.inf
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+    hull: list = []
+    for seq in (pts, pts[::-1]):  # Andrew's monotone chain: lower then upper half, counter-clockwise
+        half: list = []
+        for q in seq:
+            while len(half) >= 2 and _cross2(half[-1] - half[-2], q - half[-2]) <= 0:
+                half.pop()
+            half.append(q)
+        hull += half[:-1]
+    p = np.asarray(point, float)
+    dist = []
+    for a, b in zip(hull, hull[1:] + hull[:1]):
+        e = b - a
+        dist.append(_cross2(e, p - a) / float(np.linalg.norm(e)))
+    return min(dist)
+
+
+def _cross2(a, b) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
 
 
 PHASES = ["idle", "approach", "grasp", "lift", "hold", "release"]
 
 
-def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video: str | None = None,
-        progress: bool = False, control_every: int = 5, collision: bool = True,
+def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_size=BOX_SIZE,
+        box_mass: float = BOX_MASS, box_yaw: float = 0.0, box_friction: float = 1.0, video: str | None = None,
+        camera: str = "robot", progress: bool = False, control_every: int = 5, collision: bool = True,
         pushes=(), moves=(), viewer: bool | object = False) -> tuple[Log, dict]:
     """Runs the scenario; returns the log and the metrics. script=False: no person (the box stays
-    where it is until the robot moves it); the run ends at `duration` [s]. pushes: (t [s], body,
-    force (3,) world [N], duration [s]) applied by backend.push. moves: (phase, delay [s], delta
-    (3,) sensor world [m], duration [s]): `delay` s after the controller first enters `phase`, a
-    person moves the box by `delta` (kinematic path over `duration`, then the box is let go on
-    the table); independent of `script`. viewer: True shows the run in MuJoCo's viewer at real time
-    (needs a display), or a factory (model, data) -> viewer; closing the window ends the run."""
+    where it is until the robot moves it); the run ends at `duration` [s]. box_*: the box's centre
+    (3,) [m], edge lengths (3,) [m], mass [kg], yaw about the vertical [rad] and sliding friction
+    (the controller is told its size). pushes: (t [s], body, force (3,) world [N], duration [s])
+    applied by backend.push. moves: (phase, delay [s], delta (3,) sensor world [m], duration [s]):
+    `delay` s after the controller first enters `phase`, a person moves the box by `delta`
+    (kinematic path over `duration`, then the box is let go); independent of `script`. video: MP4
+    path (None: no rendering) seen from `camera` (dshumanoid.sim.CAMERAS). viewer: True shows the
+    run in MuJoCo's viewer at real time (needs a display), or a factory (model, data) -> viewer;
+    closing the window ends the run."""
     from ..sim.backend import MujocoBackend
 
     model = models.load_icub()
     q0 = models.standing_configuration(model)
-    backend = MujocoBackend(make_scene(box_pos))
+    backend = MujocoBackend(make_scene(box_pos, size=box_size, mass=box_mass, yaw=box_yaw, friction=box_friction))
     if tuple(backend.joint_names) != tuple(model.joint_names):
         raise RuntimeError("MuJoCo and controller joint orders differ")
-    ctrl = make_controller(model, q0, dt=backend.dt * control_every, collision=collision)
+    ctrl = make_controller(model, q0, dt=backend.dt * control_every, collision=collision, box_size=box_size)
+    reach = reach_check(model, q0, backend.read_sensors(), box_size=box_size, collision=collision,
+                        dt=backend.dt * control_every)
+    probe = PhysicalProbe(backend)
     rec = None
     if video:
         from ..sim.render import VideoRecorder
-        rec = VideoRecorder(backend.model, backend.data, video, fps=15, width=480, height=360)
+        rec = VideoRecorder(backend.model, backend.data, video, fps=15, width=480, height=360, camera=camera)
     view = None
     if viewer:
         from ..sim.viewer import RealTimeViewer
@@ -161,6 +322,7 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video
             log.com.append(info["com"])
             log.sim_com.append(T[:3, :3] @ backend.robot_com() + T[:3, 3])
             log.com_margin.append(info["com_margin"])
+            log.est_com_margin.append(float(info["measured_com_margin"]))
             log.tau_x.append(info["tau_x"])
             log.tau_q.append(info["tau_q"])
             log.base_z.append(float(sensors["base_pos"][2]))
@@ -173,6 +335,15 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video
             log.hand_box.append(info["object"]["pos"] - hands.mean(axis=0))
             log.q_cmd.append(ctrl.command)
             log.cmd_hands.append(np.array(info["commanded_hand_pos"]))
+            ph = probe.read()
+            log.hand_contact.append(ph["hands"])
+            log.box_on_table.append(ph["on_support"])
+            log.person.append(ph["person"])
+            log.held.append(ph["held"])
+            log.box_lift.append(ph["lift"])
+            log.box_tilt.append(ph["tilt"])
+            log.squeeze_contact.append(ph["squeeze"])
+            log.sim_com_margin.append(ph["com_margin"])
             phase_first.setdefault(info["phase"], t)
             for mv in list(pending_moves):
                 p_, d_, dx_, T_ = mv
@@ -218,52 +389,120 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, video
     if view is not None:
         view.close()
     events.sort()
-    metrics = compute_metrics(log, events, wall, ctrl_time, duration)
-    metrics["render_s"] = render_s
-    metrics["real_time_factor_without_video"] = duration / (wall - render_s) if wall > render_s else None
+    metrics = compute_metrics(log, events, wall, ctrl_time, duration, reach=reach, render_s=render_s)
+    metrics["box"] = {"position_m": [float(v) for v in box_pos], "size_m": [float(v) for v in box_size],
+                      "mass_kg": float(box_mass), "yaw_rad": float(box_yaw), "friction": float(box_friction)}
     return log, metrics
 
 
-def compute_metrics(log: Log, events, wall, ctrl_time, duration) -> dict:
+def _runs(flags) -> list[tuple[int, int]]:
+    """[start, end) index ranges of the True stretches of a boolean sequence."""
+    f = np.concatenate([[False], np.asarray(flags, bool), [False]])
+    edges = np.flatnonzero(np.diff(f.astype(int)))
+    return list(zip(edges[::2], edges[1::2]))
+
+
+def _median(a) -> float | None:
+    a = np.asarray(a, float)
+    return float(np.median(a)) if a.size else None
+
+
+def compute_metrics(log: Log, events, wall, ctrl_time, duration, *, reach: dict | None = None,
+                    render_s: float = 0.0) -> dict:
+    """The run's metrics, the holding ones read from the physics (PhysicalProbe), with `success`
+    and `failure_mode` (module docstring, FAILURE_MODES). reach: reach_check's result."""
     t = np.array(log.t)
     phase = np.array(log.phase)
     box = np.array(log.box_pos)
-    held = np.isin(phase, ["hold"])
-    table_top = TABLE_HEIGHT + BOX_SIZE[2] / 2
-    f_meas = np.array(log.f_meas)
-    f_des = np.array(log.f_des)
-    squeeze = held & (f_des.min(axis=1) > 1.0) if len(t) else held
-    hb = np.array(log.hand_box)
     tick = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
-    person = [e for e in events if e[1].startswith("person")]
-    if person:  # slip relative to the hands while held, before a person moves the box
-        held_still = held & (t < person[0][0])
+    hold_phase = phase == "hold"
+    held = np.array(log.held, bool)
+    person = np.array(log.person, bool)
+    contact = np.array(log.hand_contact, bool).reshape(-1, 2)
+    lift = np.array(log.box_lift)
+    tilt = np.array(log.box_tilt)
+    f_meas = np.array(log.f_meas).reshape(-1, 2)
+    f_des = np.array(log.f_des).reshape(-1, 2)
+    sq_contact = np.array(log.squeeze_contact).reshape(-1, 2)
+    hb = np.array(log.hand_box)
+    sim_margin = np.array(log.sim_com_margin)
+    supported = np.isfinite(sim_margin)
+    est_margin = np.array(log.est_com_margin)      # -1: the controller saw no foot contact (its sentinel)
+    runs = _runs(held)
+    longest = float(max((e - s for s, e in runs), default=0) * tick)
+    held_hold = held & hold_phase                          # held, the lift ramp over
+    lift_held = lift[held_hold] if held_hold.any() else lift[held]
+    first_held = runs[0][0] if runs else None
+    end = max(1, int(round(0.25 / tick))) if tick > 0 else 1   # the last 0.25 s
+    end_held = bool(len(held) and held[-end:].all())
+    end_person = bool(len(person) and person[-1])
+    fell = (bool(np.min(log.base_z) < 0.40 or np.max(np.abs(np.array(log.tilt) - np.array(log.cmd_tilt))) > 0.5)
+            if log.base_z else False)
+    reachable = None if reach is None else bool(reach["reachable"])
+    touched = bool(len(contact) and (contact[:, 0] & contact[:, 1]).any())
+    # slip: the box relative to the hands over the first unbroken hold in the hold phase
+    slip = None
+    for s_, e_ in _runs(held_hold):
+        slip = float(np.max(np.linalg.norm(hb[s_:e_] - hb[s_], axis=1)))
+        break
+    if fell:
+        mode = "fell"
+    elif not touched:
+        mode = "unreachable_object" if reachable is False else "not_reached"
+    elif not held.any():
+        mode = "not_lifted"
+    elif not (end_held or end_person):
+        mode = "dropped"
+    elif tilt[held].max() > TILT_MAX_RAD:
+        mode = "tilted"
+    elif float(np.median(lift_held)) < LIFT_MIN_M:
+        mode = "not_lifted"
+    elif longest < HOLD_MIN_S - 1e-9:
+        mode = "hold_too_short"
     else:
-        held_still = held
+        mode = ""
     m = {
+        "success": mode == "",
+        "failure_mode": mode,
+        "reachable": reachable,
+        "reach_position_error_m": None if reach is None else reach["reach_position_error_m"],
+        "fell": fell,
         "duration_s": duration,
         "wall_s": wall,
+        "render_s": render_s,
         "real_time_factor": duration / wall if wall > 0 else None,
+        "real_time_factor_without_rendering": duration / (wall - render_s) if wall > render_s else None,
         "tick_mean_ms": 1e3 * float(np.mean(log.tick_s)) if log.tick_s else None,
         "tick_max_ms": 1e3 * float(np.max(log.tick_s)) if log.tick_s else None,
         "controller_share_of_wall": ctrl_time / wall if wall > 0 else None,
         "phases_s": {p: float(np.sum(phase == p)) * tick for p in PHASES},
-        "first_hold_s": float(t[held][0]) if held.any() else None,
-        "box_max_lift_m": float(box[:, 2].max() - table_top) if len(box) else None,
-        "box_lift_while_held_m": float(np.median(box[held, 2]) - table_top) if held.any() else None,
-        "squeeze_desired_N": float(np.median(f_des[squeeze])) if squeeze.any() else None,
-        "squeeze_measured_N": float(np.median(f_meas[squeeze])) if squeeze.any() else None,
-        "box_slip_while_held_m": (float(np.max(np.linalg.norm(hb[held_still] - hb[held_still][0], axis=1)))
-                                  if held_still.any() else None),
-        "box_held_s": float(np.sum(held_still)) * tick,
-        "min_com_margin_m": float(np.min(log.com_margin)) if log.com_margin else None,
+        "first_hold_phase_s": float(t[hold_phase][0]) if hold_phase.any() else None,
+        "first_held_s": float(t[first_held]) if first_held is not None else None,
+        # physics: held by the robot (module docstring)
+        "box_held_s": float(held.sum()) * tick,
+        "box_longest_hold_s": longest,
+        "box_held_at_end": end_held,
+        "box_taken_by_person": end_person,
+        "box_lift_while_held_m": _median(lift_held),
+        "box_max_lift_while_held_m": float(lift[held].max()) if held.any() else None,
+        "box_max_lift_m": float(lift.max()) if len(lift) else None,
+        "box_max_tilt_while_held_rad": float(tilt[held].max()) if held.any() else None,
+        "box_max_tilt_rad": float(tilt.max()) if len(tilt) else None,
+        "box_slip_while_held_m": slip,
+        "squeeze_desired_N": _median(f_des[held].min(axis=1)) if held.any() else None,
+        "squeeze_measured_N": _median(f_meas[held].mean(axis=1)) if held.any() else None,   # wrist F/T
+        "squeeze_contact_N": _median(sq_contact[held].mean(axis=1)) if held.any() else None,  # MuJoCo contacts
+        "hold_phase_without_box_s": float(np.sum(hold_phase & ~held & ~person)) * tick,
+        # CoM margins to the support polygon's edge (positive inside)
+        "min_com_margin_m": float(np.min(sim_margin[supported])) if supported.any() else None,  # simulated robot
+        "com_margin_unsupported_ticks": int(np.sum(~supported)),   # no sole on the floor: no polygon
+        "min_estimated_com_margin_m": float(np.min(est_margin[est_margin != -1.0])) if (est_margin != -1.0).any() else None,
+        "min_commanded_com_margin_m": float(np.min(log.com_margin)) if log.com_margin else None,
         "sim_com_xy_range_m": (np.ptp(np.array(log.sim_com)[:, :2], axis=0).tolist() if log.sim_com else None),
         "min_base_height_m": float(np.min(log.base_z)) if log.base_z else None,
         "max_tilt_rad": float(np.max(log.tilt)) if log.tilt else None,
         "max_commanded_tilt_rad": float(np.max(log.cmd_tilt)) if log.cmd_tilt else None,
         "max_tilt_error_rad": float(np.max(np.abs(np.array(log.tilt) - np.array(log.cmd_tilt)))) if log.tilt else None,
-        "fell": (bool(np.min(log.base_z) < 0.40 or np.max(np.abs(np.array(log.tilt) - np.array(log.cmd_tilt))) > 0.5)
-                 if log.base_z else None),
         "collision_rejections": int(np.sum(log.collision)),
         "sim_self_contact_ticks": int(np.sum(np.array(log.self_contacts) > 0)),
         "final_phase": log.phase[-1] if log.phase else None,
@@ -307,9 +546,12 @@ def draw(log: Log, metrics: dict):
     ax[4].step(t, [PHASES.index(p) for p in log.phase], where="post", color="C0", label="controller phase")
     ax[4].set_yticks(range(len(PHASES))); ax[4].set_yticklabels(PHASES)
     ax[4].set_ylabel("controller phase")
-    box = np.array(log.box_pos)
     a4 = ax[4].twinx()
-    a4.plot(t, box[:, 2] - (TABLE_HEIGHT + BOX_SIZE[2] / 2), color="C1", label="box lift above the table")
+    a4.plot(t, log.box_lift, color="C1", label="box lift above its start")
+    held = np.array(log.held, bool)
+    if held.any():
+        a4.fill_between(t, 0, 1, where=held, color="C2", alpha=0.15, transform=a4.get_xaxis_transform(),
+                        label="held by the robot (MuJoCo contacts)")
     a4.set_ylabel("box lift [m]", color="C1")
     _twin_legend(ax[4], a4)
     ax[4].set_xlabel("time [s]")
@@ -344,21 +586,216 @@ def plot(log: Log, metrics: dict, path: Path) -> None:
     draw(log, metrics).savefig(path, dpi=90)
 
 
-def main(out: str = "out/grasp", model_name: str | None = None, viewer: bool = False) -> int:
+# -- options of `dshumanoid run grasp` (also the keys of its --config YAML file) ------------------
+
+@dataclass(frozen=True)
+class GraspOptions:
+    """What a grasp run varies. Defaults: the demo (the 0.5 kg 12 x 20 x 12 cm box at (0.31, 0) m,
+    friction 1, the scripted person, 28 s, a video from the "robot" camera)."""
+
+    mass: float = BOX_MASS                                  # [kg]
+    size: tuple[float, float, float] = BOX_SIZE             # edge lengths along the robot's x, y, z [m]
+    position: tuple[float, float] = (BOX_START[0], BOX_START[1])   # box centre on the table, robot frame [m]
+    yaw: float = 0.0                                        # [rad] about the vertical
+    friction: float = 1.0                                   # sliding friction of the box's contacts
+    duration: float = 28.0                                  # simulated [s]
+    seed: int | None = None                                 # draw the box as campaign trial `seed` does
+    camera: str = "robot"                                   # dshumanoid.sim.CAMERAS
+    video: bool = True
+    person: bool = True                                     # the scripted person (moves the box, takes it away)
+
+    @property
+    def box_pos(self) -> tuple[float, float, float]:
+        """The box centre resting on the table [m]."""
+        return (float(self.position[0]), float(self.position[1]), TABLE_HEIGHT + float(self.size[2]) / 2)
+
+    def validated(self) -> "GraspOptions":
+        """ValueError naming the option when the box does not lie on the table top."""
+        c, s_ = math.cos(self.yaw), math.sin(self.yaw)
+        hx, hy = self.size[0] / 2, self.size[1] / 2
+        ex, ey = abs(c) * hx + abs(s_) * hy, abs(s_) * hx + abs(c) * hy   # half extents of the turned footprint
+        x0, x1 = TABLE_CENTER_XY[0] - TABLE_TOP_SIZE[0] / 2, TABLE_CENTER_XY[0] + TABLE_TOP_SIZE[0] / 2
+        y0, y1 = TABLE_CENTER_XY[1] - TABLE_TOP_SIZE[1] / 2, TABLE_CENTER_XY[1] + TABLE_TOP_SIZE[1] / 2
+        x, y = self.position
+        if not (x0 <= x - ex and x + ex <= x1 and y0 <= y - ey and y + ey <= y1):
+            raise ValueError(f"position: the box at ({x:g}, {y:g}) m (size {','.join(f'{v:g}' for v in self.size)} m, "
+                             f"yaw {self.yaw:g} rad) is not on the table top: its footprint spans x {x - ex:.3f}..{x + ex:.3f}, "
+                             f"y {y - ey:.3f}..{y + ey:.3f} m, the table x {x0:.2f}..{x1:.2f}, y {y0:.2f}..{y1:.2f} m")
+        return self
+
+    def run_kwargs(self) -> dict:
+        """The keyword arguments of `run` (but video) for these options."""
+        return {"script": self.person, "box_pos": self.box_pos, "box_size": tuple(self.size), "box_mass": self.mass,
+                "box_yaw": self.yaw, "box_friction": self.friction, "camera": self.camera}
+
+
+def _number(lo: float, hi: float, unit: str, *, open_low: bool = False):
+    """A parser: a number in [lo, hi] ((lo, hi] with open_low) from text or a YAML value."""
+    span = f"{'>' if open_low else '>='} {lo:g} and <= {hi:g}" + (f" [{unit}]" if unit else "")
+
+    def parse(value):
+        try:
+            if isinstance(value, bool):
+                raise ValueError
+            x = float(value.strip() if isinstance(value, str) else value)
+        except (TypeError, ValueError):
+            raise ValueError(f"expected a number {span}, got {value!r}") from None
+        if not (math.isfinite(x) and (x > lo if open_low else x >= lo) and x <= hi):
+            raise ValueError(f"expected a number {span}, got {value!r}")
+        return x
+    return parse
+
+
+def _numbers(names: str, lo: float, hi: float, unit: str):
+    """A parser: len(names) comma-separated numbers (or a YAML list) each in [lo, hi]."""
+    n = len(names)
+    one = _number(lo, hi, unit)
+
+    def parse(value):
+        items = value.split(",") if isinstance(value, str) else value
+        if not isinstance(items, (list, tuple)) or len(items) != n:
+            raise ValueError(f"expected {n} comma-separated numbers {','.join(names)} [{unit}], got {value!r}")
+        try:
+            return tuple(one(v) for v in items)
+        except ValueError as e:
+            raise ValueError(f"{','.join(names)}: {e}") from None
+    return parse
+
+
+def _whole(value):
+    if isinstance(value, bool) or (isinstance(value, float) and not value.is_integer()):
+        raise ValueError(f"expected a whole number >= 0, got {value!r}")
+    try:
+        v = int(value.strip() if isinstance(value, str) else value)
+    except (TypeError, ValueError):
+        raise ValueError(f"expected a whole number >= 0, got {value!r}") from None
+    if v < 0:
+        raise ValueError(f"expected a whole number >= 0, got {v}")
+    return v
+
+
+def _camera(value):
+    from ..sim.scene import CAMERAS
+
+    if value not in CAMERAS:
+        raise ValueError(f"unknown camera {value!r}; cameras: {', '.join(CAMERAS)}")
+    return str(value)
+
+
+def _flag(value):
+    if not isinstance(value, bool):
+        raise ValueError(f"expected true or false, got {value!r}")
+    return value
+
+
+#: option -> parser of its value (text from the command line, or a YAML value); ValueError says what is wrong.
+OPTION_PARSERS = {
+    "mass": _number(0.0, 50.0, "kg", open_low=True),
+    "size": _numbers("xyz", 0.03, 0.40, "m"),
+    "position": _numbers("xy", -10.0, 10.0, "m"),
+    "yaw": _number(-math.pi, math.pi, "rad"),
+    "friction": _number(0.0, 5.0, "", open_low=True),
+    "duration": _number(0.0, 3600.0, "s", open_low=True),
+    "seed": _whole,
+    "camera": _camera,
+    "video": _flag,
+    "person": _flag,
+}
+
+
+def draw_box(seed: int) -> dict:
+    """The box of campaign trial `seed` (seeded, the same on every machine): mass log-uniform in
+    0.2-3 kg, size 8-14 x 14-24 x 8-14 cm, yaw +-0.35 rad, friction 0.2-1.2, position x from the
+    table's front edge to 0.50 m (within and beyond reach; the footprint on the table), y +-0.18 m."""
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 13]))
+    size = (float(rng.uniform(0.08, 0.14)), float(rng.uniform(0.14, 0.24)), float(rng.uniform(0.08, 0.14)))
+    mass = float(np.exp(rng.uniform(np.log(0.2), np.log(3.0))))
+    yaw = float(rng.uniform(-0.35, 0.35))
+    friction = float(rng.uniform(0.2, 1.2))
+    c, s_ = abs(math.cos(yaw)), abs(math.sin(yaw))
+    ex = c * size[0] / 2 + s_ * size[1] / 2
+    x_min = TABLE_CENTER_XY[0] - TABLE_TOP_SIZE[0] / 2 + ex + 0.005
+    x_max = min(0.50, TABLE_CENTER_XY[0] + TABLE_TOP_SIZE[0] / 2 - ex - 0.005)   # the whole footprint on the table
+    position = (float(rng.uniform(x_min, x_max)), float(rng.uniform(-0.18, 0.18)))
+    return {"mass": mass, "size": size, "position": position, "yaw": yaw, "friction": friction}
+
+
+def load_config(path: str | os.PathLike) -> dict:
+    """The options of a --config YAML file (a mapping of OPTION_PARSERS keys), parsed; ValueError
+    naming the file and the key."""
+    import yaml
+
+    where = f"--config {os.fspath(path)}"
+    try:
+        text = Path(path).read_text()
+    except FileNotFoundError:
+        raise ValueError(f"{where}: no such file") from None
+    except OSError as e:
+        raise ValueError(f"{where}: cannot read it: {e.strerror or e}") from None
+    try:
+        values = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        at = f" (line {mark.line + 1})" if mark is not None else ""
+        raise ValueError(f"{where}: not valid YAML{at}") from None
+    if values is None:
+        return {}
+    if not isinstance(values, dict):
+        raise ValueError(f"{where}: expected a mapping of options, got {type(values).__name__}")
+    out = {}
+    for key, value in values.items():
+        if key not in OPTION_PARSERS:
+            raise ValueError(f"{where}: unknown key {key!r}; known: {', '.join(OPTION_PARSERS)}")
+        try:
+            out[key] = OPTION_PARSERS[key](value)
+        except ValueError as e:
+            raise ValueError(f"{where}: {key}: {e}") from None
+    return out
+
+
+def resolve_options(given: Mapping | None = None, config: str | os.PathLike | None = None) -> GraspOptions:
+    """GraspOptions from the defaults, then the box of `seed` (draw_box), then the config file's
+    values, then `given` (parsed options, e.g. the command line's; None values are not given).
+    ValueError naming the option."""
+    given = {k: v for k, v in (given or {}).items() if v is not None}
+    unknown = sorted(set(given) - set(OPTION_PARSERS))
+    if unknown:
+        raise ValueError(f"unknown grasp option(s) {unknown}; known: {', '.join(OPTION_PARSERS)}")
+    from_file = load_config(config) if config is not None else {}
+    seed = given.get("seed", from_file.get("seed"))
+    values = {} if seed is None else draw_box(seed)
+    values.update(from_file)
+    values.update(given)
+    return replace(GraspOptions(), **values).validated()
+
+
+def main(out: str = "out/grasp", model_name: str | None = None, viewer: bool = False,
+         options: GraspOptions | None = None) -> int:
     if model_name not in (None, models.DEFAULT_ICUB):
         print(f"grasp scenario: only {models.DEFAULT_ICUB} is supported, got {model_name!r}", file=sys.stderr)
         return 2
+    o = (options or GraspOptions()).validated()
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
-    video = out_dir / "grasp.mp4"
-    log, metrics = run(28.0, video=os.fspath(video), progress=True, viewer=viewer)
+    video = out_dir / "grasp.mp4" if o.video else None
+    log, metrics = run(o.duration, video=None if video is None else os.fspath(video), progress=True, viewer=viewer,
+                       **o.run_kwargs())
+    metrics["options"] = {f.name: getattr(o, f.name) for f in fields(o)}
     plots = out_dir / "grasp_plots.png"
     plot(log, metrics, plots)
     mpath = out_dir / "grasp_metrics.json"
     mpath.write_text(json.dumps(metrics, indent=2))
-    print(f"box lifted {metrics['box_lift_while_held_m']} m while held; squeeze {metrics['squeeze_measured_N']} N "
-          f"(F_d {metrics['squeeze_desired_N']} N); real-time factor {metrics['real_time_factor']:.1f} "
-          f"({metrics['real_time_factor_without_video']:.1f} without the video); "
-          f"tick {metrics['tick_mean_ms']:.3f} ms")
-    print(f"video:   {video}\nplots:   {plots}\nmetrics: {mpath}")
+
+    def num(key, fmt=".3f"):
+        v = metrics[key]
+        return "n/a" if v is None else format(v, fmt)
+    verdict = "success" if metrics["success"] else f"FAILED: {metrics['failure_mode']}"
+    print(f"{verdict}; box held {metrics['box_held_s']:.1f} s (longest {metrics['box_longest_hold_s']:.1f} s), "
+          f"lifted {num('box_lift_while_held_m')} m, tilt {num('box_max_tilt_while_held_rad')} rad, squeeze "
+          f"{num('squeeze_contact_N', '.1f')} N (F_d {num('squeeze_desired_N', '.1f')} N); CoM margin "
+          f"{num('min_com_margin_m')} m; real-time factor {num('real_time_factor', '.1f')} "
+          f"({num('real_time_factor_without_rendering', '.1f')} without rendering); tick {num('tick_mean_ms')} ms")
+    if video is not None:
+        print(f"video:   {video}")
+    print(f"plots:   {plots}\nmetrics: {mpath}")
     return 0

@@ -1,0 +1,61 @@
+"""The grasp's success flag is read from the physics (MuJoCo contacts, the person's weld, the box's
+height), so it fails when the behaviour is broken: no squeeze, a box out of reach, a box taken
+out of the hands; and weld-carried time never counts as held by the robot."""
+import numpy as np
+import pytest
+
+from dshumanoid.scenarios import grasp
+
+
+def test_the_default_box_is_grasped_held_and_the_flag_says_so():
+    log, m = grasp.run(10.0, script=False)
+    assert m["success"] is True and m["failure_mode"] == "", m
+    assert m["reachable"] is True
+    assert m["box_longest_hold_s"] >= grasp.HOLD_MIN_S and m["box_held_at_end"]
+    assert m["box_lift_while_held_m"] >= grasp.LIFT_MIN_M
+    assert m["squeeze_contact_N"] == pytest.approx(m["squeeze_desired_N"], rel=0.2)   # MuJoCo contact forces
+    assert 0 < m["min_com_margin_m"] < 0.2                                           # the simulated CoM, varies
+    assert m["min_com_margin_m"] != pytest.approx(m["min_commanded_com_margin_m"], abs=1e-4)
+    held = np.array(log.held)
+    contact = np.array(log.hand_contact)
+    assert np.all(contact[held]) and not np.any(np.array(log.box_on_table)[held])
+
+
+def test_no_squeeze_fails_as_not_lifted(monkeypatch):
+    # the behaviour broken: the hands close on the box with 0.5 N instead of 15 N
+    make = grasp.make_controller
+    monkeypatch.setattr(grasp, "make_controller", lambda *a, **k: make(*a, **{"F_max": 0.5, **k}))
+    log, m = grasp.run(10.0, script=False)
+    assert "hold" in log.phase                                   # the controller believes it holds the box ...
+    assert m["success"] is False and m["failure_mode"] == "not_lifted", m   # ... the physics says it does not
+    assert m["box_held_s"] == 0.0 and m["hold_phase_without_box_s"] > 1.0
+
+
+def test_a_box_out_of_reach_fails_as_unreachable_object():
+    log, m = grasp.run(6.0, script=False, box_pos=(0.50, 0.0, grasp.TABLE_HEIGHT + grasp.BOX_SIZE[2] / 2))
+    assert m["reachable"] is False and m["reach_position_error_m"] > 0.05
+    assert m["success"] is False and m["failure_mode"] == "unreachable_object", m
+    assert set(log.phase) == {"idle"} and not m["fell"]
+
+
+def test_a_box_pulled_out_of_the_hands_fails_as_dropped():
+    # 1 s into the hold a person pulls the box 30 cm away (1 s) and lets go: it falls, the robot has lost it
+    log, m = grasp.run(10.0, script=False, moves=[("hold", 1.0, (0.30, 0.0, 0.0), 1.0)])
+    assert np.array(log.held).any()
+    assert m["success"] is False and m["failure_mode"] == "dropped", m
+    assert not m["box_held_at_end"] and not m["box_taken_by_person"]
+
+
+def test_weld_carried_time_is_not_held_by_the_robot():
+    # the demo's person takes the box (weld on) 3 s into the hold and keeps it; the hands stay on it
+    log, m = grasp.run(11.0)
+    person = np.array(log.person)
+    held = np.array(log.held)
+    contact = np.array(log.hand_contact)
+    carried = person & contact[:, 0] & contact[:, 1] & ~np.array(log.box_on_table)
+    assert carried.sum() > 100                       # hands on a box off the table, while the weld holds it
+    assert not held[person].any()
+    t = np.array(log.t)
+    t_person = t[person][0]
+    assert m["box_held_s"] <= t_person - m["first_held_s"] + 1e-6
+    assert m["box_taken_by_person"] and m["success"] is True, m   # held >= HOLD_MIN_S before the person took it
