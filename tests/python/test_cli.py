@@ -1,5 +1,6 @@
 """The command line: usage errors exit 2 with one line naming the argument, failed runs exit 1
-with one line (no traceback), --version (issue 12, CLI part)."""
+with one line (no traceback), --version (issue 12, CLI part); the grasp options and campaigns
+(issue 13)."""
 import subprocess
 import sys
 
@@ -24,6 +25,12 @@ def run(*args):
     (["run", "model", "--model", "iCubFoo"], r"unknown --model 'iCubFoo'; icub-models has: .*iCubGazeboV2_5"),
     (["bench", "nope"], r"unknown benchmark 'nope'; available: kinematics"),
     (["run", "nope"], r"unknown scenario 'nope'; available: grasp, model"),
+    (["run", "grasp", "--mass", "0"], r"argument --mass: expected a number > 0 and <= 50 \[kg\], got '0'"),
+    (["run", "grasp", "--position", "0.5,0.5"], r"position: the box at \(0.5, 0.5\) m .* is not on the table top"),
+    (["run", "model", "--no-video"], r"--no-video is for the grasp scenario, not 'model'"),
+    (["campaign", "nope"], r"unknown campaign 'nope'; available: grasp"),
+    (["campaign", "grasp", "--trials", "0"], r"argument --trials: expected a whole number >= 1, got 0"),
+    (["campaign", "grasp", "--backend", "local", "--address", "auto"], r"--address is for the ray backend"),
 ])
 def test_usage_errors_exit_2_with_one_line(args, message):
     import re
