@@ -44,12 +44,25 @@ def test_matplotlib_is_a_dependency(project):
 
 def test_the_bench_extra_holds_every_reference_a_benchmark_imports(project):
     bench = names(project["optional-dependencies"]["bench"])
+    campaign = names(project["optional-dependencies"]["campaign"])  # `bench campaign` times the campaign runner
     used = imported_modules(ROOT / "python" / "dshumanoid" / "bench") - set(sys.stdlib_module_names)
     third_party = used - {"dshumanoid", "numpy", "scipy", "mujoco", "matplotlib", "icub_models"}
     assert third_party, "no reference import found: did the benchmarks move?"
-    missing = {m for m in third_party if DISTRIBUTIONS.get(m, m).lower() not in bench}
+    missing = {m for m in third_party if DISTRIBUTIONS.get(m, m).lower() not in bench | campaign}
     assert not missing, f"benchmarks import {sorted(missing)} but the 'bench' extra does not install them"
     assert bench <= names(project["optional-dependencies"]["test"]), "the test extra must cover the benchmarks"
+
+
+def test_the_campaign_extra_holds_what_the_runner_imports_and_the_tests_install_it(project):
+    campaign = names(project["optional-dependencies"]["campaign"])
+    assert campaign == {"ray", "pyarrow"}
+    assert campaign <= names(project["optional-dependencies"]["test"]), "the test extra must cover the campaigns"
+    used = imported_modules(ROOT / "python" / "dshumanoid" / "campaign") - set(sys.stdlib_module_names)
+    assert used - {"dshumanoid", "numpy", "matplotlib"} <= {"ray", "pyarrow"}, used
+
+
+def test_yaml_is_a_dependency_for_the_grasp_config_file(project):
+    assert "pyyaml" in names(project["dependencies"])
 
 
 def test_the_licence_file_is_the_one_pyproject_names(project):
