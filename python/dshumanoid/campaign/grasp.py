@@ -22,7 +22,8 @@ METRICS = ("success", "failure_mode", "fell", "reachable", "reach_position_error
            "box_longest_hold_s", "box_held_at_end", "box_lift_while_held_m", "box_max_lift_m",
            "box_max_tilt_while_held_rad", "box_slip_while_held_m", "squeeze_contact_N", "squeeze_measured_N",
            "squeeze_desired_N", "hold_phase_without_box_s", "min_com_margin_m", "min_base_height_m", "max_tilt_rad",
-           "collision_rejections", "sim_self_contact_ticks", "final_phase", "real_time_factor")
+           "collision_rejections", "sim_self_contact_ticks", "final_phase", "box_touches_robot_at_start",
+           "real_time_factor")
 TIMING = ("real_time_factor",)
 PUSH_T = 8.0  # [s]: the scenario's pushes start at a set time; the default box is held from ~6 s
 

@@ -168,6 +168,7 @@ class PhysicalProbe:
         self.floor_geom = m.geom("floor").id
         self.soles = [m.geom(f"{side}_sole_collision").id for side in ("l", "r")]
         self.start_z = float(backend.object_pose(box)[0][2])
+        self.robot_ids = set(int(i) for i in backend.world.robot_body_ids(backend.robot_name))
         self._f6 = np.zeros(6)
 
     def read(self) -> dict:
@@ -198,8 +199,9 @@ class PhysicalProbe:
         soles_down = [g for g in self.soles
                       if np.any(((g1 == g) & (g2 == self.floor_geom)) | ((g2 == g) & (g1 == self.floor_geom)))]
         margin = support_margin(self.backend.robot_com()[:2], [self._sole_corners(g) for g in soles_down])
+        on_robot = bool(np.any(on_box & np.isin(other, list(self.robot_ids))))
         return {"hands": hands, "on_support": on_support, "person": person, "held": held, "lift": lift,
-                "tilt": tilt, "squeeze": squeeze, "com_margin": margin}
+                "tilt": tilt, "squeeze": squeeze, "com_margin": margin, "on_robot": on_robot}
 
     def _sole_corners(self, g: int) -> np.ndarray:
         c, R, h = self.d.geom_xpos[g], self.d.geom_xmat[g].reshape(3, 3), self.m.geom_size[g]
@@ -261,6 +263,7 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     reach = reach_check(model, q0, backend.read_sensors(), box_size=box_size, collision=collision,
                         dt=backend.dt * control_every)
     probe = PhysicalProbe(backend)
+    start_contact = probe.read()["on_robot"]      # a box placed inside a hand: shoved at the first step
     rec = None
     if video:
         from ..sim.render import VideoRecorder
@@ -390,6 +393,7 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
         view.close()
     events.sort()
     metrics = compute_metrics(log, events, wall, ctrl_time, duration, reach=reach, render_s=render_s)
+    metrics["box_touches_robot_at_start"] = bool(start_contact)
     metrics["box"] = {"position_m": [float(v) for v in box_pos], "size_m": [float(v) for v in box_size],
                       "mass_kg": float(box_mass), "yaw_rad": float(box_yaw), "friction": float(box_friction)}
     return log, metrics
@@ -703,12 +707,41 @@ OPTION_PARSERS = {
 }
 
 
+# The resting hands at the start (the robot frame is the world here): bounds of the hand, wrist and
+# forearm collision geoms of each arm at the standing posture in MuJoCo (a test checks them) [m].
+HANDS_AT_REST = (((0.06, 0.119, 0.49), (0.39, 0.247, 0.674)), ((0.06, -0.247, 0.49), (0.39, -0.119, 0.674)))
+
+
+def box_clear_of_hands(position, size, yaw: float, margin: float = 0.01) -> bool:
+    """Whether a box on the table (centre (x, y), edge lengths, yaw) stays `margin` [m] clear of
+    the resting hands' bounds (HANDS_AT_REST): a box drawn inside a hand would shove the robot
+    over at the first physics step."""
+    c, s_ = abs(math.cos(yaw)), abs(math.sin(yaw))
+    ex, ey = c * size[0] / 2 + s_ * size[1] / 2, s_ * size[0] / 2 + c * size[1] / 2
+    lo = (position[0] - ex, position[1] - ey, TABLE_HEIGHT)
+    hi = (position[0] + ex, position[1] + ey, TABLE_HEIGHT + size[2])
+    for a, b in HANDS_AT_REST:
+        if all(lo[k] < b[k] + margin and a[k] - margin < hi[k] for k in range(3)):
+            return False
+    return True
+
+
 def draw_box(seed: int) -> dict:
     """The box of campaign trial `seed` (seeded, the same on every machine): mass log-uniform in
-    0.2-3 kg, size 8-14 x 14-24 x 8-14 cm, yaw +-0.35 rad, friction 0.2-1.2, position x from the
-    table's front edge to 0.50 m (within and beyond reach; the footprint on the table), y +-0.18 m."""
-    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 13]))
-    size = (float(rng.uniform(0.08, 0.14)), float(rng.uniform(0.14, 0.24)), float(rng.uniform(0.08, 0.14)))
+    0.2-3 kg, size 8-14 x 14-21 x 8-14 cm, yaw +-0.35 rad, friction 0.2-1.2; position: x from the
+    table's front edge to 0.37 m (70 % of the draws; ~ the reach of the default box) or from 0.37
+    to 0.50 m (within and beyond reach), y +-0.18 m; the footprint on the table, clear of the
+    resting hands (between them, or beyond them when too wide; a box that fits nowhere is drawn
+    again from the seed's next stream)."""
+    for attempt in range(100):
+        box = _draw_box_once(np.random.default_rng(np.random.SeedSequence([int(seed), 13, attempt])))
+        if box_clear_of_hands(box["position"], box["size"], box["yaw"], margin=0.0):
+            return box
+    raise RuntimeError(f"draw_box({seed}): no box clear of the hands in 100 draws")  # never seen
+
+
+def _draw_box_once(rng) -> dict:
+    size = (float(rng.uniform(0.08, 0.14)), float(rng.uniform(0.14, 0.21)), float(rng.uniform(0.08, 0.14)))
     mass = float(np.exp(rng.uniform(np.log(0.2), np.log(3.0))))
     yaw = float(rng.uniform(-0.35, 0.35))
     friction = float(rng.uniform(0.2, 1.2))
@@ -716,7 +749,17 @@ def draw_box(seed: int) -> dict:
     ex = c * size[0] / 2 + s_ * size[1] / 2
     x_min = TABLE_CENTER_XY[0] - TABLE_TOP_SIZE[0] / 2 + ex + 0.005
     x_max = min(0.50, TABLE_CENTER_XY[0] + TABLE_TOP_SIZE[0] / 2 - ex - 0.005)   # the whole footprint on the table
-    position = (float(rng.uniform(x_min, x_max)), float(rng.uniform(-0.18, 0.18)))
+    near = bool(rng.uniform() < 0.7)
+    x = float(rng.uniform(*((x_min, max(x_min, min(0.37, x_max))) if near else (min(0.37, x_max), x_max))))
+    u = float(rng.uniform(-1.0, 1.0))
+    ey = s_ * size[0] / 2 + c * size[1] / 2
+    margin = 0.01
+    hands_x = max(b[0] for _, b in HANDS_AT_REST) + margin           # the hands' far end
+    gap = min(a[1] for a, _ in HANDS_AT_REST if a[1] > 0) - margin   # half the room between them
+    if x - ex < hands_x and ey > gap:   # too wide to sit between the hands there: beyond them
+        x = min(x_max, hands_x + ex)
+    y_max = 0.18 if x - ex >= hands_x - margin else max(0.0, gap - ey)   # beyond the hands' bare bounds: anywhere
+    position = (x, u * y_max)
     return {"mass": mass, "size": size, "position": position, "yaw": yaw, "friction": friction}
 
 
@@ -790,6 +833,8 @@ def main(out: str = "out/grasp", model_name: str | None = None, viewer: bool = F
         v = metrics[key]
         return "n/a" if v is None else format(v, fmt)
     verdict = "success" if metrics["success"] else f"FAILED: {metrics['failure_mode']}"
+    if metrics["box_touches_robot_at_start"]:
+        verdict += " (the box started in contact with the robot: place it clear of the hands)"
     print(f"{verdict}; box held {metrics['box_held_s']:.1f} s (longest {metrics['box_longest_hold_s']:.1f} s), "
           f"lifted {num('box_lift_while_held_m')} m, tilt {num('box_max_tilt_while_held_rad')} rad, squeeze "
           f"{num('squeeze_contact_N', '.1f')} N (F_d {num('squeeze_desired_N', '.1f')} N); CoM margin "

@@ -89,9 +89,27 @@ def test_seed_draws_the_campaign_box_and_given_options_win():
     assert (o.mass, o.size, o.position, o.yaw, o.friction) == (drawn["mass"], drawn["size"], drawn["position"],
                                                                drawn["yaw"], drawn["friction"])
     assert options("--seed", "7", "--mass", "0.3").mass == 0.3
-    # every drawn box lies on the table
-    for seed in range(200):
-        grasp.GraspOptions(**grasp.draw_box(seed)).validated()
+    # every drawn box lies on the table, clear of the resting hands
+    for seed in range(500):
+        box = grasp.draw_box(seed)
+        grasp.GraspOptions(**box).validated()
+        assert grasp.box_clear_of_hands(box["position"], box["size"], box["yaw"], margin=0.0), seed
+
+
+def test_the_hands_at_rest_bound_the_mujoco_hands_and_a_box_inside_one_touches_the_robot():
+    b = backend_for(grasp.GraspOptions())
+    m, d = b.model, b.data
+    for side, (lo, hi) in zip("lr", grasp.HANDS_AT_REST):
+        for part in ("hand", "wrist_1", "forearm"):
+            g = m.geom(f"{side}_{part}_collision").id
+            c, h = m.geom_aabb[g][:3], m.geom_aabb[g][3:]
+            R, p = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g]
+            corners = np.array([p + R @ (c + h * [sx, sy, sz]) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+            assert np.all(corners.min(axis=0) >= np.array(lo) - 1e-3) and np.all(corners.max(axis=0) <= np.array(hi) + 1e-3)
+    inside = grasp.GraspOptions(position=(0.30, -0.15))
+    assert not grasp.box_clear_of_hands(inside.position, inside.size, inside.yaw)
+    assert grasp.PhysicalProbe(backend_for(inside)).read()["on_robot"]
+    assert not grasp.PhysicalProbe(b).read()["on_robot"]      # the default box is clear
 
 
 @pytest.mark.parametrize("argv,message", [
