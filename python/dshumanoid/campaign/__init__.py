@@ -5,7 +5,7 @@ and a trial (parameters -> metrics, a flat dict holding at least `success`, `fai
 `fell`). The runner draws trial i from its own seed (trial_seed(campaign seed, i)), runs the
 trials on a Ray cluster (a local one by default, or an existing one) or in-process, and writes
 one row per trial to `DIR/<name>.parquet` as each ends: trial, seed, success, failure_mode, fell,
-wall_s, error, every parameter and every metric in its own column. A second run into the same
+wall_s, cpu_s, error, every parameter and every metric in its own column. A second run into the same
 folder skips the trials already there (a resumed run), then draws success over the parameter
 space to `DIR/<name>_success.png`.
 

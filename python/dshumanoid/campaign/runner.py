@@ -21,7 +21,7 @@ CAMPAIGNS = {
 
 #: columns every row has, in this order, with their Arrow types (pyarrow function names)
 FIXED_COLUMNS = (("trial", "int64"), ("seed", "int64"), ("success", "bool_"), ("failure_mode", "string"),
-                 ("fell", "bool_"), ("wall_s", "float64"), ("error", "string"))
+                 ("fell", "bool_"), ("wall_s", "float64"), ("cpu_s", "float64"), ("error", "string"))
 _METADATA_KEY = b"dshumanoid.campaign"
 
 
@@ -31,7 +31,7 @@ class Campaign:
     trial: parameters -> metrics (flat dict of scalars with success (bool), failure_mode (str,
     "" on success) and fell (bool)). settings: what the trial depends on besides its parameters
     (e.g. the simulated duration), stored in the file and checked on resume. timing: metrics that
-    are wall-clock measurements (not reproducible; wall_s always is). plot_pairs: parameter pairs
+    are wall-clock measurements (not reproducible; wall_s and cpu_s always are). plot_pairs: parameter pairs
     the success plot draws. Draw and trial must be picklable (module-level functions, or
     functools.partial of them) for Ray to send them to its workers."""
 
@@ -75,14 +75,21 @@ _SCALARS = (bool, int, float, str, type(None))
 def execute_trial(campaign: Campaign, trial: int, seed: int, params: Mapping[str, Any]) -> dict:
     """One trial -> its row. An exception in the trial is a failed row (failure_mode "error", the
     message in `error`), not a failed campaign."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     error = ""
     try:
         metrics = dict(campaign.trial(dict(params)))
     except Exception as e:  # the row records it; the campaign goes on
+        metrics, error = {}, f"{type(e).__name__}: {e}"
+    return make_row(campaign, trial, seed, params, metrics, error, time.perf_counter() - t0, time.process_time() - c0)
+
+
+def make_row(campaign: Campaign, trial: int, seed: int, params: Mapping[str, Any], metrics: Mapping[str, Any],
+             error: str = "", wall: float = math.nan, cpu: float = math.nan) -> dict:
+    """A row: trial, seed, the parameters, the metrics, the fixed columns (error: the trial failed
+    to run; its failure_mode is then "error")."""
+    if error:
         metrics = {"success": False, "failure_mode": "error", "fell": False}
-        error = f"{type(e).__name__}: {e}"
-    wall = time.perf_counter() - t0
     row = {"trial": int(trial), "seed": int(seed)}
     for k, v in params.items():
         row[k] = _scalar(v, f"parameter {k!r}")
@@ -94,6 +101,7 @@ def execute_trial(campaign: Campaign, trial: int, seed: int, params: Mapping[str
     row["failure_mode"] = str(metrics.get("failure_mode", "missing_failure_mode"))
     row["fell"] = bool(metrics.get("fell", False))
     row["wall_s"] = wall
+    row["cpu_s"] = cpu   # CPU time of the trial's process: below wall_s, the trial waited for a core
     row["error"] = error
     return row
 
@@ -267,12 +275,16 @@ def _run_on_ray(campaign: Campaign, jobs: Sequence, workers: int, address: str |
         running = {}
         while pending or running:
             while pending and len(running) < workers:
-                i, s, params = pending.pop(0)
-                running[task.remote(ref, i, s, params)] = i
+                job = pending.pop(0)
+                running[task.remote(ref, *job)] = job
             ready, _ = ray.wait(list(running), num_returns=1)
             for r in ready:
-                running.pop(r)
-                finished(ray.get(r))
+                i, s, params = running.pop(r)
+                try:
+                    row = ray.get(r)
+                except ray.exceptions.RayError as e:  # the worker died (a crash in native code): a failed row
+                    row = make_row(campaign, i, s, params, {}, f"{type(e).__name__}: {str(e).splitlines()[0]}")
+                finished(row)
     finally:
         if started:
             ray.shutdown()
@@ -280,7 +292,7 @@ def _run_on_ray(campaign: Campaign, jobs: Sequence, workers: int, address: str |
 
 def summarize(rows: Sequence[Mapping]) -> dict:
     """Trials, successes, the success rate (also among the trials whose `reachable` column is True,
-    when there is one), falls, failures per mode, and the rows with a NaN metric."""
+    when there is one), falls, failures per mode, and the rows with a NaN parameter or metric."""
     n = len(rows)
     ok = sum(bool(r["success"]) for r in rows)
     modes: dict[str, int] = {}
@@ -289,7 +301,8 @@ def summarize(rows: Sequence[Mapping]) -> dict:
             modes[r["failure_mode"]] = modes.get(r["failure_mode"], 0) + 1
     out = {"trials": n, "successes": ok, "success_rate": ok / n if n else None,
            "fell": sum(bool(r["fell"]) for r in rows), "failure_modes": dict(sorted(modes.items())),
-           "trials_with_nan": sum(any(isinstance(v, float) and math.isnan(v) for v in r.values()) for r in rows)}
+           "trials_with_nan": sum(any(isinstance(v, float) and math.isnan(v) for k, v in r.items()
+                                      if k not in ("wall_s", "cpu_s")) for r in rows)}   # NaN times: a lost trial
     if rows and "reachable" in rows[0]:
         reach = [r for r in rows if r.get("reachable")]
         out["reachable"] = len(reach)

@@ -17,7 +17,7 @@ PARAMS = ("x", "y", "mass", "friction", "yaw", "size_x", "size_y", "size_z", "pe
 
 
 def reproducible(rows, campaign):
-    skip = {"wall_s", *campaign.timing}
+    skip = {"wall_s", "cpu_s", *campaign.timing}
     return [{k: v for k, v in r.items() if k not in skip} for r in rows]
 
 
@@ -52,7 +52,7 @@ def test_the_parquet_schema(six_trials):
     table = pq.read_table(on_ray / "grasp.parquet")
     schema = table.schema
     for name, kind in (("trial", pa.int64()), ("seed", pa.int64()), ("success", pa.bool_()),
-                       ("failure_mode", pa.string()), ("fell", pa.bool_()), ("wall_s", pa.float64()),
+                       ("failure_mode", pa.string()), ("fell", pa.bool_()), ("wall_s", pa.float64()), ("cpu_s", pa.float64()),
                        ("reachable", pa.bool_())):
         assert schema.field(name).type == kind, name
     for name in PARAMS:
@@ -62,7 +62,7 @@ def test_the_parquet_schema(six_trials):
     assert meta == {"campaign": "grasp", "seed": 11, "settings": {"duration_s": 2.0, "moves": False, "pushes": False}}
     for r in rows:
         assert (r["failure_mode"] == "") == r["success"]
-        assert r["wall_s"] > 0
+        assert r["wall_s"] > 0 and r["cpu_s"] > 0
     assert (on_ray / "grasp_success.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
