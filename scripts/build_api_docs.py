@@ -6,9 +6,9 @@ import sys
 from pathlib import Path
 
 #: The public modules; each name in their __all__ gets a section.
-PUBLIC_MODULES = ["dshumanoid", "dshumanoid.collision", "dshumanoid.control", "dshumanoid.conventions",
-                  "dshumanoid.ds", "dshumanoid.ik", "dshumanoid.learn", "dshumanoid.learn.example", "dshumanoid.models",
-                  "dshumanoid.sim", "dshumanoid.sim.viewer"]
+PUBLIC_MODULES = ["dshumanoid", "dshumanoid.campaign", "dshumanoid.collision", "dshumanoid.control",
+                  "dshumanoid.conventions", "dshumanoid.ds", "dshumanoid.ik", "dshumanoid.learn", "dshumanoid.learn.example",
+                  "dshumanoid.models", "dshumanoid.sim", "dshumanoid.sim.viewer"]
 
 
 def build(out: Path) -> list[Path]:

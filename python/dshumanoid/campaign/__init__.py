@@ -22,4 +22,8 @@ from .runner import (  # noqa: F401
     trial_seed,
 )
 
-__all__ = ["CAMPAIGNS", "Campaign", "EXTRA_HINT", "load_campaign", "read_results", "run_campaign", "summarize", "trial_seed"]
+from .._public import public_dir as _public_dir
+
+__all__ = ["CAMPAIGNS", "Campaign", "EXTRA_HINT", "load_campaign", "read_results", "run_campaign", "summarize",
+           "trial_seed"]
+__dir__ = _public_dir(__all__)
