@@ -50,6 +50,13 @@ V state_field(const pybind11::dict& state, const std::string& class_name, const 
   }
 }
 
+/// {field: the object's attribute of that name} for each of `fields`: the pickle state.
+inline pybind11::dict attribute_state(const pybind11::object& self, const std::vector<std::string>& fields) {
+  pybind11::dict state;
+  for (const auto& f : fields) state[pybind11::str(f)] = self.attr(f.c_str());
+  return state;
+}
+
 /// Pickling by the Python attributes `fields` of a settings class with a default constructor:
 /// unpickling builds T() and assigns each attribute through its setter (its conversion applies).
 template <class T, class... Options>
@@ -57,11 +64,7 @@ void def_pickle_by_attributes(pybind11::class_<T, Options...>& cls, const std::v
   namespace py = pybind11;
   const std::string name = py::str(cls.attr("__name__")).cast<std::string>();
   cls.def(py::pickle(
-      [fields](const py::object& self) {
-        py::dict state;
-        for (const auto& f : fields) state[py::str(f)] = self.attr(f.c_str());
-        return state;
-      },
+      [fields](const py::object& self) { return attribute_state(self, fields); },
       [fields, name](const py::object& state) {
         const py::dict d = checked_state(state, name, fields);
         T value{};
@@ -91,11 +94,7 @@ void def_pickle_by_constructor(pybind11::class_<T, Options...>& cls, const std::
   namespace py = pybind11;
   const std::string name = py::str(cls.attr("__name__")).cast<std::string>();
   cls.def(py::pickle(
-      [fields](const py::object& self) {
-        py::dict state;
-        for (const auto& f : fields) state[py::str(f)] = self.attr(f.c_str());
-        return state;
-      },
+      [fields](const py::object& self) { return attribute_state(self, fields); },
       [fields, name](const py::object& state) {
         const py::dict d = checked_state(state, name, fields);
         py::object built;

@@ -71,6 +71,14 @@ RobotSensors standing_sensors(const RobotModel& model, const Eigen::VectorXd& q,
   return s;
 }
 
+// The controller's settings for the 12 x 20 x 12 cm test box.
+GraspControllerSettings box_settings() {
+  GraspControllerSettings s;
+  s.box.size = Eigen::Vector3d(0.12, 0.20, 0.12);
+  s.reach_tolerance = 0.03;
+  return s;
+}
+
 }  // namespace
 
 TEST(Supervisor, RegionsAreOrthogonalAndTheFirstMatchingRowFires) {
@@ -187,9 +195,7 @@ TEST(RobotDescription, YamlOverridesAndErrorsNameTheKey) {
 TEST(Controller, TicksRunTheStagesAndAllocateNothing) {
   const RobotModel& model = icub();
   const Eigen::VectorXd q0 = standing(model);
-  GraspControllerSettings s;
-  s.box.size = Eigen::Vector3d(0.12, 0.20, 0.12);
-  s.reach_tolerance = 0.03;
+  const GraspControllerSettings s = box_settings();
   GraspController c(model, nullptr, feet(), q0, s);
   const Eigen::Vector3d box(0.31, 0.0, 0.56);
   RobotSensors in = standing_sensors(model, q0, 0.0, box);
@@ -238,9 +244,7 @@ TEST(Controller, TicksRunTheStagesAndAllocateNothing) {
 TEST(Controller, WristForceBiasIsRetakenWhileTheHandsAreFree) {
   const RobotModel& model = icub();
   const Eigen::VectorXd q0 = standing(model);
-  GraspControllerSettings s;
-  s.box.size = Eigen::Vector3d(0.12, 0.20, 0.12);
-  s.reach_tolerance = 0.03;
+  const GraspControllerSettings s = box_settings();
   const Eigen::Vector3d phantom(0.0, 22.0, 0.0);  // [N] in the sensor frame
   auto run = [&](const Eigen::Vector3d& box, double offset_from, double until) {
     GraspController c(model, nullptr, feet(), q0, s);

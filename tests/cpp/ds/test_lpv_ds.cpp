@@ -167,6 +167,19 @@ void expect_same_parameters(const LpvDS& a, const LpvDS& b, double tol) {
   }
 }
 
+// Saved as our YAML and loaded back with `load`: every parameter and the metadata bit for bit.
+void expect_yaml_round_trip(const LpvDS& ds, const std::string& path, LpvDS (*load)(const std::string&, bool)) {
+  dshumanoid::save_lpv_ds_yaml(ds, path);
+  const LpvDS back = load(path, false);
+  expect_same_parameters(ds, back, 0.0);
+  EXPECT_EQ(back.name(), ds.name());
+  EXPECT_EQ(back.prior_scale(), ds.prior_scale());
+  EXPECT_EQ(back.dt(), ds.dt());
+  ASSERT_EQ(back.starts().rows(), ds.starts().rows());
+  for (Eigen::Index n = 0; n < ds.starts().size(); ++n) EXPECT_EQ(back.starts().data()[n], ds.starts().data()[n]);
+  for (int k = 0; k < ds.K(); ++k) EXPECT_EQ(back.stability_margins()[k], ds.stability_margins()[k]);
+}
+
 // ---------------------------------------------------------------- generated model files
 
 double round6(double x) { return std::round(x * 1e6) / 1e6; }
@@ -688,15 +701,7 @@ TEST(LpvFormats, OurYamlRoundTripsExactly) {
   int i = 0;
   for (const LpvDS& ds : models) {
     const std::string path = (tmp.path() / ("model" + std::to_string(i++) + ".yml")).string();
-    dshumanoid::save_lpv_ds_yaml(ds, path);
-    const LpvDS back = dshumanoid::load_lpv_ds_yaml(path, false);
-    expect_same_parameters(ds, back, 0.0);  // bit for bit
-    EXPECT_EQ(back.name(), ds.name());
-    EXPECT_EQ(back.prior_scale(), ds.prior_scale());
-    EXPECT_EQ(back.dt(), ds.dt());
-    ASSERT_EQ(back.starts().rows(), ds.starts().rows());
-    for (Eigen::Index n = 0; n < ds.starts().size(); ++n) EXPECT_EQ(back.starts().data()[n], ds.starts().data()[n]);
-    for (int k = 0; k < ds.K(); ++k) EXPECT_EQ(back.stability_margins()[k], ds.stability_margins()[k]);
+    expect_yaml_round_trip(ds, path, dshumanoid::load_lpv_ds_yaml);
     expect_same_parameters(dshumanoid::load_lpv_ds(path, false), ds, 0.0);
   }
   EXPECT_NE(models[0].prior_scale(), 1.0);
@@ -855,16 +860,8 @@ TEST_F(LpvModels, OriginalModelsRoundTripThroughOurYaml) {
   models.push_back(dshumanoid::load_lpv_ds_ds_opt_yaml(model_path("nav-target1-left.yml"), false));
   int i = 0;
   for (const LpvDS& ds : models) {
-    const std::string path = (tmp.path() / ("model" + std::to_string(i++) + ".yml")).string();
-    dshumanoid::save_lpv_ds_yaml(ds, path);
-    const LpvDS back = dshumanoid::load_lpv_ds(path, false);
-    expect_same_parameters(ds, back, 0.0);  // bit for bit
-    EXPECT_EQ(back.name(), ds.name());
-    EXPECT_EQ(back.prior_scale(), ds.prior_scale());
-    EXPECT_EQ(back.dt(), ds.dt());
-    ASSERT_EQ(back.starts().rows(), ds.starts().rows());
-    for (Eigen::Index n = 0; n < ds.starts().size(); ++n) EXPECT_EQ(back.starts().data()[n], ds.starts().data()[n]);
-    for (int k = 0; k < ds.K(); ++k) EXPECT_EQ(back.stability_margins()[k], ds.stability_margins()[k]);
+    expect_yaml_round_trip(ds, (tmp.path() / ("model" + std::to_string(i++) + ".yml")).string(),
+                           dshumanoid::load_lpv_ds);
   }
 }
 
