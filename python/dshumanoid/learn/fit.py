@@ -36,7 +36,15 @@ __all__ = ["LpvDsFit", "fit_lpvds"]
 
 @dataclass
 class LpvDsFit:
-    """What fit_lpvds learned and from which data."""
+    """What fit_lpvds learned and from which data.
+
+    Fields: ds (the learned, certified-stable LpvDS), positions (training positions (N_i, M) [L] after
+    preprocessing, per demonstration), velocities ((N_i, M) [L/s]), labels (cluster of each training point
+    (N_i,), per demonstration), attractor (x* (M,) [L]), P (Lyapunov matrix (M, M)), objective (mean squared
+    velocity error on the training points [L^2/s^2]), least_squares_objective (the same for unconstrained
+    A_k: a lower bound), clustering (fit_pc_gmm's output: K, log_posterior, length_scale, ...), timings
+    (seconds per stage). [L]: the unit of the demonstrations.
+    """
 
     ds: LpvDS                        # the learned, certified-stable LPV-DS
     positions: list[np.ndarray]      # training positions (N_i, M) [L] after preprocessing
@@ -51,6 +59,7 @@ class LpvDsFit:
 
     @property
     def K(self) -> int:
+        """Number of Gaussian components of ds."""
         return self.ds.K
 
 

@@ -54,6 +54,8 @@ class MinJerkPath:
 
     def __init__(self, start: Sequence[float], end: Sequence[float], t0: float, duration: float,
                  quat: Sequence[float] | None = None, end_quat: Sequence[float] | None = None):
+        """start, end (3,) [m], t0 and duration > 0 [s], quat / end_quat (4,) (w, x, y, z) or None; ValueError
+        naming the argument when one is not finite, duration <= 0, or end_quat comes without quat."""
         self.start = np.asarray(start, float).reshape(3)
         self.end = np.asarray(end, float).reshape(3)
         if not (np.all(np.isfinite(self.start)) and np.all(np.isfinite(self.end))):
@@ -70,6 +72,7 @@ class MinJerkPath:
 
     @property
     def t_end(self) -> float:
+        """Time the path reaches `end`: t0 + duration [s]."""
         return self.t0 + self.duration
 
     def __call__(self, t: float):
@@ -126,6 +129,8 @@ class Push(Actor):
 
     def __init__(self, body: str, force: Sequence[float], duration: float, *, start: float | None = None,
                  torque: Sequence[float] | None = None, robot: str | None = None):
+        """force, torque (3,) [N, N.m] world frame, duration > 0 [s], start [s] or None (the first update);
+        ValueError naming the body and the argument that is not finite or positive."""
         self.body, self.robot = str(body), robot
         self.force = _vec3(force, f"push on {body!r}: force")
         self.torque = _vec3(torque, f"push on {body!r}: torque")
@@ -138,9 +143,11 @@ class Push(Actor):
 
     @property
     def end(self) -> float | None:
+        """Time the push ends: start + duration [s] (None until the start is known)."""
         return None if self.start is None else self.start + self.duration
 
     def update(self, world: "World", t: float) -> None:
+        """Add the force and torque to the body while start <= t < end; done from end on."""
         if self.done:
             return
         if self._bid is None:
@@ -164,6 +171,8 @@ class FollowPath(Actor):
     """
 
     def __init__(self, obj: str, path: ObjectPath, *, until: float | None = None, hold: bool = False):
+        """obj: object name; path: t [s] -> (position (3,) [m], quaternion (4,) or None); until [s] or None;
+        ValueError when path is not callable or until is not finite."""
         if not callable(path):
             raise ValueError(f"path for {obj!r} must be callable t -> (pos, quat)")
         if until is not None and not math.isfinite(until):
@@ -179,6 +188,9 @@ class FollowPath(Actor):
         return True
 
     def update(self, world: "World", t: float) -> None:
+        """Take the object (first update), move its handle to path(t) (held at path(until) after until) and
+        let go at until unless `hold`; ValueError naming the object and time when the path gives a
+        non-finite position or quaternion."""
         if self.done:
             return
         if not self.holding:
@@ -211,6 +223,7 @@ class FollowPath(Actor):
         self.done = True
 
     def stop(self, world: "World") -> None:
+        """End now: the person lets go (as release)."""
         self.release(world)
 
 
@@ -224,6 +237,8 @@ class MoveObject(FollowPath):
 
     def __init__(self, obj: str, target_pos: Sequence[float], duration: float, *, start: float | None = None,
                  quat: Sequence[float] | None = None, hold: bool = False):
+        """target_pos (3,) [m], duration > 0 [s], start [s] or None (the first update), quat (4,) (w, x, y, z)
+        or None (keep the orientation); ValueError naming the object and the bad argument."""
         self.target = _vec3(target_pos, f"MoveObject {obj!r}: target_pos")
         if not (math.isfinite(duration) and duration > 0):
             raise ValueError(f"MoveObject {obj!r}: duration must be > 0, got {duration!r}")
@@ -262,6 +277,8 @@ class SpringPull(Actor):
     def __init__(self, body: str, anchor: Sequence[float] | Callable[[float], Sequence[float]], *,
                  stiffness: float, max_force: float, damping: float = 0.0, start: float | None = None,
                  duration: float | None = None, point: Sequence[float] | None = None, robot: str | None = None):
+        """The arguments as the class describes; ValueError naming the body and the argument when stiffness,
+        max_force or damping is negative or not finite, duration <= 0, or anchor / point is not 3 finite numbers."""
         self.body, self.robot = str(body), robot
         for name, v in (("stiffness", stiffness), ("max_force", max_force), ("damping", damping)):
             if not (math.isfinite(v) and v >= 0):
@@ -278,6 +295,7 @@ class SpringPull(Actor):
         self.done = False
 
     def update(self, world: "World", t: float) -> None:
+        """Apply the spring-damper force at the point while start <= t < start + duration; done after."""
         self.force = np.zeros(3)
         if self.done:
             return

@@ -137,7 +137,17 @@ def unknown_fields(cls, values: Mapping[str, object]) -> tuple[list[str], set[st
 
 @dataclass(frozen=True)
 class IcubSimSettings:
-    """Parameters of the simulated iCub (SI units). Defaults: reference facts and URDF."""
+    """Parameters of the simulated iCub (SI units). Defaults: reference facts and URDF.
+
+    Fields: robot (icub-models robot name), urdf (explicit URDF path overriding `robot`, or None),
+    timestep (physics step [s]), kp [N.m/rad] and kd [N.m.s/rad] (joint PD gains),
+    placeholder_effort_limit (torque limit [N.m] used where the URDF effort is above
+    placeholder_effort_threshold [N.m]), joint_damping ([N.m.s/rad]; None: the URDF's), armature
+    (rotor inertia added to each joint [kg.m^2]), sole_thickness [m], sole_friction and hand_friction
+    (sliding), hand_condim (4: with torsional friction), torsional_friction [m], base_yaw (root_link
+    yaw in the world [rad]; pi: facing +x), base_xy (root_link on the floor [m]), initial_joints
+    ({joint: position [rad]}), solver_iterations, visual_meshes (add the URDF's visual meshes).
+    """
 
     robot: str = DEFAULT_ROBOT            # icub-models robot name
     urdf: str | None = None               # explicit URDF path (overrides `robot`)
@@ -160,6 +170,9 @@ class IcubSimSettings:
     visual_meshes: bool = True            # add the URDF's visual meshes where they differ from collision
 
     def validated(self) -> "IcubSimSettings":
+        """self after checking it: ValueError naming the field for a non-positive timestep, kp, sole_thickness
+        or placeholder_effort_limit, a negative gain or friction, a hand_condim not in (1, 3, 4, 6) or a
+        non-finite initial joint."""
         for name in ("timestep", "kp", "sole_thickness", "placeholder_effort_limit"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -353,7 +366,13 @@ def resolve_package_path(uri: str, urdf_path: Path) -> Path:
 
 @dataclass
 class IcubModelInfo:
-    """What the builder made, by name (the MjModel ids are looked up after compilation)."""
+    """What the builder made, by name (the MjModel ids are looked up after compilation).
+
+    Fields: urdf_path (the URDF built), joint_names (actuated joints, RobotModel order), effort_limits
+    (joint -> torque limit used [N.m]), body_names (robot bodies, URDF link names), site_names (frames kept
+    as sites), ft_sensors (F/T sensor name -> site name), total_mass [kg], excluded_pairs (explicit body-pair
+    contact exclusions), collision_group (geom name -> collision group).
+    """
 
     urdf_path: Path
     joint_names: list[str]                 # actuated joints, RobotModel order

@@ -34,7 +34,13 @@ Controller = Callable[[dict], object]
 
 @dataclass
 class RunStats:
-    """What one run measured. Wall times [s] (time.perf_counter)."""
+    """What one run measured. Wall times [s] (time.perf_counter).
+
+    Fields: sim_time (simulated time covered [s]), ticks (control periods), controller_s (robot -> wall
+    time of each of its ticks (ticks,) [s]), io_s (ports: reading sensors and writing targets, all
+    robots), physics_s (World.step: physics and actors), callbacks_s (the run's callbacks), wall_s (the
+    whole loop).
+    """
 
     sim_time: float = 0.0                     # simulated time covered [s]
     ticks: int = 0                            # control periods

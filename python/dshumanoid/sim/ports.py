@@ -122,6 +122,8 @@ class RobotPort(RobotBackend):
 
     def __init__(self, world: "World", robot: str, *, joint_names: Sequence[str] | None = None,
                  target_object: str | None = None):
+        """The arguments as the class describes; ValueError for an unknown robot, an unknown or repeated joint
+        name, or a target_object that is not an object of the world."""
         self.world = world
         self.name = robot
         info = world.robot_info(robot)            # raises ValueError for an unknown robot
@@ -187,14 +189,17 @@ class RobotPort(RobotBackend):
 
     @property
     def joint_names(self) -> tuple[str, ...]:
+        """Joint order of q, dq, tau and of the targets (the constructor's joint_names)."""
         return self._joint_names
 
     @property
     def dt(self) -> float:
+        """Control period [s]: the world's control_dt."""
         return self.world.control_dt
 
     @property
     def time(self) -> float:
+        """Current simulated time of the world [s]."""
         return self.world.time
 
     @property
@@ -211,6 +216,9 @@ class RobotPort(RobotBackend):
         self.world.step(step_count(n) * self.world.control_substeps)
 
     def write_joint_targets(self, q_des) -> None:
+        """Joint position targets [rad]: an array (len(joint_names),) in joint_names order, or a mapping
+        name -> target; clipped to the actuators' control range. ValueError naming the problem for an
+        unknown joint name, a wrong size or a non-finite target; nothing is written then."""
         ctrl = self.world.data.ctrl
         if isinstance(q_des, Mapping):
             idx, vals = [], []

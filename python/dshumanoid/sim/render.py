@@ -62,6 +62,10 @@ class VideoRecorder:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, path: str | os.PathLike, *,
                  fps: float = 30.0, width: int = 640, height: int = 480, camera: str | int | None = "front",
                  shadows: bool = False, quality: int = 7):
+        """model, data: what is simulated; path: the MP4 (its folder is made); fps [1/s] of simulated time;
+        width, height [px] within the model's offscreen buffer; camera: name, id or None (the free
+        camera); quality: the encoder's 0-10. ValueError for fps <= 0, an unknown camera or a frame larger
+        than the offscreen buffer; RuntimeError when no OpenGL context can be made."""
         if not (math.isfinite(fps) and fps > 0):
             raise ValueError(f"fps must be > 0, got {fps!r}")
         self.model, self.data = model, data
@@ -94,6 +98,7 @@ class VideoRecorder:
         return True
 
     def close(self) -> None:
+        """Finish the MP4 and free the renderer; calling it again does nothing."""
         if self._writer is not None:
             self._writer.close()
             self._writer = None

@@ -65,6 +65,7 @@ class RealTimeViewer:
                 time.sleep(ahead)
 
     def close(self) -> None:
+        """Close the viewer window."""
         self._handle.close()
 
     def __enter__(self) -> "RealTimeViewer":

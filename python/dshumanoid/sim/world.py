@@ -92,6 +92,8 @@ class RobotPlacement:
     target_object: str | None = None
 
     def validated(self) -> "RobotPlacement":
+        """self after checking it: ValueError naming the robot and the field for an empty name, a non-finite
+        xy or yaw, bad settings, or settings.base_xy/base_yaw moved from their defaults."""
         if not self.name:
             raise ValueError("RobotPlacement.name is empty")
         if len(self.xy) != 2 or not all(math.isfinite(v) for v in self.xy):
@@ -126,6 +128,8 @@ class RobotPlacement:
 
     @classmethod
     def from_dict(cls, values: Mapping[str, object]) -> "RobotPlacement":
+        """From a mapping (parsed YAML), settings as a mapping of IcubSimSettings fields; validated. ValueError
+        naming unknown fields."""
         unknown, known = unknown_fields(cls, values)
         if unknown:
             raise ValueError(f"unknown RobotPlacement field(s): {', '.join(unknown)}; known: {', '.join(sorted(known))}")
@@ -159,6 +163,8 @@ class WorldSettings:
     cameras: Mapping[str, tuple[Sequence[float], Sequence[float]]] = field(default_factory=lambda: dict(CAMERAS))
 
     def resolved_boxes(self) -> tuple[BoxSpec, ...]:
+        """The boxes of the world: `boxes`, or when None the default boxes on the first table (or on a default
+        table when there is none)."""
         if self.boxes is not None:
             return tuple(self.boxes)
         return default_boxes(self.tables[0] if self.tables else TableSpec())
@@ -170,6 +176,10 @@ class WorldSettings:
         return {r.name: (r.target_object if r.target_object is not None else first) for r in self.robots}
 
     def validated(self) -> "WorldSettings":
+        """self after checking it (every robot, table and box too): ValueError naming the field for no robot
+        or too many, repeated robot names/prefixes, table or box names, robots whose timestep or
+        solver_iterations differ, a target_object that is not a box, and bad floor_friction,
+        control_substeps or carry_solref."""
         robots = tuple(self.robots)
         if not robots:
             raise ValueError("WorldSettings.robots is empty: a world needs at least one robot")
@@ -242,7 +252,12 @@ class WorldSettings:
 
 @dataclass
 class WorldInfo:
-    """What the builder made, by name (robot names unprefixed in IcubModelInfo)."""
+    """What the builder made, by name (robot names unprefixed in IcubModelInfo).
+
+    Fields: robots (robot name -> its IcubModelInfo, names without prefix), placements (robot name ->
+    RobotPlacement), boxes and tables (the BoxSpecs and TableSpecs built), targets (robot name -> its
+    target object, None without boxes).
+    """
 
     robots: dict[str, IcubModelInfo]          # robot name -> its model info (names without prefix)
     placements: dict[str, RobotPlacement]
@@ -380,6 +395,8 @@ class World:
     """
 
     def __init__(self, settings: WorldSettings | None = None):
+        """Build and compile the world of `settings` (default: WorldSettings()) and reset it; ValueError
+        for invalid settings or when MuJoCo cannot compile the world."""
         self.settings = (settings or WorldSettings()).validated()
         spec, self.info = build_world_spec(self.settings)
         try:
@@ -504,6 +521,7 @@ class World:
 
     @property
     def robot_names(self) -> tuple[str, ...]:
+        """The robots' names, in WorldSettings.robots order."""
         return tuple(self._robots)
 
     def robot(self, name: str) -> RobotPort:
@@ -520,9 +538,11 @@ class World:
             raise ValueError(f"unknown robot {name!r}; robots: {', '.join(self._robots)}") from None
 
     def prefix(self, robot: str) -> str:
+        """The prefix of the robot's model names ("" for its own names); ValueError for an unknown robot."""
         return self._robot(robot).prefix
 
     def placement(self, robot: str) -> RobotPlacement:
+        """The robot's RobotPlacement; ValueError for an unknown robot."""
         return self._robot(robot).placement
 
     def robot_info(self, robot: str) -> IcubModelInfo:
@@ -530,10 +550,12 @@ class World:
         return self._robot(robot).info
 
     def target_object(self, robot: str) -> str | None:
+        """The box the robot's port reports as the object (None when the world has no box)."""
         self._robot(robot)
         return self.info.targets[robot]
 
     def robot_body_ids(self, robot: str) -> np.ndarray:
+        """MuJoCo body ids of the robot's bodies (IcubModelInfo.body_names order), a copy."""
         return self._robot(robot).body_ids.copy()
 
     def body_id(self, name: str, robot: str | None = None) -> int:
@@ -565,6 +587,7 @@ class World:
         return self.data.subtree_com[self._robot(robot).root].copy()
 
     def robot_mass(self, robot: str) -> float:
+        """Total mass of the robot's bodies [kg]."""
         return float(self.model.body_subtreemass[self._robot(robot).root])
 
     def site_pose(self, name: str, robot: str | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -648,6 +671,7 @@ class World:
 
     @property
     def object_names(self) -> tuple[str, ...]:
+        """The boxes' names (WorldInfo.boxes order)."""
         return self._objects
 
     def _object(self, name: str):
