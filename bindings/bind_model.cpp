@@ -96,7 +96,8 @@ void bind_model(py::module_& m) {
                         "Mutable kinematic state of one robot (create with RobotModel.create_data()).")
       .def_property_readonly("q", [](const RobotData& d) { return d.q; },
                              "Configuration of the last forward_kinematics, (nq,).")
-      .def_property_readonly("kinematics_valid", [](const RobotData& d) { return d.kinematics_valid; })
+      .def_property_readonly("kinematics_valid", [](const RobotData& d) { return d.kinematics_valid; },
+                             "True once forward_kinematics has run on this data (the placements are those of q).")
       .def_property_readonly(
           "body_positions",
           [](const RobotData& d) {
@@ -154,16 +155,16 @@ void bind_model(py::module_& m) {
       .def_readonly("nv", &RobotModel::nv, "Velocity size (6 + njoints).")
       .def_readonly("njoints", &RobotModel::njoints, "Number of actuated (not locked) joints.")
       .def_readonly("nbodies", &RobotModel::nbodies, "Rigid bodies after collapsing fixed joints.")
-      .def_readonly("name", &RobotModel::name)
-      .def_readonly("urdf_path", &RobotModel::urdf_path)
-      .def_readonly("root_link", &RobotModel::root_link)
-      .def_readonly("package_dirs", &RobotModel::package_dirs)
+      .def_readonly("name", &RobotModel::name, "Robot name (<robot name=...> of the URDF).")
+      .def_readonly("urdf_path", &RobotModel::urdf_path, "File the model was loaded from (\"\" when built from a string).")
+      .def_readonly("root_link", &RobotModel::root_link, "URDF root link: the floating base.")
+      .def_readonly("package_dirs", &RobotModel::package_dirs, "Folders searched for package://PKG/... mesh URIs.")
       .def_readonly("joint_names", &RobotModel::joint_names, "Actuated joints; joint i is q[7+i], v[6+i].")
       .def_property_readonly("joint_types", [](const RobotModel& model) {
         std::vector<std::string> out;
         for (auto t : model.joint_types) out.push_back(t == JointType::Revolute ? "revolute" : "prismatic");
         return out;
-      })
+      }, "'revolute' or 'prismatic' per actuated joint (njoints).")
       .def_readonly("frame_names", &RobotModel::frame_names, "Every URDF link, as a frame.")
       .def_readonly("body_names", &RobotModel::body_names, "Root link of each body.")
       .def_readonly("body_parents", &RobotModel::body_parent, "Parent body of each body (-1 for the base).")
@@ -176,8 +177,11 @@ void bind_model(py::module_& m) {
       .def_readonly("body_masses", &RobotModel::body_mass, "[kg] per body.")
       .def("neutral", &RobotModel::neutral, "Base at the origin, identity orientation, joints at 0 clamped into limits, (nq,).")
       .def("create_data", &RobotModel::create_data, "A new RobotData for this model.")
-      .def("frame_id", &RobotModel::frame_id, py::arg("name"))
-      .def("joint_id", &RobotModel::joint_id, py::arg("name"))
+      .def("frame_id", &RobotModel::frame_id, py::arg("name"),
+           "Frame index by name; ValueError naming the frame (and the closest match) when absent.")
+      .def("joint_id", &RobotModel::joint_id, py::arg("name"),
+           "Joint index (into joint_names; q[7+i], v[6+i]) by name; ValueError naming the joint (locked, or\n"
+           "the closest match) when absent.")
       .def("frame_body", [](const RobotModel& model, const py::object& f) { return model.frames[frame_of(model, f)].body; },
            py::arg("frame"), "Body index a frame is attached to.")
       .def("jacobian_columns", [](const RobotModel& model, const py::object& f) { return model.jacobian_columns(frame_of(model, f)); },

@@ -14,7 +14,8 @@ class RobotData:
     @property
     def q(self) -> NDArray[np.float64]: ...
     @property
-    def kinematics_valid(self) -> bool: ...
+    def kinematics_valid(self) -> bool:
+        """True once forward_kinematics has run on this data (the placements are those of q)."""
     @property
     def body_positions(self) -> NDArray[np.float64]:
         """(nbodies, 3) [m]"""
@@ -35,11 +36,16 @@ class RobotModel:
     njoints: int
     nbodies: int
     name: str
+    """Robot name (<robot name=...> of the URDF)."""
     urdf_path: str
+    """File the model was loaded from ("" when built from a string)."""
     root_link: str
+    """URDF root link: the floating base."""
     package_dirs: list[str]
+    """Folders searched for package://PKG/... mesh URIs."""
     joint_names: list[str]
     joint_types: list[str]
+    """'revolute' or 'prismatic' per actuated joint (njoints)."""
     frame_names: list[str]
     body_names: list[str]
     body_parents: list[int]
@@ -52,8 +58,11 @@ class RobotModel:
     body_masses: list[float]
     def neutral(self) -> NDArray[np.float64]: ...
     def create_data(self) -> RobotData: ...
-    def frame_id(self, name: str) -> int: ...
-    def joint_id(self, name: str) -> int: ...
+    def frame_id(self, name: str) -> int:
+        """Frame index by name; ValueError naming the frame (and the closest match) when absent."""
+    def joint_id(self, name: str) -> int:
+        """Joint index (into joint_names; q[7+i], v[6+i]) by name; ValueError naming the joint (locked, or
+        the closest match) when absent."""
     def frame_body(self, frame: Frame) -> int: ...
     def jacobian_columns(self, frame: Frame) -> list[int]: ...
     def collision_geometry(self) -> list[dict[str, Any]]: ...
