@@ -125,8 +125,8 @@ void bind_collision(py::module_& m) {
       "outside, vertices copies of input points. ValueError when the points do not span 3D.");
 
   py::class_<NamedPairDistance>(m, "PairDistance", "Distance of one checked body pair (see min_distance).")
-      .def_readonly("body_a", &NamedPairDistance::body_a)
-      .def_readonly("body_b", &NamedPairDistance::body_b)
+      .def_readonly("body_a", &NamedPairDistance::body_a, "First body of the pair (name).")
+      .def_readonly("body_b", &NamedPairDistance::body_b, "Second body of the pair (name), after body_a in the tree order.")
       .def_readonly("pair", &NamedPairDistance::pair, "Index into CollisionModel.pairs.")
       .def_readonly("distance", &NamedPairDistance::distance,
                     "[m]; negative in collision: minus the penetration depth (MPR), 0 when touching.")
@@ -142,7 +142,8 @@ void bind_collision(py::module_& m) {
       });
 
   py::class_<CollisionData>(m, "CollisionData", "Mutable state of the self-collision queries (CollisionModel.create_data()).")
-      .def_readonly("placements_valid", &CollisionData::placements_valid)
+      .def_readonly("placements_valid", &CollisionData::placements_valid,
+                    "True once update_placements (or a query) has set the placements from a RobotData.")
       .def_readwrite("last_hit", &CollisionData::last_hit,
                      "Object pair in_collision tries first (the last colliding one: a warm start); 0 resets it.")
       .def_property_readonly(
@@ -193,10 +194,11 @@ void bind_collision(py::module_& m) {
           "often_fraction: near neighbours colliding more often are dropped; hull_tolerance [m]: > 0 simplifies\n"
           "hulls conservatively to this accuracy; gjk_tolerance [m]: of the GJK/MPR solvers; cache_dir: folder for the pair-filter cache (keyed by a hash of\n"
           "the URDF, joints, geometry and settings). ValueError naming the link and file for unreadable meshes.")
-      .def_readonly("robot_name", &CollisionModel::robot_name)
+      .def_readonly("robot_name", &CollisionModel::robot_name, "Name of the RobotModel it was built from.")
       .def_readonly("body_names", &CollisionModel::body_names, "Bodies of the RobotModel (nbodies).")
-      .def_property_readonly("num_pairs", &CollisionModel::num_pairs)
-      .def_property_readonly("num_objects", [](const CollisionModel& c) { return c.objects.size(); })
+      .def_property_readonly("num_pairs", &CollisionModel::num_pairs, "Number of checked body pairs (len(pairs)).")
+      .def_property_readonly("num_objects", [](const CollisionModel& c) { return c.objects.size(); },
+                             "Number of collision objects (len(objects)).")
       .def_property_readonly("pairs", [](const CollisionModel& c) { return pair_names(c, c.pairs); },
                              "Checked body pairs [(name_a, name_b)], body_a before body_b in the tree order.")
       .def_property_readonly(
@@ -227,15 +229,16 @@ void bind_collision(py::module_& m) {
           "'cylinder', 'capsule'), source (mesh file), origin (4, 4) body_T_shape; convex: vertices (n, 3) and\n"
           "faces (m, 3) in the BODY frame (origin = identity); box: size (3,); sphere: radius; cylinder/capsule:\n"
           "radius, length (shape z axis). ValueError for an unknown body.")
-      .def("body_id", &CollisionModel::body_id, py::arg("name"))
-      .def_readonly("cache_file", &CollisionModel::cache_file)
-      .def_readonly("cache_hit", &CollisionModel::cache_hit)
-      .def_readonly("build_seconds", &CollisionModel::build_seconds)
+      .def("body_id", &CollisionModel::body_id, py::arg("name"),
+           "Body index by name; ValueError naming the body and listing the bodies with geometry.")
+      .def_readonly("cache_file", &CollisionModel::cache_file, "File the pair filter was read from or written to (\"\" if none: no cache_dir).")
+      .def_readonly("cache_hit", &CollisionModel::cache_hit, "True when the pair filter came from cache_file.")
+      .def_readonly("build_seconds", &CollisionModel::build_seconds, "Time spent building (geometry + pair filter) [s].")
       .def_property_readonly("hash", [](const CollisionModel& c) {
         std::ostringstream ss;
         ss << std::hex << std::setw(16) << std::setfill('0') << c.hash;
         return ss.str();
-      })
+      }, "Key of the cache, 16 hex digits: hash of the URDF content, joints, geometry and settings.")
       .def("create_data", &CollisionModel::create_data, py::keep_alive<0, 1>(), "A new CollisionData for this model.")
       .def("__repr__", [](const CollisionModel& c) {
         return "<CollisionModel '" + c.robot_name + "' objects=" + std::to_string(c.objects.size()) +

@@ -16,7 +16,9 @@ def convex_hull(points: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.int3
 
 class PairDistance:
     body_a: str
+    """First body of the pair (name)."""
     body_b: str
+    """Second body of the pair (name), after body_a in the tree order."""
     pair: int
     distance: float
     """[m]; < 0 in collision (minus the penetration depth), 0 when touching"""
@@ -27,6 +29,7 @@ class PairDistance:
 
 class CollisionData:
     placements_valid: bool
+    """True once update_placements (or a query) has set the placements from a RobotData."""
     last_hit: int
     """object pair tried first by in_collision (warm start); 0 resets it"""
     @property
@@ -39,11 +42,14 @@ class CollisionModel:
                    margin: float = 0.05, often_fraction: float = 0.5, hull_tolerance: float = 0.0,
                    gjk_tolerance: float = 1e-11, cache_dir: str | os.PathLike[str] | None = None) -> CollisionModel: ...
     robot_name: str
+    """Name of the RobotModel it was built from."""
     body_names: list[str]
     @property
-    def num_pairs(self) -> int: ...
+    def num_pairs(self) -> int:
+        """Number of checked body pairs (len(pairs))."""
     @property
-    def num_objects(self) -> int: ...
+    def num_objects(self) -> int:
+        """Number of collision objects (len(objects))."""
     @property
     def pairs(self) -> list[tuple[str, str]]: ...
     @property
@@ -54,12 +60,17 @@ class CollisionModel:
     def geometry(self, body: str) -> list[dict[str, Any]]:
         """Objects of a body: type, origin (4, 4) body_T_shape, vertices (n, 3) / faces (m, 3) in the body
         frame for 'convex', size for 'box', radius/length for 'capsule'/'cylinder', ..."""
-    def body_id(self, name: str) -> int: ...
+    def body_id(self, name: str) -> int:
+        """Body index by name; ValueError naming the body and listing the bodies with geometry."""
     cache_file: str
+    """File the pair filter was read from or written to ("" if none: no cache_dir)."""
     cache_hit: bool
+    """True when the pair filter came from cache_file."""
     build_seconds: float
+    """Time spent building (geometry + pair filter) [s]."""
     @property
-    def hash(self) -> str: ...
+    def hash(self) -> str:
+        """Key of the cache, 16 hex digits: hash of the URDF content, joints, geometry and settings."""
     def create_data(self) -> CollisionData: ...
 
 def update_placements(cmodel: CollisionModel, cdata: CollisionData, model: RobotModel, data: RobotData) -> None: ...
