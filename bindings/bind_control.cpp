@@ -149,9 +149,10 @@ RobotDescription description_from_state(const py::object& state) {
 // Bound before the ik and control classes whose signatures name it (so help() shows the Python type).
 void bind_robot_description(py::module_& m) {
   py::class_<LimbDescription>(m, "LimbDescription", "A foot or hand: task frame, F/T sensor name, F/T frame.")
-      .def_readonly("frame", &LimbDescription::frame)
-      .def_readonly("ft_sensor", &LimbDescription::ft_sensor)
-      .def_readonly("ft_frame", &LimbDescription::ft_frame)
+      .def_readonly("frame", &LimbDescription::frame, "task frame (sole, palm)")
+      .def_readonly("ft_sensor", &LimbDescription::ft_sensor,
+                    "name of its F/T sensor: the key prefix of <ft_sensor>_wrench in the sensors (iCub: l_ankle)")
+      .def_readonly("ft_frame", &LimbDescription::ft_frame, "frame the F/T sensor reads in")
       .def(py::pickle([](const LimbDescription& l) { return limb_state(l); },
                       [](const py::object& state) { return limb_from_state(state, "LimbDescription"); }));
   py::class_<RobotDescription>(m, "RobotDescription",
@@ -162,17 +163,24 @@ void bind_robot_description(py::module_& m) {
                       [](const py::object& state) { return description_from_state(state); }))
       .def_static("from_yaml", &robot_description_from_yaml_file, py::arg("path"),
                   "From a YAML file; ValueError naming the key (and the file) on a bad entry.")
-      .def_static("from_yaml_string", &robot_description_from_yaml, py::arg("text"))
+      .def_static("from_yaml_string", &robot_description_from_yaml, py::arg("text"),
+                  "From YAML text (keys as in icub.yaml; keys left out keep the iCub defaults); ValueError naming "
+                  "the key on a bad entry.")
       .def("check", &RobotDescription::check, py::arg("model"), "ValueError naming the field of a frame the model lacks.")
-      .def_readonly("name", &RobotDescription::name)
-      .def_readonly("base_frame", &RobotDescription::base_frame)
-      .def_readonly("base_forward", &RobotDescription::base_forward)
-      .def_readonly("imu_frame", &RobotDescription::imu_frame)
-      .def_readonly("pelvis_frame", &RobotDescription::pelvis_frame)
-      .def_readonly("torso_frame", &RobotDescription::torso_frame)
-      .def_readonly("head_frame", &RobotDescription::head_frame)
-      .def_readonly("feet", &RobotDescription::feet)
-      .def_readonly("hands", &RobotDescription::hands);
+      .def_readonly("name", &RobotDescription::name, "robot name (iCub)")
+      .def_readonly("base_frame", &RobotDescription::base_frame,
+                    "the floating-base frame: the URDF root link (root_link)")
+      .def_readonly("base_forward", &RobotDescription::base_forward,
+                    "facing direction of the robot in base_frame axes, a horizontal unit vector (3,) (iCub: (-1, 0, 0))")
+      .def_readonly("imu_frame", &RobotDescription::imu_frame,
+                    "frame the IMU reads world_R_imu and the gyro in (root_link)")
+      .def_readonly("pelvis_frame", &RobotDescription::pelvis_frame, "frame of the pelvis orientation task (root_link)")
+      .def_readonly("torso_frame", &RobotDescription::torso_frame, "frame of the torso orientation task (chest)")
+      .def_readonly("head_frame", &RobotDescription::head_frame, "frame of the head orientation task (head)")
+      .def_readonly("feet", &RobotDescription::feet,
+                    "(left, right) feet as LimbDescription: sole frame, ankle F/T sensor and its frame")
+      .def_readonly("hands", &RobotDescription::hands,
+                    "(left, right) hands as LimbDescription: palm frame, wrist F/T sensor and its frame");
 }
 
 void bind_control(py::module_& m) {
@@ -181,10 +189,12 @@ void bind_control(py::module_& m) {
   py::class_<GraspControllerSettings> grasp_settings(m, "GraspControllerSettings",
                                                      "Parameters of GraspController (defaults: see controller.hpp).\n"
                                                      "Picklable: the state is {attribute: value} of every attribute.");
-  grasp_settings.def(py::init<>())
+  grasp_settings.def(py::init<>(), "The defaults of controller.hpp (GraspControllerSettings().to_yaml() lists them).")
       .def_readwrite("dt", &GraspControllerSettings::dt, "control period [s]")
-      .def_readwrite("ik_iterations", &GraspControllerSettings::ik_iterations)
-      .def_readwrite("feasibility_iterations", &GraspControllerSettings::feasibility_iterations)
+      .def_readwrite("ik_iterations", &GraspControllerSettings::ik_iterations,
+                     "Gauss-Newton iterations of the control IK per tick, from the last command (1)")
+      .def_readwrite("feasibility_iterations", &GraspControllerSettings::feasibility_iterations,
+                     "reachability IK iterations per check, warm-started from the last check's posture (1)")
       .def_readwrite("check_period", &GraspControllerSettings::check_period, "[s]")
       .def_readwrite("reach_tolerance", &GraspControllerSettings::reach_tolerance, "[m]")
       .def_readwrite("reach_orientation_tolerance", &GraspControllerSettings::reach_orientation_tolerance, "[rad]")
@@ -194,9 +204,12 @@ void bind_control(py::module_& m) {
       .def_readwrite("lift_duration", &GraspControllerSettings::lift_duration, "[s]")
       .def_readwrite("follow_threshold", &GraspControllerSettings::follow_threshold, "[m]")
       .def_readwrite("release_time", &GraspControllerSettings::release_time, "[s]")
-      .def_readwrite("auto_grasp", &GraspControllerSettings::auto_grasp)
-      .def_readwrite("auto_lift", &GraspControllerSettings::auto_lift)
-      .def_readwrite("collision_check", &GraspControllerSettings::collision_check)
+      .def_readwrite("auto_grasp", &GraspControllerSettings::auto_grasp,
+                     "grasp whenever the object is reachable; False: wait for request_grasp() (True)")
+      .def_readwrite("auto_lift", &GraspControllerSettings::auto_lift,
+                     "lift after grasp_time of squeezing; False: wait for request_lift() (True)")
+      .def_readwrite("collision_check", &GraspControllerSettings::collision_check,
+                     "self-collision check of every command; needs the CollisionModel (True)")
       .def_property(
           "box_size", [](const GraspControllerSettings& s) { return Eigen::Vector3d(s.box.size); },
           [](GraspControllerSettings& s, const Eigen::Vector3d& v) { s.box.size = v; }, "[m]")
@@ -256,8 +269,8 @@ void bind_control(py::module_& m) {
            py::arg("settings") = nullptr, py::arg("description") = nullptr, py::keep_alive<1, 2>(), py::keep_alive<1, 5>(),
            "feet: [(sole frame, corners (k, 3))] as dshumanoid.models.foot_patches(model); collision: a "
            "CollisionModel or None; description: a RobotDescription (default: the iCub's).")
-      .def_property_readonly("description", &GraspController::description)
-      .def_property_readonly("settings", &GraspController::settings)
+      .def_property_readonly("description", &GraspController::description, "The RobotDescription it was built with (frames and sensors).")
+      .def_property_readonly("settings", &GraspController::settings, "The GraspControllerSettings it was built with.")
       .def(
           "step",
           [](GraspController& c, const py::dict& sensors) {
@@ -281,19 +294,23 @@ void bind_control(py::module_& m) {
       .def("reset", [](GraspController& c) {
         check_not_in_use(&c, "GraspController");
         c.reset();
-      })
+      }, "Back to stand x idle at the standing posture; the sensor-to-controller world transform is taken "
+          "again at the next tick.")
       .def("request_grasp", [](GraspController& c) {
         check_not_in_use(&c, "GraspController");
         c.request_grasp();
-      })
+      }, "Ask for a grasp (settings.auto_grasp False): taken once the object is reachable; cleared on "
+          "entering approach.")
       .def("request_lift", [](GraspController& c) {
         check_not_in_use(&c, "GraspController");
         c.request_lift();
-      })
+      }, "Ask for the lift (settings.auto_lift False): taken after grasp_time of squeezing; cleared on "
+          "entering lift.")
       .def("request_release", [](GraspController& c) {
         check_not_in_use(&c, "GraspController");
         c.request_release();
-      })
+      }, "Ask to let go: approach returns to idle, grasp, lift and hold go to release (the hands open); "
+          "cleared on entering idle or release.")
       .def_property_readonly("phase", [](const GraspController& c) {
         check_not_in_use(&c, "GraspController");
         return std::string(to_string(c.manipulation()));
@@ -301,7 +318,7 @@ void bind_control(py::module_& m) {
       .def_property_readonly("locomotion", [](const GraspController& c) {
         check_not_in_use(&c, "GraspController");
         return std::string(to_string(c.locomotion()));
-      })
+      }, "locomotion state: stand or walk")
       .def_property_readonly(
           "transitions",
           [](const GraspController& c) {
@@ -321,7 +338,8 @@ void bind_control(py::module_& m) {
         check_not_in_use(&c, "GraspController");
         return arr(c.command());
       }, "commanded configuration (nq), controller world")
-      .def_property_readonly("standing", [](const GraspController& c) { return arr(c.standing()); })
+      .def_property_readonly("standing", [](const GraspController& c) { return arr(c.standing()); },
+                             "the standing configuration q_standing (nq) it was built with")
       .def_property_readonly("world_transform", [](const GraspController& c) {
         check_not_in_use(&c, "GraspController");
         return c.world_transform();
@@ -379,7 +397,9 @@ void bind_control(py::module_& m) {
   py::class_<EstimatorSettings> estimator_settings(m, "EstimatorSettings",
                                                    "Settings of StateEstimator (defaults: the iCub; see control/estimator.hpp).\n"
                                                    "Picklable: the state is {attribute: value} of every attribute.");
-  estimator_settings.def(py::init<>())
+  estimator_settings.def(py::init<>(),
+                         "Defaults: the iCub (imu_frame root_link, foot_frames l_sole/r_sole, foot_ft_frames "
+                         "l_foot/r_foot, contact_on 40 N, contact_off 20 N).")
       .def_readwrite("imu_frame", &EstimatorSettings::imu_frame, "the IMU's frame in the model")
       .def_readwrite("foot_frames", &EstimatorSettings::foot_frames, "(left, right) sole frames: contact anchors")
       .def_readwrite("foot_ft_frames", &EstimatorSettings::foot_ft_frames, "(left, right) ankle F/T sensor frames")
@@ -394,7 +414,10 @@ void bind_control(py::module_& m) {
       .def(py::init([](const RobotModel& model, const EstimatorSettings* settings) {
              return std::make_unique<StateEstimator>(model, settings ? *settings : EstimatorSettings{});
            }),
-           py::arg("model"), py::arg("settings") = nullptr, py::keep_alive<1, 2>())
+           py::arg("model"), py::arg("settings") = nullptr, py::keep_alive<1, 2>(),
+           "model must outlive the estimator (kept alive); settings: EstimatorSettings (None: the iCub "
+           "defaults). ValueError naming the setting for a frame the model lacks or contact_on <= "
+           "contact_off.")
       .def("reset", &StateEstimator::reset, py::arg("q"),
            "Start over from configuration q (nq,) (the localisation fix: where the robot stands).")
       .def(

@@ -10,7 +10,8 @@ from .model import RobotModel
 
 class GraspControllerSettings:
     """Parameters of GraspController; defaults in controller.hpp."""
-    def __init__(self) -> None: ...
+    def __init__(self) -> None:
+        """The defaults of controller.hpp (GraspControllerSettings().to_yaml() lists them)."""
     dt: float
     """control period [s] (0.005)"""
     ik_iterations: int
@@ -36,8 +37,11 @@ class GraspControllerSettings:
     release_time: float
     """[s] (1)"""
     auto_grasp: bool
+    """grasp whenever the object is reachable; False: wait for request_grasp() (True)"""
     auto_lift: bool
+    """lift after grasp_time of squeezing; False: wait for request_lift() (True)"""
     collision_check: bool
+    """self-collision check of every command; needs the CollisionModel (True)"""
     box_size: NDArray[np.float64]
     """edge lengths of the grasped box [m]"""
     approach_offset: float
@@ -67,8 +71,11 @@ class GraspControllerSettings:
 
 class LimbDescription:
     frame: str
+    """task frame (sole, palm)"""
     ft_sensor: str
+    """name of its F/T sensor: the key prefix of <ft_sensor>_wrench in the sensors (iCub: l_ankle)"""
     ft_frame: str
+    """frame the F/T sensor reads in"""
 
 class RobotDescription:
     """Frames and sensors the controller uses (YAML: dshumanoid/data/robots/icub.yaml); default: the iCub."""
@@ -76,17 +83,28 @@ class RobotDescription:
     @staticmethod
     def from_yaml(path: str) -> RobotDescription: ...
     @staticmethod
-    def from_yaml_string(text: str) -> RobotDescription: ...
+    def from_yaml_string(text: str) -> RobotDescription:
+        """From YAML text (keys as in icub.yaml; keys left out keep the iCub defaults); ValueError naming the
+        key on a bad entry."""
     def check(self, model: RobotModel) -> None: ...
     name: str
+    """robot name (iCub)"""
     base_frame: str
+    """the floating-base frame: the URDF root link (root_link)"""
     base_forward: NDArray[np.float64]
+    """facing direction of the robot in base_frame axes, a horizontal unit vector (3,) (iCub: (-1, 0, 0))"""
     imu_frame: str
+    """frame the IMU reads world_R_imu and the gyro in (root_link)"""
     pelvis_frame: str
+    """frame of the pelvis orientation task (root_link)"""
     torso_frame: str
+    """frame of the torso orientation task (chest)"""
     head_frame: str
+    """frame of the head orientation task (head)"""
     feet: tuple[LimbDescription, LimbDescription]
+    """(left, right) feet as LimbDescription: sole frame, ankle F/T sensor and its frame"""
     hands: tuple[LimbDescription, LimbDescription]
+    """(left, right) hands as LimbDescription: palm frame, wrist F/T sensor and its frame"""
 
 class GraspController:
     """The controller: one staged tick per step(sensors) (validate, estimate, feasibility, supervise,
@@ -96,24 +114,34 @@ class GraspController:
                  collision: CollisionModel | None = None, settings: GraspControllerSettings | None = None,
                  description: RobotDescription | None = None) -> None: ...
     @property
-    def settings(self) -> GraspControllerSettings: ...
+    def settings(self) -> GraspControllerSettings:
+        """The GraspControllerSettings it was built with."""
     @property
-    def description(self) -> RobotDescription: ...
+    def description(self) -> RobotDescription:
+        """The RobotDescription it was built with (frames and sensors)."""
     def step(self, sensors: Mapping[str, ArrayLike]) -> NDArray[np.float64]:
         """sensors: time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, <ft_sensor>_wrench of the
         description's feet and hands (sensor frame), base_pos, base_quat (first tick: the localisation
         fix), object_pos, object_quat, object_lin_vel (as a sim RobotPort's read_sensors()).
         Returns the joint targets (njoints,), never NaN. ValueError on bad input."""
-    def reset(self) -> None: ...
-    def request_grasp(self) -> None: ...
-    def request_lift(self) -> None: ...
-    def request_release(self) -> None: ...
+    def reset(self) -> None:
+        """Back to stand x idle at the standing posture; the sensor-to-controller world transform is taken again
+        at the next tick."""
+    def request_grasp(self) -> None:
+        """Ask for a grasp (settings.auto_grasp False): taken once the object is reachable; cleared on entering
+        approach."""
+    def request_lift(self) -> None:
+        """Ask for the lift (settings.auto_lift False): taken after grasp_time of squeezing; cleared on entering
+        lift."""
+    def request_release(self) -> None:
+        """Ask to let go: approach returns to idle, grasp, lift and hold go to release (the hands open); cleared
+        on entering idle or release."""
     @property
     def phase(self) -> str:
         """manipulation state: idle, approach, grasp, lift, hold or release"""
     @property
     def locomotion(self) -> str:
-        """stand or walk"""
+        """locomotion state: stand or walk"""
     @property
     def transitions(self) -> list[tuple[str, str, str, str]]:
         """the supervisor's tables: (region, from, guard name, to)"""
@@ -121,7 +149,8 @@ class GraspController:
     def command(self) -> NDArray[np.float64]:
         """commanded configuration (nq), controller world"""
     @property
-    def standing(self) -> NDArray[np.float64]: ...
+    def standing(self) -> NDArray[np.float64]:
+        """the standing configuration q_standing (nq) it was built with"""
     @property
     def world_transform(self) -> NDArray[np.float64]:
         """(4, 4) sensor world -> controller world"""
@@ -137,7 +166,9 @@ class GraspController:
 
 class EstimatorSettings:
     """Settings of StateEstimator (defaults: the iCub)."""
-    def __init__(self) -> None: ...
+    def __init__(self) -> None:
+        """Defaults: the iCub (imu_frame root_link, foot_frames l_sole/r_sole, foot_ft_frames l_foot/r_foot,
+        contact_on 40 N, contact_off 20 N)."""
     imu_frame: str
     foot_frames: tuple[str, str]
     foot_ft_frames: tuple[str, str]
@@ -147,7 +178,9 @@ class EstimatorSettings:
 
 class StateEstimator:
     """Floating-base estimate from stance-leg kinematics (contacts from the ankle F/T sensors) and the IMU."""
-    def __init__(self, model: Any, settings: EstimatorSettings | None = None) -> None: ...
+    def __init__(self, model: Any, settings: EstimatorSettings | None = None) -> None:
+        """model must outlive the estimator (kept alive); settings: EstimatorSettings (None: the iCub defaults).
+        ValueError naming the setting for a frame the model lacks or contact_on <= contact_off."""
     def reset(self, q: ArrayLike) -> None:
         """Start over from configuration q (nq,): the localisation fix."""
     def update(self, sensors: dict[str, Any]) -> dict[str, Any]:
