@@ -87,9 +87,11 @@ void bind_ds(py::module_& m) {
              p.A_q = or_default(A_q, -7.5);
              return VirtualObjectDs(p);
            }),
-           py::kw_only(), py::arg("A_x") = py::none(), py::arg("A_q") = py::none())
-      .def_property_readonly("A_x", [](const VirtualObjectDs& d) { return d.parameters().A_x; })
-      .def_property_readonly("A_q", [](const VirtualObjectDs& d) { return d.parameters().A_q; })
+           py::kw_only(), py::arg("A_x") = py::none(), py::arg("A_q") = py::none(),
+           "A_x, A_q (3, 3): position and orientation gains [1/s] (None: -2.5 I, -7.5 I); ValueError "
+           "naming the gain unless symmetric negative definite (conditions 15).")
+      .def_property_readonly("A_x", [](const VirtualObjectDs& d) { return d.parameters().A_x; }, "position gain (3, 3) [1/s]")
+      .def_property_readonly("A_q", [](const VirtualObjectDs& d) { return d.parameters().A_q; }, "orientation gain (3, 3) [1/s]")
       .def(
           "velocity",
           [](const VirtualObjectDs& d, const Eigen::Vector3d& x_v, const Eigen::Vector4d& q_v, const Eigen::Vector3d& x_o,
@@ -119,9 +121,9 @@ void bind_ds(py::module_& m) {
              s.tau_dot = tau_dot;
              return s;
            }),
-           py::arg("tau") = 0.0, py::arg("tau_dot") = 0.0)
-      .def_readwrite("tau", &SyncVariable::tau)
-      .def_readwrite("tau_dot", &SyncVariable::tau_dot)
+           py::arg("tau") = 0.0, py::arg("tau_dot") = 0.0, "tau (tau_x, 0 to 1) and tau_dot [1/s]; the default: at rest at 0.")
+      .def_readwrite("tau", &SyncVariable::tau, "tau_x (0 to 1): 0 tracks the standing posture, 1 the grasp points")
+      .def_readwrite("tau_dot", &SyncVariable::tau_dot, "d tau_x / dt [1/s]")
       .def("step", &SyncVariable::step, py::arg("target"), py::arg("rate"), py::arg("dt"),
            "Advance by dt [s] toward target (0 or 1) at natural frequency rate [1/s].");
 
@@ -136,15 +138,17 @@ void bind_ds(py::module_& m) {
         Matrix23 out;
         for (int h = 0; h < 2; ++h) out.row(h) = s.hand[h].x.transpose();
         return out;
-      })
+      }, "desired hand positions (2, 3) [m], row 0 left, row 1 right")
       .def_property_readonly("quaternions", [](const GraspDsState& s) {
         Matrix24 out;
         for (int h = 0; h < 2; ++h) out.row(h) = s.hand[h].q.transpose();
         return out;
-      })
-      .def_property_readonly("tau_x", [](const GraspDsState& s) { return s.tau_x.tau; })
-      .def_property_readonly("tau_x_dot", [](const GraspDsState& s) { return s.tau_x.tau_dot; })
-      .def_readonly("tau_q", &GraspDsState::tau_q);
+      }, "desired hand orientations (2, 4) (w,x,y,z)")
+      .def_property_readonly("tau_x", [](const GraspDsState& s) { return s.tau_x.tau; },
+                             "sync parameter tau_x of eq. 3 (0 to 1): 0 tracks the standing posture, 1 the grasp points")
+      .def_property_readonly("tau_x_dot", [](const GraspDsState& s) { return s.tau_x.tau_dot; }, "d tau_x / dt [1/s]")
+      .def_readonly("tau_q", &GraspDsState::tau_q,
+                    "orientation switch of eq. 6: 1 the grasp points' orientations (reachable), 0 the standing ones");
 
   py::class_<GraspDs>(m, "GraspDs",
                       "Grasp-DS of both hands: position eq. 3 (tau_x), orientation eq. 6 (tau_q).\n"
@@ -157,10 +161,14 @@ void bind_ds(py::module_& m) {
              p.sync_rate = sync_rate;
              return GraspDs(p);
            }),
-           py::kw_only(), py::arg("A_x") = py::none(), py::arg("A_q") = py::none(), py::arg("sync_rate") = 4.0)
-      .def_property_readonly("A_x", [](const GraspDs& d) { return d.parameters().A_x[0]; })
-      .def_property_readonly("A_q", [](const GraspDs& d) { return d.parameters().A_q[0]; })
-      .def_property_readonly("sync_rate", [](const GraspDs& d) { return d.parameters().sync_rate; })
+           py::kw_only(), py::arg("A_x") = py::none(), py::arg("A_q") = py::none(), py::arg("sync_rate") = 4.0,
+           "A_x, A_q (3, 3): position and orientation gains of both hands [1/s] (None: -0.5 I, -1.5 I);\n"
+           "sync_rate: natural frequency of tau_x [1/s], positive. ValueError naming the gain unless symmetric\n"
+           "negative definite (conditions 5 and 8).")
+      .def_property_readonly("A_x", [](const GraspDs& d) { return d.parameters().A_x[0]; }, "position gain (3, 3) of eq. 3 [1/s]")
+      .def_property_readonly("A_q", [](const GraspDs& d) { return d.parameters().A_q[0]; }, "orientation gain (3, 3) of eq. 6 [1/s]")
+      .def_property_readonly("sync_rate", [](const GraspDs& d) { return d.parameters().sync_rate; },
+                             "natural frequency of tau_x [1/s] (0 -> 0.99 in 6.64 / sync_rate [s])")
       .def(
           "step",
           [](const GraspDs& d, GraspDsState& state, const Matrix23& grasp_positions, const Matrix24& grasp_quaternions,
@@ -228,7 +236,7 @@ void bind_ds(py::module_& m) {
 
   py::class_<BoxGraspState>(m, "BoxGraspState",
                             "Memory of BoxGraspParameters between calls: the grasped axis and the approach expansion.")
-      .def(py::init<>())
+      .def(py::init<>(), "No grasp axis chosen yet (axis -1), full approach offset (expansion 1).")
       .def_readwrite("axis", &BoxGraspState::axis, "object axis whose faces are grasped, -1 before the first call")
       .def_readwrite("expansion", &BoxGraspState::expansion, "1 = full approach offset, 0 = on the faces");
 
@@ -251,12 +259,14 @@ void bind_ds(py::module_& m) {
            py::arg("axis_hysteresis") = 0.1, py::arg("grasp_R_left_hand") = py::none(), py::arg("grasp_R_right_hand") = py::none(),
            "size (3,) box edges [m]; approach_offset [m] shrinks at closing_rate [1/s] while closing;\n"
            "grasp_R_*_hand: hand frame orientation in the grasp frame (z into the object, x forward).")
-      .def_readonly("size", &BoxGraspParameters::size)
-      .def_readonly("approach_offset", &BoxGraspParameters::approach_offset)
-      .def_readonly("closing_rate", &BoxGraspParameters::closing_rate)
-      .def_readonly("axis_hysteresis", &BoxGraspParameters::axis_hysteresis)
-      .def_property_readonly("grasp_R_left_hand", [](const BoxGraspParameters& p) { return p.grasp_R_hand[0]; })
-      .def_property_readonly("grasp_R_right_hand", [](const BoxGraspParameters& p) { return p.grasp_R_hand[1]; })
+      .def_readonly("size", &BoxGraspParameters::size, "box edge lengths along the object axes (3,) [m]")
+      .def_readonly("approach_offset", &BoxGraspParameters::approach_offset, "extra face distance while approaching [m]")
+      .def_readonly("closing_rate", &BoxGraspParameters::closing_rate, "decay rate of approach_offset while closing [1/s]")
+      .def_readonly("axis_hysteresis", &BoxGraspParameters::axis_hysteresis, "|cos| margin before the grasp axis changes [-]")
+      .def_property_readonly("grasp_R_left_hand", [](const BoxGraspParameters& p) { return p.grasp_R_hand[0]; },
+                             "left hand frame orientation in its grasp frame (3, 3) (z into the object, x forward)")
+      .def_property_readonly("grasp_R_right_hand", [](const BoxGraspParameters& p) { return p.grasp_R_hand[1]; },
+                             "right hand frame orientation in its grasp frame (3, 3) (z into the object, x forward)")
       .def(
           "points",
           [](const BoxGraspParameters& p, BoxGraspState& state, const Eigen::Vector3d& x_v, const Eigen::Vector4d& q_v,
@@ -299,12 +309,15 @@ void bind_ds(py::module_& m) {
              return WalkDs(p);
            }),
            py::kw_only(), py::arg("A") = py::none(), py::arg("target") = Eigen::Vector2d::Zero(), py::arg("heading_gain") = 2.0,
-           py::arg("max_speed") = 0.3, py::arg("max_turn_rate") = 1.0)
-      .def_property_readonly("A", [](const WalkDs& d) { return d.parameters().A; })
-      .def_property_readonly("target", [](const WalkDs& d) { return d.parameters().target; })
-      .def_property_readonly("max_speed", [](const WalkDs& d) { return d.parameters().max_speed; })
-      .def_property_readonly("max_turn_rate", [](const WalkDs& d) { return d.parameters().max_turn_rate; })
-      .def_property_readonly("heading_gain", [](const WalkDs& d) { return d.parameters().heading_gain; })
+           py::arg("max_speed") = 0.3, py::arg("max_turn_rate") = 1.0,
+           "A (2, 2) [1/s] symmetric negative definite (None: -I); target x* (2,) [m]; heading_gain "
+           "[1/s], max_speed [m/s], max_turn_rate [rad/s] positive; ValueError naming the parameter "
+           "otherwise.")
+      .def_property_readonly("A", [](const WalkDs& d) { return d.parameters().A; }, "position gain (2, 2) [1/s]")
+      .def_property_readonly("target", [](const WalkDs& d) { return d.parameters().target; }, "planar target x* (2,) [m]")
+      .def_property_readonly("max_speed", [](const WalkDs& d) { return d.parameters().max_speed; }, "speed limit [m/s]")
+      .def_property_readonly("max_turn_rate", [](const WalkDs& d) { return d.parameters().max_turn_rate; }, "heading rate limit [rad/s]")
+      .def_property_readonly("heading_gain", [](const WalkDs& d) { return d.parameters().heading_gain; }, "heading gain k_b [1/s]")
       .def(
           "velocity",
           [](const WalkDs& d, const Array& x) {

@@ -158,7 +158,9 @@ void bind_ds_lpv(py::module_& m) {
                     "priors must be > 0 and sum to 1 within 1e-6; sigma[k] and P symmetric positive definite.")
       .def(py::init(&make_lpv_ds), py::arg("priors"), py::arg("mu"), py::arg("sigma"), py::arg("A"),
            py::arg("attractor"), py::arg("P") = py::none(), py::arg("name") = "", py::kw_only(),
-           py::arg("check_stability") = true, py::arg("starts") = py::none())
+           py::arg("check_stability") = true, py::arg("starts") = py::none(),
+           "priors (K,) > 0 summing to 1 (1e-6); mu (K, M), one ROW per component; sigma (K, M, M) SPD;\n"
+           "A (K, M, M); attractor (M,); P (M, M) SPD or None (identity); starts (n, M) demo start points.")
       .def_static(
           "from_text_folder",
           [](const std::filesystem::path& path, bool check) { return load_lpv_ds_text_folder(path.string(), check); },
@@ -207,7 +209,7 @@ void bind_ds_lpv(py::module_& m) {
           [](const LpvDS& ds, const Array& x) {
             return scalar_call(ds, x, "lyapunov", [&](const auto& xv) { return ds.lyapunov(xv); });
           },
-          py::arg("x"), "V(x) = (x - x*)' P (x - x*): x (M,) -> float, or x (N, M) -> (N,).")
+          py::arg("x"), "Lyapunov function V(x) = (x - x*)' P (x - x*): x (M,) -> float, or x (N, M) -> (N,).")
       .def(
           "lyapunov_derivative",
           [](const LpvDS& ds, const Array& x) {
@@ -236,7 +238,7 @@ void bind_ds_lpv(py::module_& m) {
           "KeyboardInterrupt.")
       .def_property_readonly("M", &LpvDS::M, "State dimension.")
       .def_property_readonly("K", &LpvDS::K, "Number of components (Gaussians / linear DS).")
-      .def_property_readonly("name", [](const LpvDS& ds) { return ds.name(); })
+      .def_property_readonly("name", [](const LpvDS& ds) { return ds.name(); }, "Free text naming the DS in error messages.")
       .def_property_readonly("priors", [](const LpvDS& ds) { return Eigen::VectorXd(ds.priors()); },
                              "pi (K,), summing to 1.")
       .def_property_readonly("mu", [](const LpvDS& ds) { return LpvPoints(ds.mu().transpose()); },

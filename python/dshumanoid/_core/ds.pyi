@@ -14,33 +14,51 @@ def orientation_lyapunov(q: ArrayLike, q_target: ArrayLike) -> float: ...
 def wrap_angle(angle: float) -> float: ...
 
 class VirtualObjectDs:
-    def __init__(self, *, A_x: ArrayLike | None = None, A_q: ArrayLike | None = None) -> None: ...
+    def __init__(self, *, A_x: ArrayLike | None = None, A_q: ArrayLike | None = None) -> None:
+        """A_x, A_q (3, 3): position and orientation gains [1/s] (None: -2.5 I, -7.5 I); ValueError naming the
+        gain unless symmetric negative definite (conditions 15)."""
     A_x: NDArray[np.float64]
+    """position gain (3, 3) [1/s]"""
     A_q: NDArray[np.float64]
+    """orientation gain (3, 3) [1/s]"""
     def velocity(self, x_v: ArrayLike, q_v: ArrayLike, x_o: ArrayLike, q_o: ArrayLike, v_o: ArrayLike,
                  w_o: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
     def step(self, x_v: ArrayLike, q_v: ArrayLike, x_o: ArrayLike, q_o: ArrayLike, v_o: ArrayLike, w_o: ArrayLike,
              dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 
 class SyncVariable:
-    def __init__(self, tau: float = 0.0, tau_dot: float = 0.0) -> None: ...
+    def __init__(self, tau: float = 0.0, tau_dot: float = 0.0) -> None:
+        """tau (tau_x, 0 to 1) and tau_dot [1/s]; the default: at rest at 0."""
     tau: float
+    """tau_x (0 to 1): 0 tracks the standing posture, 1 the grasp points"""
     tau_dot: float
+    """d tau_x / dt [1/s]"""
     def step(self, target: float, rate: float, dt: float) -> None: ...
 
 class GraspDsState:
     def __init__(self, positions: ArrayLike, quaternions: ArrayLike) -> None: ...
     positions: NDArray[np.float64]
+    """desired hand positions (2, 3) [m], row 0 left, row 1 right"""
     quaternions: NDArray[np.float64]
+    """desired hand orientations (2, 4) (w,x,y,z)"""
     tau_x: float
+    """sync parameter tau_x of eq. 3 (0 to 1): 0 tracks the standing posture, 1 the grasp points"""
     tau_x_dot: float
+    """d tau_x / dt [1/s]"""
     tau_q: int
+    """orientation switch of eq. 6: 1 the grasp points' orientations (reachable), 0 the standing ones"""
 
 class GraspDs:
-    def __init__(self, *, A_x: ArrayLike | None = None, A_q: ArrayLike | None = None, sync_rate: float = 4.0) -> None: ...
+    def __init__(self, *, A_x: ArrayLike | None = None, A_q: ArrayLike | None = None, sync_rate: float = 4.0) -> None:
+        """A_x, A_q (3, 3): position and orientation gains of both hands [1/s] (None: -0.5 I, -1.5 I); sync_rate:
+        natural frequency of tau_x [1/s], positive. ValueError naming the gain unless symmetric negative definite
+        (conditions 5 and 8)."""
     A_x: NDArray[np.float64]
+    """position gain (3, 3) of eq. 3 [1/s]"""
     A_q: NDArray[np.float64]
+    """orientation gain (3, 3) of eq. 6 [1/s]"""
     sync_rate: float
+    """natural frequency of tau_x [1/s] (0 -> 0.99 in 6.64 / sync_rate [s])"""
     def step(self, state: GraspDsState, grasp_positions: ArrayLike, grasp_quaternions: ArrayLike,
              grasp_velocities: ArrayLike, grasp_angular_velocities: ArrayLike, standing_positions: ArrayLike,
              standing_quaternions: ArrayLike, reachable: bool, dt: float) -> NDArray[np.float64]:
@@ -51,7 +69,8 @@ class GraspDs:
                              hand: int = 0) -> NDArray[np.float64]: ...
 
 class BoxGraspState:
-    def __init__(self) -> None: ...
+    def __init__(self) -> None:
+        """No grasp axis chosen yet (axis -1), full approach offset (expansion 1)."""
     axis: int
     expansion: float
 
@@ -60,22 +79,35 @@ class BoxGraspParameters:
                  axis_hysteresis: float = 0.1, grasp_R_left_hand: ArrayLike | None = None,
                  grasp_R_right_hand: ArrayLike | None = None) -> None: ...
     size: NDArray[np.float64]
+    """box edge lengths along the object axes (3,) [m]"""
     approach_offset: float
+    """extra face distance while approaching [m]"""
     closing_rate: float
+    """decay rate of approach_offset while closing [1/s]"""
     axis_hysteresis: float
+    """|cos| margin before the grasp axis changes [-]"""
     grasp_R_left_hand: NDArray[np.float64]
+    """left hand frame orientation in its grasp frame (3, 3) (z into the object, x forward)"""
     grasp_R_right_hand: NDArray[np.float64]
+    """right hand frame orientation in its grasp frame (3, 3) (z into the object, x forward)"""
     def points(self, state: BoxGraspState, x_v: ArrayLike, q_v: ArrayLike, v_v: ArrayLike, w_v: ArrayLike,
                left_hand: ArrayLike, right_hand: ArrayLike, forward: ArrayLike, closing: bool, dt: float) -> dict[str, Any]: ...
 
 class WalkDs:
     def __init__(self, *, A: ArrayLike | None = None, target: ArrayLike = ..., heading_gain: float = 2.0,
-                 max_speed: float = 0.3, max_turn_rate: float = 1.0) -> None: ...
+                 max_speed: float = 0.3, max_turn_rate: float = 1.0) -> None:
+        """A (2, 2) [1/s] symmetric negative definite (None: -I); target x* (2,) [m]; heading_gain [1/s],
+        max_speed [m/s], max_turn_rate [rad/s] positive; ValueError naming the parameter otherwise."""
     A: NDArray[np.float64]
+    """position gain (2, 2) [1/s]"""
     target: NDArray[np.float64]
+    """planar target x* (2,) [m]"""
     max_speed: float
+    """speed limit [m/s]"""
     max_turn_rate: float
+    """heading rate limit [rad/s]"""
     heading_gain: float
+    """heading gain k_b [1/s]"""
     def velocity(self, x: ArrayLike) -> NDArray[np.float64]: ...
     def heading_rate(self, theta: float, velocity: ArrayLike) -> float: ...
     def step(self, x: ArrayLike, theta: float, dt: float) -> tuple[NDArray[np.float64], float, NDArray[np.float64], float]: ...
@@ -109,7 +141,7 @@ class LpvDS:
     def posteriors(self, x: ArrayLike) -> NDArray[np.float64]:
         """(M,) -> (K,) or (N, M) -> (N, K); rows sum to 1."""
     def lyapunov(self, x: ArrayLike) -> float | NDArray[np.float64]:
-        """V(x) = (x - x*)' P (x - x*): (M,) -> float or (N, M) -> (N,)."""
+        """Lyapunov function V(x) = (x - x*)' P (x - x*): (M,) -> float or (N, M) -> (N,)."""
     def lyapunov_derivative(self, x: ArrayLike) -> float | NDArray[np.float64]:
         """dV/dt = 2 (x - x*)' P f(x): (M,) -> float or (N, M) -> (N,)."""
     def rollout(self, x0: ArrayLike, dt: float = 0.01, max_steps: int = 10000,
@@ -123,7 +155,8 @@ class LpvDS:
     @property
     def K(self) -> int: ...
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """Free text naming the DS in error messages."""
     @property
     def priors(self) -> NDArray[np.float64]:
         """(K,)"""
