@@ -112,15 +112,18 @@ void bind_ik(py::module_& m) {
            }),
            py::arg("name"), py::arg("type"), py::arg("frame") = "", py::arg("weight") = 1.0,
            py::arg("hard") = false, py::arg("tolerance") = 1e-3, py::kw_only(),
-           py::arg("reference_frame") = "", py::arg("active") = true)
-      .def_readonly("name", &TaskSpec::name)
-      .def_readonly("reference_frame", &TaskSpec::reference_frame)
-      .def_readonly("active", &TaskSpec::active)
-      .def_property_readonly("type", [](const TaskSpec& t) { return to_string(t.type); })
-      .def_readonly("frame", &TaskSpec::frame)
-      .def_readonly("weight", &TaskSpec::weight)
-      .def_readonly("hard", &TaskSpec::hard)
-      .def_readonly("tolerance", &TaskSpec::tolerance)
+           py::arg("reference_frame") = "", py::arg("active") = true,
+           "name: task name (unique in a WholeBodyIk); type, frame, weight, hard, tolerance, reference_frame, active:\n"
+           "as the class describes. ValueError on an unknown type or a weight/hard of the wrong kind (naming the task).")
+      .def_readonly("name", &TaskSpec::name, "task name (set_target and friends take it or the task index)")
+      .def_readonly("reference_frame", &TaskSpec::reference_frame, "frame the target is expressed in (relative_pose only; '' otherwise)")
+      .def_readonly("active", &TaskSpec::active, "initial runtime flag: inactive tasks are left out of the QP and of the residuals")
+      .def_property_readonly("type", [](const TaskSpec& t) { return to_string(t.type); },
+                             "frame_pose, frame_position, frame_orientation, com, com_velocity, relative_pose or posture")
+      .def_readonly("frame", &TaskSpec::frame, "frame the task moves (frame and relative tasks; '' otherwise)")
+      .def_readonly("weight", &TaskSpec::weight, "weight per row, or one for all rows (ignored on hard rows)")
+      .def_readonly("hard", &TaskSpec::hard, "hard (equality constraint) flag per row, or one for all rows; empty: all soft")
+      .def_readonly("tolerance", &TaskSpec::tolerance, "residual above which the task is reported unmet [m or rad]")
       .def("__repr__", [](const TaskSpec& t) { return "<TaskSpec '" + t.name + "' " + to_string(t.type) + " " + t.frame + ">"; });
   dshumanoid_bindings::def_pickle_by_constructor(
       task_spec, {"name", "type", "frame", "weight", "hard", "tolerance", "reference_frame", "active"});
@@ -134,9 +137,12 @@ void bind_ik(py::module_& m) {
   py::class_<IkData>(m, "IkData",
                      "The runtime task set (targets, weights, hard and active flags) and work memory of a WholeBodyIk\n"
                      "(create with ik.create_data(); change it with the ik's setters).")
-      .def_property_readonly("target_positions", [](const IkData& d) { return d.target_position; })
-      .def_property_readonly("target_orientations", [](const IkData& d) { return d.target_orientation; })
-      .def_property_readonly("target_velocities", [](const IkData& d) { return d.target_velocity; })
+      .def_property_readonly("target_positions", [](const IkData& d) { return d.target_position; },
+                             "position target per task (3,) [m] (frame, com and relative tasks)")
+      .def_property_readonly("target_orientations", [](const IkData& d) { return d.target_orientation; },
+                             "orientation target per task (4,) (w,x,y,z) (frame and relative tasks)")
+      .def_property_readonly("target_velocities", [](const IkData& d) { return d.target_velocity; },
+                             "velocity target per task (3,) [m/s] (com_velocity tasks)")
       .def_property_readonly("weights", [](const IkData& d) { return d.weight; }, "per task, one per row")
       .def_property_readonly("hard", [](const IkData& d) { return d.hard; }, "per task, one flag per row")
       .def_property_readonly("active", [](const IkData& d) {
@@ -183,12 +189,12 @@ void bind_ik(py::module_& m) {
            py::arg("max_iterations") = 50, py::arg("max_step") = 0.2, py::arg("step_tolerance") = 1e-10, py::arg("velocity_limits") = false,
            py::arg("dt") = 0.01, py::arg("lower_limits") = py::none(), py::arg("upper_limits") = py::none(),
            py::keep_alive<1, 2>(), "tasks default to default_humanoid_tasks(); limits (njoints,) default to the model's.")
-      .def_property_readonly("tasks", [](const WholeBodyIk& ik) { return ik.tasks(); })
+      .def_property_readonly("tasks", [](const WholeBodyIk& ik) { return ik.tasks(); }, "the TaskSpecs it was built with, in task-index order")
       .def_property_readonly("task_names", [](const WholeBodyIk& ik) {
         std::vector<std::string> names;
         for (const auto& t : ik.tasks()) names.push_back(t.name);
         return names;
-      })
+      }, "task names, in task-index order")
       .def("create_data", &WholeBodyIk::create_data, py::keep_alive<0, 1>(),
            "The IkData of this ik (one per thread: solve releases the GIL). Other iks refuse it with ValueError.")
       .def(
@@ -249,7 +255,9 @@ void bind_ik(py::module_& m) {
             check_ik_data(ik, data);
             ik.set_active(data, task_of(ik, task), active);
           },
-          py::arg("data"), py::arg("task"), py::arg("active"))
+          py::arg("data"), py::arg("task"), py::arg("active"),
+          "Switch a task (name or index) in or out of data; inactive tasks are left out of the QP and of the\n"
+          "residuals.")
       .def(
           "set_velocity_target",
           [](const WholeBodyIk& ik, IkData& data, const py::object& task, const Eigen::Vector3d& v) {
@@ -364,18 +372,18 @@ void bind_ik(py::module_& m) {
       "(relative tolerance 1e-10) and bounds with lower > upper, lower = +inf or upper = -inf. Releases the GIL.");
 
   py::class_<ForceTrackingState>(m, "ForceTrackingState", "g(t), accumulated offsets and desired forces of both hands.")
-      .def(py::init<>())
-      .def_readonly("g", &ForceTrackingState::g)
+      .def(py::init<>(), "The state at a grasp start: g = 1, zero offsets and desired forces.")
+      .def_readonly("g", &ForceTrackingState::g, "g(t): 1 at a grasp start, decaying at k_G; the desired squeeze is (1 - g) F_max")
       .def_property_readonly("offsets", [](const ForceTrackingState& s) {
         Eigen::Matrix<double, 2, 3, Eigen::RowMajor> out;
         for (int h = 0; h < 2; ++h) out.row(h) = s.offset[h].transpose();
         return out;
-      })
+      }, "accumulated shift of each hand's target (2, 3) [m], row 0 left, row 1 right")
       .def_property_readonly("desired_forces", [](const ForceTrackingState& s) {
         Eigen::Matrix<double, 2, 3, Eigen::RowMajor> out;
         for (int h = 0; h < 2; ++h) out.row(h) = s.desired_force[h].transpose();
         return out;
-      });
+      }, "desired forces of the hands on the object F_d (2, 3) [N], row 0 left, row 1 right");
   py::class_<ForceTracking> force_tracking(m, "ForceTracking",
                             "Force-tracking compliant grasp (eq. 18). k_F [m/(N s)], F_max [N], k_G [1/s], max_offset [m].\n"
                             "Picklable: the state is its constructor's keywords.");
@@ -387,12 +395,13 @@ void bind_ik(py::module_& m) {
              p.max_offset = max_offset;
              return ForceTracking(p);
            }),
-           py::kw_only(), py::arg("k_F") = 0.005, py::arg("F_max") = 15.0, py::arg("k_G") = 2.0, py::arg("max_offset") = 0.2)
-      .def_property_readonly("F_max", [](const ForceTracking& f) { return f.parameters().F_max; })
-      .def_property_readonly("k_F", [](const ForceTracking& f) { return f.parameters().k_F; })
-      .def_property_readonly("k_G", [](const ForceTracking& f) { return f.parameters().k_G; })
-      .def_property_readonly("max_offset", [](const ForceTracking& f) { return f.parameters().max_offset; })
-      .def("reset", &ForceTracking::reset, py::arg("state"))
+           py::kw_only(), py::arg("k_F") = 0.005, py::arg("F_max") = 15.0, py::arg("k_G") = 2.0, py::arg("max_offset") = 0.2,
+           "k_F [m/(N s)], F_max [N], k_G [1/s], max_offset [m], each positive; ValueError naming the one that is not.")
+      .def_property_readonly("F_max", [](const ForceTracking& f) { return f.parameters().F_max; }, "maximum desired grasp force [N]")
+      .def_property_readonly("k_F", [](const ForceTracking& f) { return f.parameters().k_F; }, "force-tracking gain [m/(N s)]")
+      .def_property_readonly("k_G", [](const ForceTracking& f) { return f.parameters().k_G; }, "decay rate of g(t) [1/s]")
+      .def_property_readonly("max_offset", [](const ForceTracking& f) { return f.parameters().max_offset; }, "bound on the accumulated shift of each hand [m]")
+      .def("reset", &ForceTracking::reset, py::arg("state"), "Restart state for a new grasp: g = 1, offsets and desired forces zero.")
       .def(
           "step",
           [](const ForceTracking& f, ForceTrackingState& state, const Eigen::Matrix<double, 2, 3, Eigen::RowMajor>& desired,

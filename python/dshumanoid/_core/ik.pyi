@@ -21,15 +21,26 @@ def solve_qp(H: ArrayLike, g: ArrayLike, A: ArrayLike | None = None, b: ArrayLik
 class TaskSpec:
     """type: frame_pose, frame_position, frame_orientation, com, com_velocity, relative_pose, posture."""
     def __init__(self, name: str, type: str, frame: str = "", weight: ArrayLike = ..., hard: Sequence[bool] = ...,
-                 tolerance: float = 1e-3, *, reference_frame: str = "", active: bool = True) -> None: ...
+                 tolerance: float = 1e-3, *, reference_frame: str = "", active: bool = True) -> None:
+        """name: task name (unique in a WholeBodyIk); type, frame, weight, hard, tolerance, reference_frame,
+        active: as the class describes. ValueError on an unknown type or a weight/hard of the wrong kind (naming
+        the task)."""
     name: str
+    """task name (set_target and friends take it or the task index)"""
     type: str
+    """frame_pose, frame_position, frame_orientation, com, com_velocity, relative_pose or posture"""
     frame: str
+    """frame the task moves (frame and relative tasks; '' otherwise)"""
     reference_frame: str
+    """frame the target is expressed in (relative_pose only; '' otherwise)"""
     active: bool
+    """initial runtime flag: inactive tasks are left out of the QP and of the residuals"""
     weight: NDArray[np.float64]
+    """weight per row, or one for all rows (ignored on hard rows)"""
     hard: list[bool]
+    """hard (equality constraint) flag per row, or one for all rows; empty: all soft"""
     tolerance: float
+    """residual above which the task is reported unmet [m or rad]"""
 
 def default_humanoid_tasks(pelvis: str = "root_link", torso: str = "chest", head: str = "head", left_foot: str = "l_sole",
                            right_foot: str = "r_sole", left_hand: str = "l_hand", right_hand: str = "r_hand",
@@ -40,8 +51,11 @@ class IkData:
     independent IkData of the same ik (e.g. one per thread)."""
     def __deepcopy__(self, memo: dict[int, Any]) -> IkData: ...
     target_positions: list[NDArray[np.float64]]
+    """position target per task (3,) [m] (frame, com and relative tasks)"""
     target_orientations: list[NDArray[np.float64]]
+    """orientation target per task (4,) (w,x,y,z) (frame and relative tasks)"""
     target_velocities: list[NDArray[np.float64]]
+    """velocity target per task (3,) [m/s] (com_velocity tasks)"""
     weights: list[NDArray[np.float64]]
     hard: list[list[bool]]
     active: list[bool]
@@ -54,7 +68,9 @@ class WholeBodyIk:
                  step_tolerance: float = 1e-10, velocity_limits: bool = False, dt: float = 0.01,
                  lower_limits: ArrayLike | None = None, upper_limits: ArrayLike | None = None) -> None: ...
     tasks: list[TaskSpec]
+    """the TaskSpecs it was built with, in task-index order"""
     task_names: list[str]
+    """task names, in task-index order"""
     def create_data(self) -> IkData: ...
     def set_target(self, data: IkData, task: str | int, *, position: ArrayLike | None = None,
                    quaternion: ArrayLike | None = None, posture: ArrayLike | None = None) -> None:
@@ -63,7 +79,9 @@ class WholeBodyIk:
     def set_targets_from_configuration(self, data: IkData, q: ArrayLike) -> None: ...
     def set_weight(self, data: IkData, task: str | int, weight: float | ArrayLike) -> None: ...
     def set_hard(self, data: IkData, task: str | int, hard: bool | Sequence[bool]) -> None: ...
-    def set_active(self, data: IkData, task: str | int, active: bool) -> None: ...
+    def set_active(self, data: IkData, task: str | int, active: bool) -> None:
+        """Switch a task (name or index) in or out of data; inactive tasks are left out of the QP and of the
+        residuals."""
     def set_velocity_target(self, data: IkData, task: str | int, velocity: ArrayLike) -> None:
         """Target of a com_velocity task (3,) [m/s]."""
     def base_elimination_task(self, data: IkData) -> int: ...
@@ -78,18 +96,29 @@ class WholeBodyIk:
     def build_qp(self, data: IkData, q: ArrayLike, hard_as_soft: bool = False) -> dict[str, NDArray[np.float64] | bool]: ...
 
 class ForceTrackingState:
-    def __init__(self) -> None: ...
+    def __init__(self) -> None:
+        """The state at a grasp start: g = 1, zero offsets and desired forces."""
     g: float
+    """g(t): 1 at a grasp start, decaying at k_G; the desired squeeze is (1 - g) F_max"""
     offsets: NDArray[np.float64]
+    """accumulated shift of each hand's target (2, 3) [m], row 0 left, row 1 right"""
     desired_forces: NDArray[np.float64]
+    """desired forces of the hands on the object F_d (2, 3) [N], row 0 left, row 1 right"""
 
 class ForceTracking:
-    def __init__(self, *, k_F: float = 0.005, F_max: float = 15.0, k_G: float = 2.0, max_offset: float = 0.2) -> None: ...
+    def __init__(self, *, k_F: float = 0.005, F_max: float = 15.0, k_G: float = 2.0, max_offset: float = 0.2) -> None:
+        """k_F [m/(N s)], F_max [N], k_G [1/s], max_offset [m], each positive; ValueError naming the one that is
+        not."""
     F_max: float
+    """maximum desired grasp force [N]"""
     k_F: float
+    """force-tracking gain [m/(N s)]"""
     k_G: float
+    """decay rate of g(t) [1/s]"""
     max_offset: float
-    def reset(self, state: ForceTrackingState) -> None: ...
+    """bound on the accumulated shift of each hand [m]"""
+    def reset(self, state: ForceTrackingState) -> None:
+        """Restart state for a new grasp: g = 1, offsets and desired forces zero."""
     def step(self, state: ForceTrackingState, desired: ArrayLike, measured_forces: ArrayLike, dt: float) -> NDArray[np.float64]: ...
 
 class FeasibilityData:
