@@ -1,7 +1,9 @@
 """The public API: every module's __all__ lists what it exports, each exported class and function has
-a docstring, and help()/repr name the public path (dshumanoid.ik.WholeBodyIk), never the private
-core (dshumanoid._core) nor a C++ type (dshumanoid::CollisionModel); helpers a module imports (np,
-Callable, the kinematics functions in dshumanoid.models) are not among its public names."""
+a docstring, so has each public method, property and constructor of an exported class (a dataclass's
+fields named in its class docstring), and help()/repr name the public path (dshumanoid.ik.WholeBodyIk),
+never the private core (dshumanoid._core) nor a C++ type (dshumanoid::CollisionModel); helpers a module
+imports (np, Callable, the kinematics functions in dshumanoid.models) are not among its public names."""
+import dataclasses
 import importlib
 import inspect
 import pickle
@@ -34,6 +36,80 @@ def test_every_exported_class_and_function_has_a_docstring(module_name):
     assert (m.__doc__ or "").strip(), f"{module_name} has no module docstring"
     missing = [n for n, o in names if (inspect.isclass(o) or callable(o)) and not documented(o)]
     assert not missing, f"{module_name}: no docstring for {missing}"
+
+
+# Not yet documented: sim/scene.py and sim/backend.py were being changed by another branch when the
+# members were documented (issue 12); the lead documents them and empties this list.
+UNDOCUMENTED_IN_SCENE_AND_BACKEND = {
+    "dshumanoid.sim.scene.BoxSpec." + n for n in ("validated", "name", "pos", "quat", "rgba", "friction",
+                                                   "torsional_friction")} | {
+    "dshumanoid.sim.scene.TableSpec." + n for n in ("validated", "center_xy", "thickness", "friction", "rgba")} | {
+    "dshumanoid.sim.scene.SceneInfo.target_object"} | {
+    "dshumanoid.sim.scene.SceneSettings." + n for n in ("validated", "resolved_boxes", "robot", "floor_friction",
+                                                         "carry_solref", "offscreen_size")} | {
+    "dshumanoid.sim.backend.MujocoBackend." + n for n in ("__init__", "joint_names", "object_names", "dt", "time",
+                                                           "write_joint_targets", "robot_mass")}
+
+
+def member_doc(name: str, obj) -> str:
+    """obj's own docstring without the signature lines pybind11 writes ("name(self: ...) -> ...",
+    "Overloaded function.", "1. name(...)")."""
+    signature = re.compile(rf"\s*(\d+\.\s+)?{re.escape(name)}\(.*\)(\s*->.*)?$")
+    lines = [line for line in (getattr(obj, "__doc__", None) or "").splitlines()
+             if not signature.match(line) and line.strip() != "Overloaded function."]
+    return "\n".join(lines).strip()
+
+
+def undocumented_members(cls) -> list[str]:
+    """Public methods, properties and the constructor defined by cls (vars(cls)) with no docstring of their
+    own; for a dataclass its fields the class docstring does not name (they document the generated __init__)."""
+    fields = [f.name for f in dataclasses.fields(cls)] if dataclasses.is_dataclass(cls) else []
+    out = [f for f in fields if not re.search(rf"\b{re.escape(f)}\b", cls.__doc__ or "")]
+    for name, member in vars(cls).items():
+        if (name.startswith("_") and name != "__init__") or name in fields:
+            continue
+        if isinstance(member, (staticmethod, classmethod)):
+            member = member.__func__
+        if not (isinstance(member, property) or callable(member)):
+            continue  # a class constant: not a member to document
+        # the __init__ dataclasses generates (compiled from a string) takes the fields checked above
+        generated = getattr(getattr(member, "__code__", None), "co_filename", "") == "<string>"
+        if name == "__init__" and fields and generated:
+            continue
+        if not member_doc(name, member):
+            out.append(name)
+    return [f"{cls.__module__}.{cls.__qualname__}.{n}" for n in out]
+
+
+@pytest.mark.parametrize("module_name", PUBLIC_MODULES)
+def test_every_public_member_of_an_exported_class_has_a_docstring(module_name):
+    _, names = exported(module_name)
+    missing = sorted({m for _, o in names if inspect.isclass(o) for m in undocumented_members(o)}
+                     - UNDOCUMENTED_IN_SCENE_AND_BACKEND)
+    assert not missing, f"{module_name}: no docstring for {missing}"
+
+
+def test_the_scene_and_backend_exceptions_are_still_undocumented():
+    # an exception documented since must leave the list (it would hide a docstring removed later)
+    missing = set()
+    for module_name in PUBLIC_MODULES:
+        _, names = exported(module_name)
+        missing |= {m for _, o in names if inspect.isclass(o) for m in undocumented_members(o)}
+    documented = sorted(UNDOCUMENTED_IN_SCENE_AND_BACKEND - missing)
+    assert not documented, f"documented now, remove from UNDOCUMENTED_IN_SCENE_AND_BACKEND: {documented}"
+
+
+def test_member_doc_drops_only_the_generated_signature():
+    class Bound:
+        __doc__ = "frame_id(self: dshumanoid.RobotModel, name: str) -> int\n"
+    assert member_doc("frame_id", Bound) == ""
+    Bound.__doc__ = "__init__(self: X) -> None\n\nthe iCub's\n"
+    assert member_doc("__init__", Bound) == "the iCub's"
+    Bound.__doc__ = ("step(*args, **kwargs)\nOverloaded function.\n\n1. step(self: X) -> None\n\n"
+                     "2. step(self: X, n: int) -> None\n")
+    assert member_doc("step", Bound) == ""
+    Bound.__doc__ = "V(x) = (x - x*)' P (x - x*): x (M,) -> float"  # a formula, not lyapunov's signature
+    assert member_doc("lyapunov", Bound) == Bound.__doc__
 
 
 @pytest.mark.parametrize("module_name", PUBLIC_MODULES)
