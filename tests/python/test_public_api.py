@@ -38,19 +38,6 @@ def test_every_exported_class_and_function_has_a_docstring(module_name):
     assert not missing, f"{module_name}: no docstring for {missing}"
 
 
-# Not yet documented: sim/scene.py and sim/backend.py were being changed by another branch when the
-# members were documented (issue 12); the lead documents them and empties this list.
-UNDOCUMENTED_IN_SCENE_AND_BACKEND = {
-    "dshumanoid.sim.scene.BoxSpec." + n for n in ("validated", "name", "pos", "quat", "rgba", "friction",
-                                                   "torsional_friction")} | {
-    "dshumanoid.sim.scene.TableSpec." + n for n in ("validated", "center_xy", "thickness", "friction", "rgba")} | {
-    "dshumanoid.sim.scene.SceneInfo.target_object"} | {
-    "dshumanoid.sim.scene.SceneSettings." + n for n in ("validated", "resolved_boxes", "robot", "floor_friction",
-                                                         "carry_solref", "offscreen_size")} | {
-    "dshumanoid.sim.backend.MujocoBackend." + n for n in ("__init__", "joint_names", "object_names", "dt", "time",
-                                                           "write_joint_targets", "robot_mass")}
-
-
 def member_doc(name: str, obj) -> str:
     """obj's own docstring without the signature lines pybind11 writes ("name(self: ...) -> ...",
     "Overloaded function.", "1. name(...)")."""
@@ -84,19 +71,8 @@ def undocumented_members(cls) -> list[str]:
 @pytest.mark.parametrize("module_name", PUBLIC_MODULES)
 def test_every_public_member_of_an_exported_class_has_a_docstring(module_name):
     _, names = exported(module_name)
-    missing = sorted({m for _, o in names if inspect.isclass(o) for m in undocumented_members(o)}
-                     - UNDOCUMENTED_IN_SCENE_AND_BACKEND)
+    missing = sorted({m for _, o in names if inspect.isclass(o) for m in undocumented_members(o)})
     assert not missing, f"{module_name}: no docstring for {missing}"
-
-
-def test_the_scene_and_backend_exceptions_are_still_undocumented():
-    # an exception documented since must leave the list (it would hide a docstring removed later)
-    missing = set()
-    for module_name in PUBLIC_MODULES:
-        _, names = exported(module_name)
-        missing |= {m for _, o in names if inspect.isclass(o) for m in undocumented_members(o)}
-    documented = sorted(UNDOCUMENTED_IN_SCENE_AND_BACKEND - missing)
-    assert not documented, f"documented now, remove from UNDOCUMENTED_IN_SCENE_AND_BACKEND: {documented}"
 
 
 def test_member_doc_drops_only_the_generated_signature():

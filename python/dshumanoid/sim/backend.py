@@ -55,6 +55,7 @@ class MujocoBackend(RobotBackend):
 
     def __init__(self, scene: SceneSettings | None = None, *, joint_names: Sequence[str] | None = None,
                  control_substeps: int = 1):
+        """Build the scene's MuJoCo world with the iCub standing (the parameters are in the class docstring)."""
         self.settings = (scene or SceneSettings()).validated()
         if int(control_substeps) != control_substeps or control_substeps < 1:
             raise ValueError(f"control_substeps must be a positive integer, got {control_substeps!r}")
@@ -73,18 +74,22 @@ class MujocoBackend(RobotBackend):
 
     @property
     def joint_names(self) -> tuple[str, ...]:
+        """The joint order of q, dq and the joint targets."""
         return self.port.joint_names
 
     @property
     def object_names(self) -> tuple[str, ...]:
+        """The boxes' body names."""
         return self.world.object_names
 
     @property
     def dt(self) -> float:
+        """The control period: one `step()` advances this much [s]."""
         return self.world.control_dt
 
     @property
     def time(self) -> float:
+        """Simulated time [s]."""
         return self.world.time
 
     def reset(self, joints: Mapping[str, float] | None = None) -> None:
@@ -94,6 +99,7 @@ class MujocoBackend(RobotBackend):
         self.world.reset(None if joints is None else {self.robot_name: joints})
 
     def write_joint_targets(self, q_des) -> None:
+        """The PD controllers' position targets (n,) [rad], in `joint_names` order."""
         self.port.write_joint_targets(q_des)
 
     def step(self, n: int = 1) -> None:
@@ -121,6 +127,7 @@ class MujocoBackend(RobotBackend):
         return self.world.robot_com(self.robot_name)
 
     def robot_mass(self) -> float:
+        """The simulated robot's total mass [kg]."""
         return self.world.robot_mass(self.robot_name)
 
     def object_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:

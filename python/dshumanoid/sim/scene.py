@@ -38,7 +38,12 @@ from .icub_mujoco import IcubModelInfo, IcubSimSettings, unknown_fields  # noqa:
 
 @dataclass(frozen=True)
 class BoxSpec:
-    """A graspable box with a free joint. size: full edge lengths (x, y, z) [m]; mass [kg]."""
+    """A graspable box with a free joint.
+
+    Fields: name (its MuJoCo body and geom), size (full edge lengths x, y, z [m]), mass [kg], pos
+    (initial centre in the world [m]), quat (initial orientation, w, x, y, z), friction (sliding
+    coefficient), torsional_friction [m], rgba (colour, 0-1).
+    """
 
     name: str
     size: tuple[float, float, float]
@@ -50,6 +55,7 @@ class BoxSpec:
     rgba: tuple[float, float, float, float] = (0.85, 0.45, 0.1, 1.0)
 
     def validated(self) -> "BoxSpec":
+        """This spec, after checking it: ValueError naming the box and the field otherwise."""
         if not self.name:
             raise ValueError("BoxSpec.name is empty")
         if len(self.size) != 3 or not all(math.isfinite(v) and v > 0 for v in self.size):
@@ -70,6 +76,8 @@ class TableSpec:
 
     `yaw` turns the table about the vertical through its centre [rad] (top_size is along its own
     axes); `name` names its body and geoms (`<name>_top`, `<name>_leg<i>`), unique in a world.
+    Fields: center_xy [m], top_size [m], height [m], thickness (of the top) [m], friction (sliding
+    coefficient of the top), rgba (colour, 0-1), yaw [rad], name.
     """
 
     center_xy: tuple[float, float] = (0.45, 0.0)
@@ -87,6 +95,7 @@ class TableSpec:
         return self.center_xy[0] - self.top_size[0] / 2
 
     def validated(self) -> "TableSpec":
+        """This spec, after checking it: ValueError naming the table and the field otherwise."""
         if not self.name:
             raise ValueError("TableSpec.name is empty")
         if len(self.center_xy) != 2 or not all(math.isfinite(v) for v in self.center_xy):
@@ -123,6 +132,9 @@ class SceneSettings:
 
     `target_object`: the box reported as `object_pos`/`object_quat` by the backend (default: the
     first box). `table=None` -> no table.
+    Fields: robot (the iCub's IcubSimSettings), table, boxes, target_object, floor_friction (sliding
+    coefficient), carry_solref (the person's weld: time constant [s], damping ratio), offscreen_size
+    (largest offscreen frame, width and height [px]).
     """
 
     robot: IcubSimSettings = field(default_factory=IcubSimSettings)
@@ -134,11 +146,13 @@ class SceneSettings:
     offscreen_size: tuple[int, int] = (1280, 720)     # largest offscreen frame (width, height) [px]
 
     def resolved_boxes(self) -> tuple[BoxSpec, ...]:
+        """The boxes of the scene: `boxes`, or the three default ones on the table when it is None."""
         if self.boxes is not None:
             return tuple(self.boxes)
         return default_boxes(self.table or TableSpec())
 
     def validated(self) -> "SceneSettings":
+        """These settings, after checking the robot, table and boxes (unique names, a target that is a box)."""
         self.robot.validated()
         if self.table is not None:
             self.table.validated()
@@ -169,8 +183,8 @@ class SceneSettings:
 
 @dataclass
 class SceneInfo:
-    """What build_scene made: the robot's model info, the boxes, the object the scenario targets (its
-    body name, or None) and the table (or None)."""
+    """What build_scene made. Fields: robot (the robot's model info), boxes, target_object (the body
+    name of the box the scenario targets, or None), table (or None)."""
 
     robot: IcubModelInfo
     boxes: tuple[BoxSpec, ...]
