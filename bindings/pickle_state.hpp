@@ -57,34 +57,42 @@ inline pybind11::dict attribute_state(const pybind11::object& self, const std::v
   return state;
 }
 
+/// Pickling with the state attribute_state(self, fields); unpickling checks the state's fields and
+/// rebuilds the object with build(checked state, class name) -> T.
+template <class T, class... Options, class Build>
+void def_pickle_with(pybind11::class_<T, Options...>& cls, const std::vector<std::string>& fields, Build build) {
+  namespace py = pybind11;
+  const std::string name = py::str(cls.attr("__name__")).cast<std::string>();
+  cls.def(py::pickle([fields](const py::object& self) { return attribute_state(self, fields); },
+                     [fields, name, build](const py::object& state) {
+                       return build(checked_state(state, name, fields), name);
+                     }));
+}
+
 /// Pickling by the Python attributes `fields` of a settings class with a default constructor:
 /// unpickling builds T() and assigns each attribute through its setter (its conversion applies).
 template <class T, class... Options>
 void def_pickle_by_attributes(pybind11::class_<T, Options...>& cls, const std::vector<std::string>& fields) {
   namespace py = pybind11;
-  const std::string name = py::str(cls.attr("__name__")).cast<std::string>();
-  cls.def(py::pickle(
-      [fields](const py::object& self) { return attribute_state(self, fields); },
-      [fields, name](const py::object& state) {
-        const py::dict d = checked_state(state, name, fields);
-        T value{};
-        {
-          py::object view = py::cast(&value, py::return_value_policy::reference);
-          for (const auto& f : fields) {
-            const py::object field_value = d[py::str(f)];
-            try {
-              view.attr(f.c_str()) = field_value;
-            } catch (py::error_already_set& e) {
-              // a setter's TypeError lists pybind11's signatures: name the type instead
-              if (e.matches(PyExc_TypeError))
-                throw std::invalid_argument(name + " pickle state: field '" + f + "' has the wrong type or size (" +
-                                            py::str(py::type::handle_of(field_value).attr("__name__")).cast<std::string>() + ")");
-              throw std::invalid_argument(name + " pickle state: field '" + f + "': " + py::str(e.value()).cast<std::string>());
-            }
-          }
+  def_pickle_with(cls, fields, [fields](const py::dict& d, const std::string& name) {
+    T value{};
+    {
+      py::object view = py::cast(&value, py::return_value_policy::reference);
+      for (const auto& f : fields) {
+        const py::object field_value = d[py::str(f)];
+        try {
+          view.attr(f.c_str()) = field_value;
+        } catch (py::error_already_set& e) {
+          // a setter's TypeError lists pybind11's signatures: name the type instead
+          if (e.matches(PyExc_TypeError))
+            throw std::invalid_argument(name + " pickle state: field '" + f + "' has the wrong type or size (" +
+                                        py::str(py::type::handle_of(field_value).attr("__name__")).cast<std::string>() + ")");
+          throw std::invalid_argument(name + " pickle state: field '" + f + "': " + py::str(e.value()).cast<std::string>());
         }
-        return value;
-      }));
+      }
+    }
+    return value;
+  });
 }
 
 /// Pickling through the constructor of a parameter class: the state is {keyword: attribute of the
@@ -92,19 +100,15 @@ void def_pickle_by_attributes(pybind11::class_<T, Options...>& cls, const std::v
 template <class T, class... Options>
 void def_pickle_by_constructor(pybind11::class_<T, Options...>& cls, const std::vector<std::string>& fields) {
   namespace py = pybind11;
-  const std::string name = py::str(cls.attr("__name__")).cast<std::string>();
-  cls.def(py::pickle(
-      [fields](const py::object& self) { return attribute_state(self, fields); },
-      [fields, name](const py::object& state) {
-        const py::dict d = checked_state(state, name, fields);
-        py::object built;
-        try {
-          built = py::type::of<T>()(**d);
-        } catch (py::error_already_set& e) {
-          throw std::invalid_argument(name + " pickle state: " + py::str(e.value()).cast<std::string>());
-        }
-        return built.cast<T>();
-      }));
+  def_pickle_with(cls, fields, [](const py::dict& d, const std::string& name) {
+    py::object built;
+    try {
+      built = py::type::of<T>()(**d);
+    } catch (py::error_already_set& e) {
+      throw std::invalid_argument(name + " pickle state: " + py::str(e.value()).cast<std::string>());
+    }
+    return built.cast<T>();
+  });
 }
 
 }  // namespace dshumanoid_bindings
