@@ -1,15 +1,13 @@
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 import dshumanoid as dsh
 from dshumanoid import models
+from shared_data import ON_CI, require_shared_data, shared_data_dir
 
 # With CI=true a missing test extra (pin, quadprog, python-fcl, cvxpy, ...) fails the module
 # instead of skipping its oracle tests.
-if os.environ.get("CI", "").lower() == "true":
+if ON_CI:
     _importorskip = pytest.importorskip
 
     def _importorfail(modname, *args, **kwargs):
@@ -41,27 +39,10 @@ def random_unit_quaternions(rng, n):
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-ON_CI = os.environ.get("CI", "").lower() == "true"
-
-
-def shared_data_dir() -> Path:
-    """The original project's data beside the repository (../shared/data) or $DSH_SHARED_DATA."""
-    default = Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
-    return Path(os.environ.get("DSH_SHARED_DATA", default)).resolve()
-
-
 @pytest.fixture(scope="session")
 def shared_data():
-    """The shared data folder (read, never copied). A bare clone has none: the tests that read the
-    original's own files skip then, except on CI (CI=true), where the folder is beside the checkout."""
-    path = shared_data_dir()
-    if not path.is_dir():
-        message = (f"the original project's data folder is not at {path} (a clone of the repository alone has "
-                   "none): set DSH_SHARED_DATA to the folder holding icub-assistant-models/ to run these tests")
-        if ON_CI:
-            pytest.fail("CI=true: " + message)
-        pytest.skip(message)
-    return path
+    """The shared data folder (shared_data.require_shared_data: a skip in a bare clone, a failure on CI)."""
+    return require_shared_data()
 
 
 @pytest.fixture(scope="session")

@@ -5,7 +5,6 @@ own values (read from the shared data folder, never copied into the repository; 
 failed with CI=true), file round trips and the error cases."""
 from __future__ import annotations
 
-import os
 import re
 from decimal import Decimal
 from pathlib import Path
@@ -16,6 +15,7 @@ from scipy.stats import multivariate_normal
 
 import dshumanoid as dsh
 from dshumanoid._core.ds import LpvDS
+from shared_data import require_shared_data
 
 MODELS = ("coManip-DS-0", "iCub-Narrow-Passage", "iCub-Object-Conveyor", "nav-target1-left", "nav-target1-right")
 YAML_MODELS = ("nav-target1-left", "nav-target1-right")
@@ -24,16 +24,7 @@ YAML_MODELS = ("nav-target1-left", "nav-target1-right")
 @pytest.fixture(scope="module")
 def models_dir() -> Path:
     """The original example models: skips the test without them, fails it with CI=true (CI has them)."""
-    env = os.environ.get("DSH_SHARED_DATA")
-    base = Path(env) if env else Path(__file__).resolve().parents[3] / ".." / "shared" / "data"
-    folder = (base / "icub-assistant-models").resolve()
-    if not folder.is_dir():
-        reason = (f"shared data folder {folder} not found: set DSH_SHARED_DATA to the folder that holds "
-                  "'icub-assistant-models' (default: ../shared/data beside the repository)")
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(reason + " (CI=true: a failure, not a skip)")
-        pytest.skip(reason)
-    return folder
+    return require_shared_data("icub-assistant-models")
 
 
 def random_stable(M: int, K: int, rng: np.random.Generator, general_P: bool = False) -> dict:
