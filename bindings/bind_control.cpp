@@ -21,52 +21,76 @@ using dshumanoid_bindings::InUse;
 
 namespace {
 
-Eigen::VectorXd vec(const py::dict& d, const char* key, int n) {
-  if (!d.contains(key)) throw std::invalid_argument(std::string("GraspController.step: sensors lack '") + key + "'");
+// sensors[key] as a vector of at least n entries (n < 0: any size); `who` starts the messages.
+Eigen::VectorXd vec(const py::dict& d, const char* key, int n, const char* who) {
+  if (!d.contains(key)) throw std::invalid_argument(std::string(who) + ": sensors lack '" + key + "'");
   Eigen::VectorXd v;
   try {
     py::array_t<double, py::array::c_style | py::array::forcecast> a(d[key]);
     v = Eigen::Map<const Eigen::VectorXd>(a.data(), static_cast<Eigen::Index>(a.size()));
   } catch (const py::error_already_set&) {
-    throw std::invalid_argument(std::string("GraspController.step: sensors['") + key + "'] is not numeric");
+    throw std::invalid_argument(std::string(who) + ": sensors['" + key + "'] is not numeric");
   }
   if (n >= 0 && v.size() < n)
-    throw std::invalid_argument(std::string("GraspController.step: sensors['") + key + "'] must have " +
-                                std::to_string(n) + " entries, got " + std::to_string(v.size()));
+    throw std::invalid_argument(std::string(who) + ": sensors['" + key + "'] must have " + std::to_string(n) +
+                                " entries, got " + std::to_string(v.size()));
   return v;
 }
 
-Eigen::Vector3d force_of(const py::dict& d, const std::string& sensor) {
-  const std::string key = sensor + "_wrench";
-  return vec(d, key.c_str(), 3).head<3>();
-}
-
 // The sensor dict of a robot port (dshumanoid.sim) as typed RobotSensors; the F/T keys are
-// <ft_sensor>_wrench of the robot description (sensor frame, force first).
-RobotSensors parse(const py::dict& d, const GraspController& c) {
-  const int njoints = c.model().njoints;
+// <ft_sensor>_wrench of the robot description (sensor frame, force first, then torque).
+RobotSensors parse(const py::dict& d, const RobotDescription& desc, int njoints, const char* who) {
   RobotSensors s;
-  s.time = vec(d, "time", 1)(0);
-  s.q = vec(d, "q", -1);
-  s.dq = vec(d, "dq", -1);
-  for (const auto& [key, v] : {std::pair<const char*, const Eigen::VectorXd*>{"q", &s.q}, {"dq", &s.dq}})
-    if (v->size() != njoints)
-      throw std::invalid_argument(std::string("GraspController.step: sensors['") + key + "'] must have " +
-                                  std::to_string(njoints) + " entries, got " + std::to_string(v->size()));
-  s.imu_quat = vec(d, "imu_quat", 4).head<4>();
-  s.imu_gyro = vec(d, "imu_gyro", 3).head<3>();
-  const RobotDescription& desc = c.description();
+  s.time = vec(d, "time", 1, who)(0);
+  s.q = vec(d, "q", -1, who);
+  s.dq = vec(d, "dq", -1, who);
+  if (njoints >= 0)
+    for (const auto& [key, v] : {std::pair<const char*, const Eigen::VectorXd*>{"q", &s.q}, {"dq", &s.dq}})
+      if (v->size() != njoints)
+        throw std::invalid_argument(std::string(who) + ": sensors['" + key + "'] must have " +
+                                    std::to_string(njoints) + " entries, got " + std::to_string(v->size()));
+  s.imu_quat = vec(d, "imu_quat", 4, who).head<4>();
+  s.imu_gyro = vec(d, "imu_gyro", 3, who).head<3>();
+  auto wrench = [&](const std::string& sensor, ForceTorque& ft) {
+    const std::string key = sensor + "_wrench";
+    const Eigen::VectorXd w = vec(d, key.c_str(), 3, who);
+    ft.force = w.head<3>();
+    ft.torque = w.size() >= 6 ? Eigen::Vector3d(w.segment<3>(3)) : Eigen::Vector3d::Zero();
+  };
   for (int f = 0; f < 2; ++f) {
-    s.foot_ft[f].force = force_of(d, desc.feet[f].ft_sensor);
-    s.hand_ft[f].force = force_of(d, desc.hands[f].ft_sensor);
+    wrench(desc.feet[f].ft_sensor, s.foot_ft[f]);
+    wrench(desc.hands[f].ft_sensor, s.hand_ft[f]);
   }
-  s.base_pos = vec(d, "base_pos", 3).head<3>();
-  s.base_quat = vec(d, "base_quat", 4).head<4>();
-  s.object_pos = vec(d, "object_pos", 3).head<3>();
-  s.object_quat = vec(d, "object_quat", 4).head<4>();
-  s.object_lin_vel = d.contains("object_lin_vel") ? Eigen::Vector3d(vec(d, "object_lin_vel", 3).head<3>())
+  s.base_pos = vec(d, "base_pos", 3, who).head<3>();
+  s.base_quat = vec(d, "base_quat", 4, who).head<4>();
+  s.object_pos = vec(d, "object_pos", 3, who).head<3>();
+  s.object_quat = vec(d, "object_quat", 4, who).head<4>();
+  s.object_lin_vel = d.contains("object_lin_vel") ? Eigen::Vector3d(vec(d, "object_lin_vel", 3, who).head<3>())
                                                    : Eigen::Vector3d::Zero();
   return s;
+}
+
+// The rows (left, right) of a pair of F/T readings' forces or torques, (2, 3).
+Eigen::Matrix<double, 2, 3, Eigen::RowMajor> ft_rows(const std::array<ForceTorque, 2>& ft, bool torque) {
+  Eigen::Matrix<double, 2, 3, Eigen::RowMajor> out;
+  for (int i = 0; i < 2; ++i) out.row(i) = (torque ? ft[i].torque : ft[i].force).transpose();
+  return out;
+}
+
+void set_ft_rows(std::array<ForceTorque, 2>& ft, bool torque, const Eigen::Ref<const Eigen::MatrixXd>& rows,
+                 const char* name) {
+  if (rows.rows() != 2 || rows.cols() != 3)
+    throw std::invalid_argument(std::string("RobotSensors.") + name + " must have shape (2, 3) (rows left, right), got (" +
+                                std::to_string(rows.rows()) + ", " + std::to_string(rows.cols()) + ")");
+  for (int i = 0; i < 2; ++i) (torque ? ft[i].torque : ft[i].force) = rows.row(i).transpose();
+}
+
+py::array_t<double> arr(const Eigen::VectorXd& v);
+
+// A command's joint targets as a fresh array, converted to `dtype` when given (numpy's __array__).
+py::object command_array(const JointCommand& c, const py::object& dtype, const py::object& /*copy: always a fresh array*/) {
+  py::object a = arr(c.position);
+  return dtype.is_none() ? a : a.attr("astype")(dtype);
 }
 
 py::array_t<double> arr(const Eigen::VectorXd& v) {
@@ -248,6 +272,70 @@ void bind_control(py::module_& m) {
                        "follow_threshold", "release_time", "auto_grasp", "auto_lift", "collision_check", "box_size",
                        "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset"});
 
+  py::class_<ForceTorque>(m, "ForceTorque", "A six-axis F/T reading in its sensor frame: the distal side's wrench on "
+                                           "the proximal side.")
+      .def(py::init<>(), "Zero force and torque.")
+      .def_readwrite("force", &ForceTorque::force, "(3,) [N]")
+      .def_readwrite("torque", &ForceTorque::torque, "(3,) [N.m], about the sensor origin");
+
+  py::class_<RobotSensors>(m, "RobotSensors",
+                           "One tick's sensor readings, typed (control/controller.hpp), in the sensor world. Its arrays\n"
+                           "read as read-only views; assign a whole array to change one (s.q = q).")
+      .def(py::init<>(), "Zeros, identity quaternions, empty q and dq.")
+      .def_static(
+          "from_dict",
+          [](const py::dict& d, const RobotDescription* description) {
+            return parse(d, description ? *description : RobotDescription{}, -1, "RobotSensors.from_dict");
+          },
+          py::arg("sensors"), py::arg("description") = nullptr,
+          "The readings of a sensor dict (a sim RobotPort's read_sensors(); keys as GraspController.step), the\n"
+          "F/T sensors picked by the description's names (default: the iCub's l_ankle, r_ankle, l_wrist,\n"
+          "r_wrist). ValueError naming a missing or malformed key.")
+      .def_readwrite("time", &RobotSensors::time, "instant of the readings [s]")
+      .def_readwrite("q", &RobotSensors::q, "joint positions (njoints, model order) [rad]")
+      .def_readwrite("dq", &RobotSensors::dq, "joint velocities (njoints) [rad/s]")
+      .def_readwrite("imu_quat", &RobotSensors::imu_quat, "world_R_imu (w, x, y, z)")
+      .def_readwrite("imu_gyro", &RobotSensors::imu_gyro, "angular velocity, IMU axes (3,) [rad/s]")
+      .def_property(
+          "foot_force", [](const RobotSensors& s) { return ft_rows(s.foot_ft, false); },
+          [](RobotSensors& s, const Eigen::Ref<const Eigen::MatrixXd>& v) { set_ft_rows(s.foot_ft, false, v, "foot_force"); },
+          "ankle F/T forces (2, 3) rows left, right, each in its sensor frame [N] (a copy; assign to change)")
+      .def_property(
+          "foot_torque", [](const RobotSensors& s) { return ft_rows(s.foot_ft, true); },
+          [](RobotSensors& s, const Eigen::Ref<const Eigen::MatrixXd>& v) { set_ft_rows(s.foot_ft, true, v, "foot_torque"); },
+          "ankle F/T torques (2, 3) [N.m] (a copy; assign to change)")
+      .def_property(
+          "hand_force", [](const RobotSensors& s) { return ft_rows(s.hand_ft, false); },
+          [](RobotSensors& s, const Eigen::Ref<const Eigen::MatrixXd>& v) { set_ft_rows(s.hand_ft, false, v, "hand_force"); },
+          "wrist F/T forces (2, 3) rows left, right, each in its sensor frame [N] (a copy; assign to change)")
+      .def_property(
+          "hand_torque", [](const RobotSensors& s) { return ft_rows(s.hand_ft, true); },
+          [](RobotSensors& s, const Eigen::Ref<const Eigen::MatrixXd>& v) { set_ft_rows(s.hand_ft, true, v, "hand_torque"); },
+          "wrist F/T torques (2, 3) [N.m] (a copy; assign to change)")
+      .def_readwrite("base_pos", &RobotSensors::base_pos, "base position (3,) [m]: the localisation fix, first tick only")
+      .def_readwrite("base_quat", &RobotSensors::base_quat, "base orientation (w, x, y, z), first tick only")
+      .def_readwrite("object_pos", &RobotSensors::object_pos, "the object's centre (3,) [m]")
+      .def_readwrite("object_quat", &RobotSensors::object_quat, "the object's orientation (w, x, y, z)")
+      .def_readwrite("object_lin_vel", &RobotSensors::object_lin_vel, "the object's velocity (3,) [m/s]");
+
+  py::class_<JointCommand>(m, "JointCommand",
+                           "One tick's output (control/controller.hpp): joint position targets and why they are what\n"
+                           "they are. NumPy takes it as its position array: np.asarray(command), and a sim\n"
+                           "RobotPort's write_joint_targets(command).")
+      .def_readonly("time", &JointCommand::time, "of the sensors it answers [s]")
+      .def_property_readonly("position", [](const JointCommand& c) { return arr(c.position); },
+                             "joint targets (njoints, model order) [rad], never NaN (a copy)")
+      .def_property_readonly("status", [](const JointCommand& c) { return std::string(to_string(c.status)); },
+                             "tracking (the IK's new posture), ik_failed, collision or error (the last safe command kept)")
+      .def_property_readonly("held", &JointCommand::held, "True when the last safe command was kept")
+      .def("__array__", &command_array, py::arg("dtype") = py::none(), py::arg("copy") = py::none(),
+           "The joint targets as a NumPy array (always a fresh one).")
+      .def("__len__", [](const JointCommand& c) { return c.position.size(); }, "njoints")
+      .def("__repr__", [](const JointCommand& c) {
+        return "JointCommand(time=" + std::string(py::str(py::float_(c.time))) + ", status='" + to_string(c.status) +
+               "', njoints=" + std::to_string(c.position.size()) + ")";
+      }, "time, status and size");
+
   py::class_<GraspController>(m, "GraspController",
                               "Grasp controller: step(sensors) -> joint targets (njoints,), model joint order.")
       .def(py::init([](const RobotModel& model, const Eigen::VectorXd& q_standing,
@@ -273,24 +361,33 @@ void bind_control(py::module_& m) {
       .def_property_readonly("settings", &GraspController::settings, "The GraspControllerSettings it was built with.")
       .def(
           "step",
-          [](GraspController& c, const py::dict& sensors) {
+          [](GraspController& c, const py::object& sensors) {
             check_not_in_use(&c, "GraspController");
-            const RobotSensors s = parse(sensors, c);  // every Python object read here, with the GIL
-            const Eigen::VectorXd* targets = nullptr;
+            // every Python object read here, with the GIL
+            if (!py::isinstance<RobotSensors>(sensors) && !py::isinstance<py::dict>(sensors))
+              throw std::invalid_argument("GraspController.step: sensors must be a dict (as a sim RobotPort's "
+                                          "read_sensors()) or a RobotSensors, got " +
+                                          std::string(py::str(py::type::of(sensors).attr("__name__"))));
+            const RobotSensors s = py::isinstance<RobotSensors>(sensors)
+                                       ? sensors.cast<RobotSensors>()
+                                       : parse(sensors.cast<py::dict>(), c.description(), c.model().njoints,
+                                               "GraspController.step");
+            JointCommand out;
             {
               InUse in_use(&c, "GraspController");
               py::gil_scoped_release release;
-              targets = &c.step(s);
+              out = c.step(s);
             }
-            return arr(*targets);
+            return out;
           },
           py::arg("sensors"),
-          "sensors: dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, <ft_sensor>_wrench of the "
-          "description's feet and hands (sensor frame; iCub: l_ankle, r_ankle, l_wrist, r_wrist), base_pos, base_quat "
-          "(the localisation fix, first tick only), object_pos, object_quat, object_lin_vel (as a sim RobotPort's "
-          "read_sensors()). "
-          "Returns the joint targets (njoints,). ValueError on bad input. Releases the GIL during the tick (a\n"
-          "second thread's call on the same controller meanwhile raises ValueError).")
+          "sensors: a RobotSensors, or a dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, "
+          "<ft_sensor>_wrench of the description's feet and hands (sensor frame; iCub: l_ankle, r_ankle, l_wrist, "
+          "r_wrist), base_pos, base_quat (the localisation fix, first tick only), object_pos, object_quat, "
+          "object_lin_vel (as a sim RobotPort's read_sensors()). "
+          "Returns the JointCommand (its position: the joint targets (njoints,) [rad], never NaN; numpy takes it\n"
+          "as that array). ValueError on bad input. Releases the GIL during the tick (a second thread's call on\n"
+          "the same controller meanwhile raises ValueError).")
       .def("reset", [](GraspController& c) {
         check_not_in_use(&c, "GraspController");
         c.reset();
@@ -334,6 +431,10 @@ void bind_control(py::module_& m) {
             return out;
           },
           "the supervisor's transition tables: (region, from, guard, to) rows")
+      .def_property_readonly("joint_command", [](const GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        return c.joint_command();
+      }, "the last tick's JointCommand (a copy)")
       .def_property_readonly("command", [](const GraspController& c) {
         check_not_in_use(&c, "GraspController");
         return arr(c.command());
@@ -425,16 +526,16 @@ void bind_control(py::module_& m) {
           [](StateEstimator& e, const py::dict& sensors) {
             EstimatorInput in;
             const int nj = e.estimate().q.size() - 7;
-            in.time = vec(sensors, "time", 1)(0);
-            in.q = vec(sensors, "q", -1);
-            in.dq = vec(sensors, "dq", -1);
+            in.time = vec(sensors, "time", 1, "StateEstimator.update")(0);
+            in.q = vec(sensors, "q", -1, "StateEstimator.update");
+            in.dq = vec(sensors, "dq", -1, "StateEstimator.update");
             if (in.q.size() != nj || in.dq.size() != nj)
               throw std::invalid_argument("StateEstimator.update: sensors['q'] and sensors['dq'] must have " +
                                           std::to_string(nj) + " entries");
-            in.imu_quat = vec(sensors, "imu_quat", 4).head<4>();
-            in.imu_gyro = vec(sensors, "imu_gyro", 3).head<3>();
-            in.foot_force[0] = vec(sensors, "l_ankle_wrench", 3).head<3>();
-            in.foot_force[1] = vec(sensors, "r_ankle_wrench", 3).head<3>();
+            in.imu_quat = vec(sensors, "imu_quat", 4, "StateEstimator.update").head<4>();
+            in.imu_gyro = vec(sensors, "imu_gyro", 3, "StateEstimator.update").head<3>();
+            in.foot_force[0] = vec(sensors, "l_ankle_wrench", 3, "StateEstimator.update").head<3>();
+            in.foot_force[1] = vec(sensors, "r_ankle_wrench", 3, "StateEstimator.update").head<3>();
             const StateEstimate& s = e.update(in);
             py::dict d;
             d["time"] = s.time;

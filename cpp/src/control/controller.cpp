@@ -30,6 +30,16 @@ const char* to_string(Stage stage) {
   return "unknown";
 }
 
+const char* to_string(CommandStatus status) {
+  switch (status) {
+    case CommandStatus::kTracking: return "tracking";
+    case CommandStatus::kIkFailed: return "ik_failed";
+    case CommandStatus::kCollision: return "collision";
+    case CommandStatus::kError: return "error";
+  }
+  return "unknown";
+}
+
 namespace {
 
 using Controller = GraspController;
@@ -206,7 +216,7 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
   grasp_ = std::make_unique<GraspBehaviour>(grasp_settings(s_), standing_hand);
   q_cmd_ = q_standing_;
   q_new_ = q_standing_;
-  joints_out_ = q_standing_.tail(model_.njoints);
+  out_.position = q_standing_.tail(model_.njoints);
   reset();
 }
 
@@ -217,7 +227,9 @@ void GraspController::reset() {
   last_check_ = -1e9;
   check_pending_ = false;
   q_cmd_ = q_standing_;
-  joints_out_ = q_standing_.tail(model_.njoints);
+  out_.time = 0.0;
+  out_.position = q_standing_.tail(model_.njoints);
+  out_.status = CommandStatus::kTracking;
   feas_data_->q = q_standing_;
   supervisor_.reset(0.0);
   grasp_->reset(Pose{});
@@ -268,7 +280,7 @@ void GraspController::stand_task_targets() {
   ik_->set_position_target(*ik_data_, task_com_, standing_com_);
 }
 
-const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
+const JointCommand& GraspController::step(const RobotSensors& in) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   auto stage_start = t0;
@@ -427,15 +439,20 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
     const unsigned contacts = (est.contact[0] ? 1u : 0u) | (est.contact[1] ? 2u : 0u);
     data_.measured_com_margin =
         contacts ? checker_->support_margin(*feas_data_, *at_cmd, data_.measured_com.head<2>(), contacts) : -1.0;
-    if (q_cmd_.tail(nj).allFinite()) joints_out_ = q_cmd_.tail(nj);
+    if (q_cmd_.tail(nj).allFinite()) out_.position = q_cmd_.tail(nj);
+    out_.status = data_.ik_failed ? CommandStatus::kIkFailed
+                  : data_.collision ? CommandStatus::kCollision
+                                    : CommandStatus::kTracking;
     lap(kCommand);
   } catch (const std::exception& e) {
     // keep the last safe command
     data_.ik_failed = true;
     data_.error = e.what();
+    out_.status = CommandStatus::kError;
   }
+  out_.time = t;
   data_.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  return joints_out_;
+  return out_;
 }
 
 // ---- settings: one field table for the range check, the YAML loader and the writer --------

@@ -106,6 +106,75 @@ class RobotDescription:
     hands: tuple[LimbDescription, LimbDescription]
     """(left, right) hands as LimbDescription: palm frame, wrist F/T sensor and its frame"""
 
+class ForceTorque:
+    """A six-axis F/T reading in its sensor frame: the distal side's wrench on the proximal side."""
+    def __init__(self) -> None:
+        """Zero force and torque."""
+    force: NDArray[np.float64]
+    """(3,) [N]"""
+    torque: NDArray[np.float64]
+    """(3,) [N.m], about the sensor origin"""
+
+class RobotSensors:
+    """One tick's sensor readings, typed (control/controller.hpp), in the sensor world. Its arrays
+    read as read-only views; assign a whole array to change one (s.q = q)."""
+    def __init__(self) -> None:
+        """Zeros, identity quaternions, empty q and dq."""
+    @staticmethod
+    def from_dict(sensors: Mapping[str, ArrayLike], description: RobotDescription | None = None) -> RobotSensors:
+        """The readings of a sensor dict (a sim RobotPort's read_sensors(); keys as GraspController.step), the
+        F/T sensors picked by the description's names (default: the iCub's l_ankle, r_ankle, l_wrist,
+        r_wrist). ValueError naming a missing or malformed key."""
+    time: float
+    """instant of the readings [s]"""
+    q: NDArray[np.float64]
+    """joint positions (njoints, model order) [rad]"""
+    dq: NDArray[np.float64]
+    """joint velocities (njoints) [rad/s]"""
+    imu_quat: NDArray[np.float64]
+    """world_R_imu (w, x, y, z)"""
+    imu_gyro: NDArray[np.float64]
+    """angular velocity, IMU axes (3,) [rad/s]"""
+    foot_force: NDArray[np.float64]
+    """ankle F/T forces (2, 3) rows left, right, each in its sensor frame [N] (a copy; assign to change)"""
+    foot_torque: NDArray[np.float64]
+    """ankle F/T torques (2, 3) [N.m] (a copy; assign to change)"""
+    hand_force: NDArray[np.float64]
+    """wrist F/T forces (2, 3) rows left, right, each in its sensor frame [N] (a copy; assign to change)"""
+    hand_torque: NDArray[np.float64]
+    """wrist F/T torques (2, 3) [N.m] (a copy; assign to change)"""
+    base_pos: NDArray[np.float64]
+    """base position (3,) [m]: the localisation fix, first tick only"""
+    base_quat: NDArray[np.float64]
+    """base orientation (w, x, y, z), first tick only"""
+    object_pos: NDArray[np.float64]
+    """the object's centre (3,) [m]"""
+    object_quat: NDArray[np.float64]
+    """the object's orientation (w, x, y, z)"""
+    object_lin_vel: NDArray[np.float64]
+    """the object's velocity (3,) [m/s]"""
+
+class JointCommand:
+    """One tick's output (control/controller.hpp): joint position targets and why they are what
+    they are. NumPy takes it as its position array: np.asarray(command), and a sim
+    RobotPort's write_joint_targets(command)."""
+    @property
+    def time(self) -> float:
+        """of the sensors it answers [s]"""
+    @property
+    def position(self) -> NDArray[np.float64]:
+        """joint targets (njoints, model order) [rad], never NaN (a copy)"""
+    @property
+    def status(self) -> str:
+        """tracking (the IK's new posture), ik_failed, collision or error (the last safe command kept)"""
+    @property
+    def held(self) -> bool:
+        """True when the last safe command was kept"""
+    def __array__(self, dtype: object = None, copy: object = None) -> NDArray[np.float64]:
+        """The joint targets as a NumPy array (always a fresh one)."""
+    def __len__(self) -> int:
+        """njoints"""
+
 class GraspController:
     """The controller: one staged tick per step(sensors) (validate, estimate, feasibility, supervise,
     behaviours, ik, gate, command); supervisor regions locomotion {stand, walk} x manipulation
@@ -119,11 +188,12 @@ class GraspController:
     @property
     def description(self) -> RobotDescription:
         """The RobotDescription it was built with (frames and sensors)."""
-    def step(self, sensors: Mapping[str, ArrayLike]) -> NDArray[np.float64]:
-        """sensors: time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, <ft_sensor>_wrench of the
-        description's feet and hands (sensor frame), base_pos, base_quat (first tick: the localisation
-        fix), object_pos, object_quat, object_lin_vel (as a sim RobotPort's read_sensors()).
-        Returns the joint targets (njoints,), never NaN. ValueError on bad input."""
+    def step(self, sensors: Mapping[str, ArrayLike] | RobotSensors) -> JointCommand:
+        """sensors: a RobotSensors, or a dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro,
+        <ft_sensor>_wrench of the description's feet and hands (sensor frame), base_pos, base_quat (first
+        tick: the localisation fix), object_pos, object_quat, object_lin_vel (as a sim RobotPort's
+        read_sensors()). Returns the JointCommand (position: the joint targets (njoints,) [rad], never
+        NaN; NumPy takes it as that array). ValueError on bad input."""
     def reset(self) -> None:
         """Back to stand x idle at the standing posture; the sensor-to-controller world transform is taken again
         at the next tick."""
@@ -145,6 +215,9 @@ class GraspController:
     @property
     def transitions(self) -> list[tuple[str, str, str, str]]:
         """the supervisor's tables: (region, from, guard name, to)"""
+    @property
+    def joint_command(self) -> JointCommand:
+        """the last tick's JointCommand (a copy)"""
     @property
     def command(self) -> NDArray[np.float64]:
         """commanded configuration (nq), controller world"""

@@ -64,7 +64,7 @@ def run(samples: int = 15, seed: int = 0, control_every: int = 5) -> dict:
     wall0 = time.perf_counter()
     for k in range(n_ticks):
         sensors = backend.read_sensors()
-        q_des = ctrl.step(sensors)
+        q_des = ctrl.step(sensors).position
         backend.write_joint_targets(q_des)
         s0 = time.perf_counter()
         backend.step(control_every)

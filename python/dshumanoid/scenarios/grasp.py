@@ -296,7 +296,7 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
                     events.append((backend.time, "viewer closed: run stopped"))
                     break
             sensors = backend.read_sensors()
-            q_des = ctrl.step(sensors)
+            q_des = ctrl.step(sensors).position
             info = ctrl.info()
             ctrl_time += info["seconds"]
             backend.write_joint_targets(q_des)

@@ -225,6 +225,12 @@ TEST(Controller, TicksRunTheStagesAndAllocateNothing) {
   }
   EXPECT_EQ(allocations, 0) << "allocations in 50 ticks";
   EXPECT_TRUE(c.data().error.empty()) << c.data().error;
+  // the typed command answers these sensors: the IK's posture, tracked
+  const JointCommand& cmd = c.joint_command();
+  EXPECT_EQ(cmd.time, in.time);
+  EXPECT_EQ(cmd.status, CommandStatus::kTracking) << to_string(cmd.status);
+  EXPECT_FALSE(cmd.held());
+  EXPECT_EQ((cmd.position - c.command().tail(model.njoints)).norm(), 0.0);
   EXPECT_LT((c.data().grasp.desired_hand[0].x - c.data().object.x).norm(), start_distance - 0.01)
       << "the left hand's target moves toward the box";
   EXPECT_LT((c.data().commanded_hand[0].x - c.data().grasp.hand_target[0]).norm(), 0.02) << "the IK follows it";

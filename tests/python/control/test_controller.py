@@ -4,7 +4,7 @@ import pytest
 
 from dshumanoid import models
 from dshumanoid._core.collision import CollisionModel
-from dshumanoid._core.control import GraspController, GraspControllerSettings
+from dshumanoid._core.control import GraspController, GraspControllerSettings, JointCommand, RobotSensors
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +36,7 @@ def test_unreachable_object_gives_standing_command(setup):
     model, q0, _ = setup
     c = make(setup)
     for k in range(100):
-        out = c.step(sensors(model, q0, 0.005 * k))
+        out = c.step(sensors(model, q0, 0.005 * k)).position
         assert np.all(np.isfinite(out))
     assert c.phase == "idle"
     assert not c.info()["reachable"]
@@ -52,7 +52,7 @@ def test_reachable_object_starts_approach_and_moves_hands(setup):
     for k in range(400):
         s = sensors(model, q0, 0.005 * k, obj=np.array([0.31, 0.0, 0.55]) + shift)
         s["base_pos"] = s["base_pos"] + shift
-        out = c.step(s)
+        out = c.step(s).position
         phases.add(c.phase)
     assert "approach" in phases
     assert c.info()["tau_x"] > 0.5
@@ -71,7 +71,7 @@ def test_never_nan_under_random_inputs(setup, rng):
         s["object_lin_vel"] = rng.normal(scale=1.0, size=3)
         quat = rng.normal(size=4)
         s["object_quat"] = quat / np.linalg.norm(quat)
-        out = c.step(s)
+        out = c.step(s).position
         assert out.shape == (model.njoints,) and np.all(np.isfinite(out))
         assert not c.info()["collision"] or np.all(np.isfinite(c.command))
 
@@ -92,12 +92,53 @@ def test_never_nan_under_random_inputs(setup, rng):
 def test_bad_sensor_input_raises_value_error(setup, key, value):
     model, q0, _ = setup
     c = make(setup)
-    good = c.step(sensors(model, q0, 0.0))
+    good = c.step(sensors(model, q0, 0.0)).position
     s = sensors(model, q0, 0.005)
     s[key] = value
     with pytest.raises(ValueError):
         c.step(s)
-    np.testing.assert_allclose(c.step(sensors(model, q0, 0.01)), good, atol=1e-6)  # nothing broke
+    np.testing.assert_allclose(c.step(sensors(model, q0, 0.01)).position, good, atol=1e-6)  # nothing broke
+
+
+def test_step_returns_a_typed_command(setup):
+    """The tick's JointCommand: the joint targets, the time of the sensors it answers, why (status);
+    NumPy takes it as its position array."""
+    model, q0, _ = setup
+    c = make(setup)
+    cmd = c.step(sensors(model, q0, 0.0))
+    assert isinstance(cmd, JointCommand)
+    assert (cmd.status, cmd.held, cmd.time, len(cmd)) == ("tracking", False, 0.0, model.njoints)
+    np.testing.assert_array_equal(np.asarray(cmd), cmd.position)
+    np.testing.assert_array_equal(cmd.position, c.command[7:])
+    assert np.asarray(cmd, dtype=np.float32).dtype == np.float32
+    cmd2 = c.step(sensors(model, q0, 0.005))
+    assert cmd2.time == 0.005 and cmd.time == 0.0, "a command is a copy, not a view of the controller"
+    assert c.joint_command.time == 0.005
+
+
+def test_typed_sensors_give_the_commands_of_the_dict(setup):
+    """RobotSensors.from_dict picks the F/T readings by the description's names; a controller fed the
+    typed sensors gives the same commands as one fed the dicts."""
+    model, q0, _ = setup
+    a, b = make(setup), make(setup)
+    for k in range(140):  # the approach starts after 0.5 s
+        d = sensors(model, q0, 0.005 * k, obj=(0.31, 0.0, 0.55))
+        d["l_wrist_wrench"] = np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3])
+        typed = RobotSensors.from_dict(d)
+        np.testing.assert_array_equal(typed.hand_force[0], [1.0, 2.0, 3.0])
+        np.testing.assert_array_equal(typed.hand_torque[0], [0.1, 0.2, 0.3])
+        np.testing.assert_array_equal(typed.foot_force, [[0, 0, 160.0], [0, 0, 160.0]])
+        np.testing.assert_array_equal(a.step(d).position, b.step(typed).position)
+    assert a.phase == b.phase == "approach"
+    s = RobotSensors.from_dict(sensors(model, q0))
+    with pytest.raises(ValueError, match=r"hand_force must have shape \(2, 3\)"):
+        s.hand_force = np.zeros(3)
+    with pytest.raises(ValueError, match="r_ankle_wrench"):
+        bad = sensors(model, q0)
+        del bad["r_ankle_wrench"]
+        RobotSensors.from_dict(bad)
+    with pytest.raises(ValueError, match="must be a dict .* or a RobotSensors, got list"):
+        a.step([1.0])
 
 
 def test_missing_key_raises_value_error(setup):

@@ -20,7 +20,8 @@
 //   7 gate        self-collision of the result; on a collision, an IK failure or a broken hard
 //                 task the previous command is kept;
 //   8 command     joint targets; the command's hands, CoM and support margins for the record.
-// Never returns NaN: on any internal failure the last safe command is returned.
+// Never returns NaN: on any internal failure the last safe command is returned, and
+// JointCommand::status says why.
 
 #include <Eigen/Core>
 #include <array>
@@ -136,6 +137,23 @@ struct RobotSensors {
   Eigen::Vector3d object_lin_vel = Eigen::Vector3d::Zero();
 };
 
+/// Why a tick's command is what it is.
+enum class CommandStatus : int {
+  kTracking = 0,  // the IK's new posture, collision-free: the tasks are tracked
+  kIkFailed,      // the IK failed or broke a hard task: the last safe command is kept
+  kCollision,     // the IK's posture was in self-collision: the last safe command is kept
+  kError,         // an internal failure (ControllerData::error): the last safe command is kept
+};
+const char* to_string(CommandStatus status);
+
+/// One tick's output: joint position targets for the robot's position controllers.
+struct JointCommand {
+  double time = 0.0;                               // of the sensors it answers [s]
+  Eigen::VectorXd position;                        // joint targets (njoints, model order) [rad], never NaN
+  CommandStatus status = CommandStatus::kTracking;
+  bool held() const { return status != CommandStatus::kTracking; }  // the last safe command was kept
+};
+
 /// Stages of a tick, in order (ControllerData::stage_seconds).
 enum Stage : int { kValidate = 0, kEstimate, kFeasibility, kSupervise, kBehaviours, kIk, kGate, kCommand, kStageCount };
 const char* to_string(Stage stage);
@@ -190,9 +208,9 @@ class GraspController {
   const RobotDescription& description() const { return description_; }
   const RobotModel& model() const { return model_; }
 
-  /// Joint targets (njoints) for this tick. std::invalid_argument on bad sensor input (nothing
-  /// changes then). Allocates nothing after the first tick.
-  const Eigen::VectorXd& step(const RobotSensors& sensors);
+  /// The command (joint targets, njoints) for this tick. std::invalid_argument on bad sensor
+  /// input (nothing changes then). Allocates nothing after the first tick.
+  const JointCommand& step(const RobotSensors& sensors);
 
   /// Back to Stand x Idle at the standing posture; the world transform is taken again at the next tick.
   void reset();
@@ -203,6 +221,7 @@ class GraspController {
   Manipulation manipulation() const { return data_.manipulation; }
   Locomotion locomotion() const { return data_.locomotion; }
   const ControllerData& data() const { return data_; }
+  const JointCommand& joint_command() const { return out_; }       // the last tick's output
   const Eigen::VectorXd& command() const { return q_cmd_; }        // nq, controller world
   const Eigen::VectorXd& standing() const { return q_standing_; }  // nq
   /// sensor world -> controller world (4x4).
@@ -224,7 +243,8 @@ class GraspController {
   const CollisionModel* collision_;
   GraspControllerSettings s_;
   RobotDescription description_;
-  Eigen::VectorXd q_standing_, q_cmd_, q_new_, joints_out_;
+  Eigen::VectorXd q_standing_, q_cmd_, q_new_;
+  JointCommand out_;
   std::unique_ptr<WholeBodyIk> ik_, feas_ik_;
   std::unique_ptr<IkData> ik_data_;
   std::unique_ptr<FeasibilityChecker> checker_;
