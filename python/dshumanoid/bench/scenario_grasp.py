@@ -2,8 +2,9 @@
 
 The loop is the scenario's own (MuJoCo at 1 kHz, the C++ GraspController at 200 Hz, every 5
 physics steps) stripped of logging: read sensors -> controller.step -> write targets -> 5 physics
-steps. The box is reached, squeezed, lifted and held; 3 s into the hold a "person" moves it 10 cm
-to the left (as in `dshumanoid run grasp`). `samples` is the number of SIMULATED SECONDS (default
+steps. The box is reached, squeezed, lifted and held; 3 s into the hold a "person" grips it (a
+force-limited spring-damper), moves it 10 cm to the left in 2 s and lets go (as in `dshumanoid run
+grasp`). `samples` is the number of SIMULATED SECONDS (default
 15; the hold starts at ~7-8 s).
 
 Reported:

@@ -3,8 +3,8 @@
 Parameters of a trial (one Parquet column each): the box's x, y [m] (robot frame; from the
 table's front edge to 0.50 m: within and beyond reach), mass [kg], friction, yaw [rad], size_x,
 size_y, size_z [m] (scenarios.grasp.draw_box), and the perturbations, off unless the campaign is
-made with them: person_move_x, person_move_y [m] (1 s into the hold a person moves the box by
-this much in 1.5 s and lets go; 0: no move) and push_y_N [N] (a sideways push on the pelvis for
+made with them: person_move_x, person_move_y [m] (1 s into the hold a person grips the box,
+moves it by this much in 1.5 s and lets go, actors.Grip; 0: no move) and push_y_N [N] (a sideways push on the pelvis for
 0.1 s at 8 s, ~2 s into the hold of a near box; 0: no push). Metrics: the run's
 (scenarios.grasp.compute_metrics), with `reachable` (the start reach check); a trial whose
 simulation diverges fails as "diverged".

@@ -1,6 +1,8 @@
 """`dshumanoid run grasp`: the iCub stands in front of a table, reaches the box with both hands,
-squeezes it, lifts it ~10 cm and holds it; a "person" then moves the box to a new reachable place
-and later out of reach: the hands follow, then return to the standing posture.
+squeezes it, lifts it ~10 cm and holds it; a "person" then grips the box (a force-limited
+spring-damper, dshumanoid.sim.actors.Grip), moves it 10 cm to a new reachable place and lets go
+(the robot alone holds it from then on), and later takes it out of reach and keeps it: the hands
+follow, then return to the standing posture.
 
 MuJoCo simulation at 1 kHz, the C++ GraspController at 200 Hz (every 5 physics steps). Outputs in
 `out`: grasp.mp4, grasp_plots.png, grasp_metrics.json.
@@ -8,8 +10,8 @@ MuJoCo simulation at 1 kHz, the C++ GraspController at 200 Hz (every 5 physics s
 Success is read from the physics (`PhysicalProbe`, `compute_metrics`): the box counts as held
 by the robot on a tick when MuJoCo has contacts between the box and BOTH hand geoms (l_hand,
 r_hand), none between the box and the table or the floor, the box is >= 1 cm above its start,
-and the person's weld is off (while the scripted person carries the box it is the person's, not
-the robot's). A run succeeds when the robot did not fall and held the box that way for
+and nothing else acts on it (World.object_attached: no person's grip, no applied force, no
+constraint; while the person grips the box it is the person's, not the robot's). A run succeeds when the robot did not fall and held the box that way for
 HOLD_MIN_S without a break, lifted >= LIFT_MIN_M (median while held in the controller's hold
 phase), tilted <= TILT_MAX_RAD, and still holds it at the end (or a person has taken it).
 Otherwise `failure_mode` names the first reason of FAILURE_MODES that applies.
@@ -144,7 +146,8 @@ class Log:
     # physics (MuJoCo ground truth, sensor world), see PhysicalProbe
     hand_contact: list = field(default_factory=list)  # (2,) box touches the left / right hand geom
     box_on_table: list = field(default_factory=list)  # box touches the table or the floor
-    person: list = field(default_factory=list)        # the person's weld holds the box
+    person: list = field(default_factory=list)        # the person grips the box
+    attached: list = field(default_factory=list)      # anything but contacts acts on the box (a grip, a force)
     held: list = field(default_factory=list)          # held by the robot (module docstring)
     box_lift: list = field(default_factory=list)      # box centre above its start [m]
     box_tilt: list = field(default_factory=list)      # angle of the box's z axis from the vertical [rad]
@@ -155,7 +158,8 @@ class Log:
 
 class PhysicalProbe:
     """Reads from MuJoCo whether the robot holds the box: contacts of the box with each hand geom,
-    the table and the floor; the person's weld; the box's lift and tilt; the hands' squeeze from
+    the table and the floor; the person's grip and anything else acting on the box but contacts
+    (applied forces, constraints); the box's lift and tilt; the hands' squeeze from
     the contact forces; the simulated CoM's margin in the support polygon of the soles touching
     the floor (positive inside)."""
 
@@ -183,10 +187,11 @@ class PhysicalProbe:
         hands = [bool(np.any(on_box & (other == h))) for h in self.hand_ids]
         on_support = bool(np.any(on_box & np.isin(other, list(self.support_ids))))
         person = self.world.object_held(self.box)
+        attached = person or self.world.object_attached(self.box)
         pos, quat = self.backend.object_pose(self.box)
         lift = float(pos[2] - self.start_z)
         tilt = float(math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (quat[1] ** 2 + quat[2] ** 2)))))
-        held = hands[0] and hands[1] and not on_support and not person and lift >= HELD_CLEARANCE_M
+        held = hands[0] and hands[1] and not on_support and not attached and lift >= HELD_CLEARANCE_M
         push = np.zeros((2, 3))
         if hands[0] and hands[1]:
             for i in np.nonzero(on_box)[0]:
@@ -200,7 +205,8 @@ class PhysicalProbe:
                       if np.any(((g1 == g) & (g2 == self.floor_geom)) | ((g2 == g) & (g1 == self.floor_geom)))]
         margin = support_margin(self.backend.robot_com()[:2], [self._sole_corners(g) for g in soles_down])
         on_robot = bool(np.any(on_box & np.isin(other, list(self.robot_ids))))
-        return {"hands": hands, "on_support": on_support, "person": person, "held": held, "lift": lift,
+        return {"hands": hands, "on_support": on_support, "person": person, "attached": attached, "held": held,
+                "lift": lift,
                 "tilt": tilt, "squeeze": squeeze, "com_margin": margin, "on_robot": on_robot}
 
     def _sole_corners(self, g: int) -> np.ndarray:
@@ -246,13 +252,16 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     where it is until the robot moves it); the run ends at `duration` [s]. box_*: the box's centre
     (3,) [m], edge lengths (3,) [m], mass [kg], yaw about the vertical [rad] and sliding friction
     (the controller is told its size). pushes: (t [s], body, force (3,) world [N], duration [s])
-    applied by backend.push. moves: (phase, delay [s], delta (3,) sensor world [m], duration [s]):
-    `delay` s after the controller first enters `phase`, a person moves the box by `delta`
-    (kinematic path over `duration`, then the box is let go); independent of `script`. video: MP4
+    applied by backend.push. moves: (phase, delay [s], delta (3,) sensor world [m], duration [s][,
+    keep]): `delay` s after the controller first enters `phase`, a person grips the box and moves
+    it by `delta` (a min-jerk path over `duration` through the Grip spring-damper), then lets go,
+    or with keep True keeps gripping it there (takes it away); independent of `script`. Every let-go is an event ("person lets go of the box"). video: MP4
     path (None: no rendering) seen from `camera` (dshumanoid.sim.CAMERAS). viewer: True shows the
     run in MuJoCo's viewer at real time (needs a display), or a factory (model, data) -> viewer;
     closing the window ends the run."""
     from ..sim.backend import MujocoBackend
+
+    pending_moves = [_move(mv) for mv in moves]        # checked before the (slow) set-up
 
     model = models.load_icub()
     q0 = models.standing_configuration(model)
@@ -282,9 +291,8 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     t_hold = None
     last_pct = -1
     render_s = 0.0
-    pending_moves = [(str(p), float(d), np.asarray(dx, float), float(T)) for p, d, dx, T in moves]
     phase_first: dict[str, float] = {}
-    release_at: list[float] = []
+    gripping = False
     for push_t, body, force, push_duration in pushes:
         backend.push(body, force, push_duration, start=push_t)
         events.append((push_t, f"push {np.round(np.asarray(force, float), 1).tolist()} N at {body} for {push_duration} s"))
@@ -342,6 +350,10 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
             log.hand_contact.append(ph["hands"])
             log.box_on_table.append(ph["on_support"])
             log.person.append(ph["person"])
+            log.attached.append(ph["attached"])
+            if gripping and not ph["person"]:
+                events.append((t, "person lets go of the box"))
+            gripping = ph["person"]
             log.held.append(ph["held"])
             log.box_lift.append(ph["lift"])
             log.box_tilt.append(ph["tilt"])
@@ -349,27 +361,23 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
             log.sim_com_margin.append(ph["com_margin"])
             phase_first.setdefault(info["phase"], t)
             for mv in list(pending_moves):
-                p_, d_, dx_, T_ = mv
+                p_, d_, dx_, T_, keep_ = mv
                 if p_ in phase_first and t - phase_first[p_] >= d_:
-                    backend.move_object(BOX, np.array(sensors["object_pos"]) + dx_, T_)
-                    events.append((t, f"person moves the box by {np.round(dx_, 3).tolist()} m during {p_}"))
-                    release_at.append(t + T_)
+                    backend.move_object(BOX, np.array(sensors["object_pos"]) + dx_, T_, hold=keep_)
+                    what = "takes the box away" if keep_ else "moves the box"
+                    events.append((t, f"person {what} by {np.round(dx_, 3).tolist()} m during {p_}"))
                     pending_moves.remove(mv)
-            for tr in list(release_at):
-                if t >= tr:
-                    backend.release_object(BOX)
-                    release_at.remove(tr)
             if script:
                 if stage == 0 and info["phase"] == "hold":
                     t_hold = t_hold if t_hold is not None else t
                     if t - t_hold > 3.0:
                         target = np.array(sensors["object_pos"]) + [0.0, 0.10, 0.0]
-                        backend.move_object(BOX, target, 2.0)
+                        backend.move_object(BOX, target, 2.0)      # then lets go: the robot holds it alone
                         events.append((t, "person moves the box 10 cm left"))
                         stage, stage_t = 1, t
                 elif stage == 1 and t - stage_t > 5.0:
                     target = np.array(sensors["object_pos"]) + [0.35, 0.0, 0.0]
-                    backend.move_object(BOX, target, 4.0)
+                    backend.move_object(BOX, target, 4.0, hold=True)   # takes it away and keeps it
                     events.append((t, "person moves the box out of reach"))
                     stage, stage_t = 2, t
         backend.step()
@@ -399,6 +407,23 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     return log, metrics
 
 
+def _move(mv) -> tuple[str, float, np.ndarray, float, bool]:
+    """One entry of run's `moves`, checked: (phase, delay, delta, duration, keep)."""
+    if not isinstance(mv, (tuple, list)) or len(mv) not in (4, 5):
+        raise ValueError(f"moves: each move is (phase, delay [s], delta (3,) [m], duration [s][, keep]), got {mv!r}")
+    phase, delay, delta, duration = mv[:4]
+    if phase not in PHASES:
+        raise ValueError(f"moves: unknown phase {phase!r} in {mv!r}; phases: {', '.join(PHASES)}")
+    delta = np.asarray(delta, float)
+    if delta.shape != (3,) or not np.all(np.isfinite(delta)):
+        raise ValueError(f"moves: delta must be 3 finite numbers [m], got {mv[2]!r}")
+    if not (math.isfinite(float(delay)) and float(delay) >= 0):
+        raise ValueError(f"moves: delay must be finite and >= 0 [s], got {delay!r}")
+    if not (math.isfinite(float(duration)) and float(duration) > 0):
+        raise ValueError(f"moves: duration must be > 0 [s], got {duration!r}")
+    return str(phase), float(delay), delta, float(duration), bool(mv[4]) if len(mv) == 5 else False
+
+
 def _runs(flags) -> list[tuple[int, int]]:
     """[start, end) index ranges of the True stretches of a boolean sequence."""
     f = np.concatenate([[False], np.asarray(flags, bool), [False]])
@@ -422,6 +447,7 @@ def compute_metrics(log: Log, events, wall, ctrl_time, duration, *, reach: dict 
     hold_phase = phase == "hold"
     held = np.array(log.held, bool)
     person = np.array(log.person, bool)
+    attached = np.array(log.attached, bool) if log.attached else person
     contact = np.array(log.hand_contact, bool).reshape(-1, 2)
     lift = np.array(log.box_lift)
     tilt = np.array(log.box_tilt)
@@ -496,7 +522,7 @@ def compute_metrics(log: Log, events, wall, ctrl_time, duration, *, reach: dict 
         "squeeze_desired_N": _median(f_des[held].min(axis=1)) if held.any() else None,
         "squeeze_measured_N": _median(f_meas[held].mean(axis=1)) if held.any() else None,   # wrist F/T
         "squeeze_contact_N": _median(sq_contact[held].mean(axis=1)) if held.any() else None,  # MuJoCo contacts
-        "hold_phase_without_box_s": float(np.sum(hold_phase & ~held & ~person)) * tick,
+        "hold_phase_without_box_s": float(np.sum(hold_phase & ~held & ~attached)) * tick,
         # CoM margins to the support polygon's edge (positive inside)
         "min_com_margin_m": float(np.min(sim_margin[supported])) if supported.any() else None,  # simulated robot
         "com_margin_unsupported_ticks": int(np.sum(~supported)),   # no sole on the floor: no polygon

@@ -35,14 +35,14 @@ from .icub_mujoco import (  # noqa: E402
 )
 from .scene import CAMERAS, BoxSpec, SceneInfo, SceneSettings, TableSpec, build_scene, build_scene_spec  # noqa: E402
 from .ports import SENSOR_KEYS, RobotBackend, RobotPort  # noqa: E402
-from .actors import Actor, FollowPath, MinJerkPath, MoveObject, Push, SpringPull  # noqa: E402
+from .actors import Actor, FollowPath, Grip, MinJerkPath, MoveObject, Push, SpringPull  # noqa: E402
 from .world import RobotPlacement, SimulationError, World, WorldInfo, WorldSettings, build_world_spec  # noqa: E402
 from .loop import RunStats, run  # noqa: E402
 from .backend import MujocoBackend  # noqa: E402
 from .render import VideoRecorder, has_display, launch_viewer, make_renderer, render_frame  # noqa: E402
 
 __all__ = [
-    "Actor", "BoxSpec", "CAMERAS", "COLLISION_AFFINITY", "COLLISION_GROUPS", "FT_SENSORS", "FollowPath",
+    "Actor", "BoxSpec", "CAMERAS", "COLLISION_AFFINITY", "COLLISION_GROUPS", "FT_SENSORS", "FollowPath", "Grip",
     "IcubModelInfo", "IcubSimSettings", "MAX_ROBOTS", "MinJerkPath", "MoveObject", "MujocoBackend", "Push",
     "RobotBackend", "RobotPlacement", "RobotPort", "RunStats", "SENSOR_KEYS", "STANDING_JOINTS", "SceneInfo",
     "SceneSettings", "SimulationError", "SpringPull", "TableSpec", "VideoRecorder", "World", "WorldInfo", "WorldSettings",

@@ -1,8 +1,8 @@
 """Scripted actors: a person moving or pulling an object, pushes on a robot.
 
-An actor is updated before every physics step with the world and the time, acts through the
-world's handles (the weld of an object's "person" handle, forces on bodies) and says when it is
-`done` (then the loop drops it):
+An actor is updated before every physics step with the world and the time, acts through forces
+on bodies (a person's grip on an object is a force-limited spring-damper, `Grip`: nothing in the
+world is welded or constrained) and says when it is `done` (then the loop drops it):
 
     from dshumanoid.sim.actors import MoveObject, Push
     actors = [MoveObject("box", target_pos=(0.4, 0.1, 0.7), duration=2.0),   # then lets go
@@ -10,14 +10,15 @@ world's handles (the weld of an object's "person" handle, forces on bodies) and 
     run(world, controllers, actors, duration=10.0)       # dshumanoid.sim.loop.run
 
 Forces: while actors are stepped the world clears `xfrc_applied` before each physics step and
-every actor adds its own (World.apply_actors), so overlapping pushes add up and an ended push
-leaves nothing behind. Times are simulated seconds (World.time); `start=None` means "from the
+every actor adds its own (World.apply_actors), so overlapping pushes add up and an ended push or
+grip leaves nothing behind. Times are simulated seconds (World.time); `start=None` means "from the
 first update".
 """
 from __future__ import annotations
 
 import abc
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
@@ -161,18 +162,86 @@ class Push(Actor):
             world.add_body_force(self._bid, self.force, self.torque)
 
 
-class FollowPath(Actor):
-    """A person holds object `obj` and moves it along `path(t) -> (pos, quat or None)` through the
-    object's handle weld (a stiff spring-damper: the robot's hands still act on the object).
+@dataclass(frozen=True)
+class Grip:
+    """A person's hand on an object: a force-limited spring-damper in position and orientation
+    between the object's body frame and the path's pose, plus the object's weight:
 
-    until: time [s] the path ends (None: never); at `until` the person lets go (weld off, done)
-    unless `hold`, then the handle stays at the path's last pose until `release`/`stop`.
-    The weld takes the object where it is at the first update (no jump).
+        f   = clip(stiffness (p_path - p) + damping (v_path - v) - m g,  |f|   <= max_force)
+        tau = clip(rot_stiffness log(q_path q^-1) + rot_damping (w_path - w), |tau| <= max_torque)
+
+    (world frame, f at the body's origin; log is the rotation vector). No constraint: the robot's
+    hands and the table act on the object as on any free body, and a grip that would need more
+    than max_force / max_torque (a robot holding on) lets the object lag the path.
+
+    Defaults: a person moving a box of up to ~1 kg that a robot holds: 400 N/m with 40 N.s/m
+    (about critically damped at 1 kg) reaches the 40 N limit 10 cm off the path, a firm but
+    human hand; 4 N.m/rad, 0.08 N.m.s/rad, 2 N.m turn it (stable at 1 ms for the smallest
+    campaign box, 2e-4 kg.m^2). carry_weight: the hand carries the object's weight (feed-forward
+    m g, inside the force limit), so the spring's equilibrium does not sag under it.
     """
 
-    def __init__(self, obj: str, path: ObjectPath, *, until: float | None = None, hold: bool = False):
+    stiffness: float = 400.0          # [N/m]
+    damping: float = 40.0             # [N.s/m]
+    max_force: float = 40.0           # [N]: a firm one-hand pull
+    rot_stiffness: float = 4.0        # [N.m/rad]
+    rot_damping: float = 0.08         # [N.m.s/rad]
+    max_torque: float = 2.0           # [N.m]: a wrist turning a box
+    carry_weight: bool = True
+
+    def validated(self, what: str = "Grip") -> "Grip":
+        """self; ValueError naming `what` and the field that is negative or not finite."""
+        for f in ("stiffness", "damping", "max_force", "rot_stiffness", "rot_damping", "max_torque"):
+            v = getattr(self, f)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{what}: grip {f} must be finite and >= 0, got {v!r}")
+        return self
+
+
+def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Quaternion product a b, (w, x, y, z)."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+def _rotvec(q: np.ndarray) -> np.ndarray:
+    """Rotation vector (axis * angle, angle in [0, pi]) of a unit quaternion (w, x, y, z)."""
+    if q[0] < 0:
+        q = -q
+    n = float(np.linalg.norm(q[1:]))
+    if n < 1e-12:
+        return 2.0 * q[1:]
+    return (2.0 * math.atan2(n, float(q[0])) / n) * q[1:]
+
+
+def _clip(v: np.ndarray, limit: float) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v * (limit / n) if n > limit else v
+
+
+_PATH_DT = 1e-4     # [s] finite difference of the path for its velocity (any callable path)
+
+
+class FollowPath(Actor):
+    """A person holds object `obj` and moves it along `path(t) -> (pos, quat or None)` through a
+    force-limited spring-damper grip (`Grip`: no weld, the robot's hands and the table still act
+    on the object; the person carries its weight while gripping).
+
+    until: time [s] the path ends (None: never); at `until` the person lets go (no force from
+    then on, done) unless `hold`, then the grip stays at the path's last pose until
+    `release`/`stop`. quat None keeps the orientation the object had when taken. The grip takes
+    the object where it is at the first update (its pose should be the path's there).
+    `force` / `torque`: what the hand applied at the last update (world [N], [N.m]; zero when not
+    gripping); `holding`: the person grips the object.
+    """
+
+    def __init__(self, obj: str, path: ObjectPath, *, until: float | None = None, hold: bool = False,
+                 grip: Grip | None = None):
         """obj: object name; path: t [s] -> (position (3,) [m], quaternion (4,) or None); until [s] or None;
-        ValueError when path is not callable or until is not finite."""
+        grip: the hand's spring-damper (default Grip()). ValueError when path is not callable, until is not
+        finite or a grip value is negative or not finite."""
         if not callable(path):
             raise ValueError(f"path for {obj!r} must be callable t -> (pos, quat)")
         if until is not None and not math.isfinite(until):
@@ -180,46 +249,77 @@ class FollowPath(Actor):
         self.obj, self.path = str(obj), path
         self.until = None if until is None else float(until)
         self.hold = bool(hold)
-        self.holding = False           # the weld is on
+        self.grip = (Grip() if grip is None else grip).validated(f"path for {obj!r}")
+        self.holding = False           # the person grips the object
+        self.force, self.torque = np.zeros(3), np.zeros(3)
+        self._bid: int | None = None
+        self._weight = np.zeros(3)     # -m g: the hand carrying the object
+        self._keep_quat: np.ndarray | None = None
         self.done = False
 
     def _begin(self, world: "World", t: float) -> bool:
-        """Called at every update before the weld is on: True when the person takes the object."""
+        """Called at every update before the grip is on: True when the person takes the object."""
         return True
 
+    def _pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The path's pose at t, checked; the kept orientation where the path gives none."""
+        pos, quat = self.path(t)
+        pos = np.asarray(pos, float)
+        if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+            raise ValueError(f"path of object {self.obj!r} at t = {t:.4f} s: position must be 3 finite numbers, "
+                             f"got {pos!r}")
+        if quat is None:
+            return pos, self._keep_quat
+        quat = np.asarray(quat, float)
+        if quat.shape != (4,) or not np.all(np.isfinite(quat)) or not np.linalg.norm(quat) > 0:
+            raise ValueError(f"path of object {self.obj!r} at t = {t:.4f} s: quaternion must be 4 finite "
+                             f"numbers, not all zero, got {quat!r}")
+        return pos, quat / np.linalg.norm(quat)
+
     def update(self, world: "World", t: float) -> None:
-        """Take the object (first update), move its handle to path(t) (held at path(until) after until) and
-        let go at until unless `hold`; ValueError naming the object and time when the path gives a
-        non-finite position or quaternion."""
+        """Take the object (first update), pull it towards path(t) (path(until) after until) and let go at
+        until unless `hold`; ValueError naming the object and time when the path gives a non-finite
+        position or quaternion."""
+        self.force, self.torque = np.zeros(3), np.zeros(3)
         if self.done:
             return
         if not self.holding:
             if not self._begin(world, t):
                 return
+            self._bid = world.body_id(self.obj)
+            self._keep_quat = world.object_pose(self.obj)[1]
+            self._weight = -float(world.model.body_mass[self._bid]) * world.model.opt.gravity
             world.grab_object(self.obj)
             self.holding = True
         ended = self.until is not None and t >= self.until - _EPS_T
         t_path = min(t, self.until) if self.until is not None else t
-        pos, quat = self.path(t_path)
-        pos = np.asarray(pos, float)
-        if pos.shape != (3,) or not np.all(np.isfinite(pos)):
-            raise ValueError(f"path of object {self.obj!r} at t = {t_path:.4f} s: position must be 3 finite numbers, "
-                             f"got {pos!r}")
-        if quat is not None:
-            quat = np.asarray(quat, float)
-            if quat.shape != (4,) or not np.all(np.isfinite(quat)) or not np.linalg.norm(quat) > 0:
-                raise ValueError(f"path of object {self.obj!r} at t = {t_path:.4f} s: quaternion must be 4 finite "
-                                 f"numbers, not all zero, got {quat!r}")
-            quat = quat / np.linalg.norm(quat)
-        world.move_handle(self.obj, pos, quat)
+        pos, quat = self._pose(t_path)
+        world.move_handle(self.obj, pos, quat)          # the hand's target (a marker, no constraint)
         if ended and not self.hold:
             self.release(world)
+            return
+        if ended:
+            vel, omega = np.zeros(3), np.zeros(3)
+        else:
+            pos0, quat0 = self._pose(t_path - _PATH_DT)
+            vel = (pos - pos0) / _PATH_DT
+            omega = _rotvec(_qmul(quat, quat0 * [1, -1, -1, -1])) / _PATH_DT
+        g = self.grip
+        p, q = world.object_pose(self.obj)
+        v, w = world.body_velocity(self._bid)
+        f = g.stiffness * (pos - p) + g.damping * (vel - v)
+        if g.carry_weight:
+            f = f + self._weight
+        tau = g.rot_stiffness * _rotvec(_qmul(quat, q * [1, -1, -1, -1])) + g.rot_damping * (omega - w)
+        self.force, self.torque = _clip(f, g.max_force), _clip(tau, g.max_torque)
+        world.add_body_force(self._bid, self.force, self.torque, point=p)
 
     def release(self, world: "World") -> None:
-        """The person lets go now."""
+        """The person lets go now (no force from the next physics step on)."""
         if self.holding:
             world.release_object(self.obj)
             self.holding = False
+        self.force, self.torque = np.zeros(3), np.zeros(3)
         self.done = True
 
     def stop(self, world: "World") -> None:
@@ -230,22 +330,24 @@ class FollowPath(Actor):
 class MoveObject(FollowPath):
     """A person takes object `obj` where it is at `start` (default: the first update) and moves it
     to `target_pos` [m] along a min-jerk straight line in `duration` s, turning it to `quat`
-    (default: keeps its orientation), then lets go (weld off: the object falls or rests where it
-    is), unless `hold`: then it keeps holding it at the target until `release`.
+    (default: keeps its orientation), through the spring-damper `grip` (FollowPath), then lets go
+    (no force: the object falls, or rests or stays where the robot holds it), unless `hold`: then
+    it keeps gripping it at the target until `release`.
     `path` is the MinJerkPath once the person has taken the object (None before).
     """
 
     def __init__(self, obj: str, target_pos: Sequence[float], duration: float, *, start: float | None = None,
-                 quat: Sequence[float] | None = None, hold: bool = False):
+                 quat: Sequence[float] | None = None, hold: bool = False, grip: Grip | None = None):
         """target_pos (3,) [m], duration > 0 [s], start [s] or None (the first update), quat (4,) (w, x, y, z)
-        or None (keep the orientation); ValueError naming the object and the bad argument."""
+        or None (keep the orientation), grip (default Grip()); ValueError naming the object and the bad
+        argument."""
         self.target = _vec3(target_pos, f"MoveObject {obj!r}: target_pos")
         if not (math.isfinite(duration) and duration > 0):
             raise ValueError(f"MoveObject {obj!r}: duration must be > 0, got {duration!r}")
         self.duration = float(duration)
         self.start = _start_time(start, f"MoveObject {obj!r}")
         self.end_quat = None if quat is None else _unit_quat(quat, f"MoveObject {obj!r}: quat")
-        super().__init__(obj, self._unset_path, hold=hold)
+        super().__init__(obj, self._unset_path, hold=hold, grip=grip)
         self.path = None
 
     @staticmethod

@@ -27,7 +27,7 @@ from . import _gl
 
 _gl.configure_gl()
 
-from .actors import Actor, FollowPath, MinJerkPath, ObjectPath, Push  # noqa: E402
+from .actors import Actor, FollowPath, Grip, MinJerkPath, ObjectPath, Push  # noqa: E402
 from .loop import run  # noqa: E402,F401  (re-exported: run(backend, duration, controller, callbacks))
 from .ports import FT_NAMES, SENSOR_KEYS, RobotBackend, RobotPort, step_count  # noqa: E402,F401
 from .scene import SceneInfo, SceneSettings  # noqa: E402
@@ -154,23 +154,26 @@ class MujocoBackend(RobotBackend):
         self._add(push)
         return push
 
-    def set_object_path(self, name: str, path: ObjectPath) -> FollowPath:
-        """Move object `name` along `path(t) -> (pos, quat or None)` through its handle weld (a
-        "person" holding it) until `release_object`. The weld pulls the box to the path with a
-        stiff spring-damper."""
+    def set_object_path(self, name: str, path: ObjectPath, *, grip: Grip | None = None) -> FollowPath:
+        """A "person" grips object `name` and pulls it along `path(t) -> (pos, quat or None)` through
+        a force-limited spring-damper (`grip`, default actors.Grip()) until `release_object`."""
         self.world.object_pose(name)          # unknown object -> ValueError
-        actor = FollowPath(name, path, hold=True)
+        actor = FollowPath(name, path, hold=True, grip=grip)
         self._drop_object_actors(name)
         self._add(actor)
         return actor
 
     def move_object(self, name: str, target_pos: Sequence[float], duration: float,
-                    start: float | None = None) -> MinJerkPath:
-        """A person moves object `name` from where it is to `target_pos` in `duration` s (min-jerk),
-        then keeps holding it there until `release_object`."""
+                    start: float | None = None, *, hold: bool = False, grip: Grip | None = None) -> MinJerkPath:
+        """A person grips object `name` where it is and moves it to `target_pos` in `duration` s
+        (min-jerk, through the spring-damper `grip`, default actors.Grip()), then lets go (from then
+        on only the robot, the table or the floor act on it), unless `hold`: then the person keeps
+        gripping it at the target until `release_object` (e.g. takes it away)."""
         pos, quat = self.object_pose(name)
         path = MinJerkPath(pos, target_pos, self.time if start is None else start, duration, quat)
-        self.set_object_path(name, path)
+        actor = FollowPath(name, path, until=None if hold else path.t_end, hold=hold, grip=grip)
+        self._drop_object_actors(name)
+        self._add(actor)
         return path
 
     def release_object(self, name: str) -> None:

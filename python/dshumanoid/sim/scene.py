@@ -13,12 +13,13 @@ the hands, the table and the floor (MuJoCo would otherwise take the larger of th
 2 * mu * 15 N = 30 N, three times the weight of the heaviest default box (1 kg); tested with two
 pads in `tests/python/sim/test_sim_scene.py`.
 
-Scripted object motion ("a person moves the box"): every box has a mocap body `<box>_handle` and a
-weld constraint `<box>_carry` between them, inactive by default. A person (actors.MoveObject,
-actors.FollowPath; MujocoBackend.move_object / set_object_path) activates the weld and moves the
-handle along a path (a kinematic path followed through a stiff spring-damper, so the robot's hands
-still act on the box) and deactivates it to let go. Pushes (a force on any body for a duration,
-actors.Push) go through `xfrc_applied`.
+Scripted object motion ("a person moves the box"): a person (actors.MoveObject, actors.FollowPath;
+MujocoBackend.move_object / set_object_path) grips the box through a force-limited spring-damper
+(actors.Grip: a force and a torque in `xfrc_applied` towards a path's pose, carrying the box's
+weight) and lets go by ending the force; nothing welds or constrains a box, so the robot's hands
+and the table act on it as on any free body. Every box has a mocap body `<box>_handle` with no
+geom: a marker of where the person's hand pulls it. Pushes (a force on any body for a duration,
+actors.Push) go through `xfrc_applied` too.
 """
 from __future__ import annotations
 
@@ -133,8 +134,7 @@ class SceneSettings:
     `target_object`: the box reported as `object_pos`/`object_quat` by the backend (default: the
     first box). `table=None` -> no table.
     Fields: robot (the iCub's IcubSimSettings), table, boxes, target_object, floor_friction (sliding
-    coefficient), carry_solref (the person's weld: time constant [s], damping ratio), offscreen_size
-    (largest offscreen frame, width and height [px]).
+    coefficient), offscreen_size (largest offscreen frame, width and height [px]).
     """
 
     robot: IcubSimSettings = field(default_factory=IcubSimSettings)
@@ -142,7 +142,6 @@ class SceneSettings:
     boxes: tuple[BoxSpec, ...] | None = None
     target_object: str | None = None
     floor_friction: float = 1.0
-    carry_solref: tuple[float, float] = (0.01, 1.0)   # weld of the "person" handle: time constant [s], damping ratio
     offscreen_size: tuple[int, int] = (1280, 720)     # largest offscreen frame (width, height) [px]
 
     def resolved_boxes(self) -> tuple[BoxSpec, ...]:

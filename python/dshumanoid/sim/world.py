@@ -22,10 +22,11 @@ carry no prefix. Each robot gets its own collision bit, so two robots collide wi
 (see icub_mujoco's rule).
 
 Objects. Boxes are free bodies with sensors `<box>_pos`, `<box>_quat`, `<box>_linvel`; each has a
-mocap body `<box>_handle` and a weld `<box>_carry` (inactive) for a "person" to hold it
-(grab_object / move_handle / release_object, used by the actors in dshumanoid.sim.actors).
-Forces on bodies go through `xfrc_applied` (add_body_force); while actors are stepped it belongs
-to them: it is cleared before every physics step and each actor adds its forces.
+mocap body `<box>_handle` with no geom and no constraint: a marker of where a "person" pulls it
+(grab_object / move_handle / release_object, used by the grip actors of dshumanoid.sim.actors,
+which act by forces only). Nothing in the world is welded to an object. Forces on bodies go through
+`xfrc_applied` (add_body_force); while actors are stepped it belongs to them: it is cleared before
+every physics step and each actor adds its forces (and once more after the last actor is gone).
 """
 from __future__ import annotations
 
@@ -57,6 +58,7 @@ _DIVERGENCE_WARNINGS = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWar
                         int(mujoco.mjtWarning.mjWARN_BADQACC), int(mujoco.mjtWarning.mjWARN_BADCTRL),
                         int(mujoco.mjtWarning.mjWARN_CONTACTFULL), int(mujoco.mjtWarning.mjWARN_CNSTRFULL))
 _WARNING_NAMES = {w: mujoco.mjtWarning(w).name.removeprefix("mjWARN_") for w in _DIVERGENCE_WARNINGS}
+_BODY_EQUALITIES = (int(mujoco.mjtEq.mjEQ_WELD), int(mujoco.mjtEq.mjEQ_CONNECT))   # bind bodies or sites
 
 
 class SimulationError(RuntimeError):
@@ -147,7 +149,6 @@ class WorldSettings:
     tables: static tables (default: one in front of the default robot); () for none.
     boxes: graspable boxes; None: the three default boxes on the first table (or a default one).
     floor_friction: sliding friction of the floor.
-    carry_solref: weld of the "person" handles: time constant [s], damping ratio.
     control_substeps: physics steps per control period (World.control_dt).
     offscreen_size: largest offscreen frame (width, height) [px].
     cameras: named cameras: name -> (position, point looked at) [m].
@@ -157,7 +158,6 @@ class WorldSettings:
     tables: tuple[TableSpec, ...] = (TableSpec(),)
     boxes: tuple[BoxSpec, ...] | None = None
     floor_friction: float = 1.0
-    carry_solref: tuple[float, float] = (0.01, 1.0)
     control_substeps: int = 1
     offscreen_size: tuple[int, int] = (1280, 720)
     cameras: Mapping[str, tuple[Sequence[float], Sequence[float]]] = field(default_factory=lambda: dict(CAMERAS))
@@ -178,8 +178,8 @@ class WorldSettings:
     def validated(self) -> "WorldSettings":
         """self after checking it (every robot, table and box too): ValueError naming the field for no robot
         or too many, repeated robot names/prefixes, table or box names, robots whose timestep or
-        solver_iterations differ, a target_object that is not a box, and bad floor_friction,
-        control_substeps or carry_solref."""
+        solver_iterations differ, a target_object that is not a box, and bad floor_friction or
+        control_substeps."""
         robots = tuple(self.robots)
         if not robots:
             raise ValueError("WorldSettings.robots is empty: a world needs at least one robot")
@@ -218,8 +218,6 @@ class WorldSettings:
             raise ValueError(f"WorldSettings.floor_friction must be >= 0, got {self.floor_friction!r}")
         if int(self.control_substeps) != self.control_substeps or self.control_substeps < 1:
             raise ValueError(f"control_substeps must be a positive integer, got {self.control_substeps!r}")
-        if len(self.carry_solref) != 2 or not all(math.isfinite(v) for v in self.carry_solref):
-            raise ValueError(f"WorldSettings.carry_solref must be 2 finite numbers, got {self.carry_solref!r}")
         return self
 
     @classmethod
@@ -231,7 +229,7 @@ class WorldSettings:
         placement = RobotPlacement("icub", "", tuple(r.base_xy), r.base_yaw - math.pi, robot, scene.target_object)
         return cls(robots=(placement,), tables=() if scene.table is None else (scene.table,),
                    boxes=scene.resolved_boxes(), floor_friction=scene.floor_friction,
-                   carry_solref=tuple(scene.carry_solref), control_substeps=control_substeps,
+                   control_substeps=control_substeps,
                    offscreen_size=tuple(scene.offscreen_size))
 
     @classmethod
@@ -356,14 +354,9 @@ def build_world_spec(settings: WorldSettings | None = None) -> tuple[mujoco.MjSp
         for suffix, stype in (("pos", mujoco.mjtSensor.mjSENS_FRAMEPOS), ("quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT),
                               ("linvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL)):
             spec.add_sensor(name=f"{b.name}_{suffix}", type=stype, objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=b.name)
+        # the person's hand target: a marker only (the grip is a force, actors.Grip)
         handle = world.add_body(name=f"{b.name}_handle", pos=list(b.pos), quat=list(b.quat), mocap=True)
         handle.add_site(name=f"{b.name}_handle_site", size=[0.01, 0.01, 0.01], group=4)
-        eq = spec.add_equality(name=f"{b.name}_carry", type=mujoco.mjtEq.mjEQ_WELD,
-                               objtype=mujoco.mjtObj.mjOBJ_BODY, name1=b.name, name2=f"{b.name}_handle")
-        eq.active = False
-        eq.solref = list(s.carry_solref)
-        # anchor (3), relative pose (pos 3, quat 4), torque scale: the box at the handle's pose.
-        eq.data = np.array([0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0], dtype=float)[: len(eq.data)]
     dedup = getattr(spec, "dedup_assets", None)     # MuJoCo >= 4.1
     if dedup is not None:
         dedup()           # one copy of each robot mesh: compiling two robots then costs about one
@@ -424,7 +417,9 @@ class World:
         for name in self._objects:
             j = m.joint(f"{name}_free")
             self._obj[name] = (m.body(name).id, int(j.qposadr[0]), int(j.dofadr[0]),
-                               int(m.body(f"{name}_handle").mocapid[0]), m.equality(f"{name}_carry").id)
+                               int(m.body(f"{name}_handle").mocapid[0]))
+        self._gripped: set[str] = set()        # objects a person's grip actor holds
+        self._actor_forces = False             # xfrc_applied holds actors' forces
         self._ports: dict[str, RobotPort] = {}
         self._sample_time = 0.0
         self.reset()
@@ -459,7 +454,7 @@ class World:
         the state by itself, which must not pass unnoticed)."""
         m, d = self.model, self.data
         n = step_count(n)
-        have_actors = bool(actors)
+        have_actors = bool(actors) or self._actor_forces      # the last actor gone: its forces cleared once
         t0 = float(d.time)
         for _ in range(n):
             if have_actors:
@@ -479,11 +474,16 @@ class World:
 
     def apply_actors(self, actors: Sequence["Actor"], t: float | None = None) -> None:
         """Clear xfrc_applied and let each actor act at time t (default: now). A list loses its
-        done actors (in place)."""
+        done actors (in place). No actor: nothing happens, unless actors' forces are still in
+        xfrc_applied (an actor stopped between steps): they are cleared."""
         if not actors:
+            if self._actor_forces:
+                self.data.xfrc_applied[:] = 0
+                self._actor_forces = False
             return
         t = self.time if t is None else float(t)
         self.data.xfrc_applied[:] = 0
+        self._actor_forces = True
         any_done = False
         for a in actors:
             if not a.done:
@@ -510,10 +510,11 @@ class World:
         all_act = np.arange(m.nu)
         d.ctrl[:] = d.qpos[m.jnt_qposadr[m.actuator_trnid[all_act, 0]]]
         for name in self._objects:
-            bid, qa, va, mocap, eq = self._obj[name]
+            bid, qa, va, mocap = self._obj[name]
             d.mocap_pos[mocap] = d.qpos[qa:qa + 3]
             d.mocap_quat[mocap] = d.qpos[qa + 3:qa + 7]
-            d.eq_active[eq] = 0
+        self._gripped.clear()
+        self._actor_forces = False
         mujoco.mj_forward(m, d)
         self._sample_time = float(d.time)
         self._warning_counts = [int(d.warning[w].number) for w in _DIVERGENCE_WARNINGS]
@@ -688,7 +689,7 @@ class World:
 
     def set_object_pose(self, name: str, pos: Sequence[float], quat: Sequence[float] | None = None) -> None:
         """Teleport object `name` (velocity zeroed), e.g. to place a box before a run."""
-        bid, qa, va, mocap, eq = self._object(name)
+        bid, qa, va, mocap = self._object(name)
         p = np.asarray(pos, float).reshape(3)
         q = self.data.qpos[qa + 3:qa + 7].copy() if quat is None else np.asarray(quat, float).reshape(4)
         if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))) or not np.linalg.norm(q) > 0:
@@ -700,26 +701,47 @@ class World:
         self._sample_time = float(self.data.time)
 
     def grab_object(self, name: str) -> None:
-        """A person takes object `name` where it is: handle at its pose, weld on."""
-        bid, qa, va, mocap, eq = self._object(name)
+        """A person's grip actor takes object `name` (marked held by a person, handle marker at its
+        pose). The grip itself is the actor's force: this adds none."""
+        bid, qa, va, mocap = self._object(name)
         self.data.mocap_pos[mocap] = self.data.qpos[qa:qa + 3]
         self.data.mocap_quat[mocap] = self.data.qpos[qa + 3:qa + 7]
-        self.data.eq_active[eq] = 1
+        self._gripped.add(name)
 
     def move_handle(self, name: str, pos: Sequence[float], quat: Sequence[float] | None = None) -> None:
-        """Pose of object `name`'s handle (the person's hand; quat None: unchanged)."""
+        """Pose of object `name`'s handle marker (where the person's hand pulls it; quat None: unchanged)."""
         mocap = self._object(name)[3]
         self.data.mocap_pos[mocap] = pos
         if quat is not None:
             self.data.mocap_quat[mocap] = quat
 
     def release_object(self, name: str) -> None:
-        """The person lets go of object `name` (weld off)."""
-        self.data.eq_active[self._object(name)[4]] = 0
+        """The person lets go of object `name` (no longer marked held; the grip actor's force ends with it)."""
+        self._object(name)
+        self._gripped.discard(name)
 
     def object_held(self, name: str) -> bool:
-        """Whether a person holds object `name` (its weld is on)."""
-        return bool(self.data.eq_active[self._object(name)[4]])
+        """Whether a person's grip actor holds object `name` (grab_object until release_object)."""
+        self._object(name)
+        return name in self._gripped
+
+    def object_attached(self, name: str) -> bool:
+        """Whether anything but contacts acts on object `name` now: a person's grip, a force or torque
+        in xfrc_applied (any actor's), or an active equality constraint on its body. False: what
+        holds it up is contacts only (the robot's hands, a table)."""
+        bid = self._object(name)[0]
+        m, d = self.model, self.data
+        if name in self._gripped or np.any(d.xfrc_applied[bid]):
+            return True
+        for i in np.flatnonzero(d.eq_active):
+            if int(m.eq_type[i]) not in _BODY_EQUALITIES:
+                continue                                  # joint / tendon / flex equalities bind no body
+            ids = (int(m.eq_obj1id[i]), int(m.eq_obj2id[i]))
+            if int(m.eq_objtype[i]) == int(mujoco.mjtObj.mjOBJ_SITE):
+                ids = tuple(int(m.site_bodyid[k]) if k >= 0 else 0 for k in ids)
+            if bid in ids:
+                return True
+        return False
 
     def add_body_force(self, body: int | str, force: Sequence[float], torque: Sequence[float] | None = None,
                        point: Sequence[float] | None = None) -> None:
@@ -733,6 +755,14 @@ class World:
             x[3:] += torque
         if point is not None:
             x[3:] += np.cross(np.asarray(point, float) - self.data.xipos[bid], f)
+
+    def body_velocity(self, body: int | str) -> tuple[np.ndarray, np.ndarray]:
+        """World linear velocity (3,) [m/s] of the origin of `body` (id or name) and its angular velocity
+        (3,) [rad/s]."""
+        bid = body if isinstance(body, (int, np.integer)) else self.body_id(body)
+        v6 = np.zeros(6)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, bid, v6, 0)   # (ang, lin) at the CoM
+        return v6[3:] + np.cross(v6[:3], self.data.xpos[bid] - self.data.xipos[bid]), v6[:3].copy()
 
     def body_point_state(self, body: int | str, point: Sequence[float] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """World position (3,) [m] and velocity (3,) [m/s] of a point fixed to `body` (id or name),

@@ -202,3 +202,14 @@ def test_a_short_run_writes_success_and_failure_mode(tmp_path):
     assert m["reachable"] is True and m["min_com_margin_m"] > 0
     assert not (tmp_path / "grasp.mp4").exists()
     assert "FAILED: not_reached" in p.stdout, p.stdout
+
+
+@pytest.mark.parametrize("move, message", [
+    (("hover", 1.0, (0, 0, 0), 1.0), r"moves: unknown phase 'hover'"),
+    (("hold", 1.0, (0, 0), 1.0), r"moves: delta must be 3 finite numbers \[m\], got \(0, 0\)"),
+    (("hold", 1.0, (0, 0, 0), 0.0), r"moves: duration must be > 0 \[s\], got 0.0"),
+    (("hold", 1.0), r"moves: each move is \(phase, delay \[s\], delta \(3,\) \[m\], duration \[s\]\[, keep\]\)"),
+], ids=["phase", "delta", "duration", "length"])
+def test_a_bad_move_is_named_before_the_run(move, message):
+    with pytest.raises(ValueError, match=message):
+        grasp.run(1.0, script=False, moves=[move])

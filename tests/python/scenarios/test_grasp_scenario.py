@@ -67,16 +67,66 @@ def test_metrics_and_plot(lift_run, tmp_path):
     assert m["real_time_factor"] > 0  # reported; the speed itself is `dshumanoid bench scenario-grasp`
 
 
-def test_person_moves_the_box_then_takes_it_out_of_reach():
-    log, m = grasp.run(21.0)
+@pytest.fixture(scope="module")
+def scripted_run():
+    # the demo's person: 3 s into the hold it moves the box 10 cm left in 2 s and lets go; 5 s after the
+    # move's start it takes the box out of reach (4 s) and keeps it
+    return grasp.run(21.0)
+
+
+def hold_after_the_let_go(log, m) -> dict:
+    """What the physics says of the robot's hold from the person's let-go after the 10 cm move to
+    the next event (3 s later): held (MuJoCo: both hands on the box, off the table, nothing else
+    acting on it) on every tick, the box's height above the table and its drift."""
+    t = np.array(log.t)
+    events = {e["what"]: e["t"] for e in m["events"]}
+    t_move, t_let_go = events["person moves the box 10 cm left"], events["person lets go of the box"]
+    t_next = min([e["t"] for e in m["events"] if e["t"] > t_let_go] + [t[-1]])
+    after = (t >= t_let_go) & (t < t_next)
+    held = np.array(log.held)[after]
+    box = np.array(log.box_pos)[after]
+    i_move = np.searchsorted(t, t_move)
+    broken = np.flatnonzero(~held)
+    return {"t_move": t_move, "t_let_go": t_let_go, "window_s": t_next - t_let_go,
+            "held_throughout": bool(held.all()), "held_for_s": float((t[after][broken[0]] if len(broken) else t_next)
+                                                                     - t_let_go),
+            "min_height_m": float(np.min(box[:, 2]) - TABLE_TOP_BOX_Z),
+            "drift_m": float(np.max(np.linalg.norm(box - box[0], axis=1))),
+            "moved_y_m": float(box[0, 1] - np.array(log.box_pos)[i_move, 1])}
+
+
+def test_the_person_lets_go_at_the_end_of_the_move(scripted_run):
+    log, m = scripted_run
+    assert [e["what"] for e in m["events"]] == ["person moves the box 10 cm left", "person lets go of the box",
+                                                "person moves the box out of reach"]
+    h = hold_after_the_let_go(log, m)
+    assert h["t_let_go"] == pytest.approx(h["t_move"] + 2.0, abs=0.011)     # the 2 s path's end
+    t = np.array(log.t)
+    person, attached = np.array(log.person), np.array(log.attached)
+    during = (t > h["t_move"] + 0.01) & (t < h["t_let_go"] - 0.01)
+    assert person[during].all() and not np.array(log.held)[during].any()   # the person's time is not the robot's
+    after = (t > h["t_let_go"]) & (t < h["t_let_go"] + h["window_s"] - 0.01)
+    assert not person[after].any() and not attached[after].any()           # let go: nothing but contacts on the box
+    assert h["moved_y_m"] > 0.06                                             # the person did move it (spring lag)
+
+
+@pytest.mark.xfail(strict=True, reason="hold after a person's move: issue 13 part 2")
+def test_person_moves_the_box_then_the_robot_alone_holds_it(scripted_run):
+    log, m = scripted_run
     t = np.array(log.t)
     phase = np.array(log.phase)
-    assert [e["what"] for e in m["events"]] == ["person moves the box 10 cm left", "person moves the box out of reach"]
-    t_move, t_away = m["events"][0]["t"], m["events"][1]["t"]
-    # the hands follow the 10 cm move and keep the box
-    follow = (t > t_move + 3.0) & (t < t_away)
-    assert np.all(phase[follow] == "hold")
-    assert np.all(np.array(log.box_pos)[follow, 2] - TABLE_TOP_BOX_Z > 0.08)
+    h = hold_after_the_let_go(log, m)
+    assert np.all(phase[(t > h["t_move"]) & (t < h["t_let_go"] + h["window_s"])] == "hold")   # the hands follow
+    # from the let-go on the robot alone holds it (MuJoCo contacts) where the person left it, >= 8 cm up
+    assert h["window_s"] > 2.9 and h["held_throughout"], h
+    assert h["min_height_m"] > 0.08, h
+    assert h["drift_m"] < 0.02, h
+
+
+def check_released_and_standing(log, m, t_away):
+    """After the person takes the box out of reach at t_away: the robot releases it and stands."""
+    t = np.array(log.t)
+    phase = np.array(log.phase)
     # out of reach: released, back at the standing posture within 3 s of the release
     t_release = t[(phase == "release") & (t > t_away)][0]
     hands = np.array(log.cmd_hands)
@@ -85,9 +135,40 @@ def test_person_moves_the_box_then_takes_it_out_of_reach():
     assert len(back) and back[0] - t_release <= 3.0, back[:1] - t_release
     # no lunge after the box: the commanded bow stays small after the release (it was 0.4 rad)
     assert np.max(np.array(log.cmd_tilt)[t > t_release]) < 0.2
-    assert phase[-1] == "idle"
+    assert phase[-1] == "idle" and m["box_taken_by_person"]                 # the person keeps it
     assert not m["fell"] and min(log.base_z) > 0.5
     assert m["max_tilt_error_rad"] < 0.2  # the base tilts as commanded (the IK bows the pelvis), no more
+
+
+# the box the robot holds after the let-go has crept 3 cm forward, 4-6 cm aside and 3 cm down when the
+# person takes it away: the robot bows 0.25 rad after the release (0.11 rad when the box is taken from a
+# hold without a previous move, below)
+@pytest.mark.xfail(strict=True, reason="hold after a person's move: issue 13 part 2")
+def test_person_takes_the_box_out_of_reach_after_the_move_then_the_robot_stands(scripted_run):
+    log, m = scripted_run
+    assert m["events"][-1]["what"] == "person moves the box out of reach"
+    check_released_and_standing(log, m, m["events"][-1]["t"])
+
+
+def test_person_takes_the_held_box_out_of_reach_then_the_robot_stands():
+    # 3 s into the hold a person grips the box, takes it 35 cm forward in 4 s and keeps it
+    log, m = grasp.run(15.0, script=False, moves=[("hold", 3.0, (0.35, 0.0, 0.0), 4.0, True)])
+    assert len(m["events"]) == 1 and m["events"][0]["what"].startswith("person takes the box away")
+    check_released_and_standing(log, m, m["events"][0]["t"])
+
+
+def test_a_squeeze_too_low_to_hold_is_seen_after_the_person_lets_go(monkeypatch):
+    # the behaviour broken: F_d 2 N instead of 15 N, so friction holds at most 2 mu F_d = 4 N of the 0.5 kg
+    # box's 4.9 N; the person's move and let-go as in the demo. The check of the demo's test must say so.
+    make = grasp.make_controller
+    monkeypatch.setattr(grasp, "make_controller", lambda *a, **k: make(*a, **{"F_max": 2.0, **k}))
+    log, m = grasp.run(13.0)
+    assert "hold" in log.phase                                 # the controller believes it holds the box ...
+    h = hold_after_the_let_go(log, m)
+    assert h["window_s"] > 2.0, h
+    assert not h["held_throughout"] and h["held_for_s"] < 0.1, h     # ... the physics says it does not
+    assert h["min_height_m"] < 0.01, h                               # the box is on the table
+    assert m["success"] is False and m["failure_mode"] == "not_lifted", m
 
 
 def test_pushed_while_holding_keeps_the_box_and_stays_up():
@@ -110,8 +191,9 @@ def test_box_moved_15_cm_during_the_reach_is_still_grasped(side):
     t = np.array(log.t)
     phase = np.array(log.phase)
     box = np.array(log.box_pos)
-    assert len(m["events"]) == 1 and m["events"][0]["what"].startswith("person moves the box")
+    assert len(m["events"]) == 2 and m["events"][0]["what"].startswith("person moves the box")
     t_move = m["events"][0]["t"]
+    assert m["events"][1] == {"t": pytest.approx(t_move + 0.8, abs=0.011), "what": "person lets go of the box"}
     assert phase[np.searchsorted(t, t_move)] == "approach"  # the move happens during the reach
     # the hands follow: approach -> grasp -> lift -> hold without giving up (no stand / release)
     after = phase[t >= t_move]

@@ -1,6 +1,6 @@
-"""The grasp's success flag is read from the physics (MuJoCo contacts, the person's weld, the box's
+"""The grasp's success flag is read from the physics (MuJoCo contacts, the person's grip, the box's
 height), so it fails when the behaviour is broken: no squeeze, a box out of reach, a box taken
-out of the hands; and weld-carried time never counts as held by the robot."""
+out of the hands; and time the person grips the box never counts as held by the robot."""
 import numpy as np
 import pytest
 
@@ -46,16 +46,17 @@ def test_a_box_pulled_out_of_the_hands_fails_as_dropped():
     assert not m["box_held_at_end"] and not m["box_taken_by_person"]
 
 
-def test_weld_carried_time_is_not_held_by_the_robot():
-    # the demo's person takes the box (weld on) 3 s into the hold and keeps it; the hands stay on it
-    log, m = grasp.run(11.0)
+def test_time_the_person_grips_the_box_is_not_held_by_the_robot():
+    # the demo's person grips the box 3 s into the hold and moves it for 2 s; the hands stay on it
+    log, m = grasp.run(10.5)
     person = np.array(log.person)
     held = np.array(log.held)
     contact = np.array(log.hand_contact)
     carried = person & contact[:, 0] & contact[:, 1] & ~np.array(log.box_on_table)
-    assert carried.sum() > 100                       # hands on a box off the table, while the weld holds it
-    assert not held[person].any()
+    assert carried.sum() > 300                       # hands on a box off the table, while the person grips it
+    assert not held[person].any() and not held[np.array(log.attached)].any()
     t = np.array(log.t)
-    t_person = t[person][0]
-    assert m["box_held_s"] <= t_person - m["first_held_s"] + 1e-6
+    tick = float(np.median(np.diff(t)))
+    assert m["box_held_s"] <= (len(t) - person.sum()) * tick - m["first_held_s"] + 1e-6
+    assert person[-1] and not m["box_held_at_end"]   # still gripping at the end: not the robot's box
     assert m["box_taken_by_person"] and m["success"] is True, m   # held >= HOLD_MIN_S before the person took it

@@ -12,7 +12,7 @@ from dshumanoid.scenarios import grasp, model_summary  # noqa: E402
 
 @pytest.fixture(scope="module")
 def short_run():
-    # a person nudges the box 1 cm at 0.3 s: one event in 1 s of simulation
+    # a person nudges the box 1 cm at 0.3 s and lets go at 0.5 s: two events in 1 s of simulation
     return grasp.run(1.0, script=False, moves=(("idle", 0.3, (0.0, 0.01, 0.0), 0.2),))
 
 
@@ -28,12 +28,13 @@ def test_grasp_figure_is_labelled_and_names_its_events(short_run, tmp_path):
     assert fig.axes[4].get_xlabel() == "time [s]"  # the bottom panel's, shared by all
     (legend,) = fig.legends
     entries = [t.get_text() for t in legend.get_texts()]
-    assert len(entries) == 2 and entries[0].startswith("E1 at 0.30 s: person moves the box")
-    assert entries[1] == "E2 at 0.80 s: a second event"
+    assert len(entries) == 3 and entries[0].startswith("E1 at 0.30 s: person moves the box")
+    assert entries[1] == "E2 at 0.50 s: person lets go of the box"
+    assert entries[2] == "E3 at 0.80 s: a second event"
     numbers = [t.get_text() for a in fig.axes for t in a.texts]
-    assert numbers == ["E1", "E2"]  # each event line is numbered on the top panel
+    assert numbers == ["E1", "E2", "E3"]  # each event line is numbered on the top panel
     event_lines = [ln for a in fig.axes for ln in a.lines if ln.get_label().startswith("E")]
-    assert len(event_lines) == 2 * 5  # each event on the 5 panels
+    assert len(event_lines) == 3 * 5  # each event on the 5 panels
     grasp.plot(log, metrics, tmp_path / "p.png")
     assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

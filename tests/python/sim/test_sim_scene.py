@@ -19,7 +19,8 @@ def test_scene_contents(backend):
     assert table.front_edge_x > 0.2          # the table is in front of the robot's toes
     for n in backend.object_names:
         assert m.jnt_type[m.joint(f"{n}_free").id] == mujoco.mjtJoint.mjJNT_FREE
-        assert not backend.data.eq_active[m.equality(f"{n}_carry").id]
+        assert m.body(f"{n}_handle").mocapid[0] >= 0          # the person's hand marker ...
+    assert m.neq == 0                                          # ... welded to nothing: no constraint on any box
 
 
 def test_boxes_placed_on_the_table_stay_there(backend):
@@ -88,30 +89,39 @@ def test_a_15_N_squeeze_holds_the_heaviest_box(squeeze, holds):
 
 def test_person_moves_and_releases_the_box(backend):
     backend.reset()
-    p0, q0 = backend.object_pose("box")
-    target = p0 + [0.0, 0.15, 0.10]
-    path = backend.move_object("box", target, duration=1.0)
+    p0, q0 = backend.object_pose("box_large")
+    target = p0 + [0.0, -0.15, 0.10]
+    path = backend.move_object("box_large", target, duration=1.0, hold=True)
     assert path(0.5)[0] == pytest.approx(p0 + 0.5 * (target - p0))     # min-jerk: halfway at half time
     backend.step(600)
-    mid, _ = backend.object_pose("box")
-    assert 0.03 < mid[1] < 0.12
+    mid, _ = backend.object_pose("box_large")
+    assert -0.12 < mid[1] - p0[1] < -0.03
     backend.step(900)
-    p, q = backend.object_pose("box")
+    p, q = backend.object_pose("box_large")
     assert np.linalg.norm(p - target) < 0.01
     assert abs(np.dot(q, q0)) > 0.999
-    backend.release_object("box")
+    assert backend.world.object_held("box_large")
+    backend.release_object("box_large")
     backend.step(1000)
-    p, _ = backend.object_pose("box")
-    assert p[2] == pytest.approx(backend.info.table.height + 0.06, abs=0.003)   # dropped back on the table
+    p, _ = backend.object_pose("box_large")
+    assert p[2] == pytest.approx(backend.info.table.height + 0.075, abs=0.003)   # dropped back on the table
     assert p[1] == pytest.approx(target[1], abs=0.02)
+    # without hold the person lets go at the end of the move
+    backend.move_object("box_large", p + [0.0, 0.0, 0.08], duration=0.5)
+    backend.step(499)
+    assert backend.world.object_held("box_large")
+    backend.step(2)
+    assert not backend.world.object_held("box_large") and backend.actors == [] and not backend.data.xfrc_applied.any()
     # a custom path: any callable t -> (pos, quat or None)
-    backend.set_object_path("box", lambda t: (p + [0.0, 0.0, 0.05], None))
+    backend.step(1000)
+    p = backend.object_pose("box_large")[0]
+    backend.set_object_path("box_large", lambda t: (p + [0.0, 0.0, 0.05], None))
     backend.step(500)
-    assert backend.object_pose("box")[0][2] == pytest.approx(p[2] + 0.05, abs=0.005)
+    assert backend.object_pose("box_large")[0][2] == pytest.approx(p[2] + 0.05, abs=0.005)
     with pytest.raises(ValueError, match="callable"):
-        backend.set_object_path("box", [0, 0, 0])
+        backend.set_object_path("box_large", [0, 0, 0])
     backend.reset()
-    assert not backend.data.eq_active.any()
+    assert not backend.world.object_held("box_large") and not backend.data.xfrc_applied.any()
 
 
 def test_push_moves_an_object_only_beyond_friction(backend):

@@ -322,3 +322,27 @@ def test_world_lookups_name_the_bad_value(world):
     with pytest.raises(ValueError, match="target_object 'cup' is not an object"):
         RobotPort(world, "a", target_object="cup")
     assert world.body_id("root_link", robot="b") == world.model.body("b/root_link").id
+
+
+def test_an_active_weld_on_a_box_counts_as_attached(backend):
+    # the world welds nothing; a model with a weld (site or body) on the box shows the check sees one
+    from dshumanoid.sim import build_world_spec
+
+    w = backend.world
+    spec, _ = build_world_spec(w.settings)
+    spec.add_equality(name="test_weld", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
+                      name1="box", name2="world")
+    spec.body("box").add_site(name="box_test_site")
+    spec.add_equality(name="test_connect", type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                      name1="box_test_site", name2="l_hand_dh_frame")
+    model, data = w.model, w.data
+    try:
+        w.model = spec.compile()          # same bodies and ids: the equalities come last
+        w.data = mujoco.MjData(w.model)
+        for active, attached in (((0, 0), False), ((1, 0), True), ((0, 1), True)):
+            w.data.eq_active[:] = active
+            assert w.object_attached("box") is attached, active
+        w.data.eq_active[:] = (1, 1)
+        assert w.object_attached("box_large") is False             # the welds bind the other box
+    finally:
+        w.model, w.data = model, data
