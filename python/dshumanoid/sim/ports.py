@@ -38,6 +38,7 @@ A port reads only its own robot's sensors (names `<prefix><sensor>` in the MuJoC
                             SceneSettings.target_object; NaN without one) [m]
     object_quat     (4,)    its orientation
     object_lin_vel  (3,)    its velocity, world frame [m/s]
+    object_ang_vel  (3,)    its angular velocity, world frame [rad/s]
     object_poses    (k, 7)  (pos, quat) of every object of the world, order `object_names`
 """
 from __future__ import annotations
@@ -57,7 +58,7 @@ FT_NAMES = tuple(FT_SENSORS)
 SENSOR_KEYS = ("time", "q", "dq", "q_des", "tau", "base_pos", "base_quat", "base_lin_vel", "base_ang_vel",
                "imu_quat", "imu_gyro", "imu_acc",
                *[f"{ft}_wrench" for ft in FT_NAMES], *[f"{ft}_wrench_world" for ft in FT_NAMES],
-               "object_pos", "object_quat", "object_lin_vel", "object_poses")
+               "object_pos", "object_quat", "object_lin_vel", "object_ang_vel", "object_poses")
 
 
 class RobotBackend(abc.ABC):
@@ -113,7 +114,7 @@ class RobotPort(RobotBackend):
     robot : the robot's name (RobotPlacement.name).
     joint_names : joint order of q/dq/targets (default: all actuated joints, RobotModel order).
         Actuated joints left out (e.g. locked in the controller's model) keep their last target.
-    target_object : the box reported as object_pos/quat/lin_vel (default: the placement's).
+    target_object : the box reported as object_pos/quat/lin_vel/ang_vel (default: the placement's).
 
     `dt` is the world's control period (World.control_dt). A port does not advance a world of
     several robots: `step()` works only when the robot is alone in its world; otherwise the run
@@ -172,7 +173,7 @@ class RobotPort(RobotBackend):
         ]
         if tgt is not None:
             groups += [("object_pos", [f"{tgt}_pos"]), ("object_quat", [f"{tgt}_quat"]),
-                       ("object_lin_vel", [f"{tgt}_linvel"])]
+                       ("object_lin_vel", [f"{tgt}_linvel"]), ("object_ang_vel", [f"{tgt}_angvel"])]
         gather, self._slices = [], {}
         for key, sensors in groups:
             start = sum(len(g) for g in gather)
@@ -261,8 +262,8 @@ class RobotPort(RobotBackend):
         out["q_des"] = d.ctrl[self._act]
         out["object_poses"] = v[sl["object_poses"]].reshape(self._n_obj, 7)
         if "object_pos" not in sl:
-            out["object_pos"], out["object_quat"], out["object_lin_vel"] = (np.full(3, np.nan), np.full(4, np.nan),
-                                                                             np.full(3, np.nan))
+            out["object_pos"], out["object_quat"] = np.full(3, np.nan), np.full(4, np.nan)
+            out["object_lin_vel"], out["object_ang_vel"] = np.full(3, np.nan), np.full(3, np.nan)
         # MuJoCo's force/torque sensors give the parent's wrench on the child (the site's body) in
         # the site frame; negated here: the distal side's wrench on the proximal side.
         n = self._n_ft

@@ -21,8 +21,8 @@ single robot) keeps the iCub's own names. The world's elements (floor, tables, b
 carry no prefix. Each robot gets its own collision bit, so two robots collide with each other
 (see icub_mujoco's rule).
 
-Objects. Boxes are free bodies with sensors `<box>_pos`, `<box>_quat`, `<box>_linvel`; each has a
-mocap body `<box>_handle` and a weld `<box>_carry` (inactive) for a "person" to hold it
+Objects. Boxes are free bodies with sensors `<box>_pos`, `<box>_quat`, `<box>_linvel`, `<box>_angvel`
+(world frame); each has a mocap body `<box>_handle` and a weld `<box>_carry` (inactive) for a "person" to hold it
 (grab_object / move_handle / release_object, used by the actors in dshumanoid.sim.actors).
 Forces on bodies go through `xfrc_applied` (add_body_force); while actors are stepped it belongs
 to them: it is cleared before every physics step and each actor adds its forces.
@@ -81,7 +81,7 @@ class RobotPlacement:
       the iCub, so root_link itself is yawed by yaw + pi.
     settings: the simulated iCub; its base_xy/base_yaw stay at their defaults (the placement says
       where the robot is).
-    target_object: the box its port reports as object_pos/quat/lin_vel (None: the first box).
+    target_object: the box its port reports as object_pos/quat/lin_vel/ang_vel (None: the first box).
     """
 
     name: str = "icub"
@@ -354,7 +354,8 @@ def build_world_spec(settings: WorldSettings | None = None) -> tuple[mujoco.MjSp
                         b.mass / 12 * (b.size[0] ** 2 + b.size[1] ** 2)]
         body.explicitinertial = True
         for suffix, stype in (("pos", mujoco.mjtSensor.mjSENS_FRAMEPOS), ("quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT),
-                              ("linvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL)):
+                              ("linvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL),
+                              ("angvel", mujoco.mjtSensor.mjSENS_FRAMEANGVEL)):
             spec.add_sensor(name=f"{b.name}_{suffix}", type=stype, objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=b.name)
         handle = world.add_body(name=f"{b.name}_handle", pos=list(b.pos), quat=list(b.quat), mocap=True)
         handle.add_site(name=f"{b.name}_handle_site", size=[0.01, 0.01, 0.01], group=4)

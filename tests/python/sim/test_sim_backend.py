@@ -110,6 +110,23 @@ def test_sensors_at_rest(backend):
     assert np.linalg.norm(s["object_lin_vel"]) < 1e-3
 
 
+def test_object_angular_velocity_is_read_in_the_world_frame(backend):
+    """object_ang_vel: the box's angular velocity in world axes (the controller's omega_o of eq. 13),
+    here of a box tilted 90 deg about x and spinning about its own z at 0.5 rad/s: world (0, -0.5, 0)."""
+    backend.reset()
+    m, d = backend.model, backend.data
+    j = m.joint("box_free")
+    qa, va = j.qposadr[0], j.dofadr[0]
+    d.qpos[qa + 2] += 0.10                                     # clear of the table for the step
+    d.qpos[qa + 3: qa + 7] = [np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0]
+    d.qvel[va: va + 6] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.5]        # a free joint's angular velocity: body axes
+    mujoco.mj_forward(m, d)
+    backend.step(1)
+    s = backend.read_sensors()
+    np.testing.assert_allclose(s["object_ang_vel"], [0.0, -0.5, 0.0], atol=1e-6)
+    np.testing.assert_allclose(s["object_lin_vel"][:2], 0.0, atol=1e-6)
+
+
 @pytest.mark.parametrize("direction", [(1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0)],
                          ids=["forwards", "backwards", "sideways"])
 def test_push_of_3_Ns_at_the_pelvis_does_not_topple(backend, direction):
