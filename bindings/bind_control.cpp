@@ -66,6 +66,8 @@ RobotSensors parse(const py::dict& d, const GraspController& c) {
   s.object_quat = vec(d, "object_quat", 4).head<4>();
   s.object_lin_vel = d.contains("object_lin_vel") ? Eigen::Vector3d(vec(d, "object_lin_vel", 3).head<3>())
                                                    : Eigen::Vector3d::Zero();
+  s.object_ang_vel = d.contains("object_ang_vel") ? Eigen::Vector3d(vec(d, "object_ang_vel", 3).head<3>())
+                                                   : Eigen::Vector3d::Zero();
   return s;
 }
 
@@ -287,8 +289,8 @@ void bind_control(py::module_& m) {
           py::arg("sensors"),
           "sensors: dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, <ft_sensor>_wrench of the "
           "description's feet and hands (sensor frame; iCub: l_ankle, r_ankle, l_wrist, r_wrist), base_pos, base_quat "
-          "(the localisation fix, first tick only), object_pos, object_quat, object_lin_vel (as a sim RobotPort's "
-          "read_sensors()). "
+          "(the localisation fix, first tick only), object_pos, object_quat, object_lin_vel, object_ang_vel (world "
+          "[m/s], [rad/s]; optional, zero if left out) as a sim RobotPort's read_sensors(). "
           "Returns the joint targets (njoints,). ValueError on bad input. Releases the GIL during the tick (a\n"
           "second thread's call on the same controller meanwhile raises ValueError).")
       .def("reset", [](GraspController& c) {

@@ -1,4 +1,4 @@
-// Bindings of cpp/include/dshumanoid/ds/{quaternion_ds,virtual_object_ds,grasp_ds,walk_ds}.hpp.
+// Bindings of cpp/include/dshumanoid/ds/{quaternion_ds,virtual_object_ds,grasp_ds,coordinated_grasp,walk_ds}.hpp.
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -8,6 +8,7 @@
 #include <string>
 
 #include "argument_checks.hpp"
+#include "dshumanoid/ds/coordinated_grasp.hpp"
 #include "dshumanoid/ds/grasp_ds.hpp"
 #include "dshumanoid/ds/quaternion_ds.hpp"
 #include "dshumanoid/ds/virtual_object_ds.hpp"
@@ -295,6 +296,92 @@ void bind_ds(py::module_& m) {
           "Grasp poses/velocities: dict of positions (2, 3), quaternions (2, 4), velocities (2, 3),\n"
           "angular_velocities (2, 3), axis; advances state (axis choice, approach offset) by dt.");
 
+  py::class_<CoordinatedGraspState>(m, "CoordinatedGraspState",
+                                    "State of CoordinatedGrasp: the virtual object, whether eq. 13 drives it, the grasp\n"
+                                    "axis and approach offset (box), the desired hands, tau_x and tau_q (ds).")
+      .def(py::init([](const Matrix23& positions, const Matrix24& quaternions, const Eigen::Vector4d& object_quaternion) {
+             CoordinatedGraspState s;
+             std::array<Pose, 2> hands;
+             for (int h = 0; h < 2; ++h) hands[h] = make_pose(positions.row(h).transpose(), quaternions.row(h).transpose());
+             CoordinatedGrasp::reset(s, hands, checked_unit(object_quaternion, "object_quaternion"));
+             return s;
+           }),
+           py::arg("positions"), py::arg("quaternions"), py::arg("object_quaternion"),
+           "Desired hands at positions (2, 3) [m], quaternions (2, 4) (w,x,y,z), tau_x = tau_q = 0; the virtual\n"
+           "object at their midpoint with orientation object_quaternion (4,). ValueError naming a non-finite\n"
+           "or non-unit input.")
+      .def_property_readonly("virtual_object_position", [](const CoordinatedGraspState& s) { return s.virtual_object.x; },
+                             "x_v (3,) [m]")
+      .def_property_readonly("virtual_object_quaternion", [](const CoordinatedGraspState& s) { return s.virtual_object.q; },
+                             "q_v (4,) (w,x,y,z)")
+      .def_readonly("tracking", &CoordinatedGraspState::tracking,
+                    "eq. 13 drives the virtual object (the object was reachable at the last step); else it sits at\n"
+                    "the desired hands' midpoint")
+      .def_property_readonly("ds", [](const CoordinatedGraspState& s) { return s.ds; },
+                             "a copy of the grasp-DS state: desired hands, tau_x, tau_q (GraspDsState)")
+      .def_property_readonly("box", [](const CoordinatedGraspState& s) { return s.box; },
+                             "a copy of the grasp axis and approach expansion (BoxGraspState)");
+
+  py::class_<CoordinatedGrasp>(m, "CoordinatedGrasp",
+                               "The two-hand grasp of Sec. II-A in one step, as the controller runs it: the virtual\n"
+                               "object (eq. 13; at the hands' midpoint until the object is reachable, then driven\n"
+                               "toward it with its linear and angular velocity), box grasp points on it, the\n"
+                               "grasp-DS (eqs. 3, 6, 16; tau_x up while reachable, down at once when not).")
+      .def(py::init([](const BoxGraspParameters& box, const GraspDs* grasp_ds, const VirtualObjectDs* virtual_object_ds) {
+             return CoordinatedGrasp(virtual_object_ds ? virtual_object_ds->parameters() : VirtualObjectParameters{},
+                                     grasp_ds ? grasp_ds->parameters() : GraspDsParameters{}, box);
+           }),
+           py::arg("box"), py::kw_only(), py::arg("grasp_ds") = nullptr, py::arg("virtual_object_ds") = nullptr,
+           "box: BoxGraspParameters; grasp_ds: GraspDs (None: its defaults); virtual_object_ds: VirtualObjectDs\n"
+           "(None: its defaults).")
+      .def_property_readonly("box", [](const CoordinatedGrasp& g) { return g.box(); }, "the BoxGraspParameters (a copy)")
+      .def_property_readonly("grasp_ds", [](const CoordinatedGrasp& g) { return g.grasp_ds(); }, "the GraspDs (a copy)")
+      .def_property_readonly("virtual_object_ds", [](const CoordinatedGrasp& g) { return g.virtual_object_ds(); },
+                             "the VirtualObjectDs (a copy)")
+      .def(
+          "step",
+          [](const CoordinatedGrasp& g, CoordinatedGraspState& state, const Eigen::Vector3d& x_o, const Eigen::Vector4d& q_o,
+             const Eigen::Vector3d& v_o, const Eigen::Vector3d& w_o, const Matrix23& standing_positions,
+             const Matrix24& standing_quaternions, bool reachable, bool closing, const Eigen::Vector3d& forward, double dt) {
+            CoordinatedGraspInput in;
+            in.object = make_pose(checked_finite(x_o, "x_o"), checked_unit(q_o, "q_o"));
+            in.object_twist = make_twist(checked_finite(v_o, "v_o"), checked_finite(w_o, "w_o"));
+            for (int h = 0; h < 2; ++h)
+              in.standing[h] = make_pose(standing_positions.row(h).transpose(), standing_quaternions.row(h).transpose());
+            in.forward = forward;
+            in.reachable = reachable;
+            in.closing = closing;
+            const CoordinatedGraspOutput o = g.step(state, in, dt);
+            Matrix23 x, v, w;
+            Matrix24 q;
+            for (int h = 0; h < 2; ++h) {
+              x.row(h) = o.points.pose[h].x.transpose();
+              q.row(h) = o.points.pose[h].q.transpose();
+              v.row(h) = o.points.twist[h].v.transpose();
+              w.row(h) = o.points.twist[h].w.transpose();
+            }
+            py::dict out;
+            out["virtual_position"] = o.virtual_object.x;
+            out["virtual_quaternion"] = o.virtual_object.q;
+            out["virtual_velocity"] = o.virtual_twist.v;
+            out["virtual_angular_velocity"] = o.virtual_twist.w;
+            out["positions"] = x;
+            out["quaternions"] = q;
+            out["velocities"] = v;
+            out["angular_velocities"] = w;
+            out["axis"] = o.points.axis;
+            out["hand_twists"] = twists_matrix(o.hand_twist);
+            return out;
+          },
+          py::arg("state"), py::arg("x_o"), py::arg("q_o"), py::arg("v_o"), py::arg("w_o"), py::arg("standing_positions"),
+          py::arg("standing_quaternions"), py::arg("reachable"), py::arg("closing"), py::arg("forward"), py::arg("dt"),
+          "One tick of dt [s] toward the object at (x_o (3,), q_o (4,)) moving at (v_o, w_o) [m/s, rad/s] (world),\n"
+          "the hands' standing poses (2, 3), (2, 4), reachable (tau_x up, eq. 13 on), closing (the approach\n"
+          "offset closes), forward (3,): advances state. Returns what the step used: virtual_position (3,),\n"
+          "virtual_quaternion (4,), virtual_velocity, virtual_angular_velocity (3,), the grasp points'\n"
+          "positions (2, 3), quaternions (2, 4), velocities, angular_velocities (2, 3), axis, and the\n"
+          "hands' hand_twists (2, 6) [v; w]. ValueError naming a bad input (state unchanged).");
+
   py::class_<WalkDs>(m, "WalkDs",
                      "Walk-DS on the plane: x_dot = A (x - target) saturated at max_speed [m/s]; heading rate\n"
                      "-heading_gain * wrap(theta - atan2(x_dot)) saturated at max_turn_rate [rad/s].")
@@ -353,6 +440,8 @@ void bind_ds(py::module_& m) {
   def_pickle_by_constructor(virtual_object, {"A_x", "A_q"});
   auto grasp = bound<GraspDs>(m, "GraspDs");
   def_pickle_by_constructor(grasp, {"A_x", "A_q", "sync_rate"});
+  auto coordinated = bound<CoordinatedGrasp>(m, "CoordinatedGrasp");
+  def_pickle_by_constructor(coordinated, {"box", "grasp_ds", "virtual_object_ds"});
   auto walk = bound<WalkDs>(m, "WalkDs");
   def_pickle_by_constructor(walk, {"A", "target", "heading_gain", "max_speed", "max_turn_rate"});
 }

@@ -23,6 +23,7 @@ add_library(dshumanoid_core STATIC
   src/ds/stability.cpp
   src/ds/quaternion_ds.cpp
   src/ds/grasp_ds.cpp
+  src/ds/coordinated_grasp.cpp
   src/ds/virtual_object_ds.cpp
   src/ds/walk_ds.cpp
   src/ik/qp_solver.cpp

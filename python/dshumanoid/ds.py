@@ -1,7 +1,7 @@
 """Dynamical-system motion generators (C++ in dshumanoid._core.ds) and rollout helpers.
 
-Grasp-DS (eqs. 3, 6), virtual-object DS (eq. 13), walk-DS and LPV-DS (eq. 19). Every DS
-checks its stability conditions when built. Quaternions (w, x, y, z); hands: row 0 left, 1 right.
+Grasp-DS (eqs. 3, 6), virtual-object DS (eq. 13), the two combined as the controller runs them
+(CoordinatedGrasp), walk-DS and LPV-DS (eq. 19). Every DS checks its stability conditions when built. Quaternions (w, x, y, z); hands: row 0 left, 1 right.
 """
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from typing import Callable
 import numpy as np
 
 from ._core import ds as _core_ds
-from ._core.ds import BoxGraspParameters, BoxGraspState, GraspDs, GraspDsState, VirtualObjectDs, WalkDs
+from ._core.ds import BoxGraspParameters, CoordinatedGrasp, CoordinatedGraspState, GraspDs, VirtualObjectDs, WalkDs
 from ._public import public_dir as _public_dir
 from ._public import reexport as _reexport
 
@@ -51,38 +51,37 @@ def grasp_rollout(object_motion: Callable[[float], tuple], *, box: BoxGraspParam
                   reachable: Callable[[float], bool] | bool = True, grasp_ds: GraspDs | None = None,
                   virtual_object_ds: VirtualObjectDs | None = None, forward=(1.0, 0.0, 0.0),
                   dt: float = 0.005, duration: float = 6.0) -> dict:
-    """Both hands reaching a (possibly moving) box through the virtual object (eqs. 3, 6, 13, 16).
+    """Both hands reaching a (possibly moving) box through the virtual object (eqs. 3, 6, 13, 16), stepped
+    by CoordinatedGrasp: the controller's implementation.
 
     object_motion(t) -> (x_o (3,), q_o (4,), v_o (3,), w_o (3,)) of the real object.
     hands0 / standing: (positions (2, 3), quaternions (2, 4)) of the hands at t = 0 and of the
     ideal standing posture. reachable: bool or function of t. The virtual object starts at the
-    mid-point of the hands with the object's orientation (the paper's replica). The grasp offset
-    closes once tau_x > 0.9. Returns arrays over time: t, object (n, 3), virtual (n, 3),
-    hands (n, 2, 3), hand_quaternions (n, 2, 4), grasp (n, 2, 3), grasp_quaternions (n, 2, 4),
-    tau_x, tau_q (n,).
+    mid-point of the hands with the object's orientation (the paper's replica) and sits there while
+    the object is unreachable; eq. 13 drives it while reachable. The grasp offset closes once
+    tau_x > 0.9. Returns arrays over time (row i: the state at t = i dt, the grasp points and the
+    virtual object that step used): t, object (n, 3), object_quaternions (n, 4), virtual (n, 3),
+    virtual_quaternions (n, 4), hands (n, 2, 3), hand_quaternions (n, 2, 4), grasp (n, 2, 3),
+    grasp_quaternions (n, 2, 4), tau_x, tau_q (n,).
     """
-    grasp_ds = grasp_ds or GraspDs()
-    virtual_object_ds = virtual_object_ds or VirtualObjectDs()
+    grasp = CoordinatedGrasp(box, grasp_ds=grasp_ds, virtual_object_ds=virtual_object_ds)
     hands_x, hands_q = (np.asarray(a, dtype=float) for a in hands0)
     stand_x, stand_q = (np.asarray(a, dtype=float) for a in standing)
-    state = GraspDsState(hands_x, hands_q)
-    box_state = BoxGraspState()
-    x_o, q_o, _, _ = object_motion(0.0)
-    x_v, q_v = hands_x.mean(axis=0), np.asarray(q_o, dtype=float)
-    log = {k: [] for k in ("t", "object", "virtual", "hands", "hand_quaternions", "grasp", "grasp_quaternions",
-                           "tau_x", "tau_q")}
+    forward = np.asarray(forward, dtype=float)
+    _, q_o, _, _ = object_motion(0.0)
+    state = CoordinatedGraspState(hands_x, hands_q, np.asarray(q_o, dtype=float))
+    log = {k: [] for k in ("t", "object", "object_quaternions", "virtual", "virtual_quaternions", "hands",
+                           "hand_quaternions", "grasp", "grasp_quaternions", "tau_x", "tau_q")}
     for i in range(int(round(duration / dt)) + 1):
         t = i * dt
         x_o, q_o, v_o, w_o = object_motion(t)
         is_reachable = reachable(t) if callable(reachable) else bool(reachable)
-        v_v, w_v = virtual_object_ds.velocity(x_v, q_v, x_o, q_o, v_o, w_o)
-        g = box.points(box_state, x_v, q_v, v_v, w_v, state.positions[0], state.positions[1], np.asarray(forward),
-                       is_reachable and state.tau_x > 0.9, dt)
-        for key, value in (("t", t), ("object", np.asarray(x_o)), ("virtual", x_v), ("hands", state.positions),
-                           ("hand_quaternions", state.quaternions), ("grasp", g["positions"]),
-                           ("grasp_quaternions", g["quaternions"]), ("tau_x", state.tau_x), ("tau_q", state.tau_q)):
+        ds = state.ds
+        g = grasp.step(state, x_o, q_o, v_o, w_o, stand_x, stand_q, is_reachable, is_reachable and ds.tau_x > 0.9,
+                       forward, dt)
+        for key, value in (("t", t), ("object", x_o), ("object_quaternions", q_o), ("virtual", g["virtual_position"]),
+                           ("virtual_quaternions", g["virtual_quaternion"]), ("hands", ds.positions),
+                           ("hand_quaternions", ds.quaternions), ("grasp", g["positions"]),
+                           ("grasp_quaternions", g["quaternions"]), ("tau_x", ds.tau_x), ("tau_q", ds.tau_q)):
             log[key].append(np.array(value, dtype=float))
-        grasp_ds.step(state, g["positions"], g["quaternions"], g["velocities"], g["angular_velocities"], stand_x, stand_q,
-                      is_reachable, dt)
-        x_v, q_v = virtual_object_ds.step(x_v, q_v, x_o, q_o, v_o, w_o, dt)
     return {k: np.array(v) for k, v in log.items()}

@@ -41,8 +41,9 @@ constexpr int kIdle = static_cast<int>(Manipulation::Idle), kApproach = static_c
               kHold = static_cast<int>(Manipulation::Hold), kRelease = static_cast<int>(Manipulation::Release);
 
 // ---- guards of the manipulation region (functions of the last tick's data)
+// no wait: tau_x rises from the tick the object is reachable (Sec. II-A)
 bool start_grasp(const Controller& c) {
-  return c.data().reachable && (c.settings().auto_grasp || c.data().grasp_requested) && c.manipulation_time() >= 0.5;
+  return c.data().reachable && (c.settings().auto_grasp || c.data().grasp_requested);
 }
 bool lost_or_released(const Controller& c) { return !c.data().reachable || c.data().release_requested; }
 bool hands_at_grasp_points(const Controller& c) {
@@ -298,6 +299,7 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
   check_vec(in.object_pos, "object_pos");
   check_quat(in.object_quat, "object_quat");
   check_vec(in.object_lin_vel, "object_lin_vel");
+  check_vec(in.object_ang_vel, "object_ang_vel");
 
   const double dt = s_.dt;
   const double t = in.time;
@@ -335,6 +337,7 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
     data_.object.q = quat_normalize(quat_multiply(quat_from_matrix(R_w_), quat_normalize(in.object_quat)));
     data_.object_twist = Twist{};
     data_.object_twist.v = R_w_ * in.object_lin_vel;
+    data_.object_twist.w = R_w_ * in.object_ang_vel;
     // wrist forces into the world with the estimated orientation and the measured joints
     std::array<Eigen::Vector3d, 2> F_world;
     for (int h = 0; h < 2; ++h)
@@ -378,8 +381,8 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
 
     // 5. behaviours -> task set
     stand_task_targets();
-    const GraspBehaviourOutput& g =
-        grasp_->update(data_.manipulation, t, dt, data_.object, data_.object_twist, data_.hand_force, data_.forward);
+    const GraspBehaviourOutput& g = grasp_->update(data_.manipulation, t, dt, data_.object, data_.object_twist,
+                                                   data_.reachable, data_.hand_force, data_.forward);
     data_.grasp = g;
     ik_->set_target(*ik_data_, task_left_, g.hand_target[kLeft], g.desired_hand[kLeft].q);
     ik_->set_target(*ik_data_, task_right_, g.hand_target[kRight], g.desired_hand[kRight].q);
@@ -427,12 +430,14 @@ const Eigen::VectorXd& GraspController::step(const RobotSensors& in) {
     const unsigned contacts = (est.contact[0] ? 1u : 0u) | (est.contact[1] ? 2u : 0u);
     data_.measured_com_margin =
         contacts ? checker_->support_margin(*feas_data_, *at_cmd, data_.measured_com.head<2>(), contacts) : -1.0;
+    if (!ok) grasp_->resync(data_.commanded_hand);  // the DS goes on from the kept command, not open loop
     if (q_cmd_.tail(nj).allFinite()) joints_out_ = q_cmd_.tail(nj);
     lap(kCommand);
   } catch (const std::exception& e) {
-    // keep the last safe command
+    // keep the last safe command; the DS goes on from it (commanded_hand: its hands, from the last full tick)
     data_.ik_failed = true;
     data_.error = e.what();
+    if (initialised_) grasp_->resync(data_.commanded_hand);
   }
   data_.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return joints_out_;

@@ -36,9 +36,13 @@ Twist VirtualObjectDs::velocity(const Pose& virtual_object, const Pose& object, 
 Twist VirtualObjectDs::step(Pose& virtual_object, const Pose& object, const Twist& object_twist, double dt) const {
   if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("virtual object DS: dt must be > 0");
   const Twist t = velocity(virtual_object, object, object_twist);
-  virtual_object.x += t.v * dt;
-  virtual_object.q = quat_normalize(quat_integrate(virtual_object.q, t.w, dt));
+  integrate(virtual_object, t, dt);
   return t;
+}
+
+void VirtualObjectDs::integrate(Pose& pose, const Twist& twist, double dt) {
+  pose.x += twist.v * dt;
+  pose.q = quat_normalize(quat_integrate(pose.q, twist.w, dt));
 }
 
 }  // namespace dshumanoid

@@ -122,7 +122,7 @@ class GraspController:
     def step(self, sensors: Mapping[str, ArrayLike]) -> NDArray[np.float64]:
         """sensors: time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, <ft_sensor>_wrench of the
         description's feet and hands (sensor frame), base_pos, base_quat (first tick: the localisation
-        fix), object_pos, object_quat, object_lin_vel (as a sim RobotPort's read_sensors()).
+        fix), object_pos, object_quat, object_lin_vel, object_ang_vel (optional; as a sim RobotPort's read_sensors()).
         Returns the joint targets (njoints,), never NaN. ValueError on bad input."""
     def reset(self) -> None:
         """Back to stand x idle at the standing posture; the sensor-to-controller world transform is taken again

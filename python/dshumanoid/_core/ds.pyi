@@ -93,6 +93,42 @@ class BoxGraspParameters:
     def points(self, state: BoxGraspState, x_v: ArrayLike, q_v: ArrayLike, v_v: ArrayLike, w_v: ArrayLike,
                left_hand: ArrayLike, right_hand: ArrayLike, forward: ArrayLike, closing: bool, dt: float) -> dict[str, Any]: ...
 
+class CoordinatedGraspState:
+    def __init__(self, positions: ArrayLike, quaternions: ArrayLike, object_quaternion: ArrayLike) -> None:
+        """Desired hands at positions (2, 3) [m], quaternions (2, 4) (w,x,y,z), tau_x = tau_q = 0; the virtual
+        object at their midpoint with orientation object_quaternion (4,). ValueError naming a non-finite or
+        non-unit input."""
+    virtual_object_position: NDArray[np.float64]
+    """x_v (3,) [m]"""
+    virtual_object_quaternion: NDArray[np.float64]
+    """q_v (4,) (w,x,y,z)"""
+    tracking: bool
+    """eq. 13 drives the virtual object (the object was reachable at the last step); else it sits at the
+    desired hands' midpoint"""
+    ds: GraspDsState
+    """a copy of the grasp-DS state: desired hands, tau_x, tau_q (GraspDsState)"""
+    box: BoxGraspState
+    """a copy of the grasp axis and approach expansion (BoxGraspState)"""
+
+class CoordinatedGrasp:
+    def __init__(self, box: BoxGraspParameters, *, grasp_ds: GraspDs | None = None,
+                 virtual_object_ds: VirtualObjectDs | None = None) -> None:
+        """box: BoxGraspParameters; grasp_ds: GraspDs (None: its defaults); virtual_object_ds: VirtualObjectDs
+        (None: its defaults)."""
+    box: BoxGraspParameters
+    """the BoxGraspParameters (a copy)"""
+    grasp_ds: GraspDs
+    """the GraspDs (a copy)"""
+    virtual_object_ds: VirtualObjectDs
+    """the VirtualObjectDs (a copy)"""
+    def step(self, state: CoordinatedGraspState, x_o: ArrayLike, q_o: ArrayLike, v_o: ArrayLike, w_o: ArrayLike,
+             standing_positions: ArrayLike, standing_quaternions: ArrayLike, reachable: bool, closing: bool,
+             forward: ArrayLike, dt: float) -> dict[str, Any]:
+        """One tick of dt [s] toward the object moving at (v_o, w_o); advances state. Returns what the step used:
+        virtual_position (3,), virtual_quaternion (4,), virtual_velocity, virtual_angular_velocity (3,), the
+        grasp points' positions (2, 3), quaternions (2, 4), velocities, angular_velocities (2, 3), axis, and
+        hand_twists (2, 6) [v; w]."""
+
 class WalkDs:
     def __init__(self, *, A: ArrayLike | None = None, target: ArrayLike = ..., heading_gain: float = 2.0,
                  max_speed: float = 0.3, max_turn_rate: float = 1.0) -> None:

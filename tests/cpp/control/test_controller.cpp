@@ -31,6 +31,10 @@ bool always(const Toy&) { return true; }
 
 const RobotModel& icub() { return dsh_test::icub_model(); }
 
+double angle_between(const Quat& a, const Quat& b) {  // [rad]
+  return rotation_log(quat_to_matrix(a) * quat_to_matrix(b).transpose()).norm();
+}
+
 // The test posture facing +x with the soles on z = 0.
 Eigen::VectorXd standing(const RobotModel& model) {
   Eigen::VectorXd q = dsh_test::icub_standing_posture(model);
@@ -137,17 +141,17 @@ class GraspBehaviourTest : public ::testing::Test {
 };
 
 TEST_F(GraspBehaviourTest, HandsReachTheGraspPointsAndSqueeze) {
-  for (int k = 0; k < 400; ++k, t += dt) g.update(Manipulation::Idle, t, dt, object, Twist{}, no_force, forward);
+  for (int k = 0; k < 400; ++k, t += dt) g.update(Manipulation::Idle, t, dt, object, Twist{}, true, no_force, forward);
   EXPECT_LT((g.output().desired_hand[0].x - standing[0].x).norm(), 1e-6) << "Idle: the hands stay at standing";
   g.enter(Manipulation::Approach, t);
-  for (int k = 0; k < 2000; ++k, t += dt) g.update(Manipulation::Approach, t, dt, object, Twist{}, no_force, forward);
+  for (int k = 0; k < 2000; ++k, t += dt) g.update(Manipulation::Approach, t, dt, object, Twist{}, true, no_force, forward);
   const GraspBehaviourOutput& o = g.output();
   EXPECT_GT(o.tau_x, 0.99);
   for (int h = 0; h < 2; ++h) EXPECT_LT((o.desired_hand[h].x - o.grasp_points[h].x).norm(), 2e-3) << h;
   // the grasp points are on the y faces (the line between the hands), offset outward while approaching
   EXPECT_NEAR(o.grasp_points[0].x.y() - o.grasp_points[1].x.y(), 0.20 + 2 * s.box.approach_offset, 1e-3);
   g.enter(Manipulation::Grasp, t);
-  for (int k = 0; k < 200; ++k, t += dt) g.update(Manipulation::Grasp, t, dt, object, Twist{}, no_force, forward);
+  for (int k = 0; k < 200; ++k, t += dt) g.update(Manipulation::Grasp, t, dt, object, Twist{}, true, no_force, forward);
   // no force measured: the squeeze target pushes the hands inward, past the faces
   EXPECT_LT(g.output().hand_target[0].y(), object.x.y() + 0.10 - 1e-3);
   // the desired squeeze ramps up toward F_max (eq. 18's g(t), k_G = 2 /s: 86 % after 1 s)
@@ -158,7 +162,7 @@ TEST_F(GraspBehaviourTest, HandsReachTheGraspPointsAndSqueeze) {
 
 TEST_F(GraspBehaviourTest, NoLungeAfterAnObjectTakenAwayInIdle) {
   g.enter(Manipulation::Approach, t);
-  for (int k = 0; k < 2000; ++k, t += dt) g.update(Manipulation::Approach, t, dt, object, Twist{}, no_force, forward);
+  for (int k = 0; k < 2000; ++k, t += dt) g.update(Manipulation::Approach, t, dt, object, Twist{}, true, no_force, forward);
   ASSERT_GT(g.output().tau_x, 0.99);
   // the object is taken 0.5 m further away; back to Idle: the hands only return toward standing
   const double reach0 = g.output().desired_hand[0].x.x();
@@ -166,14 +170,63 @@ TEST_F(GraspBehaviourTest, NoLungeAfterAnObjectTakenAwayInIdle) {
   g.enter(Manipulation::Idle, t);
   double furthest = reach0;
   for (int k = 0; k < 1000; ++k, t += dt) {
-    g.update(Manipulation::Idle, t, dt, object, Twist{}, no_force, forward);
+    g.update(Manipulation::Idle, t, dt, object, Twist{}, false, no_force, forward);
     furthest = std::max(furthest, g.output().desired_hand[0].x.x());
   }
   EXPECT_LT(furthest - reach0, 0.01) << "the hands reached after the object taken away";
   EXPECT_LT((g.output().desired_hand[0].x - standing[0].x).norm(), 0.01);
-  // once the hands are home the virtual object tracks the object again
-  for (int k = 0; k < 1000; ++k, t += dt) g.update(Manipulation::Idle, t, dt, object, Twist{}, no_force, forward);
-  EXPECT_LT((g.output().virtual_object.x - object.x).norm(), 1e-3);
+  // the virtual object rides between the hands until the object is reachable again (Sec. II-A's replica)
+  for (int k = 0; k < 1000; ++k, t += dt) g.update(Manipulation::Idle, t, dt, object, Twist{}, false, no_force, forward);
+  const Eigen::Vector3d standing_mid = 0.5 * (standing[0].x + standing[1].x);
+  EXPECT_LT((g.output().virtual_object.x - standing_mid).norm(), 1e-3);
+}
+
+// Sec. II-A: tau_x falls as soon as the object is not reachable, whatever the state; the virtual
+// object starts at the hands' midpoint when a grasp starts.
+TEST_F(GraspBehaviourTest, TauFallsTheTickTheObjectIsUnreachableEvenWhileReleasing) {
+  const Eigen::Vector3d standing_mid = 0.5 * (standing[0].x + standing[1].x);
+  EXPECT_LT((g.output().virtual_object.x - standing_mid).norm(), 1e-12) << "reset: at the hands' midpoint";
+  g.enter(Manipulation::Approach, t);
+  const GraspBehaviourOutput& first = g.update(Manipulation::Approach, t, dt, object, Twist{}, true, no_force, forward);
+  EXPECT_LT((first.virtual_object.x - standing_mid).norm(), 1e-12) << "the first approach tick starts there";
+  for (int k = 0; k < 2000; ++k, t += dt) g.update(Manipulation::Approach, t, dt, object, Twist{}, true, no_force, forward);
+  g.enter(Manipulation::Grasp, t);
+  for (int k = 0; k < 200; ++k, t += dt) g.update(Manipulation::Grasp, t, dt, object, Twist{}, true, no_force, forward);
+  GraspBehaviour requested = g;  // the same grasp, released on request with the object still reachable
+  const double tau0 = g.output().tau_x;
+  ASSERT_GT(tau0, 0.99);
+  g.enter(Manipulation::Release, t);
+  g.update(Manipulation::Release, t, dt, object, Twist{}, false, no_force, forward);
+  EXPECT_LT(g.output().tau_x, tau0) << "unreachable: tau_x falls in the first tick";
+  EXPECT_EQ(g.output().tau_q, 0);
+  requested.enter(Manipulation::Release, t);
+  for (int k = 0; k < 200; ++k, t += dt)
+    requested.update(Manipulation::Release, t, dt, object, Twist{}, true, no_force, forward);
+  EXPECT_GT(requested.output().tau_x, 0.99) << "reachable: the hands open in place";
+}
+
+// The IK refuses the command for 0.5 s (the command stays put): re-synced, the hand targets stay
+// by the commanded hands; left open loop they run away, and the IK would jump after them.
+TEST_F(GraspBehaviourTest, ResyncedTargetsStayAtTheCommandWhileItIsRefused) {
+  g.enter(Manipulation::Approach, t);
+  for (int k = 0; k < 100; ++k, t += dt) g.update(Manipulation::Approach, t, dt, object, Twist{}, true, no_force, forward);
+  std::array<Pose, 2> commanded = g.output().desired_hand;  // the last accepted command
+  for (int h = 0; h < 2; ++h) commanded[h].x = g.output().hand_target[h];
+  auto worst_gap = [&](GraspBehaviour& b, bool resync) {
+    double worst = 0.0, tt = t;
+    for (int k = 0; k < 100; ++k, tt += dt) {
+      const GraspBehaviourOutput& o = b.update(Manipulation::Approach, tt, dt, object, Twist{}, true, no_force, forward);
+      for (int h = 0; h < 2; ++h) worst = std::max(worst, (o.hand_target[h] - commanded[h].x).norm());
+      if (resync) b.resync(commanded);
+    }
+    return worst;
+  };
+  GraspBehaviour open_loop = g;
+  const double gap = worst_gap(g, true), gap_open = worst_gap(open_loop, false);
+  EXPECT_LT(gap, 0.01) << "[m] a target the IK can reach in one tick";
+  EXPECT_GT(gap_open, 0.05) << "[m] open loop the targets run away (the test can tell)";
+  for (int h = 0; h < 2; ++h)
+    EXPECT_LT(angle_between(g.output().desired_hand[h].q, commanded[h].q), 0.01) << "orientation re-synced too";
 }
 
 TEST(RobotDescription, YamlOverridesAndErrorsNameTheKey) {
@@ -190,8 +243,9 @@ TEST(RobotDescription, YamlOverridesAndErrorsNameTheKey) {
   expect_error<std::invalid_argument>([] { robot_description_from_yaml_file("/nonexistent.yaml"); }, {"/nonexistent.yaml"});
 }
 
-// Whole ticks without a collision model: a reachable box in front starts Approach after 0.5 s
-// and the hands move toward it; every stage is timed; a whole tick allocates nothing.
+// Whole ticks without a collision model: a reachable box in front starts Approach the tick the
+// reachability check says so and the hands move toward it; every stage is timed; a whole tick
+// allocates nothing.
 TEST(Controller, TicksRunTheStagesAndAllocateNothing) {
   const RobotModel& model = icub();
   const Eigen::VectorXd q0 = standing(model);
@@ -208,9 +262,10 @@ TEST(Controller, TicksRunTheStagesAndAllocateNothing) {
     t = k * s.dt;
     in.time = t;
     c.step(in);
+    if (c.manipulation() == Manipulation::Idle) EXPECT_FALSE(c.data().reachable) << "reachable but waiting, t " << t;
   }
   EXPECT_EQ(c.manipulation(), Manipulation::Approach) << "a reachable box in front starts the approach";
-  EXPECT_GE(t, 0.5 - 1e-9);
+  EXPECT_TRUE(c.data().reachable);
   EXPECT_TRUE(c.data().estimate.contact[0] && c.data().estimate.contact[1]) << "the ankle forces give both contacts";
   const double start_distance = (c.data().grasp.desired_hand[0].x - c.data().object.x).norm();
   long allocations = 0;
@@ -264,4 +319,52 @@ TEST(Controller, WristForceBiasIsRetakenWhileTheHandsAreFree) {
   const auto [approach_state, approach_force] = run(Eigen::Vector3d(0.31, 0.0, 0.56), 0.7, 1.0);
   EXPECT_EQ(approach_state, Manipulation::Approach);
   EXPECT_NEAR(approach_force, phantom.norm(), 1e-6) << "[N] the bias is frozen once the hands move";
+}
+
+// A grasp under way (Grasp: squeezing) when the object is taken out of reach: tau_x falls in the
+// tick the feasibility check says unreachable (Release), not after release_time; the object's
+// angular velocity reaches eq. 13 in the controller world.
+TEST(Controller, TauXFallsTheTickTheObjectIsFoundUnreachable) {
+  const RobotModel& model = icub();
+  const Eigen::VectorXd q0 = standing(model);
+  GraspControllerSettings s = box_settings();
+  s.auto_lift = false;  // squeeze on
+  GraspController c(model, nullptr, feet(), q0, s);
+  const Eigen::Vector3d box(0.31, 0.0, 0.56);
+  RobotSensors in = standing_sensors(model, q0, 0.0, box);
+  in.object_ang_vel = Eigen::Vector3d(0.0, 0.0, 0.0);
+  int k = 0;
+  for (; k < 1200 && c.manipulation() != Manipulation::Grasp; ++k) {
+    in.time = k * s.dt;
+    c.step(in);
+  }
+  ASSERT_EQ(c.manipulation(), Manipulation::Grasp);
+  for (int j = 0; j < 100; ++j, ++k) {
+    in.time = k * s.dt;
+    c.step(in);
+  }
+  ASSERT_EQ(c.manipulation(), Manipulation::Grasp);
+  in.object_ang_vel = Eigen::Vector3d(0.1, -0.2, 0.5);
+  in.time = k++ * s.dt;
+  c.step(in);
+  EXPECT_LT((c.data().object_twist.w - c.world_transform().topLeftCorner<3, 3>() * in.object_ang_vel).norm(), 1e-12);
+  // out of reach: found so within a check period (and the tick after it); tau_x falls that tick
+  in.object_pos = box + Eigen::Vector3d(1.2, 0.0, 0.0);
+  in.object_ang_vel.setZero();
+  double tau_before = c.data().grasp.tau_x;
+  int ticks = 0;
+  for (; ticks < 20 && c.data().reachable; ++ticks, ++k) {
+    tau_before = c.data().grasp.tau_x;
+    in.time = k * s.dt;
+    c.step(in);
+  }
+  ASSERT_FALSE(c.data().reachable) << "found unreachable within 20 ticks";
+  EXPECT_EQ(c.manipulation(), Manipulation::Release);
+  EXPECT_LT(c.data().grasp.tau_x, tau_before) << "tau_x falls in the tick the object is unreachable";
+  EXPECT_EQ(c.data().grasp.tau_q, 0);
+  std::printf("unreachable found %d ticks after the object left; tau_x %.5f -> %.5f that tick\n", ticks, tau_before,
+              c.data().grasp.tau_x);
+  RobotSensors bad = in;
+  bad.object_ang_vel.z() = std::nan("");
+  expect_error<std::invalid_argument>([&] { c.step(bad); }, {"object_ang_vel"});
 }

@@ -88,6 +88,8 @@ def test_never_nan_under_random_inputs(setup, rng):
     ("imu_quat", np.array([0.5, 0.0, 0.0, 0.0])),
     ("imu_gyro", np.array([np.nan, 0.0, 0.0])),
     ("r_ankle_wrench", np.array([0.0, np.inf, 0.0, 0.0, 0.0, 0.0])),
+    ("object_ang_vel", np.array([0.0, np.nan, 0.0])),
+    ("object_ang_vel", np.zeros(2)),
 ])
 def test_bad_sensor_input_raises_value_error(setup, key, value):
     model, q0, _ = setup
@@ -98,6 +100,49 @@ def test_bad_sensor_input_raises_value_error(setup, key, value):
     with pytest.raises(ValueError):
         c.step(s)
     np.testing.assert_allclose(c.step(sensors(model, q0, 0.01)), good, atol=1e-6)  # nothing broke
+
+
+def refused_command_run(controller, model, q0):
+    """Squeeze with no force measured (the hands end in each other), from 6 s the box taken away at 0.5 m/s: the
+    number of refused ticks, the largest distance from the kept command to the next tick's hand target,
+    and the largest one-tick move of the commanded hands within 1 s after a refused tick [m]."""
+    box = np.array([0.31, 0.0, 0.56])
+    refused, gaps, jumps = 0, [0.0], [0.0]
+    last_cmd, last_refused_at = None, -1.0
+    for k in range(int(9.0 / 0.005)):
+        t = 0.005 * k
+        controller.step(sensors(model, q0, t, obj=box + [0.5 * max(0.0, t - 6.0), 0.0, 0.0]))
+        i = controller.info()
+        if last_cmd is not None and t - last_refused_at <= 1.0:
+            jumps.append(np.linalg.norm(i["commanded_hand_pos"] - last_cmd, axis=1).max())
+            if t - last_refused_at < 0.0051:
+                gaps.append(np.linalg.norm(i["hand_target"] - last_cmd, axis=1).max())
+        if i["collision"] or i["ik_failed"]:
+            refused += 1
+            last_refused_at = t
+        last_cmd = i["commanded_hand_pos"].copy()
+    return refused, max(gaps), max(jumps)
+
+
+def test_refused_commands_leave_no_hand_target_jump(setup):
+    """The collision gate refuses the squeezing hands tick after tick; the grasp-DS goes on from the
+    kept command (re-synced), so the next target is within a centimetre of it and the command does
+    not jump when it moves again (before, open loop: 8.7 cm and 5.9 cm)."""
+    model, q0, _ = setup
+    c = make(setup)
+    refused, gap, jump = refused_command_run(c, model, q0)
+    assert refused > 50, refused        # the gate did refuse (the test can tell)
+    assert gap < 0.01, gap              # [m] kept command -> next hand target
+    assert jump < 0.01, jump            # [m] one tick of the commanded hands after a refusal
+    assert c.phase in ("release", "idle") and c.info()["tau_x"] < 0.5
+
+
+def test_object_angular_velocity_is_optional(setup):
+    model, q0, _ = setup
+    a, b = make(setup), make(setup)
+    for k in range(5):
+        s = sensors(model, q0, 0.005 * k, obj=(0.31, 0.0, 0.55))
+        np.testing.assert_array_equal(a.step(s), b.step({**s, "object_ang_vel": np.zeros(3)}))
 
 
 def test_missing_key_raises_value_error(setup):

@@ -175,6 +175,74 @@ def test_rollout_reaches_a_moving_box():
     assert np.linalg.norm(r["hands"][-1, 0] - r["hands"][-1, 1]) == pytest.approx(0.2, abs=3e-3)
 
 
+def angle_deg(q1, q2):
+    return float(np.degrees(2 * np.arccos(min(1.0, abs(float(np.dot(q1, q2)))))))
+
+
+def test_rollout_virtual_object_starts_at_the_hands_midpoint():
+    """Sec. II-A: the replica centred between the hands; it stays there until the object is reachable
+    (t = 1 s), then eq. 13 takes it to the object."""
+    box = BoxGraspParameters([0.1, 0.2, 0.1])
+    hands = (np.array([[0.1, 0.15, 0.5], [0.1, -0.15, 0.5]]), np.tile([1.0, 0, 0, 0], (2, 1)))
+    x_o = np.array([0.35, 0.0, 0.6])
+    r = dsh.ds.grasp_rollout(lambda t: (x_o, np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(3)), box=box,
+                             hands0=hands, standing=hands, reachable=lambda t: t >= 1.0, duration=5.0)
+    np.testing.assert_allclose(r["virtual"][0], hands[0].mean(axis=0), atol=1e-12)
+    waiting = r["t"] < 1.0
+    np.testing.assert_allclose(r["virtual"][waiting], r["hands"][waiting].mean(axis=1), atol=1e-12)
+    assert np.all(r["tau_x"][waiting] == 0.0)
+    first = np.argmax(~waiting)
+    np.testing.assert_allclose(r["virtual"][first], r["hands"][first].mean(axis=0), atol=1e-12)
+    np.testing.assert_allclose(r["virtual"][-1], x_o, atol=1e-3)
+
+
+@pytest.mark.parametrize("axis", [(0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 0.6, 0.8)])
+def test_rollout_tracks_an_object_turning_at_half_a_radian_per_second(axis):
+    """eq. 13 with omega_o: the virtual object's orientation lags the object's by <= 1 deg."""
+    axis = np.asarray(axis)
+
+    def motion(t):
+        return (np.array([0.3, 0.0, 0.6]), Rotation.from_rotvec(0.5 * t * axis).as_quat(scalar_first=True),
+                np.zeros(3), 0.5 * axis)
+
+    hands = (np.array([[0.1, 0.15, 0.5], [0.1, -0.15, 0.5]]), np.tile([1.0, 0, 0, 0], (2, 1)))
+    r = dsh.ds.grasp_rollout(motion, box=BoxGraspParameters([0.1, 0.2, 0.1]), hands0=hands, standing=hands,
+                             duration=4.0)
+    late = r["t"] > 2.0
+    lag = max(angle_deg(a, b) for a, b in zip(r["virtual_quaternions"][late], r["object_quaternions"][late]))
+    assert lag <= 1.0, lag
+
+
+def test_coordinated_grasp_bad_input_is_named_and_changes_nothing():
+    g = dsh.ds.CoordinatedGrasp(BoxGraspParameters([0.1, 0.2, 0.1]))
+    hands = np.array([[0.1, 0.15, 0.5], [0.1, -0.15, 0.5]])
+    quats = np.tile([1.0, 0, 0, 0], (2, 1))
+    state = dsh.ds.CoordinatedGraspState(hands, quats, [1.0, 0, 0, 0])
+    args = dict(x_o=[0.3, 0, 0.6], q_o=[1.0, 0, 0, 0], v_o=np.zeros(3), w_o=np.zeros(3), standing_positions=hands,
+                standing_quaternions=quats, reachable=True, closing=False, forward=[1.0, 0, 0], dt=0.005)
+    g.step(state, **args)
+    before = (state.virtual_object_position.copy(), state.ds.tau_x, state.ds.positions.copy())
+    for key, value, match in (("w_o", [0.0, np.nan, 0.0], "w_o"), ("q_o", [1.0, 1.0, 0, 0], "q_o"),
+                              ("dt", 0.0, "dt"), ("x_o", [np.inf, 0, 0], "x_o")):
+        with pytest.raises(ValueError, match=match):
+            g.step(state, **{**args, key: value})
+        np.testing.assert_array_equal(state.virtual_object_position, before[0])
+        assert state.ds.tau_x == before[1]
+        np.testing.assert_array_equal(state.ds.positions, before[2])
+    with pytest.raises(ValueError, match="object_quaternion"):
+        dsh.ds.CoordinatedGraspState(hands, quats, [0.0, 0, 0, 0])
+
+
+def test_coordinated_grasp_pickles_with_its_parameters():
+    import pickle
+    g = dsh.ds.CoordinatedGrasp(BoxGraspParameters([0.1, 0.2, 0.3], approach_offset=0.02),
+                                grasp_ds=GraspDs(sync_rate=5.0), virtual_object_ds=dsh.ds.VirtualObjectDs(A_x=-3.0 * np.eye(3)))
+    h = pickle.loads(pickle.dumps(g))
+    np.testing.assert_array_equal(h.box.size, [0.1, 0.2, 0.3])
+    assert h.box.approach_offset == 0.02 and h.grasp_ds.sync_rate == 5.0
+    np.testing.assert_array_equal(h.virtual_object_ds.A_x, -3.0 * np.eye(3))
+
+
 # --- box grasp points ---------------------------------------------------------------------------
 
 def test_box_grasp_points_pick_the_faces_facing_the_hands(rng):

@@ -18,7 +18,7 @@
 //                 the IK's runtime task set;
 //   6 IK          settings.ik_iterations Gauss-Newton steps from the previous command;
 //   7 gate        self-collision of the result; on a collision, an IK failure or a broken hard
-//                 task the previous command is kept;
+//                 task the previous command is kept and the grasp-DS re-synced with its hands;
 //   8 command     joint targets; the command's hands, CoM and support margins for the record.
 // Never returns NaN: on any internal failure the last safe command is returned.
 
@@ -133,7 +133,8 @@ struct RobotSensors {
   // the object, as a vision or motion-capture system reports it
   Eigen::Vector3d object_pos = Eigen::Vector3d::Zero();
   Quat object_quat = Quat(1, 0, 0, 0);
-  Eigen::Vector3d object_lin_vel = Eigen::Vector3d::Zero();
+  Eigen::Vector3d object_lin_vel = Eigen::Vector3d::Zero();  // sensor world [m/s]
+  Eigen::Vector3d object_ang_vel = Eigen::Vector3d::Zero();  // sensor world [rad/s] (eq. 13's omega_o)
 };
 
 /// Stages of a tick, in order (ControllerData::stage_seconds).
@@ -149,7 +150,7 @@ struct ControllerData {
   StateEstimate estimate;                          // sensor world
   Eigen::Vector3d measured_com = Eigen::Vector3d::Zero();  // estimated CoM [m]
   Pose object;                                     // measured object
-  Twist object_twist;
+  Twist object_twist;                              // its linear and angular velocity
   std::array<Eigen::Vector3d, 2> hand_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // hands on the object [N]
   Eigen::Vector3d forward = Eigen::Vector3d::UnitX();  // the robot's heading (horizontal unit vector)
   // 3 feasibility

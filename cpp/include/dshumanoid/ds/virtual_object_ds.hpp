@@ -34,6 +34,8 @@ class VirtualObjectDs {
   Twist velocity(const Pose& virtual_object, const Pose& object, const Twist& object_twist) const;
   /// One step of length dt [s]: x += xdot dt, q = exp(w dt / 2) (x) q (eq. 26). Returns the twist used.
   Twist step(Pose& virtual_object, const Pose& object, const Twist& object_twist, double dt) const;
+  /// The pose advanced by `twist` over dt [s]: x += v dt, q = exp(w dt / 2) (x) q (eq. 26).
+  static void integrate(Pose& pose, const Twist& twist, double dt);
 
  private:
   VirtualObjectParameters p_;

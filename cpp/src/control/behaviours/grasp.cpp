@@ -12,50 +12,54 @@ double smoothstep(double s) {
   return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
 }
 
-// Idle: the virtual object tracks the object again once tau_x is below this (hands near standing).
-constexpr double kIdleTrackingTau = 0.05;
-
 bool closing(Manipulation m) { return m == Manipulation::Grasp || m == Manipulation::Lift || m == Manipulation::Hold; }
 
 }  // namespace
 
 GraspBehaviour::GraspBehaviour(const GraspBehaviourSettings& settings, const std::array<Pose, 2>& standing_hand)
-    : s_(settings), vo_ds_(s_.virtual_object), grasp_ds_(s_.grasp_ds), force_(s_.force), standing_hand_(standing_hand) {
+    : s_(settings), grasp_(s_.virtual_object, s_.grasp_ds, s_.box), force_(s_.force), standing_hand_(standing_hand) {
   reset(Pose{});
 }
 
 void GraspBehaviour::reset(const Pose& object) {
-  vobj_ = object;
+  grasp_.reset(grasp_state_, standing_hand_, object.q);
   hold_pose_ = object;
-  box_state_ = BoxGraspState{};
-  ds_state_ = GraspDsState{};
-  ds_state_.hand = standing_hand_;
   force_.reset(force_state_);
   out_ = GraspBehaviourOutput{};
   out_.desired_hand = standing_hand_;
-  out_.virtual_object = object;
+  out_.virtual_object = grasp_state_.virtual_object;
+  for (int h = 0; h < 2; ++h) out_.hand_target[h] = standing_hand_[h].x;
+}
+
+void GraspBehaviour::resync(const std::array<Pose, 2>& commanded_hand) {
+  for (int h = 0; h < 2; ++h) {
+    grasp_state_.ds.hand[h].x = commanded_hand[h].x - force_state_.offset[h];
+    grasp_state_.ds.hand[h].q = commanded_hand[h].q;
+  }
 }
 
 void GraspBehaviour::enter(Manipulation mode, double t) {
-  if (mode == Manipulation::Grasp || mode == Manipulation::Release) force_.reset(force_state_);
-  if (mode == Manipulation::Release) hold_pose_ = vobj_;  // open the hands where they are
+  // Release keeps the squeeze offsets: they decay at open_rate (a reset would jump the targets by them)
+  if (mode == Manipulation::Grasp) force_.reset(force_state_);
+  const Pose& vobj = grasp_state_.virtual_object;
+  if (mode == Manipulation::Release) hold_pose_ = vobj;  // open the hands where they are
   if (mode == Manipulation::Lift) {
-    lift_start_ = vobj_.x;
+    lift_start_ = vobj.x;
     lift_start_time_ = t;
-    hold_pose_ = vobj_;
+    hold_pose_ = vobj;
   }
 }
 
 std::array<Pose, 2> GraspBehaviour::grasp_poses(const Pose& object, const Eigen::Vector3d& forward, double dt) const {
-  BoxGraspState probe = box_state_;
+  BoxGraspState probe = grasp_state_.box;
   probe.expansion = 0.0;
-  const GraspPoints gp = box_grasp_points(s_.box, probe, object, Twist{}, ds_state_.hand[kLeft].x, ds_state_.hand[kRight].x,
-                                          forward, true, dt);
+  const std::array<Pose, 2>& hand = grasp_state_.ds.hand;
+  const GraspPoints gp = box_grasp_points(s_.box, probe, object, Twist{}, hand[kLeft].x, hand[kRight].x, forward, true, dt);
   return gp.pose;
 }
 
 const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, double dt, const Pose& object,
-                                                   const Twist& object_twist,
+                                                   const Twist& object_twist, bool reachable,
                                                    const std::array<Eigen::Vector3d, 2>& measured_force,
                                                    const Eigen::Vector3d& forward) {
   // the virtual object's target: the object, or the lifted / held / released pose
@@ -70,11 +74,6 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
   } else if (mode == Manipulation::Release) {
     target = hold_pose_;
     target_twist = Twist{};
-  } else if (mode == Manipulation::Idle && ds_state_.tau_x.tau > kIdleTrackingTau) {
-    // hands still on their way back to standing: the virtual object stays where it is, so they
-    // do not lunge after an object just released or taken out of reach
-    target = vobj_;
-    target_twist = Twist{};
   } else if (mode == Manipulation::Hold) {
     Eigen::Vector3d d = object.x - hold_pose_.x;
     d.z() = 0.0;  // a slipping object does not drag the hands down
@@ -83,19 +82,22 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     target = hold_pose_;
     target_twist = Twist{};
   }
-  const Twist vtwist = vo_ds_.step(vobj_, target, target_twist, dt);
+  // the paper's tau_x, tau_q: up while the object is reachable, down at once when not (Idle: no grasp
+  // under way); unreachable, the virtual object rides between the hands, so they cannot lunge
   const bool squeeze = closing(mode);
-  const GraspPoints gp = box_grasp_points(s_.box, box_state_, vobj_, vtwist, ds_state_.hand[kLeft].x,
-                                          ds_state_.hand[kRight].x, forward, squeeze, dt);
-  GraspTargets gt;
-  gt.grasp = gp.pose;
-  gt.grasp_twist = gp.twist;
-  gt.standing = standing_hand_;
-  gt.reachable = mode != Manipulation::Idle;
-  grasp_ds_.step(ds_state_, gt, dt);
+  CoordinatedGraspInput in;
+  in.object = target;
+  in.object_twist = target_twist;
+  in.standing = standing_hand_;
+  in.forward = forward;
+  in.reachable = reachable && mode != Manipulation::Idle;
+  in.closing = squeeze;
+  const CoordinatedGraspOutput step = grasp_.step(grasp_state_, in, dt);
+  const GraspPoints& gp = step.points;
+  const GraspDsState& ds = grasp_state_.ds;
 
   // force tracking (eq. 18) along the squeeze axis (the line between the desired hands)
-  const std::array<Eigen::Vector3d, 2> desired{ds_state_.hand[kLeft].x, ds_state_.hand[kRight].x};
+  const std::array<Eigen::Vector3d, 2> desired{ds.hand[kLeft].x, ds.hand[kRight].x};
   std::array<Eigen::Vector3d, 2> targets = desired;
   const Eigen::Vector3d mid = 0.5 * (desired[0] + desired[1]);
   for (int h = 0; h < 2; ++h) {
@@ -114,14 +116,14 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
       targets[h] = desired[h] + force_state_.offset[h];
     }
   }
-  out_.desired_hand = ds_state_.hand;
+  out_.desired_hand = ds.hand;
   out_.grasp_points = gp.pose;
   out_.hand_target = targets;
   out_.desired_force = force_state_.desired_force;
-  out_.virtual_object = vobj_;
-  out_.tau_x = ds_state_.tau_x.tau;
-  out_.tau_x_dot = ds_state_.tau_x.tau_dot;
-  out_.tau_q = ds_state_.tau_q;
+  out_.virtual_object = step.virtual_object;
+  out_.tau_x = ds.tau_x.tau;
+  out_.tau_x_dot = ds.tau_x.tau_dot;
+  out_.tau_q = ds.tau_q;
   return out_;
 }
 
