@@ -315,8 +315,8 @@ void bind_ds(py::module_& m) {
       .def_property_readonly("virtual_object_quaternion", [](const CoordinatedGraspState& s) { return s.virtual_object.q; },
                              "q_v (4,) (w,x,y,z)")
       .def_readonly("tracking", &CoordinatedGraspState::tracking,
-                    "eq. 13 drives the virtual object (the object was reachable at the last step); else it sits at\n"
-                    "the desired hands' midpoint")
+                    "eq. 13 drives the virtual object (the object was reachable at the last step); else it stays\n"
+                    "put")
       .def_property_readonly("ds", [](const CoordinatedGraspState& s) { return s.ds; },
                              "a copy of the grasp-DS state: desired hands, tau_x, tau_q (GraspDsState)")
       .def_property_readonly("box", [](const CoordinatedGraspState& s) { return s.box; },
@@ -324,8 +324,8 @@ void bind_ds(py::module_& m) {
 
   py::class_<CoordinatedGrasp>(m, "CoordinatedGrasp",
                                "The two-hand grasp of Sec. II-A in one step, as the controller runs it: the virtual\n"
-                               "object (eq. 13; at the hands' midpoint until the object is reachable, then driven\n"
-                               "toward it with its linear and angular velocity), box grasp points on it, the\n"
+                               "object (eq. 13; a grasp starts it at the hands' midpoint, then drives it toward the\n"
+                               "object with its linear and angular velocity), box grasp points on it, the\n"
                                "grasp-DS (eqs. 3, 6, 16; tau_x up while reachable, down at once when not).")
       .def(py::init([](const BoxGraspParameters& box, const GraspDs* grasp_ds, const VirtualObjectDs* virtual_object_ds) {
              return CoordinatedGrasp(virtual_object_ds ? virtual_object_ds->parameters() : VirtualObjectParameters{},

@@ -56,9 +56,9 @@ def grasp_rollout(object_motion: Callable[[float], tuple], *, box: BoxGraspParam
 
     object_motion(t) -> (x_o (3,), q_o (4,), v_o (3,), w_o (3,)) of the real object.
     hands0 / standing: (positions (2, 3), quaternions (2, 4)) of the hands at t = 0 and of the
-    ideal standing posture. reachable: bool or function of t. The virtual object starts at the
-    mid-point of the hands with the object's orientation (the paper's replica) and sits there while
-    the object is unreachable; eq. 13 drives it while reachable. The grasp offset closes once
+    ideal standing posture. reachable: bool or function of t. Each grasp (the first reachable tick)
+    starts the virtual object at the mid-point of the hands with the object's orientation (the
+    paper's replica); eq. 13 drives it while reachable, else it stays put. The grasp offset closes once
     tau_x > 0.9. Returns arrays over time (row i: the state at t = i dt, the grasp points and the
     virtual object that step used): t, object (n, 3), object_quaternions (n, 4), virtual (n, 3),
     virtual_quaternions (n, 4), hands (n, 2, 3), hand_quaternions (n, 2, 4), grasp (n, 2, 3),

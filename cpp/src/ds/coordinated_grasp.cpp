@@ -42,12 +42,12 @@ void CoordinatedGrasp::reset(CoordinatedGraspState& state, const std::array<Pose
 CoordinatedGraspOutput CoordinatedGrasp::step(CoordinatedGraspState& state, const CoordinatedGraspInput& in,
                                               double dt) const {
   CoordinatedGraspState next = state;  // committed at the end: a throw leaves `state` as it was
-  if (!in.reachable || !next.tracking) {
-    // the replica centred between the hands (a grasp starts from there); its motion there is left
-    // out of eq. 3, where it would feed the hands' own velocity back into them
+  if (in.reachable && !next.tracking) {  // a grasp starts: the replica centred between the hands
     next.virtual_object.x = 0.5 * (next.ds.hand[kLeft].x + next.ds.hand[kRight].x);
     next.virtual_object.q = in.object.q;
   }
+  // unreachable it stays put: chasing the object would pull the hands after it, riding with the
+  // hands would hold them back (the attractor of eq. 3 would follow them)
   next.tracking = in.reachable;
   CoordinatedGraspOutput out;
   const Twist eq13 = vo_.velocity(next.virtual_object, in.object, in.object_twist);  // checks the object's pose and twist

@@ -103,8 +103,7 @@ class CoordinatedGraspState:
     virtual_object_quaternion: NDArray[np.float64]
     """q_v (4,) (w,x,y,z)"""
     tracking: bool
-    """eq. 13 drives the virtual object (the object was reachable at the last step); else it sits at the
-    desired hands' midpoint"""
+    """eq. 13 drives the virtual object (the object was reachable at the last step); else it stays put"""
     ds: GraspDsState
     """a copy of the grasp-DS state: desired hands, tau_x, tau_q (GraspDsState)"""
     box: BoxGraspState

@@ -175,10 +175,12 @@ TEST_F(GraspBehaviourTest, NoLungeAfterAnObjectTakenAwayInIdle) {
   }
   EXPECT_LT(furthest - reach0, 0.01) << "the hands reached after the object taken away";
   EXPECT_LT((g.output().desired_hand[0].x - standing[0].x).norm(), 0.01);
-  // the virtual object rides between the hands until the object is reachable again (Sec. II-A's replica)
-  for (int k = 0; k < 1000; ++k, t += dt) g.update(Manipulation::Idle, t, dt, object, Twist{}, false, no_force, forward);
-  const Eigen::Vector3d standing_mid = 0.5 * (standing[0].x + standing[1].x);
-  EXPECT_LT((g.output().virtual_object.x - standing_mid).norm(), 1e-3);
+  EXPECT_LT(g.output().virtual_object.x.x(), object.x.x() - 0.45) << "the virtual object did not chase the object";
+  // reachable again: the next grasp starts from the hands' midpoint (Sec. II-A's replica)
+  g.enter(Manipulation::Approach, t);
+  const Eigen::Vector3d mid = 0.5 * (g.output().desired_hand[0].x + g.output().desired_hand[1].x);
+  g.update(Manipulation::Approach, t, dt, object, Twist{}, true, no_force, forward);
+  EXPECT_LT((g.output().virtual_object.x - mid).norm(), 1e-12);
 }
 
 // Sec. II-A: tau_x falls as soon as the object is not reachable, whatever the state; the virtual

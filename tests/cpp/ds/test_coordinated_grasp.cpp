@@ -52,7 +52,7 @@ class CoordinatedGraspTest : public ::testing::Test {
 TEST_F(CoordinatedGraspTest, TheVirtualObjectStartsAtTheHandsMidpoint) {
   EXPECT_LT((state.virtual_object.x - midpoint()).norm(), 1e-12) << "reset: at the hands' midpoint";
   EXPECT_LT(angle_deg(state.virtual_object.q, in.object.q), 1e-9) << "with the object's orientation";
-  // unreachable: it stays there (tau_x 0, the hands at standing)
+  // unreachable: it stays put (tau_x 0, the hands at standing)
   for (int k = 0; k < 100; ++k) grasp.step(state, in, kDt);
   EXPECT_LT((state.virtual_object.x - midpoint()).norm(), 1e-12);
   EXPECT_EQ(state.ds.tau_x.tau, 0.0);
@@ -101,17 +101,24 @@ TEST_F(CoordinatedGraspTest, TauXFallsTheTickTheObjectIsUnreachable) {
   ASSERT_GT(state.ds.tau_x.tau, 0.99);
   const double before = state.ds.tau_x.tau;
   in.reachable = false;
-  const Eigen::Vector3d mid = midpoint();
+  in.object.x.x() += 0.5;  // taken away
+  const Eigen::Vector3d where = state.virtual_object.x;
   const CoordinatedGraspOutput o = grasp.step(state, in, kDt);
   EXPECT_LT(state.ds.tau_x.tau, before) << "tau_x falls in the first unreachable tick";
   EXPECT_LT(state.ds.tau_x.tau_dot, 0.0);
   EXPECT_EQ(state.ds.tau_q, 0) << "tau_q switches at once (eq. 6)";
   EXPECT_FALSE(state.tracking);
-  EXPECT_LT((o.virtual_object.x - mid).norm(), 1e-12) << "the virtual object back between the hands";
+  EXPECT_EQ(o.virtual_object.x, where) << "the virtual object does not chase it";
   EXPECT_EQ(o.virtual_twist.v.norm(), 0.0);
-  for (int k = 0; k < 4000; ++k) grasp.step(state, in, kDt);  // tau_x 4 /s, then the hands at A_x = -0.5 /s
-  EXPECT_LT(state.ds.tau_x.tau, 1e-3);
-  for (int h = 0; h < 2; ++h) EXPECT_LT((state.ds.hand[h].x - standing[h].x).norm(), 1e-3) << "back at standing";
+  // the hands go home as fast as tau_x falls (4 /s: below 1e-2 after 1.66 s), not held back
+  for (int k = 0; k < 400; ++k) grasp.step(state, in, kDt);
+  EXPECT_LT(state.ds.tau_x.tau, 1e-2);
+  for (int h = 0; h < 2; ++h) EXPECT_LT((state.ds.hand[h].x - standing[h].x).norm(), 0.01) << "back at standing";
+  EXPECT_EQ(state.virtual_object.x, where);
+  // reachable again: the next grasp starts at the hands' midpoint
+  in.reachable = true;
+  const Eigen::Vector3d mid = midpoint();
+  EXPECT_LT((grasp.step(state, in, kDt).virtual_object.x - mid).norm(), 1e-12);
 }
 
 TEST_F(CoordinatedGraspTest, BadInputIsNamedAndChangesNothing) {

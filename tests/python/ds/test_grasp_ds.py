@@ -180,7 +180,7 @@ def angle_deg(q1, q2):
 
 
 def test_rollout_virtual_object_starts_at_the_hands_midpoint():
-    """Sec. II-A: the replica centred between the hands; it stays there until the object is reachable
+    """Sec. II-A: the replica centred between the hands; it stays put until the object is reachable
     (t = 1 s), then eq. 13 takes it to the object."""
     box = BoxGraspParameters([0.1, 0.2, 0.1])
     hands = (np.array([[0.1, 0.15, 0.5], [0.1, -0.15, 0.5]]), np.tile([1.0, 0, 0, 0], (2, 1)))

@@ -4,10 +4,10 @@
 // the controller's grasp behaviour and the Python rollout (dshumanoid.ds.grasp_rollout).
 //
 // The virtual object is the paper's replica of the object centred at the mid-point between the
-// hands: while the object is not reachable it sits at the desired hands' midpoint with the
-// object's orientation; from the first reachable tick eq. 13 drives it from there toward the
-// object with the object's linear and angular velocity. tau_x rises while reachable and falls at
-// once when not; tau_q switches with it (eq. 6).
+// hands: a grasp (the first reachable tick) starts it at the desired hands' midpoint with the
+// object's orientation, and eq. 13 drives it from there toward the object with the object's
+// linear and angular velocity; while the object is not reachable it stays where it is. tau_x
+// rises while reachable and falls at once when not; tau_q switches with it (eq. 6).
 #include <Eigen/Core>
 #include <array>
 
@@ -18,7 +18,7 @@ namespace dshumanoid {
 
 /// Mutable state of the coordinated grasp.
 struct CoordinatedGraspState {
-  Pose virtual_object;    // x_v, q_v (at the hands' midpoint while not tracking)
+  Pose virtual_object;    // x_v, q_v
   bool tracking = false;  // eq. 13 drives the virtual object (the object was reachable at the last step)
   BoxGraspState box;      // grasp axis and approach offset
   GraspDsState ds;        // desired hands (eq. 16), tau_x, tau_q
@@ -30,14 +30,14 @@ struct CoordinatedGraspInput {
   Twist object_twist;            // its linear and angular velocity (world) [m/s, rad/s]
   std::array<Pose, 2> standing;  // the hands' ideal standing poses (x*, q*)
   Eigen::Vector3d forward = Eigen::Vector3d::UnitX();  // the robot's forward direction (grasp frame x)
-  bool reachable = false;        // tau_x -> 1, tau_q = 1, eq. 13 on; else tau_x -> 0, tau_q = 0
+  bool reachable = false;        // tau_x -> 1, tau_q = 1, eq. 13 on; else tau_x -> 0, tau_q = 0, the virtual object still
   bool closing = false;          // the approach offset closes (else it opens)
 };
 
 /// What one step used and produced.
 struct CoordinatedGraspOutput {
   Pose virtual_object;              // the virtual object the grasp points are on (start of the step)
-  Twist virtual_twist;              // its velocity (eq. 13; zero while at the hands' midpoint)
+  Twist virtual_twist;              // its velocity (eq. 13; zero while the object is unreachable)
   GraspPoints points;               // grasp poses and velocities on it
   std::array<Twist, 2> hand_twist;  // the desired hands' velocities (eqs. 3, 6)
 };

@@ -71,6 +71,10 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     target.q = hold_pose_.q;
     target_twist = Twist{};
     hold_pose_.x = target.x;
+  } else if (mode == Manipulation::Grasp) {
+    // the hands are on it: its motion is theirs now, fed forward it would steer them (the box tilted
+    // 0.38 rad in the grasp scenario); eq. 13 still pulls toward its pose
+    target_twist = Twist{};
   } else if (mode == Manipulation::Release) {
     target = hold_pose_;
     target_twist = Twist{};
@@ -83,7 +87,7 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     target_twist = Twist{};
   }
   // the paper's tau_x, tau_q: up while the object is reachable, down at once when not (Idle: no grasp
-  // under way); unreachable, the virtual object rides between the hands, so they cannot lunge
+  // under way); unreachable, the virtual object stays put, so the hands do not lunge after it
   const bool squeeze = closing(mode);
   CoordinatedGraspInput in;
   in.object = target;

@@ -1,10 +1,10 @@
 #pragma once
 // The grasp behaviour (stage 4 of a tick, manipulation region): the coordinated grasp
 // (ds/coordinated_grasp.hpp: the virtual object of eq. 13, box grasp points, grasp-DS of eqs.
-// 3, 6, 16) toward its target (the object; in Lift the lifted pose; in Hold the hold pose, dragged
-// along when a person moves the object), then force tracking (eq. 18) -> the two hands' targets
-// for the IK's hand tasks. tau_x, tau_q follow the reachability while a grasp is under way (any
-// state but Idle). It owns no IK and no sensor reading: the controller hands it the object, its
+// 3, 6, 16) toward its target (the object, with its measured twist while approaching; in Lift the
+// lifted pose; in Hold the hold pose, dragged along when a person moves the object), then force
+// tracking (eq. 18) -> the two hands' targets for the IK's hand tasks. tau_x, tau_q follow the
+// reachability while a grasp is under way (any state but Idle). It owns no IK and no sensor reading: the controller hands it the object, its
 // reachability and the forces in its world.
 #include <Eigen/Core>
 #include <array>
@@ -33,7 +33,7 @@ struct GraspBehaviourOutput {
   std::array<Eigen::Vector3d, 2> hand_target{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // + force offset
   std::array<Eigen::Vector3d, 2> desired_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   std::array<Eigen::Vector3d, 2> measured_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // on the squeeze axis
-  Pose virtual_object;                // the grasp points' (at the hands' midpoint until the object is reachable)
+  Pose virtual_object;                // the grasp points' (a grasp starts it at the hands' midpoint)
   double tau_x = 0.0, tau_x_dot = 0.0;
   int tau_q = 0;
 };
