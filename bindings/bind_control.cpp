@@ -67,6 +67,8 @@ RobotSensors parse(const py::dict& d, const RobotDescription& desc, int njoints,
   s.object_quat = vec(d, "object_quat", 4, who).head<4>();
   s.object_lin_vel = d.contains("object_lin_vel") ? Eigen::Vector3d(vec(d, "object_lin_vel", 3, who).head<3>())
                                                    : Eigen::Vector3d::Zero();
+  s.object_ang_vel = d.contains("object_ang_vel") ? Eigen::Vector3d(vec(d, "object_ang_vel", 3, who).head<3>())
+                                                   : Eigen::Vector3d::Zero();
   return s;
 }
 
@@ -316,7 +318,8 @@ void bind_control(py::module_& m) {
       .def_readwrite("base_quat", &RobotSensors::base_quat, "base orientation (w, x, y, z), first tick only")
       .def_readwrite("object_pos", &RobotSensors::object_pos, "the object's centre (3,) [m]")
       .def_readwrite("object_quat", &RobotSensors::object_quat, "the object's orientation (w, x, y, z)")
-      .def_readwrite("object_lin_vel", &RobotSensors::object_lin_vel, "the object's velocity (3,) [m/s]");
+      .def_readwrite("object_lin_vel", &RobotSensors::object_lin_vel, "the object's velocity (3,) [m/s]")
+      .def_readwrite("object_ang_vel", &RobotSensors::object_ang_vel, "the object's angular velocity (3,), world [rad/s]");
 
   py::class_<JointCommand>(m, "JointCommand",
                            "One tick's output (control/controller.hpp): joint position targets and why they are what\n"
@@ -384,7 +387,8 @@ void bind_control(py::module_& m) {
           "sensors: a RobotSensors, or a dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro, "
           "<ft_sensor>_wrench of the description's feet and hands (sensor frame; iCub: l_ankle, r_ankle, l_wrist, "
           "r_wrist), base_pos, base_quat (the localisation fix, first tick only), object_pos, object_quat, "
-          "object_lin_vel (as a sim RobotPort's read_sensors()). "
+          "object_lin_vel, object_ang_vel (world [m/s], [rad/s]; optional, zero if left out) (as a sim RobotPort's "
+          "read_sensors()). "
           "Returns the JointCommand (its position: the joint targets (njoints,) [rad], never NaN; numpy takes it\n"
           "as that array). ValueError on bad input. Releases the GIL during the tick (a second thread's call on\n"
           "the same controller meanwhile raises ValueError).")

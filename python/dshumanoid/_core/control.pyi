@@ -153,6 +153,8 @@ class RobotSensors:
     """the object's orientation (w, x, y, z)"""
     object_lin_vel: NDArray[np.float64]
     """the object's velocity (3,) [m/s]"""
+    object_ang_vel: NDArray[np.float64]
+    """the object's angular velocity (3,), world [rad/s]"""
 
 class JointCommand:
     """One tick's output (control/controller.hpp): joint position targets and why they are what
@@ -191,8 +193,8 @@ class GraspController:
     def step(self, sensors: Mapping[str, ArrayLike] | RobotSensors) -> JointCommand:
         """sensors: a RobotSensors, or a dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro,
         <ft_sensor>_wrench of the description's feet and hands (sensor frame), base_pos, base_quat (first
-        tick: the localisation fix), object_pos, object_quat, object_lin_vel (as a sim RobotPort's
-        read_sensors()). Returns the JointCommand (position: the joint targets (njoints,) [rad], never
+        tick: the localisation fix), object_pos, object_quat, object_lin_vel, object_ang_vel (optional; as a sim
+        RobotPort's read_sensors()). Returns the JointCommand (position: the joint targets (njoints,) [rad], never
         NaN; NumPy takes it as that array). ValueError on bad input."""
     def reset(self) -> None:
         """Back to stand x idle at the standing posture; the sensor-to-controller world transform is taken again
