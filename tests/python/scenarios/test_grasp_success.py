@@ -47,8 +47,10 @@ def test_a_box_pulled_out_of_the_hands_fails_as_dropped():
 
 
 def test_time_the_person_grips_the_box_is_not_held_by_the_robot():
-    # the demo's person grips the box 3 s into the hold and moves it for 2 s; the hands stay on it
-    log, m = grasp.run(10.5)
+    # the demo's person grips the box 3 s into the hold (at ~8.2 s) and moves it for 2 s; the run ends
+    # during the move; the hands stay on it
+    log, m = grasp.run(10.0)
+    assert not any(e["what"] == "person lets go of the box" for e in m["events"]), m["events"]
     person = np.array(log.person)
     held = np.array(log.held)
     contact = np.array(log.hand_contact)
