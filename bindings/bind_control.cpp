@@ -87,6 +87,15 @@ void set_ft_rows(std::array<ForceTorque, 2>& ft, bool torque, const Eigen::Ref<c
   for (int i = 0; i < 2; ++i) (torque ? ft[i].torque : ft[i].force) = rows.row(i).transpose();
 }
 
+// RobotSensors.<name>: one of the F/T pairs' forces or torques as (2, 3) rows, read and assigned whole.
+void def_ft_rows(py::class_<RobotSensors>& c, const char* name, std::array<ForceTorque, 2> RobotSensors::*ft,
+                 bool torque, const char* doc) {
+  c.def_property(
+      name, [ft, torque](const RobotSensors& s) { return ft_rows(s.*ft, torque); },
+      [ft, torque, name](RobotSensors& s, const Eigen::Ref<const Eigen::MatrixXd>& v) { set_ft_rows(s.*ft, torque, v, name); },
+      doc);
+}
+
 py::array_t<double> arr(const Eigen::VectorXd& v);
 
 // A command's joint targets as a fresh array, converted to `dtype` when given (numpy's __array__).
@@ -280,10 +289,10 @@ void bind_control(py::module_& m) {
       .def_readwrite("force", &ForceTorque::force, "(3,) [N]")
       .def_readwrite("torque", &ForceTorque::torque, "(3,) [N.m], about the sensor origin");
 
-  py::class_<RobotSensors>(m, "RobotSensors",
+  py::class_<RobotSensors> robot_sensors(m, "RobotSensors",
                            "One tick's sensor readings, typed (control/controller.hpp), in the sensor world. Its arrays\n"
-                           "read as read-only views; assign a whole array to change one (s.q = q).")
-      .def(py::init<>(), "Zeros, identity quaternions, empty q and dq.")
+                           "read as read-only views; assign a whole array to change one (s.q = q).");
+  robot_sensors.def(py::init<>(), "Zeros, identity quaternions, empty q and dq.")
       .def_static(
           "from_dict",
           [](const py::dict& d, const RobotDescription* description) {
@@ -298,28 +307,20 @@ void bind_control(py::module_& m) {
       .def_readwrite("dq", &RobotSensors::dq, "joint velocities (njoints) [rad/s]")
       .def_readwrite("imu_quat", &RobotSensors::imu_quat, "world_R_imu (w, x, y, z)")
       .def_readwrite("imu_gyro", &RobotSensors::imu_gyro, "angular velocity, IMU axes (3,) [rad/s]")
-      .def_property(
-          "foot_force", [](const RobotSensors& s) { return ft_rows(s.foot_ft, false); },
-          [](RobotSensors& s, const Eigen::Ref<const Eigen::MatrixXd>& v) { set_ft_rows(s.foot_ft, false, v, "foot_force"); },
-          "ankle F/T forces (2, 3) rows left, right, each in its sensor frame [N] (a copy; assign to change)")
-      .def_property(
-          "foot_torque", [](const RobotSensors& s) { return ft_rows(s.foot_ft, true); },
-          [](RobotSensors& s, const Eigen::Ref<const Eigen::MatrixXd>& v) { set_ft_rows(s.foot_ft, true, v, "foot_torque"); },
-          "ankle F/T torques (2, 3) [N.m] (a copy; assign to change)")
-      .def_property(
-          "hand_force", [](const RobotSensors& s) { return ft_rows(s.hand_ft, false); },
-          [](RobotSensors& s, const Eigen::Ref<const Eigen::MatrixXd>& v) { set_ft_rows(s.hand_ft, false, v, "hand_force"); },
-          "wrist F/T forces (2, 3) rows left, right, each in its sensor frame [N] (a copy; assign to change)")
-      .def_property(
-          "hand_torque", [](const RobotSensors& s) { return ft_rows(s.hand_ft, true); },
-          [](RobotSensors& s, const Eigen::Ref<const Eigen::MatrixXd>& v) { set_ft_rows(s.hand_ft, true, v, "hand_torque"); },
-          "wrist F/T torques (2, 3) [N.m] (a copy; assign to change)")
       .def_readwrite("base_pos", &RobotSensors::base_pos, "base position (3,) [m]: the localisation fix, first tick only")
       .def_readwrite("base_quat", &RobotSensors::base_quat, "base orientation (w, x, y, z), first tick only")
       .def_readwrite("object_pos", &RobotSensors::object_pos, "the object's centre (3,) [m]")
       .def_readwrite("object_quat", &RobotSensors::object_quat, "the object's orientation (w, x, y, z)")
       .def_readwrite("object_lin_vel", &RobotSensors::object_lin_vel, "the object's velocity (3,) [m/s]")
       .def_readwrite("object_ang_vel", &RobotSensors::object_ang_vel, "the object's angular velocity (3,), world [rad/s]");
+  def_ft_rows(robot_sensors, "foot_force", &RobotSensors::foot_ft, false,
+              "ankle F/T forces (2, 3) rows left, right, each in its sensor frame [N] (a copy; assign to change)");
+  def_ft_rows(robot_sensors, "foot_torque", &RobotSensors::foot_ft, true,
+              "ankle F/T torques (2, 3) [N.m] (a copy; assign to change)");
+  def_ft_rows(robot_sensors, "hand_force", &RobotSensors::hand_ft, false,
+              "wrist F/T forces (2, 3) rows left, right, each in its sensor frame [N] (a copy; assign to change)");
+  def_ft_rows(robot_sensors, "hand_torque", &RobotSensors::hand_ft, true,
+              "wrist F/T torques (2, 3) [N.m] (a copy; assign to change)");
 
   py::class_<JointCommand>(m, "JointCommand",
                            "One tick's output (control/controller.hpp): joint position targets and why they are what\n"
