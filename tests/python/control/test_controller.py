@@ -152,8 +152,11 @@ def refused_command_run(controller, model, q0):
     last_cmd, last_refused_at = None, -1.0
     for k in range(int(9.0 / 0.005)):
         t = 0.005 * k
-        controller.step(sensors(model, q0, t, obj=box + [0.5 * max(0.0, t - 6.0), 0.0, 0.0]))
+        cmd = controller.step(sensors(model, q0, t, obj=box + [0.5 * max(0.0, t - 6.0), 0.0, 0.0]))
         i = controller.info()
+        # the typed command says why it was kept
+        assert cmd.held == (i["collision"] or i["ik_failed"])
+        assert cmd.status == ("collision" if i["collision"] else "ik_failed" if i["ik_failed"] else "tracking")
         if last_cmd is not None and t - last_refused_at <= 1.0:
             jumps.append(np.linalg.norm(i["commanded_hand_pos"] - last_cmd, axis=1).max())
             if t - last_refused_at < 0.0051:
