@@ -23,6 +23,8 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
+from .._core.math import quat_angular_velocity
+
 if TYPE_CHECKING:
     from .world import World
 
@@ -198,22 +200,9 @@ class Grip:
         return self
 
 
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Quaternion product a b, (w, x, y, z)."""
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
-
-
-def _rotvec(q: np.ndarray) -> np.ndarray:
-    """Rotation vector (axis * angle, angle in [0, pi]) of a unit quaternion (w, x, y, z)."""
-    if q[0] < 0:
-        q = -q
-    n = float(np.linalg.norm(q[1:]))
-    if n < 1e-12:
-        return 2.0 * q[1:]
-    return (2.0 * math.atan2(n, float(q[0])) / n) * q[1:]
+def _rotation_from(q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
+    """Rotation vector (angle in [0, pi]) turning unit quaternion q_from onto q_to, world axes."""
+    return quat_angular_velocity(q_to, q_from, 1.0, shortest_path=True)  # the rotation of one second
 
 
 def _clip(v: np.ndarray, limit: float) -> np.ndarray:
@@ -303,14 +292,14 @@ class FollowPath(Actor):
         else:
             pos0, quat0 = self._pose(t_path - _PATH_DT)
             vel = (pos - pos0) / _PATH_DT
-            omega = _rotvec(_qmul(quat, quat0 * [1, -1, -1, -1])) / _PATH_DT
+            omega = _rotation_from(quat0, quat) / _PATH_DT
         g = self.grip
         p, q = world.object_pose(self.obj)
         v, w = world.body_velocity(self._bid)
         f = g.stiffness * (pos - p) + g.damping * (vel - v)
         if g.carry_weight:
             f = f + self._weight
-        tau = g.rot_stiffness * _rotvec(_qmul(quat, q * [1, -1, -1, -1])) + g.rot_damping * (omega - w)
+        tau = g.rot_stiffness * _rotation_from(q, quat) + g.rot_damping * (omega - w)
         self.force, self.torque = _clip(f, g.max_force), _clip(tau, g.max_torque)
         world.add_body_force(self._bid, self.force, self.torque, point=p)
 
@@ -412,9 +401,5 @@ class SpringPull(Actor):
             return
         p, v = world.body_point_state(self._bid, self.point)
         a = np.asarray(self.anchor(t) if callable(self.anchor) else self.anchor, float).reshape(3)
-        f = self.stiffness * (a - p) - self.damping * v
-        n = float(np.linalg.norm(f))
-        if n > self.max_force:
-            f *= self.max_force / n
-        self.force = f
-        world.add_body_force(self._bid, f, point=p)
+        self.force = _clip(self.stiffness * (a - p) - self.damping * v, self.max_force)
+        world.add_body_force(self._bid, self.force, point=p)
