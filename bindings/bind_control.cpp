@@ -96,18 +96,16 @@ void def_ft_rows(py::class_<RobotSensors>& c, const char* name, std::array<Force
       doc);
 }
 
-py::array_t<double> arr(const Eigen::VectorXd& v);
+py::array_t<double> arr(const Eigen::VectorXd& v) {
+  py::array_t<double> a(v.size());
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.mutable_at(i) = v(i);
+  return a;
+}
 
 // A command's joint targets as a fresh array, converted to `dtype` when given (numpy's __array__).
 py::object command_array(const JointCommand& c, const py::object& dtype, const py::object& /*copy: always a fresh array*/) {
   py::object a = arr(c.position);
   return dtype.is_none() ? a : a.attr("astype")(dtype);
-}
-
-py::array_t<double> arr(const Eigen::VectorXd& v) {
-  py::array_t<double> a(v.size());
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.mutable_at(i) = v(i);
-  return a;
 }
 
 py::array_t<double> pair(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -341,7 +339,7 @@ void bind_control(py::module_& m) {
       }, "time, status and size");
 
   py::class_<GraspController>(m, "GraspController",
-                              "Grasp controller: step(sensors) -> joint targets (njoints,), model joint order.")
+                              "Grasp controller: step(sensors) -> JointCommand (joint targets (njoints,), model joint order).")
       .def(py::init([](const RobotModel& model, const Eigen::VectorXd& q_standing,
                        const std::vector<std::pair<std::string, Eigen::MatrixXd>>& feet, const CollisionModel* collision,
                        const GraspControllerSettings* settings, const RobotDescription* description) {
