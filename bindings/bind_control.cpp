@@ -96,6 +96,15 @@ void def_ft_rows(py::class_<RobotSensors>& c, const char* name, std::array<Force
       doc);
 }
 
+// A flat Python attribute `name` for settings.*part.*field (a setting kept in a part's parameters).
+template <class Part, class T>
+void def_nested(py::class_<GraspControllerSettings>& c, const char* name, Part GraspControllerSettings::*part,
+                T Part::*field, const char* doc) {
+  c.def_property(
+      name, [part, field](const GraspControllerSettings& s) { return s.*part.*field; },
+      [part, field](GraspControllerSettings& s, T v) { s.*part.*field = v; }, doc);
+}
+
 py::array_t<double> arr(const Eigen::VectorXd& v) {
   py::array_t<double> a(v.size());
   for (Eigen::Index i = 0; i < v.size(); ++i) a.mutable_at(i) = v(i);
@@ -235,38 +244,19 @@ void bind_control(py::module_& m) {
       .def_readwrite("grasp_time", &GraspControllerSettings::grasp_time, "[s]")
       .def_readwrite("lift_height", &GraspControllerSettings::lift_height, "[m]")
       .def_readwrite("lift_duration", &GraspControllerSettings::lift_duration, "[s]")
-      .def_readwrite("follow_threshold", &GraspControllerSettings::follow_threshold, "[m]")
       .def_readwrite("release_time", &GraspControllerSettings::release_time, "[s]")
       .def_readwrite("auto_grasp", &GraspControllerSettings::auto_grasp,
                      "grasp whenever the object is reachable; False: wait for request_grasp() (True)")
       .def_readwrite("auto_lift", &GraspControllerSettings::auto_lift,
                      "lift after grasp_time of squeezing; False: wait for request_lift() (True)")
+      .def_readwrite("servo_stiffness", &GraspControllerSettings::servo_stiffness,
+                     "the joints' position-servo stiffness [N.m/rad]: the command adds the static torques at the\n"
+                     "measured posture over it, so the servos do not sag (0: off) (0)")
       .def_readwrite("collision_check", &GraspControllerSettings::collision_check,
                      "self-collision check of every command; needs the CollisionModel (True)")
       .def_property(
           "box_size", [](const GraspControllerSettings& s) { return Eigen::Vector3d(s.box.size); },
           [](GraspControllerSettings& s, const Eigen::Vector3d& v) { s.box.size = v; }, "[m]")
-      .def_property(
-          "approach_offset", [](const GraspControllerSettings& s) { return s.box.approach_offset; },
-          [](GraspControllerSettings& s, double v) { s.box.approach_offset = v; }, "[m]")
-      .def_property(
-          "closing_rate", [](const GraspControllerSettings& s) { return s.box.closing_rate; },
-          [](GraspControllerSettings& s, double v) { s.box.closing_rate = v; }, "[1/s]")
-      .def_property(
-          "sync_rate", [](const GraspControllerSettings& s) { return s.grasp_ds.sync_rate; },
-          [](GraspControllerSettings& s, double v) { s.grasp_ds.sync_rate = v; }, "[1/s]")
-      .def_property(
-          "F_max", [](const GraspControllerSettings& s) { return s.force.F_max; },
-          [](GraspControllerSettings& s, double v) { s.force.F_max = v; }, "[N]")
-      .def_property(
-          "k_F", [](const GraspControllerSettings& s) { return s.force.k_F; },
-          [](GraspControllerSettings& s, double v) { s.force.k_F = v; }, "[m/(N s)]")
-      .def_property(
-          "k_G", [](const GraspControllerSettings& s) { return s.force.k_G; },
-          [](GraspControllerSettings& s, double v) { s.force.k_G = v; }, "[1/s]")
-      .def_property(
-          "max_offset", [](const GraspControllerSettings& s) { return s.force.max_offset; },
-          [](GraspControllerSettings& s, double v) { s.force.max_offset = v; }, "[m]")
       .def_static(
           "from_yaml", [](const std::string& path) { return grasp_settings_from_yaml_file(path); }, py::arg("path"),
           "Settings from a YAML file (flat mapping, keys = these attribute names; missing keys keep their "
@@ -275,11 +265,41 @@ void bind_control(py::module_& m) {
           "from_yaml_string", [](const std::string& text) { return grasp_settings_from_yaml(text); },
           py::arg("text"), "As from_yaml, from a YAML string.")
       .def("to_yaml", &grasp_settings_to_yaml, "All the settings as YAML (loadable by from_yaml_string).");
+  // settings kept in the parts' parameter structs: flat attributes in Python, as in YAML
+  def_nested(grasp_settings, "approach_offset", &GraspControllerSettings::box, &BoxGraspParameters::approach_offset, "[m]");
+  def_nested(grasp_settings, "closing_rate", &GraspControllerSettings::box, &BoxGraspParameters::closing_rate, "[1/s]");
+  def_nested(grasp_settings, "sync_rate", &GraspControllerSettings::grasp_ds, &GraspDsParameters::sync_rate, "[1/s]");
+  def_nested(grasp_settings, "F_max", &GraspControllerSettings::force, &ForceTrackingParameters::F_max, "[N]");
+  def_nested(grasp_settings, "k_F", &GraspControllerSettings::force, &ForceTrackingParameters::k_F, "[m/(N s)]");
+  def_nested(grasp_settings, "k_G", &GraspControllerSettings::force, &ForceTrackingParameters::k_G, "[1/s]");
+  def_nested(grasp_settings, "max_offset", &GraspControllerSettings::force, &ForceTrackingParameters::max_offset, "[m]");
+  def_nested(grasp_settings, "hold_admittance", &GraspControllerSettings::hold, &HoldParameters::admittance,
+             "Hold: the hold pose moves at this rate per newton of external pull [m/(N s)]");
+  def_nested(grasp_settings, "hold_deadband", &GraspControllerSettings::hold, &HoldParameters::deadband,
+             "external pull below this is not a pull [N]");
+  def_nested(grasp_settings, "max_pull", &GraspControllerSettings::hold, &HoldParameters::max_pull,
+             "Hold: a pull beyond this takes the object: release rather than be pulled over [N]");
+  def_nested(grasp_settings, "hold_range", &GraspControllerSettings::hold, &HoldParameters::hold_range,
+             "Hold: the hold pose led this far from where Hold began: the object is taken, release [m]");
+  def_nested(grasp_settings, "slip_distance", &GraspControllerSettings::hold, &HoldParameters::slip_distance,
+             "object motion relative to the measured hands that raises the squeeze [m]");
+  def_nested(grasp_settings, "slip_gain", &GraspControllerSettings::hold, &HoldParameters::slip_gain,
+             "F_d multiplier per slip_distance slipped [-]");
+  def_nested(grasp_settings, "max_squeeze", &GraspControllerSettings::hold, &HoldParameters::max_squeeze,
+             "the squeeze a slip may raise F_d to [N]");
+  def_nested(grasp_settings, "slip_angle", &GraspControllerSettings::hold, &HoldParameters::slip_angle,
+             "object rotation relative to the measured hands that raises the squeeze [rad]");
+  def_nested(grasp_settings, "lost_distance", &GraspControllerSettings::hold, &HoldParameters::lost_distance,
+             "slip that loses the object: release, stand [m]");
+  def_nested(grasp_settings, "lost_angle", &GraspControllerSettings::hold, &HoldParameters::lost_angle,
+             "rotation in the grip that loses the object: release, stand [rad]");
   dshumanoid_bindings::def_pickle_by_attributes(
       grasp_settings, {"dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
                        "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
-                       "follow_threshold", "release_time", "auto_grasp", "auto_lift", "collision_check", "box_size",
-                       "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset"});
+                       "release_time", "auto_grasp", "auto_lift", "collision_check", "box_size", "approach_offset",
+                       "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
+                       "hold_deadband", "max_pull", "hold_range", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
+                       "lost_distance", "lost_angle", "servo_stiffness"});
 
   py::class_<ForceTorque>(m, "ForceTorque", "A six-axis F/T reading in its sensor frame: the distal side's wrench on "
                                            "the proximal side.")
@@ -399,8 +419,8 @@ void bind_control(py::module_& m) {
       .def("request_grasp", [](GraspController& c) {
         check_not_in_use(&c, "GraspController");
         c.request_grasp();
-      }, "Ask for a grasp (settings.auto_grasp False): taken once the object is reachable; cleared on "
-          "entering approach.")
+      }, "Ask for a grasp (settings.auto_grasp False, or after a failed grasp): taken once the object is "
+          "reachable; cleared on entering approach.")
       .def("request_lift", [](GraspController& c) {
         check_not_in_use(&c, "GraspController");
         c.request_lift();
@@ -477,6 +497,16 @@ void bind_control(py::module_& m) {
             d["hand_orientation_error"] = oerr;
             d["desired_force"] = pair(i.grasp.desired_force[0], i.grasp.desired_force[1]);
             d["measured_force"] = pair(i.grasp.measured_force[0], i.grasp.measured_force[1]);
+            d["measured_hand_pos"] = pair(i.measured_hand[0].x, i.measured_hand[1].x);
+            d["external_force"] = arr(i.grasp.external_force);
+            d["slip"] = i.grasp.slip;
+            d["slip_angle"] = i.grasp.slip_angle;
+            d["squeeze_limit"] = i.grasp.squeeze_limit;
+            d["object_lost"] = i.grasp.object_lost;
+            d["object_taken"] = i.grasp.object_taken;
+            d["grasp_failed"] = i.grasp_failed;
+            d["static_torque"] = arr(c.static_torque());
+            d["sag_feedforward"] = arr(c.sag_feedforward());
             d["forward"] = arr(i.forward);
             d["com"] = arr(i.com);
             d["com_margin"] = i.com_margin;

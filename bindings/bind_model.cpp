@@ -11,6 +11,7 @@
 #include "argument_checks.hpp"
 #include "pickle_state.hpp"
 #include "dshumanoid/model/kinematics.hpp"
+#include "dshumanoid/model/statics.hpp"
 #include "dshumanoid/model/robot_model.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
 
@@ -247,6 +248,32 @@ void bind_model(py::module_& m) {
           return Eigen::MatrixXd(data.J_com);
         },
         py::arg("model"), py::arg("data"), "3 x nv Jacobian of the centre of mass.");
+  m.def("static_joint_torques",
+        [](const RobotModel& model, RobotData& data, const std::vector<py::tuple>& wrenches, double g) {
+          std::vector<ExternalWrench> w(wrenches.size());
+          for (size_t k = 0; k < wrenches.size(); ++k) {
+            const py::tuple& t = wrenches[k];
+            if (t.size() != 2 && t.size() != 3)
+              throw std::invalid_argument("static_joint_torques: wrench " + std::to_string(k) +
+                                          " must be (frame, force (3,)[, moment (3,)]), got " + std::to_string(t.size()) +
+                                          " items");
+            const int f = frame_of(model, t[0]);
+            w[k].body = model.frames[f].body;
+            w[k].point = frame_position(model, data, f);
+            w[k].force = t[1].cast<Eigen::Vector3d>();
+            if (t.size() == 3) w[k].moment = t[2].cast<Eigen::Vector3d>();
+          }
+          if (!data.com_valid && data.kinematics_valid) center_of_mass(model, data);
+          Eigen::VectorXd tau(model.njoints);
+          static_joint_torques(model, data, w.data(), static_cast<int>(w.size()), g, tau);
+          return tau;
+        },
+        py::arg("model"), py::arg("data"), py::arg("wrenches") = std::vector<py::tuple>{}, py::kw_only(),
+        py::arg("g") = 9.81,
+        "Joint torques (njoints,) [N.m] holding data's configuration (after forward_kinematics) static under\n"
+        "gravity g [m/s^2] along world -z and the wrenches, each (frame, force (3,) [N] at the frame's origin[,\n"
+        "moment (3,) [N.m]]) in world axes; each joint carries the bodies distal of it (the base's own wrench\n"
+        "is not returned): Pinocchio's rnea(q, 0, 0, fext)[6:].");
   m.def("integrate",
         [](const RobotModel& model, const Eigen::VectorXd& q, const Eigen::VectorXd& v, double dt) {
           Eigen::VectorXd out(model.nq);

@@ -16,6 +16,7 @@ add_library(dshumanoid_core STATIC
   src/model/robot_model.cpp
   src/model/urdf_loader.cpp
   src/model/kinematics.cpp
+  src/model/statics.cpp
   src/bench/kinematics_bench.cpp
   src/bench/ds_bench.cpp
   src/ds/lpv_ds.cpp

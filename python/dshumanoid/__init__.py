@@ -31,6 +31,7 @@ from ._core.model import (  # noqa: E402
     frame_jacobians,
     frame_placement,
     integrate,
+    static_joint_torques,
     update_frame_placements,
 )
 from . import _public  # noqa: E402
@@ -68,6 +69,7 @@ __all__ = [
     "frame_placement",
     "ik",
     "integrate",
+    "static_joint_torques",
     "ds",
     "learn",
     "models",

@@ -26,6 +26,7 @@ endfunction()
 dsh_add_test(test_quaternion math/test_quaternion.cpp)
 dsh_add_test(test_urdf_loader model/test_urdf_loader.cpp)
 dsh_add_test(test_kinematics model/test_kinematics.cpp)
+dsh_add_test(test_statics model/test_statics.cpp)
 # Separate binary: it replaces the global operator new to count allocations.
 dsh_add_test(test_kinematics_no_alloc ALLOCATION_COUNTER model/test_kinematics_no_alloc.cpp)
 dsh_add_test(test_lpv_ds ALLOCATION_COUNTER ds/test_lpv_ds.cpp)

@@ -46,14 +46,17 @@ using Controller = GraspController;
 // Wrist F/T bias: re-taken while idle with the hands this close to standing (tau_x), low-passed
 // with this time constant [s] so a brief touch does not become the new zero.
 constexpr double kFreeHandsTau = 0.05, kForceBiasTime = 0.2;
+// sag feed-forward: gravity [m/s^2], its low-pass time constant [s], its bound per joint [rad]
+constexpr double kGravity = 9.81, kSagFilterTime = 0.05, kMaxSagFeedforward = 0.15;
 constexpr int kIdle = static_cast<int>(Manipulation::Idle), kApproach = static_cast<int>(Manipulation::Approach),
               kGrasp = static_cast<int>(Manipulation::Grasp), kLift = static_cast<int>(Manipulation::Lift),
               kHold = static_cast<int>(Manipulation::Hold), kRelease = static_cast<int>(Manipulation::Release);
 
 // ---- guards of the manipulation region (functions of the last tick's data)
-// no wait: tau_x rises from the tick the object is reachable (Sec. II-A)
+// no wait: tau_x rises from the tick the object is reachable (Sec. II-A); after a failed grasp
+// auto_grasp waits for request_grasp() (no retry loop on an object it cannot hold)
 bool start_grasp(const Controller& c) {
-  return c.data().reachable && (c.settings().auto_grasp || c.data().grasp_requested);
+  return c.data().reachable && ((c.settings().auto_grasp && !c.data().grasp_failed) || c.data().grasp_requested);
 }
 bool lost_or_released(const Controller& c) { return !c.data().reachable || c.data().release_requested; }
 bool hands_at_grasp_points(const Controller& c) {
@@ -64,7 +67,8 @@ bool squeezed_long_enough(const Controller& c) {
 }
 // the IK cannot follow the object any more (e.g. a person takes it away): let go
 bool cannot_hold(const Controller& c) {
-  return lost_or_released(c) || c.hold_lag() > 2.0 * c.settings().approach_tolerance;
+  return lost_or_released(c) || c.data().grasp.object_lost || c.data().grasp.object_taken ||
+         c.hold_lag() > 2.0 * c.settings().approach_tolerance;
 }
 bool lifted(const Controller& c) { return c.manipulation_time() >= c.settings().lift_duration; }
 bool opened(const Controller& c) { return c.manipulation_time() >= c.settings().release_time; }
@@ -77,9 +81,9 @@ std::array<Controller::Supervisor::Table, 2> transition_tables() {
       {kApproach, hands_at_grasp_points, kGrasp, "hands at the grasp points"},
       {kGrasp, lost_or_released, kRelease, "object lost or release requested"},
       {kGrasp, squeezed_long_enough, kLift, "squeezed grasp_time"},
-      {kLift, cannot_hold, kRelease, "object lost, taken away or released"},
+      {kLift, cannot_hold, kRelease, "object slipped out, taken away or released"},
       {kLift, lifted, kHold, "lifted"},
-      {kHold, cannot_hold, kRelease, "object lost, taken away or released"},
+      {kHold, cannot_hold, kRelease, "object slipped out, taken away or released"},
       {kRelease, opened, kIdle, "hands open"},
   };
   return {locomotion, manipulation};
@@ -120,7 +124,7 @@ GraspBehaviourSettings grasp_settings(const GraspControllerSettings& s) {
   g.box = s.box;
   g.lift_height = s.lift_height;
   g.lift_duration = s.lift_duration;
-  g.follow_threshold = s.follow_threshold;
+  g.hold = s.hold;
   return g;
 }
 
@@ -174,6 +178,13 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
     frame_hand_[h] = model_.frame_id(d.hands[h].frame);
     frame_hand_ft_[h] = model_.frame_id(d.hands[h].ft_frame);
   }
+  // the legs: the joints on the paths from the base to the feet
+  leg_joint_.assign(model_.njoints, false);
+  for (int f = 0; f < 2; ++f)
+    for (int b = model_.frames[model_.frame_id(d.feet[f].frame)].body; b > 0; b = model_.body_parent[b])
+      if (model_.body_joint[b] >= 0) leg_joint_[model_.body_joint[b]] = true;
+  static_torque_ = Eigen::VectorXd::Zero(model_.njoints);
+  sag_feedforward_ = Eigen::VectorXd::Zero(model_.njoints);
   standing_foot_ = {ik_data_->target_position[task_left_foot_], ik_data_->target_position[task_right_foot_]};
   standing_foot_q_ = {ik_data_->target_orientation[task_left_foot_], ik_data_->target_orientation[task_right_foot_]};
   standing_com_ = ik_data_->target_position[task_com_];
@@ -235,6 +246,8 @@ void GraspController::reset() {
   supervisor_.reset(0.0);
   grasp_->reset(Pose{});
   data_ = ControllerData{};
+  static_torque_.setZero();
+  sag_feedforward_.setZero();
   data_.commanded_hand = grasp_->output().desired_hand;
   stand_task_targets();
 }
@@ -260,11 +273,38 @@ double GraspController::hold_lag() const {
   return lag;
 }
 
+// The servos' sag above the pelvis: the static torques of the torso and arm joints at the
+// measured posture (gravity; while lifting and holding the object's vertical load on each hand,
+// its squeeze left out: fed forward it would push the hands into the object) over the servo
+// stiffness, low-passed. The legs are left out: their torques come from the ankle F/T wrenches,
+// whose dynamic part fed back through the servos rocked the robot standing.
+void GraspController::update_sag_feedforward(const std::array<Eigen::Vector3d, 2>& F_world) {
+  const RobotData& rd = estimator_.robot();
+  int n = 0;
+  if (data_.manipulation == Manipulation::Lift || data_.manipulation == Manipulation::Hold) {
+    for (int h = 0; h < 2; ++h) {
+      ExternalWrench& w = wrenches_[n++];
+      w.body = model_.frames[frame_hand_[h]].body;
+      w.point = frame_placement(model_, rd, frame_hand_[h]).translation();
+      w.force = Eigen::Vector3d(0.0, 0.0, F_world[h].z() - force_bias_[h].z());  // the object's weight on the hand
+      w.moment.setZero();
+    }
+  }
+  static_joint_torques(model_, rd, wrenches_.data(), n, kGravity, static_torque_);
+  const double a = s_.dt / (kSagFilterTime + s_.dt);
+  for (int j = 0; j < model_.njoints; ++j) {
+    const double target =
+        leg_joint_[j] ? 0.0 : std::clamp(static_torque_(j) / s_.servo_stiffness, -kMaxSagFeedforward, kMaxSagFeedforward);
+    sag_feedforward_(j) += a * (target - sag_feedforward_(j));
+  }
+}
+
 void GraspController::on_transition(int region, int /*from*/, int to) {
   if (region != kManipulation) return;
   data_.manipulation = static_cast<Manipulation>(to);
   data_.manipulation_since = data_.time;
   if (to == kApproach) data_.grasp_requested = false;
+  if (to == kRelease && data_.grasp.object_lost) data_.grasp_failed = true;
   if (to == kLift) data_.lift_requested = false;
   if (to == kIdle || to == kRelease) data_.release_requested = false;
   grasp_->enter(data_.manipulation, data_.time);
@@ -363,8 +403,14 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       const double a = dt / (kForceBiasTime + dt);
       for (int h = 0; h < 2; ++h) force_bias_[h] += a * (F_world[h] - force_bias_[h]);
     }
-    for (int h = 0; h < 2; ++h) data_.hand_force[h] = -(R_w_ * (F_world[h] - force_bias_[h]));
+    for (int h = 0; h < 2; ++h) {
+      data_.hand_force[h] = -(R_w_ * (F_world[h] - force_bias_[h]));
+      const Eigen::Isometry3d T = frame_placement(model_, estimator_.robot(), frame_hand_[h]);
+      data_.measured_hand[h].x = R_w_ * T.translation() + p_w_;
+      data_.measured_hand[h].q = quat_from_matrix(R_w_ * T.linear());
+    }
     data_.forward = heading(q_cmd_, description_.base_forward);
+    if (s_.servo_stiffness > 0.0) update_sag_feedforward(F_world);
     lap(kEstimate);
 
     // 3. reachability, amortised: every check_period a few IK iterations from the last check's
@@ -394,7 +440,8 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
     // 5. behaviours -> task set
     stand_task_targets();
     const GraspBehaviourOutput& g = grasp_->update(data_.manipulation, t, dt, data_.object, data_.object_twist,
-                                                   data_.reachable, data_.hand_force, data_.forward);
+                                                   data_.reachable, data_.hand_force, data_.forward,
+                                                   &data_.measured_hand);
     data_.grasp = g;
     ik_->set_target(*ik_data_, task_left_, g.hand_target[kLeft], g.desired_hand[kLeft].q);
     ik_->set_target(*ik_data_, task_right_, g.hand_target[kRight], g.desired_hand[kRight].q);
@@ -443,7 +490,10 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
     data_.measured_com_margin =
         contacts ? checker_->support_margin(*feas_data_, *at_cmd, data_.measured_com.head<2>(), contacts) : -1.0;
     if (!ok) grasp_->resync(data_.commanded_hand);  // the DS goes on from the kept command, not open loop
-    if (q_cmd_.tail(nj).allFinite()) out_.position = q_cmd_.tail(nj);
+    if (q_cmd_.tail(nj).allFinite()) {
+      out_.position = q_cmd_.tail(nj) + sag_feedforward_;
+      out_.position = out_.position.cwiseMax(model_.lower_limits).cwiseMin(model_.upper_limits);
+    }
     out_.status = data_.ik_failed ? CommandStatus::kIkFailed
                   : data_.collision ? CommandStatus::kCollision
                                     : CommandStatus::kTracking;
@@ -522,7 +572,6 @@ const std::vector<SettingField>& setting_fields() {
       num("grasp_time", [](S& s) { return &s.grasp_time; }, 0.0, 3600.0, open, "[s]"),
       num("lift_height", [](S& s) { return &s.lift_height; }, 0.0, 2.0, closed, "[m]"),
       num("lift_duration", [](S& s) { return &s.lift_duration; }, 0.0, 3600.0, open, "[s]"),
-      num("follow_threshold", [](S& s) { return &s.follow_threshold; }, 0.0, 1.0, closed, "[m]"),
       num("release_time", [](S& s) { return &s.release_time; }, 0.0, 3600.0, open, "[s]"),
       flag("auto_grasp", [](S& s) { return &s.auto_grasp; }),
       flag("auto_lift", [](S& s) { return &s.auto_lift; }),
@@ -535,6 +584,17 @@ const std::vector<SettingField>& setting_fields() {
       num("k_F", [](S& s) { return &s.force.k_F; }, 0.0, 1.0, closed, "[m/(N s)]"),
       num("k_G", [](S& s) { return &s.force.k_G; }, 0.0, 1000.0, open, "[1/s]"),
       num("max_offset", [](S& s) { return &s.force.max_offset; }, 0.0, 1.0, closed, "[m]"),
+      num("hold_admittance", [](S& s) { return &s.hold.admittance; }, 0.0, 10.0, closed, "[m/(N s)]"),
+      num("hold_deadband", [](S& s) { return &s.hold.deadband; }, 0.0, 1000.0, closed, "[N]"),
+      num("max_pull", [](S& s) { return &s.hold.max_pull; }, 0.0, 10000.0, open, "[N]"),
+      num("hold_range", [](S& s) { return &s.hold.hold_range; }, 0.0, 10.0, open, "[m]"),
+      num("slip_distance", [](S& s) { return &s.hold.slip_distance; }, 0.0, 1.0, open, "[m]"),
+      num("slip_gain", [](S& s) { return &s.hold.slip_gain; }, 1.0, 10.0, closed, "[-]"),
+      num("max_squeeze", [](S& s) { return &s.hold.max_squeeze; }, 0.0, 1000.0, closed, "[N]"),
+      num("slip_angle", [](S& s) { return &s.hold.slip_angle; }, 0.0, 3.14159265358979, open, "[rad]"),
+      num("lost_distance", [](S& s) { return &s.hold.lost_distance; }, 0.0, 10.0, open, "[m]"),
+      num("lost_angle", [](S& s) { return &s.hold.lost_angle; }, 0.0, 3.14159265358979, open, "[rad]"),
+      num("servo_stiffness", [](S& s) { return &s.servo_stiffness; }, 0.0, 1e6, closed, "[N.m/rad]"),
   };
   return f;
 }

@@ -34,7 +34,7 @@ std::array<Eigen::Vector3d, 2> ForceTracking::step(ForceTrackingState& state, co
   for (int h = 0; h < 2; ++h) {
     const Eigen::Vector3d to_mid = mid - desired[h];
     const double distance = to_mid.norm();
-    state.desired_force[h] = distance > 1e-9 ? Eigen::Vector3d(to_mid / distance * (1.0 - state.g) * p_.F_max)
+    state.desired_force[h] = distance > 1e-9 ? Eigen::Vector3d(to_mid / distance * (1.0 - state.g) * p_.F_max * state.force_scale)
                                              : Eigen::Vector3d::Zero();
     state.offset[h] += p_.k_F * (state.desired_force[h] - measured_force[h]) * dt;
     const double n = state.offset[h].norm();

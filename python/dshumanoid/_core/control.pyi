@@ -32,8 +32,6 @@ class GraspControllerSettings:
     """[m] (0.10)"""
     lift_duration: float
     """[s] (2)"""
-    follow_threshold: float
-    """HOLD: the object further than this from the hold pose drags it along [m] (0.03)"""
     release_time: float
     """[s] (1)"""
     auto_grasp: bool
@@ -58,6 +56,29 @@ class GraspControllerSettings:
     """[1/s] (2)"""
     max_offset: float
     """[m] (0.2)"""
+    hold_admittance: float
+    """Hold: the hold pose moves at this rate per newton of external pull [m/(N s)] (0.02)"""
+    hold_deadband: float
+    """external pull below this is not a pull [N] (3)"""
+    max_pull: float
+    """Hold: a pull beyond this takes the object: release rather than be pulled over [N] (25)"""
+    hold_range: float
+    """Hold: the hold pose led this far from where Hold began: the object is taken, release [m] (0.25)"""
+    servo_stiffness: float
+    """the joints' position-servo stiffness [N.m/rad]: the command adds the static torques of the torso and arm
+    joints at the measured posture over it, so those servos do not sag (0: off) (0)"""
+    slip_distance: float
+    """object motion relative to the measured hands that raises the squeeze [m] (0.01)"""
+    slip_gain: float
+    """F_d multiplier per slip_distance slipped [-] (1.25)"""
+    max_squeeze: float
+    """the squeeze a slip may raise F_d to [N] (40)"""
+    slip_angle: float
+    """object rotation relative to the measured hands that raises the squeeze [rad] (0.05)"""
+    lost_distance: float
+    """slip that loses the object: release, stand [m] (0.05)"""
+    lost_angle: float
+    """rotation in the grip that loses the object: release, stand [rad] (0.35)"""
     @staticmethod
     def from_yaml(path: str) -> GraspControllerSettings:
         """Settings from a YAML file: one flat mapping whose keys are these attribute names (box_size a
@@ -200,8 +221,8 @@ class GraspController:
         """Back to stand x idle at the standing posture; the sensor-to-controller world transform is taken again
         at the next tick."""
     def request_grasp(self) -> None:
-        """Ask for a grasp (settings.auto_grasp False): taken once the object is reachable; cleared on entering
-        approach."""
+        """Ask for a grasp (settings.auto_grasp False, or after a failed grasp): taken once the object is
+        reachable; cleared on entering approach."""
     def request_lift(self) -> None:
         """Ask for the lift (settings.auto_lift False): taken after grasp_time of squeezing; cleared on entering
         lift."""
@@ -235,7 +256,11 @@ class GraspController:
         desired_force, measured_force ((2, 3), rows left/right), hand_orientation_error (2,), forward,
         com, com_margin, measured_com, measured_com_margin, estimated_base_pos, estimated_base_quat,
         estimated_com_velocity, contact, virtual_object, object ({pos, quat}), reach_position_error,
-        reach_balanced, reach_collision_free, seconds (the tick [s]), stage_seconds ({stage: [s]},
+        reach_balanced, reach_collision_free, measured_hand_pos ((2, 3), from the encoders), in Lift and
+        Hold: external_force (the pull on the object beyond its load [N], Hold), slip (the object's motion
+        relative to the measured hands since the grip [m]), slip_angle (its rotation in the grip [rad]),
+        squeeze_limit (F_d's magnitude now [N]), object_lost, object_taken (pulled beyond max_pull);
+        grasp_failed (the object slipped out and was released: auto_grasp waits for request_grasp()); seconds (the tick [s]), stage_seconds ({stage: [s]},
         each on its own clock), error."""
 
 

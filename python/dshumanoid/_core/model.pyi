@@ -89,3 +89,10 @@ def center_of_mass(model: RobotModel, data: RobotData) -> NDArray[np.float64]:
 def com_jacobian(model: RobotModel, data: RobotData) -> NDArray[np.float64]:
     """(3, nv)"""
 def integrate(model: RobotModel, q: ArrayLike, v: ArrayLike, dt: float = 1.0) -> NDArray[np.float64]: ...
+def static_joint_torques(model: RobotModel, data: RobotData,
+                         wrenches: Sequence[tuple[Frame, ArrayLike] | tuple[Frame, ArrayLike, ArrayLike]] = (), *,
+                         g: float = 9.81) -> NDArray[np.float64]:
+    """(njoints,) [N.m]: the joint torques holding data's configuration (after forward_kinematics) static under
+    gravity g [m/s^2] along world -z and the wrenches, each (frame, force (3,) [N] at the frame's origin[,
+    moment (3,) [N.m]]) in world axes; each joint carries the bodies distal of it (the base's own wrench is
+    not returned): Pinocchio's rnea(q, 0, 0, fext)[6:]."""

@@ -84,8 +84,11 @@ def make_controller(model, q_standing, *, dt=0.005, collision=True, cache_dir=No
     s.dt = dt
     s.box_size = np.array(box_size, dtype=float)
     s.reach_tolerance = 0.03
-    # The simulated hands sit 1-2 cm below the IK command under the box's weight (PD position
-    # control): command 12 cm for a ~10 cm lift.
+    # the simulated servos' stiffness: the command compensates their sag above the pelvis
+    from ..sim.icub_mujoco import IcubSimSettings
+    s.servo_stiffness = IcubSimSettings.kp
+    # The legs' servos still sag under the box's weight (1-2 cm at the hands): command 12 cm for a
+    # lift of at least 10 cm.
     s.lift_height = 0.12
     for name, value in settings.items():
         setattr(s, name, value)

@@ -9,6 +9,7 @@
 
 #include "dshumanoid/control/behaviours/grasp.hpp"
 #include "dshumanoid/control/controller.hpp"
+#include "dshumanoid/model/statics.hpp"
 #include "dshumanoid/control/robot_description.hpp"
 #include "dshumanoid/control/supervisor.hpp"
 #include "dshumanoid/model/kinematics.hpp"
@@ -231,6 +232,107 @@ TEST_F(GraspBehaviourTest, ResyncedTargetsStayAtTheCommandWhileItIsRefused) {
     EXPECT_LT(angle_between(g.output().desired_hand[h].q, commanded[h].q), 0.01) << "orientation re-synced too";
 }
 
+// Lift then Hold with hands that carry the object: the helpers run the grasp up to Hold with the
+// measured hands where the targets put them and the object between them.
+class GraspHoldTest : public GraspBehaviourTest {
+ protected:
+  // the hands measured at the last targets; the object `drop` [m] below their midpoint
+  void tick(Manipulation mode, const std::array<Eigen::Vector3d, 2>& force, double drop = 0.0) {
+    std::array<Pose, 2> hands;
+    for (int i = 0; i < 2; ++i) hands[i].x = g.output().hand_target[i];
+    object.x = 0.5 * (hands[0].x + hands[1].x) - Eigen::Vector3d(0, 0, drop);
+    g.update(mode, t, dt, object, Twist{}, true, force, forward, &hands);
+    t += dt;
+  }
+  void to_hold() {
+    g.enter(Manipulation::Approach, t);
+    for (int k = 0; k < 2000; ++k, t += dt) g.update(Manipulation::Approach, t, dt, object, Twist{}, true, no_force, forward);
+    g.enter(Manipulation::Grasp, t);
+    for (int k = 0; k < 400; ++k, t += dt) g.update(Manipulation::Grasp, t, dt, object, Twist{}, true, squeeze(), forward);
+    g.enter(Manipulation::Lift, t);
+    for (int k = 0; k * dt < s.lift_duration; ++k) tick(Manipulation::Lift, load());
+    g.enter(Manipulation::Hold, t);
+  }
+  // the squeeze F_max on each hand, toward the other
+  std::array<Eigen::Vector3d, 2> squeeze() const {
+    const Eigen::Vector3d u = (g.output().hand_target[1] - g.output().hand_target[0]).normalized();
+    return {s.force.F_max * u, -s.force.F_max * u};
+  }
+  // the squeeze plus half of a 1 kg object's weight on each hand, less `pull` shared by the hands
+  std::array<Eigen::Vector3d, 2> load(const Eigen::Vector3d& pull = Eigen::Vector3d::Zero()) const {
+    std::array<Eigen::Vector3d, 2> f = squeeze();
+    for (auto& fh : f) fh += Eigen::Vector3d(0, 0, 0.5 * 9.81) - 0.5 * pull;
+    return f;
+  }
+  Eigen::Vector3d hands_midpoint() const { return 0.5 * (g.output().hand_target[0] + g.output().hand_target[1]); }
+};
+
+TEST_F(GraspHoldTest, HoldYieldsToAPullAndSettlesWithout) {
+  to_hold();
+  for (int k = 0; k < 600; ++k) tick(Manipulation::Hold, load());  // the virtual object settles on the hold pose
+  const Eigen::Vector3d held = g.output().virtual_object.x;
+  EXPECT_LT(g.output().external_force.norm(), 1e-6) << "the load at Hold's start is not a pull";
+  // a 2 N pull (inside the deadband) does not move the hands
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load(Eigen::Vector3d(0, 2.0, 0)));
+  EXPECT_LT((g.output().virtual_object.x - held).norm(), 1e-3);
+  // a 13 N pull to the left for 1 s: the hold pose follows at admittance x (13 - 3) N = 0.2 m/s
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load(Eigen::Vector3d(0, 13.0, 0)));
+  const Eigen::Vector3d moved = g.output().virtual_object.x;
+  EXPECT_GT(moved.y() - held.y(), 0.15) << "the hold pose yields to the pull (0.2 m in 1 s, its velocity fed forward)";
+  EXPECT_LT(std::abs(moved.x() - held.x()) + std::abs(moved.z() - held.z()), 0.01) << "along the pull only";
+  EXPECT_NEAR(g.output().external_force.y(), 13.0, 1e-9);
+  // the person lets go: the hands stop within a few millimetres (no lag to catch up) and stay
+  const Eigen::Vector3d at_let_go = hands_midpoint();
+  for (int k = 0; k < 400; ++k) tick(Manipulation::Hold, load());
+  EXPECT_LT((hands_midpoint() - at_let_go).norm(), 0.01) << "[m] the hands' travel after the let-go";
+  const Eigen::Vector3d settled = hands_midpoint();
+  for (int k = 0; k < 400; ++k) tick(Manipulation::Hold, load());
+  EXPECT_LT((hands_midpoint() - settled).norm(), 1e-3) << "no drift after the pull";
+  EXPECT_FALSE(g.output().object_lost);
+  EXPECT_FALSE(g.output().object_taken);
+  // a yank beyond max_pull: someone takes the object
+  tick(Manipulation::Hold, load(Eigen::Vector3d(s.hold.max_pull + 1.0, 0, 0)));
+  EXPECT_TRUE(g.output().object_taken);
+}
+
+// Eq. 18 per hand integrates a difference of the two readings into both hands moving one way:
+// from Lift on only the squeeze is tracked, so a biased reading (inside the pull's deadband) does
+// not walk the hands, and the object, sideways.
+TEST_F(GraspHoldTest, ABiasedWristReadingDoesNotWalkTheHandsSideways) {
+  to_hold();
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load());
+  const Eigen::Vector3d before = hands_midpoint();
+  const Eigen::Vector3d axis = (g.output().hand_target[1] - g.output().hand_target[0]).normalized();
+  for (int k = 0; k < 1000; ++k) {  // 5 s with the left reading 2 N high along the squeeze
+    std::array<Eigen::Vector3d, 2> f = load();
+    f[0] += 2.0 * axis;
+    tick(Manipulation::Hold, f);
+  }
+  EXPECT_LT(g.output().external_force.norm(), s.hold.deadband) << "a bias, not a pull";
+  EXPECT_LT((hands_midpoint() - before).norm(), 2e-3) << "[m] common shift (eq. 18 per hand: 5 s x k_F x 1 N = 2.5 cm)";
+}
+
+TEST_F(GraspHoldTest, SlipRaisesTheSqueezeAndALostObjectIsReported) {
+  to_hold();
+  for (int k = 0; k < 100; ++k) tick(Manipulation::Hold, load());
+  EXPECT_NEAR(g.output().squeeze_limit, s.force.F_max, 1e-9) << "no slip: F_max";
+  // the object slides down 1 cm/s in the hands
+  double drop = 0.0, lost_at = -1.0;
+  for (int k = 0; k < 2000 && lost_at < 0; ++k) {
+    drop += 0.01 * dt;
+    tick(Manipulation::Hold, load(), drop);
+    if (g.output().object_lost) lost_at = drop;
+  }
+  EXPECT_NEAR(g.output().squeeze_limit, s.hold.max_squeeze, 1e-9) << "5 slips of 1 cm: F_d raised to its limit";
+  EXPECT_NEAR(lost_at, s.hold.lost_distance, 1e-3) << "[m] lost at lost_distance";
+  tick(Manipulation::Hold, load(), drop);  // the raised F_d reaches the force tracking on the next tick
+  EXPECT_NEAR(g.output().desired_force[0].norm(), s.hold.max_squeeze, 0.5) << "the force tracking squeezes harder";
+  g.enter(Manipulation::Release, t);
+  EXPECT_TRUE(g.output().object_lost) << "still reported while releasing";
+  g.enter(Manipulation::Approach, t);
+  EXPECT_FALSE(g.output().object_lost) << "cleared by the next approach";
+}
+
 TEST(RobotDescription, YamlOverridesAndErrorsNameTheKey) {
   const RobotDescription d = robot_description_from_yaml("hands:\n  left: {frame: l_hand}\ntorso_frame: torso_2\n");
   EXPECT_EQ(d.hands[0].frame, "l_hand");
@@ -327,6 +429,39 @@ TEST(Controller, WristForceBiasIsRetakenWhileTheHandsAreFree) {
   const auto [approach_state, approach_force] = run(Eigen::Vector3d(0.31, 0.0, 0.56), 0.7, 1.0);
   EXPECT_EQ(approach_state, Manipulation::Approach);
   EXPECT_NEAR(approach_force, phantom.norm(), 1e-6) << "[N] the bias is frozen once the hands move";
+}
+
+// The sag feed-forward: off, the command is the IK's; with the servo stiffness, the torso and arm
+// targets lead by their static torques over it (the legs' stay), and the model's static torques
+// are those of model/statics.hpp at the measured posture.
+TEST(Controller, SagFeedforwardAddsTheUpperBodysStaticTorquesOverTheServoStiffness) {
+  const RobotModel& model = icub();
+  const Eigen::VectorXd q0 = standing(model);
+  GraspControllerSettings s = box_settings();
+  const Eigen::Vector3d far_box(1.5, 0.0, 0.56);  // out of reach: the robot stands
+  RobotSensors in = standing_sensors(model, q0, 0.0, far_box);
+  GraspController off(model, nullptr, feet(), q0, s);
+  s.servo_stiffness = 300.0;
+  GraspController on(model, nullptr, feet(), q0, s);
+  for (int k = 0; k < 400; ++k) {  // 2 s: 40 filter time constants
+    in.time = k * s.dt;
+    off.step(in);
+    on.step(in);
+  }
+  const Eigen::VectorXd ik = on.command().tail(model.njoints);
+  EXPECT_LT((off.joint_command().position - off.command().tail(model.njoints)).norm(), 1e-12) << "off: the IK's command";
+  RobotData d = model.create_data();
+  forward_kinematics(model, d, q0);  // the measured posture: the sensors read q0
+  center_of_mass(model, d);
+  Eigen::VectorXd tau(model.njoints);
+  static_joint_torques(model, d, nullptr, 0, 9.81, tau);
+  const int shoulder = model.joint_id("l_shoulder_pitch"), torso = model.joint_id("torso_pitch"),
+            knee = model.joint_id("l_knee");
+  EXPECT_GT(std::abs(tau(shoulder)), 0.5) << "[N.m] the arm's weight";
+  EXPECT_GT(std::abs(tau(knee)), 1.0) << "[N.m] the legs carry the robot";
+  for (int j : {shoulder, torso})
+    EXPECT_NEAR(on.joint_command().position(j) - ik(j), tau(j) / 300.0, 1e-6) << model.joint_names[j];
+  EXPECT_DOUBLE_EQ(on.joint_command().position(knee), ik(knee)) << "the legs are not compensated";
 }
 
 // A grasp under way (Grasp: squeezing) when the object is taken out of reach: tau_x falls in the

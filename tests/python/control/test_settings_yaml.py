@@ -11,8 +11,10 @@ from dshumanoid._core.control import GraspController, GraspControllerSettings
 ROOT = Path(__file__).resolve().parents[3]
 ATTRS = ("dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
          "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
-         "follow_threshold", "release_time", "auto_grasp", "auto_lift", "collision_check",
-         "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset")
+         "release_time", "auto_grasp", "auto_lift", "collision_check",
+         "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
+         "hold_deadband", "max_pull", "hold_range", "servo_stiffness", "slip_distance", "slip_gain", "max_squeeze", "slip_angle", "lost_distance",
+         "lost_angle")
 
 
 def same(a, b):
@@ -104,7 +106,7 @@ def test_bad_documents(tmp_path):
 # The values a user found accepted (issue 11): each is refused by the loader and by the
 # controller constructor, with the field, its range and the value in the message.
 OUT_OF_RANGE = [("closing_rate", -5.0), ("approach_offset", -0.01), ("approach_tolerance", -0.03),
-                ("follow_threshold", -0.03), ("check_period", -0.01), ("grasp_time", 0.0), ("grasp_time", -1.0),
+                ("hold_deadband", -3.0), ("slip_gain", 0.5), ("max_pull", 0.0), ("check_period", -0.01), ("grasp_time", 0.0), ("grasp_time", -1.0),
                 ("lift_duration", 0.0), ("release_time", -1.0), ("dt", 0.0), ("sync_rate", 0.0), ("k_G", -2.0),
                 ("F_max", -15.0), ("max_offset", -0.1), ("reach_tolerance", 0.0), ("feasibility_iterations", -1),
                 ("feasibility_iterations", 0), ("ik_iterations", 0)]

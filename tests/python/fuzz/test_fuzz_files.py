@@ -5,7 +5,7 @@ from hypothesis import given, strategies as st
 from fuzz_harness import judge
 
 SETTING_KEYS = ["dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance", "grasp_time",
-                "lift_height", "follow_threshold", "closing_rate", "approach_offset", "box_size", "auto_grasp",
+                "lift_height", "hold_admittance", "max_pull", "closing_rate", "approach_offset", "box_size", "auto_grasp",
                 "F_max", "k_F", "k_G", "max_offset", "bogus"]
 SCALARS = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers(-10**6, 10**6).map(str),
                     st.sampled_from(["true", "false", "yes", "'0.01'", "~", "[]", "{}", "[0.1, 0.1, 0.1]",

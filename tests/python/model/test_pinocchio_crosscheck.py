@@ -98,3 +98,36 @@ def test_jacobian_is_zero_outside_its_columns(icub, data, rng):
         others = np.setdiff1d(np.arange(icub.nv), icub.jacobian_columns(name))
         assert len(others) > 0
         assert np.all(J[:, others] == 0.0)
+
+
+def test_static_joint_torques_match_pinocchio_rnea(icub, pin_model):
+    # rnea(q, 0, 0, fext) of a free-flyer: the joint part is what each joint holds of the bodies distal of
+    # it; forces at two frames (a hand, a sole), expressed for Pinocchio as spatial forces in the local frame
+    # of the frame's parent joint
+    model, pdata = pin_model
+    data = icub.create_data()
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(50):
+        q = models.random_configuration(icub, rng)
+        qp = to_pinocchio(q)
+        dsh.forward_kinematics(icub, data, q)
+        wrenches = [("l_hand", rng.normal(size=3) * 20, rng.normal(size=3) * 2), ("r_sole", rng.normal(size=3) * 200)]
+        tau = dsh.static_joint_torques(icub, data, wrenches)
+        pin.forwardKinematics(model, pdata, qp)
+        pin.updateFramePlacements(model, pdata)
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        for w in wrenches:
+            frame = model.frames[model.getFrameId(w[0], pin.FrameType.BODY)]
+            p = pdata.oMf[model.getFrameId(w[0], pin.FrameType.BODY)].translation
+            moment = (w[2] if len(w) == 3 else np.zeros(3)) + np.cross(p, w[1])   # about the world origin
+            f_world = pin.Force(np.asarray(w[1]), moment)
+            fext[frame.parentJoint] += pdata.oMi[frame.parentJoint].actInv(f_world)
+        tau_pin = pin.rnea(model, pdata, qp, np.zeros(model.nv), np.zeros(model.nv), fext)[6:]
+        worst = max(worst, np.abs(tau - tau_pin).max())
+    assert worst < 1e-8, worst
+    dsh.forward_kinematics(icub, data, q)
+    with pytest.raises(ValueError, match="wrench 0 must be \\(frame, force"):
+        dsh.static_joint_torques(icub, data, [("l_hand",)])
+    with pytest.raises(ValueError, match="wrench 0 is not finite"):
+        dsh.static_joint_torques(icub, data, [("l_hand", [np.nan, 0, 0])])

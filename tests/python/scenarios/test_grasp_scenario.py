@@ -110,7 +110,6 @@ def test_the_person_lets_go_at_the_end_of_the_move(scripted_run):
     assert h["moved_y_m"] > 0.06                                             # the person did move it (spring lag)
 
 
-@pytest.mark.xfail(strict=True, reason="hold after a person's move: issue 13 part 2")
 def test_person_moves_the_box_then_the_robot_alone_holds_it(scripted_run):
     log, m = scripted_run
     t = np.array(log.t)
@@ -140,10 +139,6 @@ def check_released_and_standing(log, m, t_away):
     assert m["max_tilt_error_rad"] < 0.2  # the base tilts as commanded (the IK bows the pelvis), no more
 
 
-# the box the robot holds after the let-go has crept 3 cm forward, 4-6 cm aside and 3 cm down when the
-# person takes it away: the robot bows 0.25 rad after the release (0.11 rad when the box is taken from a
-# hold without a previous move, below)
-@pytest.mark.xfail(strict=True, reason="hold after a person's move: issue 13 part 2")
 def test_person_takes_the_box_out_of_reach_after_the_move_then_the_robot_stands(scripted_run):
     log, m = scripted_run
     assert m["events"][-1]["what"] == "person moves the box out of reach"
@@ -157,11 +152,11 @@ def test_person_takes_the_held_box_out_of_reach_then_the_robot_stands():
     check_released_and_standing(log, m, m["events"][0]["t"])
 
 
-def test_a_squeeze_too_low_to_hold_is_seen_after_the_person_lets_go(monkeypatch):
+def test_a_squeeze_too_low_to_hold_is_seen_after_the_person_lets_go(blind_squeeze):
     # the behaviour broken: F_d 2 N instead of 15 N, so friction holds at most 2 mu F_d = 4 N of the 0.5 kg
-    # box's 4.9 N; the person's move and let-go as in the demo. The check of the demo's test must say so.
-    make = grasp.make_controller
-    monkeypatch.setattr(grasp, "make_controller", lambda *a, **k: make(*a, **{"F_max": 2.0, **k}))
+    # box's 4.9 N, and no slip detection to raise it; the person's move and let-go as in the demo. The check
+    # of the demo's test must say so.
+    blind_squeeze(2.0)
     log, m = grasp.run(13.0)
     assert "hold" in log.phase                                 # the controller believes it holds the box ...
     h = hold_after_the_let_go(log, m)

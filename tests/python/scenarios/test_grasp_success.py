@@ -21,10 +21,9 @@ def test_the_default_box_is_grasped_held_and_the_flag_says_so():
     assert np.all(contact[held]) and not np.any(np.array(log.box_on_table)[held])
 
 
-def test_no_squeeze_fails_as_not_lifted(monkeypatch):
-    # the behaviour broken: the hands close on the box with 0.5 N instead of 15 N
-    make = grasp.make_controller
-    monkeypatch.setattr(grasp, "make_controller", lambda *a, **k: make(*a, **{"F_max": 0.5, **k}))
+def test_no_squeeze_fails_as_not_lifted(blind_squeeze):
+    # the behaviour broken: the hands close on the box with 0.5 N instead of 15 N, and no slip detection
+    blind_squeeze(0.5)
     log, m = grasp.run(10.0, script=False)
     assert "hold" in log.phase                                   # the controller believes it holds the box ...
     assert m["success"] is False and m["failure_mode"] == "not_lifted", m   # ... the physics says it does not

@@ -34,6 +34,7 @@
 #include "dshumanoid/control/estimator.hpp"
 #include "dshumanoid/control/robot_description.hpp"
 #include "dshumanoid/control/supervisor.hpp"
+#include "dshumanoid/model/statics.hpp"
 #include "dshumanoid/ds/grasp_ds.hpp"
 #include "dshumanoid/ds/virtual_object_ds.hpp"
 #include "dshumanoid/ik/feasibility.hpp"
@@ -49,6 +50,12 @@ struct GraspControllerSettings {
   GraspDsParameters grasp_ds;              // A = -0.5 I, orientation -1.5 I, sync rate 4 /s
   ForceTrackingParameters force;           // k_F 0.005 m/(N s), F_max 15 N, k_G 2 /s
   BoxGraspParameters box;                  // box size [m], approach offset [m], closing rate
+  HoldParameters hold;                     // Lift and Hold: admittance to a pull, slip detection
+  // The joints' position-servo stiffness [N.m/rad] (0: off). A PD servo sags by torque / stiffness
+  // under the robot's weight and the loads; above the pelvis the command adds the static torques
+  // (gravity, the hands' vertical load while lifting and holding) divided by it, so the torso and
+  // arms settle where the IK put them (the legs are not compensated: controller.cpp says why).
+  double servo_stiffness = 0.0;
   // Gauss-Newton iterations of the control IK per tick: one step from the last command tracks
   // the DS at 200 Hz (the next tick corrects what the linearisation missed, docs/benchmarks.md)
   int ik_iterations = 1;
@@ -64,7 +71,6 @@ struct GraspControllerSettings {
   double grasp_time = 2.0;           // squeeze this long before lifting [s]
   double lift_height = 0.10;         // [m]
   double lift_duration = 2.0;        // [s]
-  double follow_threshold = 0.03;    // HOLD: the object further than this from the hold pose drags it [m]
   double release_time = 1.0;         // hands open this long before returning to stand [s]
   bool auto_grasp = true;            // grasp whenever reachable (else wait for request_grasp())
   bool auto_lift = true;             // lift after grasp_time (else wait for request_lift())
@@ -84,7 +90,6 @@ struct GraspControllerSettings {
 ///   grasp_time: 2.0                 # [s]
 ///   lift_height: 0.10               # [m]
 ///   lift_duration: 2.0              # [s]
-///   follow_threshold: 0.03          # [m]
 ///   release_time: 1.0               # [s]
 ///   auto_grasp: true
 ///   auto_lift: true
@@ -97,6 +102,17 @@ struct GraspControllerSettings {
 ///   k_F: 0.005                      # force-tracking gain [m/(N s)]
 ///   k_G: 2.0                        # [1/s]
 ///   max_offset: 0.2                 # [m]
+///   hold_admittance: 0.02           # Hold: hold-pose rate per newton of pull [m/(N s)]
+///   hold_deadband: 3.0              # pull below this is no pull [N]
+///   max_pull: 25.0                  # a pull beyond this takes the object: release [N]
+///   hold_range: 0.25                # the hold pose led this far from Hold's start: release [m]
+///   slip_distance: 0.01             # slip that raises the squeeze [m]
+///   slip_gain: 1.25                 # F_d multiplier per slip_distance
+///   max_squeeze: 40.0               # F_d limit on slip [N]
+///   slip_angle: 0.05                # rotation in the grip that raises the squeeze [rad]
+///   lost_distance: 0.05             # slip that loses the object [m]
+///   lost_angle: 0.35                # rotation in the grip that loses the object [rad]
+///   servo_stiffness: 0.0            # joint servo stiffness [N.m/rad]: sag feed-forward (0: off)
 /// An empty document gives the defaults. std::invalid_argument (Python: ValueError) naming the key
 /// on an unknown key, a wrong type (number / integer / bool / string / list of 3 numbers) or a
 /// non-finite number, a repeated key, a value out of its range (validate_grasp_settings), and on
@@ -170,6 +186,7 @@ struct ControllerData {
   Pose object;                                     // measured object
   Twist object_twist;                              // its linear and angular velocity
   std::array<Eigen::Vector3d, 2> hand_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // hands on the object [N]
+  std::array<Pose, 2> measured_hand;  // from the encoders and the estimated base
   Eigen::Vector3d forward = Eigen::Vector3d::UnitX();  // the robot's heading (horizontal unit vector)
   // 3 feasibility
   FeasibilityResult feasibility;                   // of the last reachability check
@@ -179,6 +196,7 @@ struct ControllerData {
   Manipulation manipulation = Manipulation::Idle;
   double manipulation_since = 0.0;                 // time the manipulation state was entered [s]
   bool grasp_requested = false, lift_requested = false, release_requested = false;  // user requests
+  bool grasp_failed = false;  // the object slipped out (released); auto_grasp waits for request_grasp()
   // 5 behaviours
   GraspBehaviourOutput grasp;                      // hand targets and the DS state
   // 6 IK, 7 gate
@@ -215,7 +233,10 @@ class GraspController {
 
   /// Back to Stand x Idle at the standing posture; the world transform is taken again at the next tick.
   void reset();
-  void request_grasp() { data_.grasp_requested = true; }
+  void request_grasp() {
+    data_.grasp_requested = true;
+    data_.grasp_failed = false;
+  }
   void request_lift() { data_.lift_requested = true; }
   void request_release() { data_.release_requested = true; }
 
@@ -224,6 +245,9 @@ class GraspController {
   const ControllerData& data() const { return data_; }
   const JointCommand& joint_command() const { return out_; }       // the last tick's output
   const Eigen::VectorXd& command() const { return q_cmd_; }        // nq, controller world
+  // the static torques at the measured posture [N.m] and the command's offset for the servos' sag [rad] (njoints)
+  const Eigen::VectorXd& static_torque() const { return static_torque_; }
+  const Eigen::VectorXd& sag_feedforward() const { return sag_feedforward_; }
   const Eigen::VectorXd& standing() const { return q_standing_; }  // nq
   /// sensor world -> controller world (4x4).
   Eigen::Matrix4d world_transform() const;
@@ -238,6 +262,7 @@ class GraspController {
 
  private:
   void on_transition(int region, int from, int to);
+  void update_sag_feedforward(const std::array<Eigen::Vector3d, 2>& F_world);
   void stand_task_targets();
 
   const RobotModel& model_;
@@ -258,6 +283,10 @@ class GraspController {
   Supervisor supervisor_;
   int task_left_ = -1, task_right_ = -1, task_left_foot_ = -1, task_right_foot_ = -1, task_com_ = -1;
   std::array<int, 2> frame_hand_{-1, -1}, frame_hand_ft_{-1, -1};
+  // sag feed-forward: the static torques [N.m] at the measured posture, their command offset [rad]
+  Eigen::VectorXd static_torque_, sag_feedforward_;
+  std::array<ExternalWrench, 2> wrenches_;
+  std::vector<bool> leg_joint_;  // on a path from the base to a foot (njoints)
   Eigen::Vector3d standing_forward_ = Eigen::Vector3d::UnitX();
   std::array<Eigen::Vector3d, 2> standing_foot_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   std::array<Quat, 2> standing_foot_q_{Quat(1, 0, 0, 0), Quat(1, 0, 0, 0)};

@@ -1,7 +1,8 @@
 #pragma once
 // Force-tracking compliant grasp (eq. 18): the desired hand positions are shifted by
 // k_F (F_d - F_m) dt, with the desired squeeze F_d = (x_mid - x_d)/|x_mid - x_d| (1 - g(t)) F_max
-// pointing from each hand toward the mid-point of the hands, g(t) = g(t - dt)(1 - k_G dt), g(0) = 1.
+// pointing from each hand toward the mid-point of the hands, g(t) = g(t - dt)(1 - k_G dt), g(0) = 1
+// (times ForceTrackingState::force_scale, 1 unless a slip raised it).
 
 #include <Eigen/Core>
 #include <array>
@@ -17,6 +18,7 @@ struct ForceTrackingParameters {
 
 struct ForceTrackingState {
   double g = 1.0;                                            // g(t)
+  double force_scale = 1.0;  // F_d = ... F_max force_scale: raised above 1 when the object slips
   std::array<Eigen::Vector3d, 2> offset{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // accumulated shift [m]
   std::array<Eigen::Vector3d, 2> desired_force{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // F_d [N]
 };

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "dshumanoid/math/quaternion.hpp"
+
 namespace dshumanoid {
 namespace {
 
@@ -29,6 +31,7 @@ void GraspBehaviour::reset(const Pose& object) {
   out_.desired_hand = standing_hand_;
   out_.virtual_object = grasp_state_.virtual_object;
   for (int h = 0; h < 2; ++h) out_.hand_target[h] = standing_hand_[h].x;
+  gripped_ = loaded_ = false;
 }
 
 void GraspBehaviour::resync(const std::array<Pose, 2>& commanded_hand) {
@@ -41,6 +44,12 @@ void GraspBehaviour::resync(const std::array<Pose, 2>& commanded_hand) {
 void GraspBehaviour::enter(Manipulation mode, double t) {
   // Release keeps the squeeze offsets: they decay at open_rate (a reset would jump the targets by them)
   if (mode == Manipulation::Grasp) force_.reset(force_state_);
+  if (mode == Manipulation::Approach || mode == Manipulation::Grasp) out_.object_lost = out_.object_taken = false;
+  if (mode == Manipulation::Lift) {
+    gripped_ = false;  // the grip is taken once the lift carries the load
+    common_offset_ = 0.5 * (force_state_.offset[kLeft] + force_state_.offset[kRight]);
+  }
+  if (mode == Manipulation::Hold) loaded_ = false;  // the load at Hold's first tick
   const Pose& vobj = grasp_state_.virtual_object;
   if (mode == Manipulation::Release) hold_pose_ = vobj;  // open the hands where they are
   if (mode == Manipulation::Lift) {
@@ -61,7 +70,8 @@ std::array<Pose, 2> GraspBehaviour::grasp_poses(const Pose& object, const Eigen:
 const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, double dt, const Pose& object,
                                                    const Twist& object_twist, bool reachable,
                                                    const std::array<Eigen::Vector3d, 2>& measured_force,
-                                                   const Eigen::Vector3d& forward) {
+                                                   const Eigen::Vector3d& forward,
+                                                   const std::array<Pose, 2>* measured_hand) {
   // the virtual object's target: the object, or the lifted / held / released pose
   Pose target = object;
   Twist target_twist = object_twist;
@@ -79,13 +89,25 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     target = hold_pose_;
     target_twist = Twist{};
   } else if (mode == Manipulation::Hold) {
-    Eigen::Vector3d d = object.x - hold_pose_.x;
-    d.z() = 0.0;  // a slipping object does not drag the hands down
-    const double n = d.norm();
-    if (n > s_.follow_threshold) hold_pose_.x += d * (1.0 - s_.follow_threshold / n);
-    target = hold_pose_;
+    // compliance: a pull on the object (the hands' net force on it beyond the load they carried at
+    // Hold's start: static, hands + pull + weight = 0) moves the hold pose along it; without one it stays
+    const Eigen::Vector3d net = measured_force[kLeft] + measured_force[kRight];
+    if (!loaded_) {
+      hold_load_ = net;
+      hold_start_ = hold_pose_.x;
+      loaded_ = true;
+    }
+    out_.external_force = hold_load_ - net;
+    const double n = out_.external_force.norm();
+    if (n > s_.hold.max_pull) out_.object_taken = true;
     target_twist = Twist{};
+    if (n > s_.hold.deadband) target_twist.v = s_.hold.admittance * (1.0 - s_.hold.deadband / n) * out_.external_force;
+    hold_pose_.x += target_twist.v * dt;
+    // led this far the robot would bow after it: the person takes the object
+    if ((hold_pose_.x - hold_start_).norm() > s_.hold.hold_range) out_.object_taken = true;
+    target = hold_pose_;  // its velocity fed forward (eq. 13): the hands do not lag it and overshoot at a let-go
   }
+  if (mode != Manipulation::Hold) out_.external_force.setZero();
   // the paper's tau_x, tau_q: up while the object is reachable, down at once when not (Idle: no grasp
   // under way); unreachable, the virtual object stays put, so the hands do not lunge after it
   const bool squeeze = closing(mode);
@@ -112,6 +134,14 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
   }
   if (squeeze) {
     targets = force_.step(force_state_, desired, out_.measured_force, dt);
+    if (mode != Manipulation::Grasp) {
+      // the squeeze only: the offsets' common shift stays where Lift found it (a pull moves the hold pose)
+      const Eigen::Vector3d drift = 0.5 * (force_state_.offset[kLeft] + force_state_.offset[kRight]) - common_offset_;
+      for (int h = 0; h < 2; ++h) {
+        force_state_.offset[h] -= drift;
+        targets[h] -= drift;
+      }
+    }
   } else {
     const double decay = std::exp(-s_.open_rate * dt);
     for (int h = 0; h < 2; ++h) {
@@ -120,6 +150,34 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
       targets[h] = desired[h] + force_state_.offset[h];
     }
   }
+
+  // Lift and Hold, from the measured hands: a slip raises the squeeze, a large one loses the object;
+  // the grip is taken once the lift carries the load (a quarter into it: the object off its support)
+  const bool carrying_load =
+      mode == Manipulation::Hold || (mode == Manipulation::Lift && t - lift_start_time_ >= 0.25 * s_.lift_duration);
+  if (carrying_load && measured_hand) {
+    const std::array<Pose, 2>& hand = *measured_hand;
+    const Eigen::Vector3d rel = object.x - 0.5 * (hand[kLeft].x + hand[kRight].x);
+    const Eigen::Matrix3d rel_R = quat_to_matrix(hand[kLeft].q).transpose() * quat_to_matrix(object.q);
+    if (!gripped_) {
+      grip_offset_ = slip_anchor_ = rel;
+      grip_rotation_ = slip_rotation_ = rel_R;
+      gripped_ = true;
+    }
+    out_.slip = (rel - grip_offset_).norm();
+    out_.slip_angle = rotation_log(grip_rotation_.transpose() * rel_R).norm();
+    if ((rel - slip_anchor_).norm() > s_.hold.slip_distance ||
+        rotation_log(slip_rotation_.transpose() * rel_R).norm() > s_.hold.slip_angle) {
+      force_state_.force_scale =
+          std::min(force_state_.force_scale * s_.hold.slip_gain, std::max(1.0, s_.hold.max_squeeze / s_.force.F_max));
+      slip_anchor_ = rel;
+      slip_rotation_ = rel_R;
+    }
+    if (out_.slip > s_.hold.lost_distance || out_.slip_angle > s_.hold.lost_angle) out_.object_lost = true;
+  } else {
+    out_.slip = out_.slip_angle = 0.0;
+  }
+  out_.squeeze_limit = squeeze ? s_.force.F_max * force_state_.force_scale : 0.0;
   out_.desired_hand = ds.hand;
   out_.grasp_points = gp.pose;
   out_.hand_target = targets;

@@ -2,10 +2,15 @@
 // The grasp behaviour (stage 4 of a tick, manipulation region): the coordinated grasp
 // (ds/coordinated_grasp.hpp: the virtual object of eq. 13, box grasp points, grasp-DS of eqs.
 // 3, 6, 16) toward its target (the object, with its measured twist while approaching; in Lift the
-// lifted pose; in Hold the hold pose, dragged along when a person moves the object), then force
-// tracking (eq. 18) -> the two hands' targets for the IK's hand tasks. tau_x, tau_q follow the
-// reachability while a grasp is under way (any state but Idle). It owns no IK and no sensor reading: the controller hands it the object, its
-// reachability and the forces in its world.
+// lifted pose; in Hold the hold pose, which yields to an external pull on the object: an
+// admittance on the hands' net force beyond the load they carried at Hold's start), then force
+// tracking (eq. 18) of the squeeze -> the two hands' targets for the IK's hand tasks. From Lift on
+// the squeeze is tracked symmetrically (the hands' common shift along the axis is frozen: bias or a
+// pull would walk both hands, and the object, sideways). tau_x, tau_q follow the reachability while
+// a grasp is under way (any state but Idle). While lifting and holding, slip detection (the
+// object's motion relative to the measured hands) raises the squeeze up to a limit and reports the
+// object lost. It owns no IK and no sensor reading: the controller hands it the object, its
+// reachability, the forces and the measured hands in its world.
 #include <Eigen/Core>
 #include <array>
 
@@ -15,6 +20,20 @@
 
 namespace dshumanoid {
 
+/// Lift and Hold: compliance to a pull, slip detection.
+struct HoldParameters {
+  double admittance = 0.02;     // Hold: the hold pose moves at this rate per newton of external pull [m/(N s)]
+  double deadband = 3.0;        // external pull below this is not a pull (dynamics, sensor noise) [N]
+  double max_pull = 25.0;       // a pull beyond this takes the object: let go rather than be pulled over [N]
+  double hold_range = 0.25;     // the hold pose pulled this far from where Hold began: taken away [m]
+  double slip_distance = 0.01;  // object motion relative to the hands that raises the squeeze [m]
+  double slip_gain = 1.25;      // F_d multiplier per slip_distance slipped
+  double max_squeeze = 40.0;    // the squeeze a slip may raise F_d to [N]
+  double slip_angle = 0.05;     // object rotation relative to the hands that raises the squeeze [rad]
+  double lost_distance = 0.05;  // object this far from where it was gripped: lost [m]
+  double lost_angle = 0.35;     // object turned this far in the grip: lost [rad]
+};
+
 struct GraspBehaviourSettings {
   VirtualObjectParameters virtual_object;  // A_V = -2.5 I, orientation -7.5 I
   GraspDsParameters grasp_ds;              // A = -0.5 I, orientation -1.5 I, sync rate 4 /s
@@ -22,8 +41,8 @@ struct GraspBehaviourSettings {
   BoxGraspParameters box;                  // box size [m], approach offset [m], closing rate
   double lift_height = 0.10;               // [m]
   double lift_duration = 2.0;              // [s]
-  double follow_threshold = 0.03;          // Hold: the object further than this from the hold pose drags it [m]
   double open_rate = 5.0;                  // decay of the force offsets while not squeezing [1/s]
+  HoldParameters hold;                     // admittance, slip detection
 };
 
 /// What one update wrote (controller world).
@@ -36,6 +55,13 @@ struct GraspBehaviourOutput {
   Pose virtual_object;                // the grasp points' (a grasp starts it at the hands' midpoint)
   double tau_x = 0.0, tau_x_dot = 0.0;
   int tau_q = 0;
+  // Lift and Hold
+  Eigen::Vector3d external_force = Eigen::Vector3d::Zero();  // pull on the object beyond its load (Hold) [N]
+  double slip = 0.0;           // object's motion relative to the measured hands since the grip [m]
+  double slip_angle = 0.0;     // its rotation relative to the measured hands since the grip [rad]
+  double squeeze_limit = 0.0;  // F_d's magnitude now (F_max, raised on slip) [N]
+  bool object_lost = false;    // slipped lost_distance or turned lost_angle: the grasp failed
+  bool object_taken = false;   // pulled beyond max_pull or hold_range: someone takes the object
 };
 
 class GraspBehaviour {
@@ -50,11 +76,12 @@ class GraspBehaviour {
   /// A manipulation state was entered at time t [s] (the supervisor's hook).
   void enter(Manipulation mode, double t);
   /// One tick of length dt [s] in `mode`: object pose and twist (linear and angular), whether it is
-  /// reachable (the feasibility check), the hands' measured forces on the object [N] and the
-  /// robot's forward direction (horizontal unit vector), all in the controller world. Allocates nothing.
+  /// reachable (the feasibility check), the hands' measured forces on the object [N], the robot's
+  /// forward direction (horizontal unit vector) and the hands' measured poses (from the encoders;
+  /// null: no slip detection), all in the controller world. Allocates nothing.
   const GraspBehaviourOutput& update(Manipulation mode, double t, double dt, const Pose& object, const Twist& object_twist,
                                      bool reachable, const std::array<Eigen::Vector3d, 2>& measured_force,
-                                     const Eigen::Vector3d& forward);
+                                     const Eigen::Vector3d& forward, const std::array<Pose, 2>* measured_hand = nullptr);
   /// The IK refused this tick's command (failure or collision): the desired hands restart from the
   /// commanded ones (less the force offsets), so the hand targets go on from where the command
   /// is and nothing jumps when motion resumes.
@@ -75,6 +102,13 @@ class GraspBehaviour {
   CoordinatedGraspState grasp_state_;  // virtual object, grasp axis, desired hands, tau_x, tau_q
   ForceTrackingState force_state_;
   GraspBehaviourOutput out_;
+  // Lift and Hold: the squeeze offsets' common shift frozen at Lift's start; the load at Hold's
+  // start; where the object sat in the hands at the grip and at the last slip
+  Eigen::Vector3d common_offset_ = Eigen::Vector3d::Zero(), hold_load_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d hold_start_ = Eigen::Vector3d::Zero();  // the hold pose at Hold's start [m]
+  bool gripped_ = false, loaded_ = false;
+  Eigen::Vector3d grip_offset_ = Eigen::Vector3d::Zero(), slip_anchor_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d grip_rotation_ = Eigen::Matrix3d::Identity(), slip_rotation_ = Eigen::Matrix3d::Identity();  // hand_R_object
 };
 
 }  // namespace dshumanoid

@@ -1,0 +1,66 @@
+"""A stable, adaptive hold (issue 13 part 2), read from the physics: a box a person moves and lets
+go stays in the hands without drifting; boxes of 0.5-3 kg are lifted to the lift height; a box
+too heavy or too slippery to hold is reported as a failure and the robot stands."""
+import numpy as np
+import pytest
+
+from dshumanoid.scenarios import grasp
+
+HELD_AFTER_S = 10.0     # the robot alone holds the box this long after the let-go
+DRIFT_MAX_M = 0.01      # the box's motion over that time
+
+
+def let_go_time(log) -> float:
+    """When the person last let go of the box [s] (the end of its last grip)."""
+    person = np.array(log.person, bool)
+    ends = np.flatnonzero(person[:-1] & ~person[1:])
+    assert ends.size, "the person never let go"
+    return float(np.array(log.t)[ends[-1] + 1])
+
+
+@pytest.mark.parametrize("delta", [(0.0, 0.10, 0.0), (0.0, -0.10, 0.0), (0.0, 0.0, 0.10),
+                                   (0.0, 0.20, 0.0), (0.0, -0.20, 0.0), (-0.10, 0.0, 0.10)],
+                         ids=["left-10", "right-10", "up-10", "left-20", "right-20", "back-up-14"])
+def test_a_box_moved_and_let_go_is_held_without_drift(delta):
+    # 1 s into the hold a person grips the box, moves it by delta in 2 s and lets go
+    log, m = grasp.run(6.0 + 3.0 + HELD_AFTER_S + 0.5, script=False, moves=[("hold", 1.0, delta, 2.0)])
+    t = np.array(log.t)
+    t_go = let_go_time(log)
+    after = t >= t_go
+    held = np.array(log.held, bool)
+    box = np.array(log.box_pos)
+    moved = box[after][0] - box[np.flatnonzero(np.array(log.person, bool))[0]]
+    assert np.dot(moved, delta) / np.dot(delta, delta) > 0.6, f"the hands let the person move the box: {moved}"
+    assert t[-1] - t_go >= HELD_AFTER_S
+    assert held[after].all(), f"not held {np.sum(~held[after]) * 0.005:.2f} s of the {t[-1] - t_go:.1f} s after the let-go"
+    drift = np.linalg.norm(box[after] - box[after][0], axis=1).max()
+    assert drift <= DRIFT_MAX_M, f"the box drifted {drift * 100:.1f} cm after the let-go"
+    assert m["success"] is True and not m["fell"], m
+
+
+@pytest.mark.parametrize("mass", [0.5, 1.0, 2.0, 3.0])
+def test_boxes_up_to_3_kg_are_lifted_to_the_lift_height(mass):
+    # the torso and arm servos' sag compensated (servo_stiffness): without it 3 kg rose 6.2 cm
+    log, m = grasp.run(10.0, script=False, box_mass=mass)
+    assert m["success"] is True and m["failure_mode"] == "", m
+    assert m["box_lift_while_held_m"] >= grasp.LIFT_MIN_M, m["box_lift_while_held_m"]
+
+
+def test_without_the_sag_feedforward_3_kg_is_not_lifted_to_the_lift_height(monkeypatch):
+    # the behaviour broken: servo_stiffness 0 (no feed-forward); the check above must say so
+    make = grasp.make_controller
+    monkeypatch.setattr(grasp, "make_controller", lambda *a, **k: make(*a, **{"servo_stiffness": 0.0, **k}))
+    log, m = grasp.run(10.0, script=False, box_mass=3.0)
+    assert m["box_lift_while_held_m"] < grasp.LIFT_MIN_M, m["box_lift_while_held_m"]
+
+
+@pytest.mark.parametrize("box", [{"box_mass": 5.0}, {"box_friction": 0.15}], ids=["5-kg", "friction-0.15"])
+def test_a_box_that_cannot_be_held_is_a_reported_failure_and_the_robot_stands(box):
+    log, m = grasp.run(14.0, script=False, **box)
+    assert m["success"] is False and m["failure_mode"] in ("not_lifted", "dropped", "hold_too_short"), m
+    assert not m["fell"]
+    assert "release" in log.phase, "the controller let go of the box it could not hold"
+    t = np.array(log.t)
+    end = t >= t[-1] - 1.0
+    assert set(np.array(log.phase)[end]) == {"idle"} or m["box_held_s"] == 0.0
+    assert np.max(np.array(log.tilt)[end]) < 0.1, "standing upright at the end"
