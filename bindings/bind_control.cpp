@@ -279,8 +279,10 @@ void bind_control(py::module_& m) {
              "external pull below this is not a pull [N]");
   def_nested(grasp_settings, "max_pull", &GraspControllerSettings::hold, &HoldParameters::max_pull,
              "Hold: a pull beyond this takes the object: release rather than be pulled over [N]");
-  def_nested(grasp_settings, "hold_range", &GraspControllerSettings::hold, &HoldParameters::hold_range,
-             "Hold: the hold pose led this far from where Hold began: the object is taken, release [m]");
+  def_nested(grasp_settings, "max_speed", &GraspControllerSettings::hold, &HoldParameters::max_speed,
+             "Hold: the hold pose's speed limit; a faster pull grows until max_pull [m/s]");
+  def_nested(grasp_settings, "max_bow", &GraspControllerSettings::hold, &HoldParameters::max_bow,
+             "Hold: led so far that the command bows the pelvis this much: the object is taken, release [rad]");
   def_nested(grasp_settings, "slip_distance", &GraspControllerSettings::hold, &HoldParameters::slip_distance,
              "object motion relative to the measured hands that raises the squeeze [m]");
   def_nested(grasp_settings, "slip_gain", &GraspControllerSettings::hold, &HoldParameters::slip_gain,
@@ -298,7 +300,7 @@ void bind_control(py::module_& m) {
                        "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
                        "release_time", "auto_grasp", "auto_lift", "collision_check", "box_size", "approach_offset",
                        "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
-                       "hold_deadband", "max_pull", "hold_range", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
+                       "hold_deadband", "max_pull", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
                        "lost_distance", "lost_angle", "servo_stiffness"});
 
   py::class_<ForceTorque>(m, "ForceTorque", "A six-axis F/T reading in its sensor frame: the distal side's wrench on "
@@ -505,6 +507,7 @@ void bind_control(py::module_& m) {
             d["object_lost"] = i.grasp.object_lost;
             d["object_taken"] = i.grasp.object_taken;
             d["grasp_failed"] = i.grasp_failed;
+            d["commanded_bow"] = i.commanded_bow;
             d["static_torque"] = arr(c.static_torque());
             d["sag_feedforward"] = arr(c.sag_feedforward());
             d["forward"] = arr(i.forward);

@@ -70,6 +70,10 @@ bool cannot_hold(const Controller& c) {
   return lost_or_released(c) || c.data().grasp.object_lost || c.data().grasp.object_taken ||
          c.hold_lag() > 2.0 * c.settings().approach_tolerance;
 }
+// a person leads the held object so far that the robot bows after it: the person takes it
+bool led_too_far(const Controller& c) {
+  return c.data().commanded_bow > c.settings().hold.max_bow;
+}
 bool lifted(const Controller& c) { return c.manipulation_time() >= c.settings().lift_duration; }
 bool opened(const Controller& c) { return c.manipulation_time() >= c.settings().release_time; }
 
@@ -84,6 +88,7 @@ std::array<Controller::Supervisor::Table, 2> transition_tables() {
       {kLift, cannot_hold, kRelease, "object slipped out, taken away or released"},
       {kLift, lifted, kHold, "lifted"},
       {kHold, cannot_hold, kRelease, "object slipped out, taken away or released"},
+      {kHold, led_too_far, kRelease, "led so far the robot bows: taken away"},
       {kRelease, opened, kIdle, "hands open"},
   };
   return {locomotion, manipulation};
@@ -178,11 +183,7 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
     frame_hand_[h] = model_.frame_id(d.hands[h].frame);
     frame_hand_ft_[h] = model_.frame_id(d.hands[h].ft_frame);
   }
-  // the legs: the joints on the paths from the base to the feet
-  leg_joint_.assign(model_.njoints, false);
-  for (int f = 0; f < 2; ++f)
-    for (int b = model_.frames[model_.frame_id(d.feet[f].frame)].body; b > 0; b = model_.body_parent[b])
-      if (model_.body_joint[b] >= 0) leg_joint_[model_.body_joint[b]] = true;
+  for (int f = 0; f < 2; ++f) frame_sole_[f] = model_.frame_id(d.feet[f].frame);
   static_torque_ = Eigen::VectorXd::Zero(model_.njoints);
   sag_feedforward_ = Eigen::VectorXd::Zero(model_.njoints);
   standing_foot_ = {ik_data_->target_position[task_left_foot_], ik_data_->target_position[task_right_foot_]};
@@ -273,28 +274,47 @@ double GraspController::hold_lag() const {
   return lag;
 }
 
-// The servos' sag above the pelvis: the static torques of the torso and arm joints at the
-// measured posture (gravity; while lifting and holding the object's vertical load on each hand,
-// its squeeze left out: fed forward it would push the hands into the object) over the servo
-// stiffness, low-passed. The legs are left out: their torques come from the ankle F/T wrenches,
-// whose dynamic part fed back through the servos rocked the robot standing.
-void GraspController::update_sag_feedforward(const std::array<Eigen::Vector3d, 2>& F_world) {
-  const RobotData& rd = estimator_.robot();
+// The servos' sag: the static torques of the commanded posture over the servo stiffness. The
+// loads: gravity; while lifting and holding the object's vertical load on each hand (wrist F/T, its
+// squeeze left out: fed forward it would push the hands into the object); the ground's reaction,
+// the total weight shared between the feet in contact by where the loads' centroid falls between
+// them (feet measured through the ankle F/T and fed back rocked the robot standing). All from the
+// command, so nothing measured but the hands' loads and the contacts feeds back.
+void GraspController::update_sag_feedforward(const RobotData& at, const std::array<bool, 2>& contact) {
+  const bool carrying = data_.manipulation == Manipulation::Lift || data_.manipulation == Manipulation::Hold;
+  double weight = model_.total_mass * kGravity;   // [N]
+  Eigen::Vector3d centroid = weight * at.com;      // weighted [N.m]
   int n = 0;
-  if (data_.manipulation == Manipulation::Lift || data_.manipulation == Manipulation::Hold) {
-    for (int h = 0; h < 2; ++h) {
-      ExternalWrench& w = wrenches_[n++];
-      w.body = model_.frames[frame_hand_[h]].body;
-      w.point = frame_placement(model_, rd, frame_hand_[h]).translation();
-      w.force = Eigen::Vector3d(0.0, 0.0, F_world[h].z() - force_bias_[h].z());  // the object's weight on the hand
-      w.moment.setZero();
-    }
+  for (int h = 0; h < 2 && carrying; ++h) {
+    ExternalWrench& w = wrenches_[n++];
+    w.body = model_.frames[frame_hand_[h]].body;
+    w.point = frame_position(model_, at, frame_hand_[h]);
+    w.force = Eigen::Vector3d(0.0, 0.0, std::min(hand_load_z_[h], 0.0));  // the object pulls the hand down
+    w.moment.setZero();
+    weight -= w.force.z();
+    centroid -= w.force.z() * w.point;
   }
-  static_joint_torques(model_, rd, wrenches_.data(), n, kGravity, static_torque_);
+  centroid /= weight;
+  std::array<Eigen::Vector3d, 2> sole;
+  for (int f = 0; f < 2; ++f) sole[f] = frame_position(model_, at, frame_sole_[f]);
+  Eigen::Vector2d d = (sole[kLeft] - sole[kRight]).head<2>();
+  double share_left = contact[kLeft] == contact[kRight]
+                          ? std::clamp((centroid.head<2>() - sole[kRight].head<2>()).dot(d) / d.squaredNorm(), 0.0, 1.0)
+                          : (contact[kLeft] ? 1.0 : 0.0);
+  const Eigen::Vector2d off = centroid.head<2>() - (sole[kRight].head<2>() + share_left * d);  // centroid off the feet's line
+  for (int f = 0; f < 2; ++f) {
+    const double share = f == kLeft ? share_left : 1.0 - share_left;
+    ExternalWrench& w = wrenches_[n++];
+    w.body = model_.frames[frame_sole_[f]].body;
+    w.point = sole[f];
+    w.point.head<2>() += off;
+    w.force = Eigen::Vector3d(0.0, 0.0, share * weight);
+    w.moment.setZero();
+  }
+  static_joint_torques(model_, at, wrenches_.data(), n, kGravity, static_torque_);
   const double a = s_.dt / (kSagFilterTime + s_.dt);
   for (int j = 0; j < model_.njoints; ++j) {
-    const double target =
-        leg_joint_[j] ? 0.0 : std::clamp(static_torque_(j) / s_.servo_stiffness, -kMaxSagFeedforward, kMaxSagFeedforward);
+    const double target = std::clamp(static_torque_(j) / s_.servo_stiffness, -kMaxSagFeedforward, kMaxSagFeedforward);
     sag_feedforward_(j) += a * (target - sag_feedforward_(j));
   }
 }
@@ -410,7 +430,7 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       data_.measured_hand[h].q = quat_from_matrix(R_w_ * T.linear());
     }
     data_.forward = heading(q_cmd_, description_.base_forward);
-    if (s_.servo_stiffness > 0.0) update_sag_feedforward(F_world);
+    for (int h = 0; h < 2; ++h) hand_load_z_[h] = F_world[h].z() - force_bias_[h].z();
     lap(kEstimate);
 
     // 3. reachability, amortised: every check_period a few IK iterations from the last check's
@@ -482,6 +502,12 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       data_.commanded_hand[h].q = quat_from_matrix(T.linear());
     }
     data_.com = at_cmd->com;
+    if (s_.servo_stiffness > 0.0) update_sag_feedforward(*at_cmd, est.contact);
+    {
+      const Eigen::Vector3d z = quat_to_matrix(quat_normalize(q_cmd_.segment<4>(3))).col(2);
+      const Eigen::Vector3d z0 = quat_to_matrix(quat_normalize(q_standing_.segment<4>(3))).col(2);
+      data_.commanded_bow = std::acos(std::clamp(z.dot(z0), -1.0, 1.0));
+    }
     // the command's CoM against the feet the control IK holds hard (its contacts)
     const unsigned commanded = checker_->contact_mask(*ik_data_);
     data_.com_margin = commanded ? checker_->support_margin(*feas_data_, *at_cmd, data_.com.head<2>(), commanded) : -1.0;
@@ -587,7 +613,8 @@ const std::vector<SettingField>& setting_fields() {
       num("hold_admittance", [](S& s) { return &s.hold.admittance; }, 0.0, 10.0, closed, "[m/(N s)]"),
       num("hold_deadband", [](S& s) { return &s.hold.deadband; }, 0.0, 1000.0, closed, "[N]"),
       num("max_pull", [](S& s) { return &s.hold.max_pull; }, 0.0, 10000.0, open, "[N]"),
-      num("hold_range", [](S& s) { return &s.hold.hold_range; }, 0.0, 10.0, open, "[m]"),
+      num("max_speed", [](S& s) { return &s.hold.max_speed; }, 0.0, 100.0, open, "[m/s]"),
+      num("max_bow", [](S& s) { return &s.hold.max_bow; }, 0.0, 3.14159265358979, open, "[rad]"),
       num("slip_distance", [](S& s) { return &s.hold.slip_distance; }, 0.0, 1.0, open, "[m]"),
       num("slip_gain", [](S& s) { return &s.hold.slip_gain; }, 1.0, 10.0, closed, "[-]"),
       num("max_squeeze", [](S& s) { return &s.hold.max_squeeze; }, 0.0, 1000.0, closed, "[N]"),

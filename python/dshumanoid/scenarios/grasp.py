@@ -84,11 +84,10 @@ def make_controller(model, q_standing, *, dt=0.005, collision=True, cache_dir=No
     s.dt = dt
     s.box_size = np.array(box_size, dtype=float)
     s.reach_tolerance = 0.03
-    # the simulated servos' stiffness: the command compensates their sag above the pelvis
+    # the simulated servos' stiffness: the command compensates their sag (the static torques over it)
     from ..sim.icub_mujoco import IcubSimSettings
     s.servo_stiffness = IcubSimSettings.kp
-    # The legs' servos still sag under the box's weight (1-2 cm at the hands): command 12 cm for a
-    # lift of at least 10 cm.
+    # 12 cm commanded: what is left of the sag (about 1 cm at the hands with 3 kg) keeps the lift >= 10 cm
     s.lift_height = 0.12
     for name, value in settings.items():
         setattr(s, name, value)

@@ -42,7 +42,8 @@ def make_world(placements: Sequence, control_substeps: int = 5):
 def run_placed_grasps(placements: Sequence, duration: float = 20.0, *, collision: bool = True) -> dict:
     """Runs one GraspController per robot for `duration` [s]; returns per robot (MuJoCo ground
     truth): box rise [m] at the end and its max, the controller phases seen, the median squeeze of
-    each hand on the box during Hold from MuJoCo's contact forces [N] (and F_d), self-contact
+    each hand on the box during Hold from MuJoCo's contact forces [N] (and the controller's median
+    F_d then, raised above F_max by a slip), self-contact
     ticks, min base height [m], plus the loop's RunStats."""
     from ..sim.loop import run
 
@@ -57,7 +58,8 @@ def run_placed_grasps(placements: Sequence, duration: float = 20.0, *, collision
             raise RuntimeError("MuJoCo and controller joint orders differ")
         ctrls[r] = make_controller(model, q0, dt=world.control_dt, collision=collision)
     start = {r: world.object_pose(world.target_object(r))[0].copy() for r in names}
-    log = {r: {"rise": [], "phases": set(), "self_contact_ticks": 0, "min_base_z": math.inf, "squeeze": []}
+    log = {r: {"rise": [], "phases": set(), "self_contact_ticks": 0, "min_base_z": math.inf, "squeeze": [],
+               "squeeze_desired": []}
            for r in names}
 
     def record(w):
@@ -70,6 +72,7 @@ def run_placed_grasps(placements: Sequence, duration: float = 20.0, *, collision
                 # (horizontal part; the vertical part is the friction carrying the box)
                 pushes = [w.contact_wrench(box, w.prefix(r) + hand)[:2] for hand in ("l_hand", "r_hand")]
                 L["squeeze"].append([float(np.linalg.norm(f)) for f in pushes])
+                L["squeeze_desired"].append(ctrls[r].info()["squeeze_limit"])  # F_d, raised on a slip
             L["phases"].add(ctrls[r].phase)
             L["self_contact_ticks"] += bool(w.self_contacts(r))
             L["min_base_z"] = min(L["min_base_z"], float(w.base_pose(r)[0][2]))
@@ -81,7 +84,7 @@ def run_placed_grasps(placements: Sequence, duration: float = 20.0, *, collision
         sq = np.array(log[r]["squeeze"]).reshape(-1, 2)
         out[r] = {"final_rise_m": float(rise[-1]), "max_rise_m": float(rise.max()), "phases": sorted(log[r]["phases"]),
                   "squeeze_N": np.median(sq, axis=0).tolist() if len(sq) else None,
-                  "squeeze_desired_N": ctrls[r].settings.F_max,
+                  "squeeze_desired_N": float(np.median(log[r]["squeeze_desired"])) if len(sq) else None,
                   "self_contact_ticks": log[r]["self_contact_ticks"], "min_base_z_m": log[r]["min_base_z"],
                   "final_phase": ctrls[r].phase}
     return out

@@ -431,10 +431,10 @@ TEST(Controller, WristForceBiasIsRetakenWhileTheHandsAreFree) {
   EXPECT_NEAR(approach_force, phantom.norm(), 1e-6) << "[N] the bias is frozen once the hands move";
 }
 
-// The sag feed-forward: off, the command is the IK's; with the servo stiffness, the torso and arm
-// targets lead by their static torques over it (the legs' stay), and the model's static torques
-// are those of model/statics.hpp at the measured posture.
-TEST(Controller, SagFeedforwardAddsTheUpperBodysStaticTorquesOverTheServoStiffness) {
+// The sag feed-forward: off, the command is the IK's; with the servo stiffness the targets lead by
+// the commanded posture's static torques over it: the torso and arms by their gravity torques, the
+// legs standing symmetric by what each holds of half the weight, pushed up at the CoM's projection.
+TEST(Controller, SagFeedforwardAddsTheCommandsStaticTorquesOverTheServoStiffness) {
   const RobotModel& model = icub();
   const Eigen::VectorXd q0 = standing(model);
   GraspControllerSettings s = box_settings();
@@ -448,20 +448,29 @@ TEST(Controller, SagFeedforwardAddsTheUpperBodysStaticTorquesOverTheServoStiffne
     off.step(in);
     on.step(in);
   }
-  const Eigen::VectorXd ik = on.command().tail(model.njoints);
   EXPECT_LT((off.joint_command().position - off.command().tail(model.njoints)).norm(), 1e-12) << "off: the IK's command";
   RobotData d = model.create_data();
-  forward_kinematics(model, d, q0);  // the measured posture: the sensors read q0
+  forward_kinematics(model, d, on.command());
   center_of_mass(model, d);
-  Eigen::VectorXd tau(model.njoints);
-  static_joint_torques(model, d, nullptr, 0, 9.81, tau);
+  const int nj = model.njoints;
+  Eigen::VectorXd gravity(nj), legs(nj);
+  static_joint_torques(model, d, nullptr, 0, 9.81, gravity);
+  std::array<ExternalWrench, 2> half;
+  for (int f = 0; f < 2; ++f) {
+    const int sole = model.frame_id(f == 0 ? "l_sole" : "r_sole");
+    half[f].body = model.frames[sole].body;
+    half[f].point = frame_position(model, d, sole);
+    half[f].point.x() = d.com.x();  // feet side by side: the CoM's projection along them
+    half[f].force = Eigen::Vector3d(0, 0, 0.5 * model.total_mass * 9.81);
+  }
+  static_joint_torques(model, d, half.data(), 2, 9.81, legs);
+  const Eigen::VectorXd lead = on.joint_command().position - on.command().tail(nj);
   const int shoulder = model.joint_id("l_shoulder_pitch"), torso = model.joint_id("torso_pitch"),
-            knee = model.joint_id("l_knee");
-  EXPECT_GT(std::abs(tau(shoulder)), 0.5) << "[N.m] the arm's weight";
-  EXPECT_GT(std::abs(tau(knee)), 1.0) << "[N.m] the legs carry the robot";
-  for (int j : {shoulder, torso})
-    EXPECT_NEAR(on.joint_command().position(j) - ik(j), tau(j) / 300.0, 1e-6) << model.joint_names[j];
-  EXPECT_DOUBLE_EQ(on.joint_command().position(knee), ik(knee)) << "the legs are not compensated";
+            knee = model.joint_id("l_knee"), ankle = model.joint_id("r_ankle_pitch");
+  EXPECT_GT(std::abs(gravity(shoulder)), 0.5) << "[N.m] the arm's weight";
+  for (int j : {shoulder, torso}) EXPECT_NEAR(lead(j), gravity(j) / 300.0, 1e-6) << model.joint_names[j];
+  EXPECT_GT(std::abs(legs(knee)), 1.0) << "[N.m] the knee carries the robot";
+  for (int j : {knee, ankle}) EXPECT_NEAR(lead(j), legs(j) / 300.0, 2e-4) << model.joint_names[j];
 }
 
 // A grasp under way (Grasp: squeezing) when the object is taken out of reach: tau_x falls in the

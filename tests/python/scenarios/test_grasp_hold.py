@@ -57,9 +57,10 @@ def test_without_the_sag_feedforward_3_kg_is_not_lifted_to_the_lift_height(monke
 @pytest.mark.parametrize("box", [{"box_mass": 5.0}, {"box_friction": 0.15}], ids=["5-kg", "friction-0.15"])
 def test_a_box_that_cannot_be_held_is_a_reported_failure_and_the_robot_stands(box):
     log, m = grasp.run(14.0, script=False, **box)
-    assert m["success"] is False and m["failure_mode"] in ("not_lifted", "dropped", "hold_too_short"), m
+    assert m["success"] is False and m["failure_mode"] in ("not_lifted", "dropped", "hold_too_short", "tilted"), m
     assert not m["fell"]
-    assert "release" in log.phase, "the controller let go of the box it could not hold"
+    # it lets go of a box slipping out; a box it lifts but holds pitched beyond the limit it keeps, reported
+    assert "release" in log.phase or m["failure_mode"] == "tilted", "the controller let go of the box it could not hold"
     t = np.array(log.t)
     end = t >= t[-1] - 1.0
     assert set(np.array(log.phase)[end]) == {"idle"} or m["box_held_s"] == 0.0

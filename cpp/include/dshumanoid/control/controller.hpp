@@ -52,9 +52,9 @@ struct GraspControllerSettings {
   BoxGraspParameters box;                  // box size [m], approach offset [m], closing rate
   HoldParameters hold;                     // Lift and Hold: admittance to a pull, slip detection
   // The joints' position-servo stiffness [N.m/rad] (0: off). A PD servo sags by torque / stiffness
-  // under the robot's weight and the loads; above the pelvis the command adds the static torques
-  // (gravity, the hands' vertical load while lifting and holding) divided by it, so the torso and
-  // arms settle where the IK put them (the legs are not compensated: controller.cpp says why).
+  // under the robot's weight and the loads; the command adds the static torques of the commanded
+  // posture (gravity, the hands' vertical load while lifting and holding, the feet's share of the
+  // ground reaction) divided by it, so the joints settle where the IK put them.
   double servo_stiffness = 0.0;
   // Gauss-Newton iterations of the control IK per tick: one step from the last command tracks
   // the DS at 200 Hz (the next tick corrects what the linearisation missed, docs/benchmarks.md)
@@ -105,7 +105,8 @@ struct GraspControllerSettings {
 ///   hold_admittance: 0.02           # Hold: hold-pose rate per newton of pull [m/(N s)]
 ///   hold_deadband: 3.0              # pull below this is no pull [N]
 ///   max_pull: 25.0                  # a pull beyond this takes the object: release [N]
-///   hold_range: 0.25                # the hold pose led this far from Hold's start: release [m]
+///   max_speed: 0.15                 # the hold pose's speed limit [m/s]
+///   max_bow: 0.15                   # Hold: led until the command bows the pelvis this much: release [rad]
 ///   slip_distance: 0.01             # slip that raises the squeeze [m]
 ///   slip_gain: 1.25                 # F_d multiplier per slip_distance
 ///   max_squeeze: 40.0               # F_d limit on slip [N]
@@ -196,6 +197,7 @@ struct ControllerData {
   Manipulation manipulation = Manipulation::Idle;
   double manipulation_since = 0.0;                 // time the manipulation state was entered [s]
   bool grasp_requested = false, lift_requested = false, release_requested = false;  // user requests
+  double commanded_bow = 0.0;  // the command's pelvis tilt from the standing one [rad]
   bool grasp_failed = false;  // the object slipped out (released); auto_grasp waits for request_grasp()
   // 5 behaviours
   GraspBehaviourOutput grasp;                      // hand targets and the DS state
@@ -262,7 +264,7 @@ class GraspController {
 
  private:
   void on_transition(int region, int from, int to);
-  void update_sag_feedforward(const std::array<Eigen::Vector3d, 2>& F_world);
+  void update_sag_feedforward(const RobotData& at, const std::array<bool, 2>& contact);
   void stand_task_targets();
 
   const RobotModel& model_;
@@ -285,8 +287,9 @@ class GraspController {
   std::array<int, 2> frame_hand_{-1, -1}, frame_hand_ft_{-1, -1};
   // sag feed-forward: the static torques [N.m] at the measured posture, their command offset [rad]
   Eigen::VectorXd static_torque_, sag_feedforward_;
-  std::array<ExternalWrench, 2> wrenches_;
-  std::vector<bool> leg_joint_;  // on a path from the base to a foot (njoints)
+  std::array<ExternalWrench, 4> wrenches_;      // the hands' loads, the feet's reactions
+  std::array<double, 2> hand_load_z_{0.0, 0.0};  // the object's vertical force on each hand (wrist F/T less bias) [N]
+  std::array<int, 2> frame_sole_{-1, -1};
   Eigen::Vector3d standing_forward_ = Eigen::Vector3d::UnitX();
   std::array<Eigen::Vector3d, 2> standing_foot_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   std::array<Quat, 2> standing_foot_q_{Quat(1, 0, 0, 0), Quat(1, 0, 0, 0)};

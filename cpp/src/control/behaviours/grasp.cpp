@@ -94,7 +94,6 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     const Eigen::Vector3d net = measured_force[kLeft] + measured_force[kRight];
     if (!loaded_) {
       hold_load_ = net;
-      hold_start_ = hold_pose_.x;
       loaded_ = true;
     }
     out_.external_force = hold_load_ - net;
@@ -102,9 +101,9 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     if (n > s_.hold.max_pull) out_.object_taken = true;
     target_twist = Twist{};
     if (n > s_.hold.deadband) target_twist.v = s_.hold.admittance * (1.0 - s_.hold.deadband / n) * out_.external_force;
+    const double speed = target_twist.v.norm();
+    if (speed > s_.hold.max_speed) target_twist.v *= s_.hold.max_speed / speed;
     hold_pose_.x += target_twist.v * dt;
-    // led this far the robot would bow after it: the person takes the object
-    if ((hold_pose_.x - hold_start_).norm() > s_.hold.hold_range) out_.object_taken = true;
     target = hold_pose_;  // its velocity fed forward (eq. 13): the hands do not lag it and overshoot at a let-go
   }
   if (mode != Manipulation::Hold) out_.external_force.setZero();

@@ -25,7 +25,8 @@ struct HoldParameters {
   double admittance = 0.02;     // Hold: the hold pose moves at this rate per newton of external pull [m/(N s)]
   double deadband = 3.0;        // external pull below this is not a pull (dynamics, sensor noise) [N]
   double max_pull = 25.0;       // a pull beyond this takes the object: let go rather than be pulled over [N]
-  double hold_range = 0.25;     // the hold pose pulled this far from where Hold began: taken away [m]
+  double max_speed = 0.15;      // the hold pose's speed limit: a faster pull grows until max_pull [m/s]
+  double max_bow = 0.15;        // led so far that the command bows the pelvis this much: taken away [rad]
   double slip_distance = 0.01;  // object motion relative to the hands that raises the squeeze [m]
   double slip_gain = 1.25;      // F_d multiplier per slip_distance slipped
   double max_squeeze = 40.0;    // the squeeze a slip may raise F_d to [N]
@@ -61,7 +62,7 @@ struct GraspBehaviourOutput {
   double slip_angle = 0.0;     // its rotation relative to the measured hands since the grip [rad]
   double squeeze_limit = 0.0;  // F_d's magnitude now (F_max, raised on slip) [N]
   bool object_lost = false;    // slipped lost_distance or turned lost_angle: the grasp failed
-  bool object_taken = false;   // pulled beyond max_pull or hold_range: someone takes the object
+  bool object_taken = false;   // pulled beyond max_pull: someone takes the object
 };
 
 class GraspBehaviour {
@@ -105,7 +106,6 @@ class GraspBehaviour {
   // Lift and Hold: the squeeze offsets' common shift frozen at Lift's start; the load at Hold's
   // start; where the object sat in the hands at the grip and at the last slip
   Eigen::Vector3d common_offset_ = Eigen::Vector3d::Zero(), hold_load_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d hold_start_ = Eigen::Vector3d::Zero();  // the hold pose at Hold's start [m]
   bool gripped_ = false, loaded_ = false;
   Eigen::Vector3d grip_offset_ = Eigen::Vector3d::Zero(), slip_anchor_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d grip_rotation_ = Eigen::Matrix3d::Identity(), slip_rotation_ = Eigen::Matrix3d::Identity();  // hand_R_object
