@@ -282,7 +282,7 @@ void bind_control(py::module_& m) {
   def_nested(grasp_settings, "max_speed", &GraspControllerSettings::hold, &HoldParameters::max_speed,
              "Hold: the hold pose's speed limit; a faster pull grows until max_pull [m/s]");
   def_nested(grasp_settings, "max_bow", &GraspControllerSettings::hold, &HoldParameters::max_bow,
-             "Hold: led so far that the command bows the pelvis this much: the object is taken, release [rad]");
+             "Hold: led so far that the command bows the pelvis forward this much: the object is taken, release [rad]");
   def_nested(grasp_settings, "slip_distance", &GraspControllerSettings::hold, &HoldParameters::slip_distance,
              "object motion relative to the measured hands that raises the squeeze [m]");
   def_nested(grasp_settings, "slip_gain", &GraspControllerSettings::hold, &HoldParameters::slip_gain,

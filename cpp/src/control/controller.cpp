@@ -504,9 +504,11 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
     data_.com = at_cmd->com;
     if (s_.servo_stiffness > 0.0) update_sag_feedforward(*at_cmd, est.contact);
     {
+      // forward pitch of the base's z axis (a sideways lean to reach across is not a bow)
+      const Eigen::Vector3d up = Eigen::Vector3d::UnitZ(), f = data_.forward;
       const Eigen::Vector3d z = quat_to_matrix(quat_normalize(q_cmd_.segment<4>(3))).col(2);
       const Eigen::Vector3d z0 = quat_to_matrix(quat_normalize(q_standing_.segment<4>(3))).col(2);
-      data_.commanded_bow = std::acos(std::clamp(z.dot(z0), -1.0, 1.0));
+      data_.commanded_bow = std::atan2(z.dot(f), z.dot(up)) - std::atan2(z0.dot(f), z0.dot(up));
     }
     // the command's CoM against the feet the control IK holds hard (its contacts)
     const unsigned commanded = checker_->contact_mask(*ik_data_);

@@ -63,9 +63,10 @@ class GraspControllerSettings:
     max_pull: float
     """Hold: a pull beyond this takes the object: release rather than be pulled over [N] (25)"""
     max_speed: float
-    """Hold: the hold pose's speed limit; a faster pull grows until max_pull [m/s] (0.15)"""
+    """Hold: the hold pose's speed limit; a faster pull grows until max_pull [m/s] (0.25)"""
     max_bow: float
-    """Hold: led so far that the command bows the pelvis this much: the object is taken, release [rad] (0.15)"""
+    """Hold: led so far that the command bows the pelvis forward this much: the object is taken, release [rad]
+    (0.2)"""
     servo_stiffness: float
     """the joints' position-servo stiffness [N.m/rad]: the command adds the static torques of the torso and arm
     joints at the measured posture over it, so those servos do not sag (0: off) (0)"""
@@ -261,7 +262,7 @@ class GraspController:
         reach_balanced, reach_collision_free, measured_hand_pos ((2, 3), from the encoders), in Lift and
         Hold: external_force (the pull on the object beyond its load [N], Hold), slip (the object's motion
         relative to the measured hands since the grip [m]), slip_angle (its rotation in the grip [rad]),
-        squeeze_limit (F_d's magnitude now [N]), object_lost, object_taken (pulled beyond max_pull); commanded_bow (the command's pelvis tilt from standing [rad]);
+        squeeze_limit (F_d's magnitude now [N]), object_lost, object_taken (pulled beyond max_pull); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
         grasp_failed (the object slipped out and was released: auto_grasp waits for request_grasp()); seconds (the tick [s]), stage_seconds ({stage: [s]},
         each on its own clock), error."""
 

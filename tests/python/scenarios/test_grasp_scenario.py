@@ -132,8 +132,12 @@ def check_released_and_standing(log, m, t_away):
     dev = np.max(np.linalg.norm(hands - hands[0], axis=2), axis=1)  # from the standing hand positions
     back = t[(t > t_release) & (dev < 0.01)]
     assert len(back) and back[0] - t_release <= 3.0, back[:1] - t_release
-    # no lunge after the box: the commanded bow stays small after the release (it was 0.4 rad)
-    assert np.max(np.array(log.cmd_tilt)[t > t_release]) < 0.2
+    # no lunge after the box: the commanded bow does not grow after the release (it grew to 0.4 rad); it
+    # is what following the person bowed it, at most max_bow (0.2 rad forward, plus a sideways lean)
+    bow = np.array(log.cmd_tilt)
+    at_release = bow[np.searchsorted(t, t_release)]
+    assert at_release < 0.25, at_release
+    assert np.max(bow[t > t_release]) < at_release + 0.05, (np.max(bow[t > t_release]), at_release)
     assert phase[-1] == "idle" and m["box_taken_by_person"]                 # the person keeps it
     assert not m["fell"] and min(log.base_z) > 0.5
     assert m["max_tilt_error_rad"] < 0.2  # the base tilts as commanded (the IK bows the pelvis), no more

@@ -105,8 +105,8 @@ struct GraspControllerSettings {
 ///   hold_admittance: 0.02           # Hold: hold-pose rate per newton of pull [m/(N s)]
 ///   hold_deadband: 3.0              # pull below this is no pull [N]
 ///   max_pull: 25.0                  # a pull beyond this takes the object: release [N]
-///   max_speed: 0.15                 # the hold pose's speed limit [m/s]
-///   max_bow: 0.15                   # Hold: led until the command bows the pelvis this much: release [rad]
+///   max_speed: 0.25                 # the hold pose's speed limit [m/s]
+///   max_bow: 0.2                    # Hold: led until the command bows the pelvis forward this much: release [rad]
 ///   slip_distance: 0.01             # slip that raises the squeeze [m]
 ///   slip_gain: 1.25                 # F_d multiplier per slip_distance
 ///   max_squeeze: 40.0               # F_d limit on slip [N]
@@ -197,7 +197,7 @@ struct ControllerData {
   Manipulation manipulation = Manipulation::Idle;
   double manipulation_since = 0.0;                 // time the manipulation state was entered [s]
   bool grasp_requested = false, lift_requested = false, release_requested = false;  // user requests
-  double commanded_bow = 0.0;  // the command's pelvis tilt from the standing one [rad]
+  double commanded_bow = 0.0;  // the command's forward pitch of the pelvis from the standing one [rad]
   bool grasp_failed = false;  // the object slipped out (released); auto_grasp waits for request_grasp()
   // 5 behaviours
   GraspBehaviourOutput grasp;                      // hand targets and the DS state

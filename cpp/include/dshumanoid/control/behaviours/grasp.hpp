@@ -25,8 +25,8 @@ struct HoldParameters {
   double admittance = 0.02;     // Hold: the hold pose moves at this rate per newton of external pull [m/(N s)]
   double deadband = 3.0;        // external pull below this is not a pull (dynamics, sensor noise) [N]
   double max_pull = 25.0;       // a pull beyond this takes the object: let go rather than be pulled over [N]
-  double max_speed = 0.15;      // the hold pose's speed limit: a faster pull grows until max_pull [m/s]
-  double max_bow = 0.15;        // led so far that the command bows the pelvis this much: taken away [rad]
+  double max_speed = 0.25;      // the hold pose's speed limit: a faster pull grows until max_pull [m/s]
+  double max_bow = 0.2;         // led so far that the command bows the pelvis forward this much: taken away [rad]
   double slip_distance = 0.01;  // object motion relative to the hands that raises the squeeze [m]
   double slip_gain = 1.25;      // F_d multiplier per slip_distance slipped
   double max_squeeze = 40.0;    // the squeeze a slip may raise F_d to [N]
