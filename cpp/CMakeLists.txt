@@ -40,6 +40,9 @@ add_library(dshumanoid_core STATIC
   src/learn/trajectory_metrics.cpp
   src/learn/pc_gmm.cpp
   src/learn/lpvds_fit.cpp
+  src/walking/three_lp.cpp
+  src/walking/gait.cpp
+  src/walking/time_projection.cpp
 )
 set_target_properties(dshumanoid_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(dshumanoid_core PUBLIC
