@@ -13,6 +13,7 @@ pybind11_add_module(_core MODULE
   bind_control.cpp
   bind_learn.cpp
   bind_learn_metrics.cpp
+  bind_walking.cpp
 )
 target_link_libraries(_core PRIVATE dshumanoid_core)
 install(TARGETS _core DESTINATION dshumanoid)

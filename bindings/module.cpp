@@ -1,4 +1,4 @@
-// dshumanoid._core: one submodule per C++ folder (math, model, ds, collision, ik, control, learn, bench).
+// dshumanoid._core: one submodule per C++ folder (math, model, ds, collision, ik, control, learn, walking, bench).
 #include <pybind11/pybind11.h>
 
 #include <stdexcept>
@@ -20,6 +20,7 @@ void bind_control(py::module_& m);
 void bind_robot_description(py::module_& m);
 void bind_learn(py::module_& m);
 void bind_learn_metrics(py::module_& m);
+void bind_walking(py::module_& m);
 
 namespace {
 
@@ -76,8 +77,11 @@ PYBIND11_MODULE(_core, m) {
   bind_control(control);
   bind_learn(learn);
   bind_learn_metrics(learn);
+  auto walking = submodule("walking", "3LP walking model, periodic gait and time-projection footstep control (Sec. III)",
+                           "dshumanoid.walking");
+  bind_walking(walking);
   // `import dshumanoid._core.ik` and pickles that name the core path (older ones) find the submodules
   py::dict modules = py::module_::import("sys").attr("modules");
-  for (const auto& sub : {model, math, bench, ds, collision, ik, control, learn})
+  for (const auto& sub : {model, math, bench, ds, collision, ik, control, learn, walking})
     modules[py::str(sub.attr("__name__"))] = sub;
 }

@@ -8,7 +8,7 @@ from pathlib import Path
 #: The public modules; each name in their __all__ gets a section.
 PUBLIC_MODULES = ["dshumanoid", "dshumanoid.campaign", "dshumanoid.collision", "dshumanoid.control",
                   "dshumanoid.conventions", "dshumanoid.ds", "dshumanoid.ik", "dshumanoid.learn", "dshumanoid.learn.example",
-                  "dshumanoid.models", "dshumanoid.sim", "dshumanoid.sim.viewer"]
+                  "dshumanoid.models", "dshumanoid.sim", "dshumanoid.sim.viewer", "dshumanoid.walking"]
 
 
 def build(out: Path) -> list[Path]:

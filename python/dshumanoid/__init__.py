@@ -47,7 +47,7 @@ from .conventions import (  # noqa: E402
     velocity_to_mujoco,
     velocity_to_pinocchio,
 )
-from . import collision, control, conventions, ds, ik, learn, models  # noqa: E402
+from . import collision, control, conventions, ds, ik, learn, models, walking  # noqa: E402
 
 __version__ = "0.1.0"
 
@@ -87,4 +87,5 @@ __all__ = [
     "velocity_from_pinocchio",
     "velocity_to_mujoco",
     "velocity_to_pinocchio",
+    "walking",
 ]

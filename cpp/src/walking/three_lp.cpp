@@ -70,6 +70,14 @@ Eigen::Vector3d hip_point(const RobotModel& model, const RobotData& data, int to
   return 0.5 * ((o1 + t1 * a1) + (o2 + t2 * a2));
 }
 
+// The falling mode grows as exp(omega t): a long enough phase leaves the doubles.
+template <class Matrix>
+void require_finite_transition(const Matrix& E, const char* phase, double t) {
+  if (!E.allFinite())
+    throw std::runtime_error(std::string("3LP ") + phase + " transition over t = " + num(t) +
+                             " s overflowed (the falling mode grows exponentially): use a shorter phase");
+}
+
 // Index names of the augmented states (three_lp.hpp documents the order).
 enum Ss { kS = 0, kP, kSd, kPd, kH, kRH, kM, kRM, kF, kT, kWH, kWM };
 enum Ds { kDsS = 0, kDsP, kDsSd, kDsPd, kTr, kLd, kDsF, kDsT, kWs, kWtr, kWld };
@@ -308,12 +316,16 @@ DoubleSupportMatrix ThreeLp::double_support_system(double duration) const {
 
 SingleSupportMatrix ThreeLp::single_support_transition(double duration, double t) const {
   require_phase_time(duration, t, "single support");
-  return (single_support_system(duration) * t).exp();
+  const SingleSupportMatrix E = (single_support_system(duration) * t).exp();
+  require_finite_transition(E, "single support", t);
+  return E;
 }
 
 DoubleSupportMatrix ThreeLp::double_support_transition(double duration, double t) const {
   require_phase_time(duration, t, "double support");
-  return (double_support_system(duration) * t).exp();
+  const DoubleSupportMatrix E = (double_support_system(duration) * t).exp();
+  require_finite_transition(E, "double support", t);
+  return E;
 }
 
 Eigen::Matrix<double, kSingleSupportStates, 1> ThreeLp::single_support_initial(int axis, const ThreeLpState& start,

@@ -32,10 +32,12 @@ void TimeProjectionSettings::check() const {
     throw std::invalid_argument("time projection lqr_exponent must be finite, got " + num(lqr_exponent));
   if (!(max_adjustment > 0.0) || !std::isfinite(max_adjustment))
     throw std::invalid_argument("time projection max_adjustment must be positive and finite, got " + num(max_adjustment));
-  if (table_size < 2) throw std::invalid_argument("time projection table_size must be at least 2, got " + std::to_string(table_size));
-  if (max_riccati_iterations < 1)
-    throw std::invalid_argument("time projection max_riccati_iterations must be at least 1, got " +
-                                std::to_string(max_riccati_iterations));
+  if (table_size < 2 || table_size > kMaxTableSize)
+    throw std::invalid_argument("time projection table_size must be in [2, " + std::to_string(kMaxTableSize) + "], got " +
+                                std::to_string(table_size));
+  if (max_riccati_iterations < 1 || max_riccati_iterations > kMaxRiccatiIterations)
+    throw std::invalid_argument("time projection max_riccati_iterations must be in [1, " +
+                                std::to_string(kMaxRiccatiIterations) + "], got " + std::to_string(max_riccati_iterations));
   if (!(riccati_tolerance > 0.0) || !std::isfinite(riccati_tolerance))
     throw std::invalid_argument("time projection riccati_tolerance must be positive and finite, got " +
                                 num(riccati_tolerance));

@@ -7,3 +7,4 @@ from . import ik as ik
 from . import learn as learn
 from . import math as math
 from . import model as model
+from . import walking as walking

@@ -254,6 +254,8 @@ TEST(ThreeLp, BadParametersAreNamed) {
   expect_error([&] { model.single_support(ThreeLpState{}, in, 0.4, 0.4); }, {"hip_torque_ramp[0]", "finite"});
   expect_error([&] { model.single_support(ThreeLpState{}, ThreeLpInputs{}, 0.4, 0.5); }, {"time t", "[0, duration = 0.4]"});
   expect_error([&] { model.double_support(ThreeLpState{}, ThreeLpInputs{}, 0.0, 0.0); }, {"double support duration", "positive"});
+  expect_error<std::runtime_error>([&] { model.single_support(ThreeLpState{}, ThreeLpInputs{}, 500.0, 500.0); },
+                                   {"single support transition over t = 500 s overflowed"});
   expect_error([&] { model.accelerations(false, 2, ThreeLpState{}, ThreeLpInputs{}, 0.4, 0.0); }, {"axis", "0 (x) or 1 (y)"});
   expect_error([&] { model.state_at(ThreeLpState{}, ThreeLpInputs{}, StepTiming{}, 1.5); }, {"phase", "[0, 1]", "1.5"});
 }

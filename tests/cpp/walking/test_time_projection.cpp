@@ -157,7 +157,10 @@ TEST(TimeProjection, BadSettingsAndInputsAreNamed) {
     return s;
   };
   expect_error([&] { TimeProjection(model, with([](auto& s) { s.max_adjustment = 0.0; })); }, {"max_adjustment", "positive"});
-  expect_error([&] { TimeProjection(model, with([](auto& s) { s.table_size = 1; })); }, {"table_size", "at least 2"});
+  expect_error([&] { TimeProjection(model, with([](auto& s) { s.table_size = 1; })); }, {"table_size", "[2, 100000]", "1"});
+  expect_error([&] { TimeProjection(model, with([](auto& s) { s.table_size = 1 << 30; })); }, {"table_size", "1073741824"});
+  expect_error([&] { TimeProjection(model, with([](auto& s) { s.max_riccati_iterations = 0; })); },
+               {"max_riccati_iterations", "[1, 1000000]"});
   expect_error([&] { TimeProjection(model, with([](auto& s) { s.lqr_exponent = NAN; })); }, {"lqr_exponent"});
   expect_error([&] { TimeProjection(model, with([](auto& s) { s.timing.double_support_fraction = -0.1; })); },
                {"double_support_fraction"});

@@ -174,7 +174,8 @@ class ThreeLp {
   /// Augmented system matrices of one phase of the given duration [s] (> 0).
   SingleSupportMatrix single_support_system(double duration) const;
   DoubleSupportMatrix double_support_system(double duration) const;
-  /// Their transitions over t in [0, duration]: expm(system * t).
+  /// Their transitions over t in [0, duration]: expm(system * t); std::runtime_error naming t when
+  /// it overflows (the falling mode grows as exp(4 t) on the iCub: phases of minutes).
   SingleSupportMatrix single_support_transition(double duration, double t) const;
   DoubleSupportMatrix double_support_transition(double duration, double t) const;
   /// Initial augmented state of a phase for one axis.

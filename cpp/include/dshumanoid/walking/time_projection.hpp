@@ -29,11 +29,15 @@
 namespace dshumanoid {
 
 struct TimeProjectionSettings {
+  // Bounds that keep a construction to seconds (each table row is one matrix exponential).
+  static constexpr int kMaxTableSize = 100000;
+  static constexpr int kMaxRiccatiIterations = 1000000;
+
   StepTiming timing;              // step time 0.4 s, no double support (the reference's)
   double lqr_exponent = 1.1;      // c in R = 10^c / (M g)^2 (the 3LP code's)
   double max_adjustment = 0.1;    // footstep change clipped to +-this per axis [m] (the reference's)
-  int table_size = 201;           // gain samples over the phase [0, 1] (>= 2)
-  int max_riccati_iterations = 10000;
+  int table_size = 201;           // gain samples over the phase [0, 1], in [2, kMaxTableSize]
+  int max_riccati_iterations = 10000;  // in [1, kMaxRiccatiIterations]
   double riccati_tolerance = 1e-12;  // convergence: max |P_k+1 - P_k| <= tolerance max |P_k+1|
 
   /// std::invalid_argument naming the field.
