@@ -38,7 +38,8 @@ ThreeLpState state_from_array(const Matrix42& x, int side) {
 
 const char* kAxisNote =
     "Per-axis 2-vectors: index 0 x (forward), 1 y (left). Torques in the axis convention: component a drives the\n"
-    "pelvis toward +a (about +y for x, about -x for y: a torque vector (tau_x, tau_y) is (tau_y, -tau_x)).";
+    "pelvis toward +a (about +y for x, about -x for y: a torque vector (tau_x, tau_y) is (tau_y, -tau_x)).\n"
+    "The arrays read as read-only views: assign a whole array to change one (s.pelvis = [0.01, 0.0]).";
 
 }  // namespace
 
@@ -252,7 +253,7 @@ void bind_walking(py::module_& m) {
       .def_readonly("timing", &PeriodicGait::timing, "StepTiming")
       .def_readonly("velocity", &PeriodicGait::velocity, "(vx, vy) [m/s]")
       .def_readonly("step_width", &PeriodicGait::step_width, "[m]")
-      .def_readonly("start", &PeriodicGait::start, "each step's start (ThreeLpState, ThreeLpState)")
+      .def_readonly("start", &PeriodicGait::start, "each step's start [ThreeLpState, ThreeLpState]")
       .def_readonly("inputs", &PeriodicGait::inputs, "each step's ThreeLpInputs (hip torques solved for)")
       .def_readonly("touchdown", &PeriodicGait::touchdown, "each step's end of single support")
       .def_readonly("residual", &PeriodicGait::residual, "largest |periodicity condition| of the solution [m, m/s]");
@@ -295,7 +296,7 @@ void bind_walking(py::module_& m) {
                              "K(phase) (4,)")
       .def_readonly("raw_adjustment", &TimeProjectionData::raw_adjustment, "K e per axis, unclipped (2,) [m]")
       .def_readonly("adjustment", &TimeProjectionData::adjustment, "clipped (2,) [m]")
-      .def_readonly("clipped", &TimeProjectionData::clipped, "per axis (bool, bool)");
+      .def_readonly("clipped", &TimeProjectionData::clipped, "per axis [bool, bool]");
 
   py::class_<TimeProjection>(m, "TimeProjection",
                              "Time-projection footstep control on the 3LP: LQR on the step-to-step error map, the error at any\n"

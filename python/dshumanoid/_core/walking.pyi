@@ -129,9 +129,10 @@ class PeriodicGait:
     timing: StepTiming
     velocity: NDArray[np.float64]
     step_width: float
-    start: tuple[ThreeLpState, ThreeLpState]
-    inputs: tuple[ThreeLpInputs, ThreeLpInputs]
-    touchdown: tuple[ThreeLpState, ThreeLpState]
+    start: list[ThreeLpState]
+    """[step 0 (left leg swings), step 1 (right)]"""
+    inputs: list[ThreeLpInputs]
+    touchdown: list[ThreeLpState]
     residual: float
 
 def periodic_gait(model: ThreeLp, command: GaitCommand) -> PeriodicGait: ...
@@ -157,7 +158,7 @@ class TimeProjectionData:
     gain: NDArray[np.float64]
     raw_adjustment: NDArray[np.float64]
     adjustment: NDArray[np.float64]
-    clipped: tuple[bool, bool]
+    clipped: list[bool]
 
 class TimeProjection:
     """LQR on the step-to-step error map with time projection: K(phase) on [swing - stance, pelvis - stance,
