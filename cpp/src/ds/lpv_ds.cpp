@@ -1,4 +1,5 @@
 #include "dshumanoid/ds/lpv_ds.hpp"
+#include "dshumanoid/io/format.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -15,12 +16,6 @@ namespace {
 
 constexpr double kExpUnderflow = -746.0;  // std::exp(t) == 0.0 for every t < -745.14
 constexpr double kLog2Pi = 1.8378770664093454835606594728112;  // log(2 pi)
-
-std::string fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 std::string shape(Eigen::Index r, Eigen::Index c) {
   return std::to_string(r) + " x " + std::to_string(c);
@@ -48,16 +43,16 @@ void require_spd(const Eigen::MatrixXd& S, const std::string& tag, const std::st
   const double scale = S.cwiseAbs().maxCoeff();
   const double asym = (S - S.transpose()).cwiseAbs().maxCoeff();
   if (asym > LpvDS::kSymmetryTolerance * scale) {
-    throw std::invalid_argument(tag + ": " + field + " is not symmetric (max |S - S'| = " + fmt(asym) +
-                                " > " + fmt(LpvDS::kSymmetryTolerance) + " * max |S| = " +
-                                fmt(LpvDS::kSymmetryTolerance * scale) + ")");
+    throw std::invalid_argument(tag + ": " + field + " is not symmetric (max |S - S'| = " + format_number(asym) +
+                                " > " + format_number(LpvDS::kSymmetryTolerance) + " * max |S| = " +
+                                format_number(LpvDS::kSymmetryTolerance * scale) + ")");
   }
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(S, Eigen::EigenvaluesOnly);
   const double smallest = eig.eigenvalues()(0);
   Eigen::LLT<Eigen::MatrixXd> llt(S);
   if (!(smallest > 0.0) || llt.info() != Eigen::Success) {
     throw std::invalid_argument(tag + ": " + field + " is not symmetric positive definite (smallest eigenvalue " +
-                                fmt(smallest) + ")");
+                                format_number(smallest) + ")");
   }
 }
 
@@ -113,20 +108,20 @@ LpvDS::LpvDS(LpvDsParameters parameters, bool check_stability) : p_(std::move(pa
   require_finite(p_.P, tag, "P");
   require_finite(p_.starts, tag, "starts");
   if (!std::isfinite(p_.prior_scale) || !(p_.prior_scale > 0.0))
-    throw std::invalid_argument(tag + ": prior_scale is " + fmt(p_.prior_scale) + ", expected a finite value > 0");
+    throw std::invalid_argument(tag + ": prior_scale is " + format_number(p_.prior_scale) + ", expected a finite value > 0");
   if (!std::isfinite(p_.dt) || p_.dt < 0.0)
-    throw std::invalid_argument(tag + ": dt is " + fmt(p_.dt) + ", expected a finite value >= 0 (0 = unknown)");
+    throw std::invalid_argument(tag + ": dt is " + format_number(p_.dt) + ", expected a finite value >= 0 (0 = unknown)");
 
   // ---- priors
   for (int k = 0; k < K; ++k)
     if (!(p_.priors[k] > 0.0))
-      throw std::invalid_argument(tag + ": priors[" + std::to_string(k) + "] is " + fmt(p_.priors[k]) +
+      throw std::invalid_argument(tag + ": priors[" + std::to_string(k) + "] is " + format_number(p_.priors[k]) +
                                   ", expected > 0");
   const double prior_sum = p_.priors.sum();
   if (std::abs(prior_sum - 1.0) > kPriorSumTolerance) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.9g", prior_sum);
-    throw std::invalid_argument(tag + ": priors sum to " + buf + ", expected 1 within " + fmt(kPriorSumTolerance) +
+    throw std::invalid_argument(tag + ": priors sum to " + buf + ", expected 1 within " + format_number(kPriorSumTolerance) +
                                 " (the file loaders normalise them; here pass priors / priors.sum())");
   }
 
@@ -148,11 +143,11 @@ LpvDS::LpvDS(LpvDsParameters parameters, bool check_stability) : p_(std::move(pa
     for (int k = 0; k < K && first < 0; ++k)
       if (!(margins_[k] < 0.0)) first = k;
     msg << tag << ": A_k' P + P A_k is not negative definite for component " << first << " (0-based, of K = " << K
-        << "): largest eigenvalue " << fmt(margins_[first]);
+        << "): largest eigenvalue " << format_number(margins_[first]);
     bool more = false;
     for (int k = first + 1; k < K; ++k)
       if (!(margins_[k] < 0.0)) {
-        msg << (more ? ", " : "; also violated by component ") << k << " (" << fmt(margins_[k]) << ")";
+        msg << (more ? ", " : "; also violated by component ") << k << " (" << format_number(margins_[k]) << ")";
         more = true;
       }
     msg << ". V(x) = (x - x*)' P (x - x*) does not certify convergence (eq. 20)"
@@ -397,11 +392,11 @@ LpvPoints LpvDS::integrate(const Eigen::Ref<const Eigen::VectorXd>& x0, double d
                            const std::function<void()>& poll) const {
   const std::string tag = model_tag(p_.name) + " integrate";
   check_point(x0, "integrate");
-  if (!std::isfinite(dt) || !(dt > 0.0)) throw std::invalid_argument(tag + ": dt is " + fmt(dt) + ", expected > 0");
+  if (!std::isfinite(dt) || !(dt > 0.0)) throw std::invalid_argument(tag + ": dt is " + format_number(dt) + ", expected > 0");
   if (max_steps < 0)
     throw std::invalid_argument(tag + ": max_steps is " + std::to_string(max_steps) + ", expected >= 0");
   if (!std::isfinite(tolerance) || !(tolerance > 0.0))
-    throw std::invalid_argument(tag + ": tolerance is " + fmt(tolerance) + ", expected > 0");
+    throw std::invalid_argument(tag + ": tolerance is " + format_number(tolerance) + ", expected > 0");
   const std::size_t row_bytes = sizeof(double) * static_cast<std::size_t>(M_);
   const std::size_t max_rows = kMaxRolloutBytes / row_bytes;
   if (static_cast<std::size_t>(max_steps) + 1 > max_rows)
@@ -425,7 +420,7 @@ LpvPoints LpvDS::integrate(const Eigen::Ref<const Eigen::VectorXd>& x0, double d
     x += dt * f;
     if (!x.allFinite()) {
       throw std::runtime_error(tag + ": the state is no longer finite after " + std::to_string(step + 1) +
-                               " steps (dt = " + fmt(dt) + "); the DS diverges" +
+                               " steps (dt = " + format_number(dt) + "); the DS diverges" +
                                (stable() ? "" : " (it is not certified stable: see stability_margins)"));
     }
     path.insert(path.end(), x.data(), x.data() + M_);

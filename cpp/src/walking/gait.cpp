@@ -1,4 +1,5 @@
 #include "dshumanoid/walking/gait.hpp"
+#include "dshumanoid/io/format.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -10,17 +11,11 @@
 namespace dshumanoid {
 namespace {
 
-std::string num(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.6g", v);
-  return buffer;
-}
-
 void require_finite2(const Eigen::Vector2d& v, const char* field) {
   for (int i = 0; i < 2; ++i)
     if (!std::isfinite(v[i]))
       throw std::invalid_argument(std::string("gait command ") + field + "[" + std::to_string(i) +
-                                  "] must be finite, got " + num(v[i]));
+                                  "] must be finite, got " + format_number(v[i]));
 }
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
@@ -77,7 +72,7 @@ void GaitCommand::check() const {
   require_finite2(velocity, "velocity");
   timing.check();
   if (step_width && (!std::isfinite(*step_width) || *step_width < 0.0))
-    throw std::invalid_argument("gait command step_width must be finite and not negative, got " + num(*step_width));
+    throw std::invalid_argument("gait command step_width must be finite and not negative, got " + format_number(*step_width));
   require_finite2(ankle_torque, "ankle_torque");
   require_finite2(ankle_torque_ramp, "ankle_torque_ramp");
   require_finite2(pelvis_force, "pelvis_force");

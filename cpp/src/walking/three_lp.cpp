@@ -1,4 +1,5 @@
 #include "dshumanoid/walking/three_lp.hpp"
+#include "dshumanoid/io/format.hpp"
 
 #include <Eigen/Dense>
 #include <unsupported/Eigen/MatrixFunctions>
@@ -14,31 +15,25 @@
 namespace dshumanoid {
 namespace {
 
-std::string num(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.6g", v);
-  return buffer;
-}
-
 void require_finite_value(double v, const std::string& what) {
-  if (!std::isfinite(v)) throw std::invalid_argument(what + " must be finite, got " + num(v));
+  if (!std::isfinite(v)) throw std::invalid_argument(what + " must be finite, got " + format_number(v));
 }
 
 void require_positive(double v, const std::string& what) {
   require_finite_value(v, what);
-  if (!(v > 0.0)) throw std::invalid_argument(what + " must be positive, got " + num(v));
+  if (!(v > 0.0)) throw std::invalid_argument(what + " must be positive, got " + format_number(v));
 }
 
 void require_non_negative(double v, const std::string& what) {
   require_finite_value(v, what);
-  if (v < 0.0) throw std::invalid_argument(what + " must not be negative, got " + num(v));
+  if (v < 0.0) throw std::invalid_argument(what + " must not be negative, got " + format_number(v));
 }
 
 void require_finite_vector(const Eigen::Vector2d& v, const char* what, const char* field) {
   for (int i = 0; i < 2; ++i)
     if (!std::isfinite(v[i]))
       throw std::invalid_argument(std::string(what) + " " + field + "[" + std::to_string(i) + "] must be finite, got " +
-                                  num(v[i]));
+                                  format_number(v[i]));
 }
 
 void require_axis(int a) {
@@ -49,8 +44,8 @@ void require_phase_time(double duration, double t, const char* phase) {
   require_positive(duration, std::string("3LP ") + phase + " duration");
   require_finite_value(t, std::string("3LP ") + phase + " time t");
   if (t < 0.0 || t > duration * (1.0 + 1e-12))
-    throw std::invalid_argument(std::string("3LP ") + phase + " time t must be in [0, duration = " + num(duration) +
-                                "], got " + num(t));
+    throw std::invalid_argument(std::string("3LP ") + phase + " time t must be in [0, duration = " + format_number(duration) +
+                                "], got " + format_number(t));
 }
 
 // The hip of a leg whose top body is `top`: where the axes of its first two joints on the chain to
@@ -74,7 +69,7 @@ Eigen::Vector3d hip_point(const RobotModel& model, const RobotData& data, int to
 template <class Matrix>
 void require_finite_transition(const Matrix& E, const char* phase, double t) {
   if (!E.allFinite())
-    throw std::runtime_error(std::string("3LP ") + phase + " transition over t = " + num(t) +
+    throw std::runtime_error(std::string("3LP ") + phase + " transition over t = " + format_number(t) +
                              " s overflowed (the falling mode grows exponentially): use a shorter phase");
 }
 
@@ -95,7 +90,7 @@ void ThreeLpParameters::check() const {
   require_positive(g, "3LP parameter g (gravity)");
   if (!(h2 < h1))
     throw std::invalid_argument("3LP parameter h2 (leg mass below the hip) must be less than h1 (pelvis height): h2 = " +
-                                num(h2) + ", h1 = " + num(h1));
+                                format_number(h2) + ", h1 = " + format_number(h1));
 }
 
 void StepTiming::check() const {
@@ -103,7 +98,7 @@ void StepTiming::check() const {
   require_finite_value(double_support_fraction, "step timing double_support_fraction");
   if (double_support_fraction < 0.0 || double_support_fraction >= 1.0)
     throw std::invalid_argument("step timing double_support_fraction must be in [0, 1), got " +
-                                num(double_support_fraction));
+                                format_number(double_support_fraction));
 }
 
 Eigen::Vector4d ThreeLpState::axis(int a) const {
@@ -400,7 +395,7 @@ ThreeLpState ThreeLp::state_at(const ThreeLpState& start, const ThreeLpInputs& i
                                double phase) const {
   timing.check();
   require_finite_value(phase, "3LP step phase");
-  if (phase < 0.0 || phase > 1.0) throw std::invalid_argument("3LP step phase must be in [0, 1], got " + num(phase));
+  if (phase < 0.0 || phase > 1.0) throw std::invalid_argument("3LP step phase must be in [0, 1], got " + format_number(phase));
   const double t = phase * timing.step_time, t_ss = timing.single_support();
   if (t <= t_ss) return single_support(start, inputs, t_ss, t);
   const ThreeLpState touchdown = single_support(start, inputs, t_ss, t_ss);

@@ -1,4 +1,5 @@
 #include "dshumanoid/walking/time_projection.hpp"
+#include "dshumanoid/io/format.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -11,17 +12,11 @@
 namespace dshumanoid {
 namespace {
 
-std::string num(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.6g", v);
-  return buffer;
-}
-
 // Error-system columns of the augmented single-support state (three_lp.hpp): H2 constant and ramp.
 constexpr int kHipConstant = 4, kHipRamp = 5;
 
 [[noreturn]] void bad_phase(double phase) {
-  throw std::invalid_argument("time projection phase must be in [0, 1], got " + num(phase));
+  throw std::invalid_argument("time projection phase must be in [0, 1], got " + format_number(phase));
 }
 
 }  // namespace
@@ -29,9 +24,9 @@ constexpr int kHipConstant = 4, kHipRamp = 5;
 void TimeProjectionSettings::check() const {
   timing.check();
   if (!std::isfinite(lqr_exponent))
-    throw std::invalid_argument("time projection lqr_exponent must be finite, got " + num(lqr_exponent));
+    throw std::invalid_argument("time projection lqr_exponent must be finite, got " + format_number(lqr_exponent));
   if (!(max_adjustment > 0.0) || !std::isfinite(max_adjustment))
-    throw std::invalid_argument("time projection max_adjustment must be positive and finite, got " + num(max_adjustment));
+    throw std::invalid_argument("time projection max_adjustment must be positive and finite, got " + format_number(max_adjustment));
   if (table_size < 2 || table_size > kMaxTableSize)
     throw std::invalid_argument("time projection table_size must be in [2, " + std::to_string(kMaxTableSize) + "], got " +
                                 std::to_string(table_size));
@@ -40,7 +35,7 @@ void TimeProjectionSettings::check() const {
                                 std::to_string(kMaxRiccatiIterations) + "], got " + std::to_string(max_riccati_iterations));
   if (!(riccati_tolerance > 0.0) || !std::isfinite(riccati_tolerance))
     throw std::invalid_argument("time projection riccati_tolerance must be positive and finite, got " +
-                                num(riccati_tolerance));
+                                format_number(riccati_tolerance));
 }
 
 TimeProjection::TimeProjection(const ThreeLp& model, const TimeProjectionSettings& settings) : settings_(settings) {
@@ -66,7 +61,7 @@ TimeProjection::TimeProjection(const ThreeLp& model, const TimeProjectionSetting
   const double ramp_effect = Er[2];  // landing swing velocity per unit ramp
   if (!(std::abs(ramp_effect) > 1e-12))
     throw std::runtime_error("time projection: the hip-torque ramp does not move the landing velocity (" +
-                             num(ramp_effect) + ")");
+                             format_number(ramp_effect) + ")");
   Lx_ = -Ex.row(2) / ramp_effect;
   Lh_ = -Eh[2] / ramp_effect;
   const Eigen::Matrix4d A_td = Ex + Er * Lx_;
@@ -103,12 +98,12 @@ TimeProjection::TimeProjection(const ThreeLp& model, const TimeProjectionSetting
   if (!converged)
     throw std::runtime_error("time projection: the Riccati iteration did not converge in " +
                              std::to_string(settings_.max_riccati_iterations) + " iterations (last relative change " +
-                             num(change) + ", riccati_tolerance " + num(settings_.riccati_tolerance) + ")");
+                             format_number(change) + ", riccati_tolerance " + format_number(settings_.riccati_tolerance) + ")");
   P_ = P;
   K_ = (B_.transpose() * P_ * A_) / (R + B_.dot(P_ * B_));
   const double radius = closed_loop_eigenvalues().cwiseAbs().maxCoeff();
   if (!(radius < 1.0))
-    throw std::runtime_error("time projection: the LQR closed loop is not stable (spectral radius " + num(radius) + ")");
+    throw std::runtime_error("time projection: the LQR closed loop is not stable (spectral radius " + format_number(radius) + ")");
 
   // Closed-loop transition from the step start to t in single support: inputs h = -K x0 and
   // r = L_x x0 + L_h h ride along as states.
@@ -154,7 +149,7 @@ void TimeProjection::footstep_adjustment(double phase, const StepError& error, T
     for (int r = 0; r < 4; ++r)
       if (!std::isfinite(error(r, a)))
         throw std::invalid_argument("time projection error[" + std::to_string(r) + ", " + std::to_string(a) +
-                                    "] must be finite, got " + num(error(r, a)));
+                                    "] must be finite, got " + format_number(error(r, a)));
   data.gain = gain(phase);
   data.phase = phase;
   data.raw_adjustment = (data.gain * error).transpose();
