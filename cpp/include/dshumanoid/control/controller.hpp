@@ -167,7 +167,7 @@ const char* to_string(CommandStatus status);
 /// One tick's output: joint position targets for the robot's position controllers.
 struct JointCommand {
   double time = 0.0;                               // of the sensors it answers [s]
-  Eigen::VectorXd position;                        // joint targets (njoints, model order) [rad], never NaN
+  Eigen::VectorXd position;  // joint targets (njoints, model order) [rad], never NaN: the IK's plus the sag feed-forward
   CommandStatus status = CommandStatus::kTracking;
   bool held() const { return status != CommandStatus::kTracking; }  // the last safe command was kept
 };
