@@ -46,7 +46,7 @@ void GraspBehaviour::enter(Manipulation mode, double t) {
   if (mode == Manipulation::Grasp) force_.reset(force_state_);
   if (mode == Manipulation::Approach || mode == Manipulation::Grasp) out_.object_lost = out_.object_taken = false;
   if (mode == Manipulation::Lift) {
-    gripped_ = false;  // the grip is taken once the lift carries the load
+    gripped_ = false;  // the grip is taken at the lift's first tick
     common_offset_ = 0.5 * (force_state_.offset[kLeft] + force_state_.offset[kRight]);
   }
   if (mode == Manipulation::Hold) loaded_ = false;  // the load at Hold's first tick
@@ -151,9 +151,9 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
   }
 
   // Lift and Hold, from the measured hands: a slip raises the squeeze, a large one loses the object;
-  // the grip is taken once the lift carries the load (a quarter into it: the object off its support)
-  const bool carrying_load =
-      mode == Manipulation::Hold || (mode == Manipulation::Lift && t - lift_start_time_ >= 0.25 * s_.lift_duration);
+  // the grip is taken as the lift starts, so hands rising along an object that stays on its support
+  // (too heavy or slippery for the squeeze) is a slip too
+  const bool carrying_load = mode == Manipulation::Hold || mode == Manipulation::Lift;
   if (carrying_load && measured_hand) {
     const std::array<Pose, 2>& hand = *measured_hand;
     const Eigen::Vector3d rel = object.x - 0.5 * (hand[kLeft].x + hand[kRight].x);
