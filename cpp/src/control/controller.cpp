@@ -289,7 +289,8 @@ void GraspController::update_sag_feedforward(const RobotData& at, const std::arr
     ExternalWrench& w = wrenches_[n++];
     w.body = model_.frames[frame_hand_[h]].body;
     w.point = frame_position(model_, at, frame_hand_[h]);
-    w.force = Eigen::Vector3d(0.0, 0.0, std::min(hand_load_z_[h], 0.0));  // the object pulls the hand down
+    // the object's force on the hand (the hand's on it, negated), its downward part
+    w.force = Eigen::Vector3d(0.0, 0.0, std::min(-data_.hand_force[h].z(), 0.0));
     w.moment.setZero();
     weight -= w.force.z();
     centroid -= w.force.z() * w.point;
@@ -430,7 +431,6 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       data_.measured_hand[h].q = quat_from_matrix(R_w_ * T.linear());
     }
     data_.forward = heading(q_cmd_, description_.base_forward);
-    for (int h = 0; h < 2; ++h) hand_load_z_[h] = F_world[h].z() - force_bias_[h].z();
     lap(kEstimate);
 
     // 3. reachability, amortised: every check_period a few IK iterations from the last check's

@@ -288,7 +288,6 @@ class GraspController {
   // sag feed-forward: the static torques [N.m] at the measured posture, their command offset [rad]
   Eigen::VectorXd static_torque_, sag_feedforward_;
   std::array<ExternalWrench, 4> wrenches_;      // the hands' loads, the feet's reactions
-  std::array<double, 2> hand_load_z_{0.0, 0.0};  // the object's vertical force on each hand (wrist F/T less bias) [N]
   std::array<int, 2> frame_sole_{-1, -1};
   Eigen::Vector3d standing_forward_ = Eigen::Vector3d::UnitX();
   std::array<Eigen::Vector3d, 2> standing_foot_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
