@@ -292,9 +292,9 @@ void bind_control(py::module_& m) {
   def_nested(grasp_settings, "slip_angle", &GraspControllerSettings::hold, &HoldParameters::slip_angle,
              "object rotation relative to the measured hands that raises the squeeze [rad]");
   def_nested(grasp_settings, "lost_distance", &GraspControllerSettings::hold, &HoldParameters::lost_distance,
-             "slip that loses the object: release, stand [m]");
+             "slip that loses the object at max_squeeze (twice that below it): release, stand [m]");
   def_nested(grasp_settings, "lost_angle", &GraspControllerSettings::hold, &HoldParameters::lost_angle,
-             "rotation in the grip that loses the object: release, stand [rad]");
+             "rotation in the grip that loses the object at max_squeeze (twice that below it): release, stand [rad]");
   dshumanoid_bindings::def_pickle_by_attributes(
       grasp_settings, {"dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
                        "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
@@ -470,6 +470,15 @@ void bind_control(py::module_& m) {
         check_not_in_use(&c, "GraspController");
         return c.world_transform();
       }, "sensor world -> controller world (4, 4)")
+      .def_property_readonly("tick_seconds", [](const GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        const ControllerData& i = c.data();
+        py::array_t<double> out(1 + kStageCount);
+        out.mutable_at(0) = i.seconds;
+        for (int k = 0; k < kStageCount; ++k) out.mutable_at(1 + k) = i.stage_seconds[k];
+        return out;
+      }, "the last tick's duration and its stages' (1 + 8,) [s]: total, then validate, estimate, feasibility,\n"
+         "supervise, behaviours, ik, gate, command (info()'s seconds and stage_seconds without building the dict)")
       .def(
           "info",
           [](const GraspController& c) {
@@ -504,6 +513,7 @@ void bind_control(py::module_& m) {
             d["slip"] = i.grasp.slip;
             d["slip_angle"] = i.grasp.slip_angle;
             d["squeeze_limit"] = i.grasp.squeeze_limit;
+            d["lift_progress"] = i.grasp.lift_progress;
             d["object_lost"] = i.grasp.object_lost;
             d["object_taken"] = i.grasp.object_taken;
             d["grasp_failed"] = i.grasp_failed;

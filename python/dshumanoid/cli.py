@@ -226,6 +226,9 @@ def _campaign(args) -> int:
     line = f"{s['successes']}/{s['trials']} trials succeeded"
     if "success_rate_reachable" in s and s["reachable"]:
         line += (f"; of the {s['reachable']} reachable: {100 * s['success_rate_reachable']:.0f} %")
+    if "success_rate_feasible" in s and s["feasible"]:
+        line += (f"; of the {s['feasible']} feasible (reachable, also after a move, liftable): "
+                 f"{100 * s['success_rate_feasible']:.0f} %")
     modes = ", ".join(f"{m} {n}" for m, n in s["failure_modes"].items()) or "none"
     print(f"{line}; failures: {modes}; fell: {s['fell']}; trials with a NaN: {s['trials_with_nan']}")
     print(f"results: {os.path.join(args.out, campaign.name + '.parquet')}\n"

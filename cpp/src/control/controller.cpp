@@ -74,7 +74,8 @@ bool cannot_hold(const Controller& c) {
 bool led_too_far(const Controller& c) {
   return c.data().commanded_bow > c.settings().hold.max_bow;
 }
-bool lifted(const Controller& c) { return c.manipulation_time() >= c.settings().lift_duration; }
+// the lift's own clock: it waits while a slip's raised squeeze builds up (behaviours/grasp.cpp)
+bool lifted(const Controller& c) { return c.data().grasp.lift_progress >= 1.0; }
 bool opened(const Controller& c) { return c.manipulation_time() >= c.settings().release_time; }
 
 std::array<Controller::Supervisor::Table, 2> transition_tables() {

@@ -79,9 +79,9 @@ class GraspControllerSettings:
     slip_angle: float
     """object rotation relative to the measured hands that raises the squeeze [rad] (0.05)"""
     lost_distance: float
-    """slip that loses the object: release, stand [m] (0.05)"""
+    """slip that loses the object at max_squeeze (twice that below it): release, stand [m] (0.05)"""
     lost_angle: float
-    """rotation in the grip that loses the object: release, stand [rad] (0.35)"""
+    """rotation in the grip that loses the object at max_squeeze (twice that below it): release, stand [rad] (0.35)"""
     @staticmethod
     def from_yaml(path: str) -> GraspControllerSettings:
         """Settings from a YAML file: one flat mapping whose keys are these attribute names (box_size a
@@ -253,6 +253,10 @@ class GraspController:
     @property
     def world_transform(self) -> NDArray[np.float64]:
         """(4, 4) sensor world -> controller world"""
+    @property
+    def tick_seconds(self) -> NDArray[np.float64]:
+        """(9,) [s] the last tick's duration, then its stages': validate, estimate, feasibility,
+        supervise, behaviours, ik, gate, command (info()'s seconds and stage_seconds, no dict built)"""
     def info(self) -> dict[str, Any]:
         """ControllerData of the last tick: phase, locomotion, reachable, collision, ik_failed, tau_x,
         tau_x_dot, tau_q, desired_hand_pos, grasp_points, hand_target, commanded_hand_pos,
@@ -262,7 +266,7 @@ class GraspController:
         reach_balanced, reach_collision_free, measured_hand_pos ((2, 3), from the encoders), in Lift and
         Hold: external_force (the pull on the object beyond its load [N], Hold), slip (the object's motion
         relative to the measured hands since the grip [m]), slip_angle (its rotation in the grip [rad]),
-        squeeze_limit (F_d's magnitude now [N]), object_lost, object_taken (pulled beyond max_pull); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
+        squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
         grasp_failed (the object slipped out and was released: auto_grasp waits for request_grasp()); seconds (the tick [s]), stage_seconds ({stage: [s]},
         each on its own clock), error."""
 

@@ -62,34 +62,37 @@ def run(samples: int = 15, seed: int = 0, control_every: int = 5) -> dict:
     t_hold = None
     moved = False
     collisions = 0
+    record_s = 0.0    # the bench's own bookkeeping, left out of the loop's wall time
     wall0 = time.perf_counter()
     for k in range(n_ticks):
         sensors = backend.read_sensors()
-        q_des = ctrl.step(sensors).position
-        backend.write_joint_targets(q_des)
+        command = ctrl.step(sensors)
+        backend.write_joint_targets(command.position)
         s0 = time.perf_counter()
         backend.step(control_every)
-        sim_s += time.perf_counter() - s0
-        info = ctrl.info()
-        tick[k] = info["seconds"]
-        parts[k] = [info["stage_seconds"][p] for p in PARTS]
-        phase = info["phase"]
+        s1 = time.perf_counter()
+        sim_s += s1 - s0
+        timing = ctrl.tick_seconds
+        tick[k] = timing[0]
+        parts[k] = timing[1:]
+        phase = ctrl.phase
         phases[phase] = phases.get(phase, 0) + 1
-        collisions += bool(info["collision"])
+        collisions += command.status == "collision"
+        record_s += time.perf_counter() - s1
         if phase == "hold" and not moved:
             t = float(sensors["time"])
             t_hold = t if t_hold is None else t_hold
             if t - t_hold > 3.0:
                 backend.move_object(grasp.BOX, np.array(sensors["object_pos"]) + [0.0, 0.10, 0.0], 2.0)
                 moved = True
-    wall = time.perf_counter() - wall0
+    wall = time.perf_counter() - wall0 - record_s
     ctrl_s = float(tick.sum())
     with_check = parts[:, PARTS.index("feasibility")] > 1e-6  # a check runs an IK (us); other ticks read ~ns
     r = {
         "benchmark": "scenario-grasp", "robot": model.name, "machine": platform.machine(),
         "python": platform.python_version(), "seed": seed,
         "simulated_s": duration, "physics_dt_s": backend.dt, "control_dt_s": backend.dt * control_every,
-        "ticks": n_ticks, "wall_s": wall,
+        "ticks": n_ticks, "wall_s": wall, "bench_record_s": record_s,
         "real_time_factor": duration / wall,
         "real_time_factor_simulation_only": duration / sim_s if sim_s > 0 else None,
         "real_time_factor_controller_only": duration / ctrl_s if ctrl_s > 0 else None,

@@ -6,8 +6,11 @@ size_y, size_z [m] (scenarios.grasp.draw_box), and the perturbations, off unless
 made with them: person_move_x, person_move_y [m] (1 s into the hold a person grips the box,
 moves it by this much in 1.5 s and lets go, actors.Grip; 0: no move) and push_y_N [N] (a sideways push on the pelvis for
 0.1 s at 8 s, ~2 s into the hold of a near box; 0: no push). Metrics: the run's
-(scenarios.grasp.compute_metrics), with `reachable` (the start reach check); a trial whose
-simulation diverges fails as "diverged".
+(scenarios.grasp.compute_metrics), with `reachable` (the start reach check) and `move_reachable`
+(the person's target pose in the reach set too; None without a move); `liftable`: two hands at the
+squeeze limit can hold the weight by friction (2 friction max_squeeze >= m g); `feasible`: all three
+(a robot that cannot walk cannot follow a box led out of its reach, nor lift one too slippery for
+its squeeze: those trials should fail cleanly). A trial whose simulation diverges fails as "diverged".
 """
 from __future__ import annotations
 
@@ -18,7 +21,8 @@ from ..scenarios import grasp as scenario
 from .runner import Campaign
 
 #: the run's metrics a row keeps (scalars)
-METRICS = ("success", "failure_mode", "fell", "reachable", "reach_position_error_m", "first_held_s", "box_held_s",
+METRICS = ("success", "failure_mode", "fell", "reachable", "move_reachable", "reach_position_error_m", "first_held_s",
+           "box_held_s",
            "box_longest_hold_s", "box_held_at_end", "box_lift_while_held_m", "box_max_lift_m",
            "box_max_tilt_while_held_rad", "box_slip_while_held_m", "squeeze_contact_N", "squeeze_measured_N",
            "squeeze_desired_N", "hold_phase_without_box_s", "min_com_margin_m", "min_base_height_m", "max_tilt_rad",
@@ -57,11 +61,27 @@ def trial(params: dict, *, duration: float = 12.0) -> dict:
         moves.append(("hold", 1.0, (params["person_move_x"], params["person_move_y"], 0.0), 1.5))
     if params.get("push_y_N", 0.0):
         pushes.append((PUSH_T, "root_link", (0.0, params["push_y_N"], 0.0), 0.1))
+    # two hands at the squeeze limit hold the box's weight by friction (necessary, not sufficient)
+    liftable = 2.0 * params["friction"] * max_squeeze() >= params["mass"] * GRAVITY
     try:
         _, m = scenario.run(duration, moves=moves, pushes=pushes, **o.run_kwargs())
     except SimulationError as e:
-        return {"success": False, "failure_mode": "diverged", "fell": False, "diverged": str(e)}
-    return {k: m[k] for k in METRICS}
+        return {"success": False, "failure_mode": "diverged", "fell": False, "diverged": str(e), "liftable": liftable}
+    row = {k: m[k] for k in METRICS}
+    row["liftable"] = liftable
+    row["feasible"] = bool(m["reachable"]) and m["move_reachable"] is not False and liftable
+    return row
+
+
+GRAVITY = 9.81  # [m/s^2]
+
+
+@functools.cache
+def max_squeeze() -> float:
+    """The controller's squeeze limit per hand [N] (HoldParameters.max_squeeze, its default)."""
+    from .._core.control import GraspControllerSettings
+
+    return float(GraspControllerSettings().max_squeeze)
 
 
 def make_campaign(duration: float = 12.0, moves: bool = False, pushes: bool = False) -> Campaign:

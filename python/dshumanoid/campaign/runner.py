@@ -291,8 +291,9 @@ def _run_on_ray(campaign: Campaign, jobs: Sequence, workers: int, address: str |
 
 
 def summarize(rows: Sequence[Mapping]) -> dict:
-    """Trials, successes, the success rate (also among the trials whose `reachable` column is True,
-    when there is one), falls, failures per mode, and the rows with a NaN parameter or metric."""
+    """Trials, successes, the success rate (also among the trials whose `reachable` / `feasible`
+    column is True, when there is one), falls, failures per mode, and the rows with a NaN parameter
+    or metric."""
     n = len(rows)
     ok = sum(bool(r["success"]) for r in rows)
     modes: dict[str, int] = {}
@@ -303,8 +304,9 @@ def summarize(rows: Sequence[Mapping]) -> dict:
            "fell": sum(bool(r["fell"]) for r in rows), "failure_modes": dict(sorted(modes.items())),
            "trials_with_nan": sum(any(isinstance(v, float) and math.isnan(v) for k, v in r.items()
                                       if k not in ("wall_s", "cpu_s")) for r in rows)}   # NaN times: a lost trial
-    if rows and "reachable" in rows[0]:
-        reach = [r for r in rows if r.get("reachable")]
-        out["reachable"] = len(reach)
-        out["success_rate_reachable"] = sum(bool(r["success"]) for r in reach) / len(reach) if reach else None
+    for column in ("reachable", "feasible"):     # a campaign's own notion of a trial that should succeed
+        if rows and column in rows[0]:
+            sub = [r for r in rows if r.get(column)]
+            out[column] = len(sub)
+            out[f"success_rate_{column}"] = sum(bool(r["success"]) for r in sub) / len(sub) if sub else None
     return out

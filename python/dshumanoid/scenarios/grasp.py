@@ -51,6 +51,8 @@ FAILURE_MODES = {
     "unreachable_object": "both hands never touched the box, and the start reach check found it out of reach",
     "not_reached": "both hands never touched the box although the start reach check found it reachable",
     "not_lifted": "both hands touched the box but never held it off the table, or lifted it less than LIFT_MIN_M",
+    "handed_over": "a person moved the box the robot held and let go at the end of the move, but the robot had let "
+                   "go of it first (e.g. led out of reach): the person kept it",
     "dropped": "the robot held the box, and at the end neither it nor the person holds it",
     "tilted": "the box tilted more than TILT_MAX_RAD while held",
     "hold_too_short": "held, but never HOLD_MIN_S without a break (e.g. a run too short)",
@@ -271,8 +273,14 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     if tuple(backend.joint_names) != tuple(model.joint_names):
         raise RuntimeError("MuJoCo and controller joint orders differ")
     ctrl = make_controller(model, q0, dt=backend.dt * control_every, collision=collision, box_size=box_size)
-    reach = reach_check(model, q0, backend.read_sensors(), box_size=box_size, collision=collision,
-                        dt=backend.dt * control_every)
+    sensors0 = backend.read_sensors()
+    reach = reach_check(model, q0, sensors0, box_size=box_size, collision=collision, dt=backend.dt * control_every)
+    # the poses the person moves a held box to: is the box still in the reach set there?
+    lifted = np.array([0.0, 0.0, ctrl.settings.lift_height])
+    move_reach = [reach_check(model, q0, {**sensors0, "object_pos": np.asarray(sensors0["object_pos"]) + lifted + mv[2]},
+                              box_size=box_size, collision=collision, dt=backend.dt * control_every)["reachable"]
+                  for mv in pending_moves if mv[0] == "hold" and not mv[4]]
+    let_go_at: list[float] = []     # when the person lets go after a move (unless the robot let go first)
     probe = PhysicalProbe(backend)
     start_contact = probe.read()["on_robot"]      # a box placed inside a hand: shoved at the first step
     rec = None
@@ -365,7 +373,10 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
             for mv in list(pending_moves):
                 p_, d_, dx_, T_, keep_ = mv
                 if p_ in phase_first and t - phase_first[p_] >= d_:
-                    backend.move_object(BOX, np.array(sensors["object_pos"]) + dx_, T_, hold=keep_)
+                    path = backend.move_object(BOX, np.array(sensors["object_pos"]) + dx_, T_, hold=keep_,
+                                               keep_if_free=not keep_)
+                    if not keep_:
+                        let_go_at.append(path.t_end)
                     what = "takes the box away" if keep_ else "moves the box"
                     events.append((t, f"person {what} by {np.round(dx_, 3).tolist()} m during {p_}"))
                     pending_moves.remove(mv)
@@ -402,7 +413,11 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     if view is not None:
         view.close()
     events.sort()
-    metrics = compute_metrics(log, events, wall, ctrl_time, duration, reach=reach, render_s=render_s)
+    # the person was to let go but still grips the box at the end: the robot had let go of it
+    handed_over = bool(let_go_at and log.person and log.person[-1] and log.t[-1] > max(let_go_at))
+    metrics = compute_metrics(log, events, wall, ctrl_time, duration, reach=reach, render_s=render_s,
+                              handed_over=handed_over)
+    metrics["move_reachable"] = all(move_reach) if move_reach else None
     metrics["box_touches_robot_at_start"] = bool(start_contact)
     metrics["box"] = {"position_m": [float(v) for v in box_pos], "size_m": [float(v) for v in box_size],
                       "mass_kg": float(box_mass), "yaw_rad": float(box_yaw), "friction": float(box_friction)}
@@ -439,9 +454,10 @@ def _median(a) -> float | None:
 
 
 def compute_metrics(log: Log, events, wall, ctrl_time, duration, *, reach: dict | None = None,
-                    render_s: float = 0.0) -> dict:
+                    render_s: float = 0.0, handed_over: bool = False) -> dict:
     """The run's metrics, the holding ones read from the physics (PhysicalProbe), with `success`
-    and `failure_mode` (module docstring, FAILURE_MODES). reach: reach_check's result."""
+    and `failure_mode` (module docstring, FAILURE_MODES). reach: reach_check's result; handed_over:
+    a person who was to let go of the box after moving it kept it, the robot having let go."""
     t = np.array(log.t)
     phase = np.array(log.phase)
     box = np.array(log.box_pos)
@@ -483,6 +499,8 @@ def compute_metrics(log: Log, events, wall, ctrl_time, duration, *, reach: dict 
         mode = "unreachable_object" if reachable is False else "not_reached"
     elif not held.any():
         mode = "not_lifted"
+    elif handed_over:
+        mode = "handed_over"
     elif not (end_held or end_person):
         mode = "dropped"
     elif tilt[held].max() > TILT_MAX_RAD:

@@ -224,10 +224,12 @@ class FollowPath(Actor):
     the object where it is at the first update (its pose should be the path's there).
     `force` / `torque`: what the hand applied at the last update (world [N], [N.m]; zero when not
     gripping); `holding`: the person grips the object.
+    keep_if_free: at `until`, when nothing else touches the object (a robot let go of it during the
+    move), the person keeps gripping it as with `hold` instead of dropping it; `kept` says it did.
     """
 
     def __init__(self, obj: str, path: ObjectPath, *, until: float | None = None, hold: bool = False,
-                 grip: Grip | None = None):
+                 grip: Grip | None = None, keep_if_free: bool = False):
         """obj: object name; path: t [s] -> (position (3,) [m], quaternion (4,) or None); until [s] or None;
         grip: the hand's spring-damper (default Grip()). ValueError when path is not callable, until is not
         finite or a grip value is negative or not finite."""
@@ -238,6 +240,8 @@ class FollowPath(Actor):
         self.obj, self.path = str(obj), path
         self.until = None if until is None else float(until)
         self.hold = bool(hold)
+        self.keep_if_free = bool(keep_if_free)
+        self.kept = False              # kept at until because nothing else touched the object
         self.grip = (Grip() if grip is None else grip).validated(f"path for {obj!r}")
         self.holding = False           # the person grips the object
         self.force, self.torque = np.zeros(3), np.zeros(3)
@@ -284,6 +288,8 @@ class FollowPath(Actor):
         t_path = min(t, self.until) if self.until is not None else t
         pos, quat = self._pose(t_path)
         world.move_handle(self.obj, pos, quat)          # the hand's target (a marker, no constraint)
+        if ended and not self.hold and self.keep_if_free and not world.object_touched(self.obj):
+            self.hold = self.kept = True                # a person does not drop a box handed back
         if ended and not self.hold:
             self.release(world)
             return
@@ -326,17 +332,18 @@ class MoveObject(FollowPath):
     """
 
     def __init__(self, obj: str, target_pos: Sequence[float], duration: float, *, start: float | None = None,
-                 quat: Sequence[float] | None = None, hold: bool = False, grip: Grip | None = None):
+                 quat: Sequence[float] | None = None, hold: bool = False, grip: Grip | None = None,
+                 keep_if_free: bool = False):
         """target_pos (3,) [m], duration > 0 [s], start [s] or None (the first update), quat (4,) (w, x, y, z)
-        or None (keep the orientation), grip (default Grip()); ValueError naming the object and the bad
-        argument."""
+        or None (keep the orientation), grip (default Grip()), keep_if_free (FollowPath); ValueError naming
+        the object and the bad argument."""
         self.target = _vec3(target_pos, f"MoveObject {obj!r}: target_pos")
         if not (math.isfinite(duration) and duration > 0):
             raise ValueError(f"MoveObject {obj!r}: duration must be > 0, got {duration!r}")
         self.duration = float(duration)
         self.start = _start_time(start, f"MoveObject {obj!r}")
         self.end_quat = None if quat is None else _unit_quat(quat, f"MoveObject {obj!r}: quat")
-        super().__init__(obj, self._unset_path, hold=hold, grip=grip)
+        super().__init__(obj, self._unset_path, hold=hold, grip=grip, keep_if_free=keep_if_free)
         self.path = None
 
     @staticmethod

@@ -161,17 +161,20 @@ class MujocoBackend(RobotBackend):
         actor = FollowPath(name, path, hold=True, grip=grip)
         self._drop_object_actors(name)
         self._add(actor)
-        return actor
+        return path
 
     def move_object(self, name: str, target_pos: Sequence[float], duration: float,
-                    start: float | None = None, *, hold: bool = False, grip: Grip | None = None) -> MinJerkPath:
+                    start: float | None = None, *, hold: bool = False, grip: Grip | None = None,
+                    keep_if_free: bool = False) -> MinJerkPath:
         """A person grips object `name` where it is and moves it to `target_pos` in `duration` s
         (min-jerk, through the spring-damper `grip`, default actors.Grip()), then lets go (from then
         on only the robot, the table or the floor act on it), unless `hold`: then the person keeps
-        gripping it at the target until `release_object` (e.g. takes it away)."""
+        gripping it at the target until `release_object` (e.g. takes it away). keep_if_free: the
+        person keeps it when nothing else touches it at the end (the robot let go). Returns the path."""
         pos, quat = self.object_pose(name)
         path = MinJerkPath(pos, target_pos, self.time if start is None else start, duration, quat)
-        actor = FollowPath(name, path, until=None if hold else path.t_end, hold=hold, grip=grip)
+        actor = FollowPath(name, path, until=None if hold else path.t_end, hold=hold, grip=grip,
+                           keep_if_free=keep_if_free)
         self._drop_object_actors(name)
         self._add(actor)
         return path

@@ -57,6 +57,7 @@ _ENV = dict(contype=COLLISION_GROUPS["ENV"], conaffinity=COLLISION_AFFINITY["ENV
 _DIVERGENCE_WARNINGS = (int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL),
                         int(mujoco.mjtWarning.mjWARN_BADQACC), int(mujoco.mjtWarning.mjWARN_BADCTRL),
                         int(mujoco.mjtWarning.mjWARN_CONTACTFULL), int(mujoco.mjtWarning.mjWARN_CNSTRFULL))
+_DIVERGENCE_INDEX = np.array(_DIVERGENCE_WARNINGS)
 _WARNING_NAMES = {w: mujoco.mjtWarning(w).name.removeprefix("mjWARN_") for w in _DIVERGENCE_WARNINGS}
 _BODY_EQUALITIES = (int(mujoco.mjtEq.mjEQ_WELD), int(mujoco.mjtEq.mjEQ_CONNECT))   # bind bodies or sites
 
@@ -464,7 +465,7 @@ class World:
             mujoco.mj_step(m, d)
         if have_actors:
             self.apply_actors(actors, d.time)    # data then show the actors' acts at the new time
-        counts = [int(d.warning[w].number) for w in _DIVERGENCE_WARNINGS]
+        counts = d.warning.number[_DIVERGENCE_INDEX].tolist()    # one numpy read (a list of structs costs ~2x)
         if counts != self._warning_counts:
             bad = [f"{_WARNING_NAMES[w]} (x{c - c0})" for w, c, c0 in zip(_DIVERGENCE_WARNINGS, counts, self._warning_counts)
                    if c != c0]
@@ -642,6 +643,15 @@ class World:
     def self_contacts(self, robot: str) -> list[tuple[str, str]]:
         """Pairs of the robot's own bodies in contact now (sorted, unique)."""
         return self.contacts(robot, robot)
+
+    def object_touched(self, name: str) -> bool:
+        """Whether any other body (a robot's, a table, the floor, another object) touches object `name` now."""
+        bid = self._object(name)[0]
+        d = self.data
+        if d.ncon == 0:
+            return False
+        b = self.model.geom_bodyid[np.stack([d.contact.geom1[: d.ncon], d.contact.geom2[: d.ncon]], axis=1)]
+        return bool(np.any((b[:, 0] == bid) ^ (b[:, 1] == bid)))
 
     def contact_wrench(self, body: str, other: str | None = None) -> np.ndarray:
         """Total contact force [N] and torque about the body's origin [N.m] (world axes, (6,)) that

@@ -244,23 +244,27 @@ class GraspHoldTest : public GraspBehaviourTest {
     g.update(mode, t, dt, object, Twist{}, true, force, forward, &hands);
     t += dt;
   }
-  void to_hold() {
+  void to_lift() {
     g.enter(Manipulation::Approach, t);
     for (int k = 0; k < 2000; ++k, t += dt) g.update(Manipulation::Approach, t, dt, object, Twist{}, true, no_force, forward);
     g.enter(Manipulation::Grasp, t);
     for (int k = 0; k < 400; ++k, t += dt) g.update(Manipulation::Grasp, t, dt, object, Twist{}, true, squeeze(), forward);
     g.enter(Manipulation::Lift, t);
-    for (int k = 0; k * dt < s.lift_duration; ++k) tick(Manipulation::Lift, load());
+  }
+  void to_hold() {
+    to_lift();
+    while (g.output().lift_progress < 1.0) tick(Manipulation::Lift, load());
     g.enter(Manipulation::Hold, t);
   }
-  // the squeeze F_max on each hand, toward the other
-  std::array<Eigen::Vector3d, 2> squeeze() const {
+  // the squeeze (default F_max) on each hand, toward the other
+  std::array<Eigen::Vector3d, 2> squeeze(double force = -1.0) const {
+    const double f = force < 0.0 ? s.force.F_max : force;
     const Eigen::Vector3d u = (g.output().hand_target[1] - g.output().hand_target[0]).normalized();
-    return {s.force.F_max * u, -s.force.F_max * u};
+    return {f * u, -f * u};
   }
   // the squeeze plus half of a 1 kg object's weight on each hand, less `pull` shared by the hands
-  std::array<Eigen::Vector3d, 2> load(const Eigen::Vector3d& pull = Eigen::Vector3d::Zero()) const {
-    std::array<Eigen::Vector3d, 2> f = squeeze();
+  std::array<Eigen::Vector3d, 2> load(const Eigen::Vector3d& pull = Eigen::Vector3d::Zero(), double force = -1.0) const {
+    std::array<Eigen::Vector3d, 2> f = squeeze(force);
     for (auto& fh : f) fh += Eigen::Vector3d(0, 0, 0.5 * 9.81) - 0.5 * pull;
     return f;
   }
@@ -331,6 +335,54 @@ TEST_F(GraspHoldTest, SlipRaisesTheSqueezeAndALostObjectIsReported) {
   EXPECT_TRUE(g.output().object_lost) << "still reported while releasing";
   g.enter(Manipulation::Approach, t);
   EXPECT_FALSE(g.output().object_lost) << "cleared by the next approach";
+}
+
+// Raising the hands before a raised squeeze has built up only slides them up the object: the lift
+// waits (its progress frozen) while a hand's squeeze is short of 0.9 F_d, at most lift_duration.
+TEST_F(GraspHoldTest, LiftWaitsForASqueezeASlipRaisedThenGoesOn) {
+  to_lift();
+  const int half = static_cast<int>(0.5 * s.lift_duration / dt);
+  for (int k = 0; k < half; ++k) tick(Manipulation::Lift, load());
+  EXPECT_NEAR(g.output().lift_progress, 0.5, 0.01) << "on time while the squeeze holds";
+  // 1.5 cm of slip raises F_d x1.25; the hands still squeeze F_max: the lift waits
+  tick(Manipulation::Lift, load(), 0.015);
+  ASSERT_NEAR(g.output().squeeze_limit, s.force.F_max * s.hold.slip_gain, 1e-9);
+  tick(Manipulation::Lift, load(), 0.015);
+  const double waiting_at = g.output().lift_progress;
+  for (int k = 0; k < 100; ++k) tick(Manipulation::Lift, load(), 0.015);
+  EXPECT_NEAR(g.output().lift_progress, waiting_at, 1e-12) << "no progress while the squeeze is short";
+  // the squeeze reaches the raised F_d: the lift goes on
+  for (int k = 0; k < 100; ++k) tick(Manipulation::Lift, load(Eigen::Vector3d::Zero(), s.force.F_max * s.hold.slip_gain), 0.015);
+  // (the first of these ticks still reads the last tick's short squeeze: 99 ticks of progress)
+  EXPECT_NEAR(g.output().lift_progress - waiting_at, 99 * dt / s.lift_duration, 1e-9);
+  // a squeeze that never catches up: the lift waits one lift_duration in all (the 101 ticks above
+  // included), then finishes
+  int waited = 101, ticks = 0;
+  while (g.output().lift_progress < 1.0 && ticks < 10000) {
+    const double before = g.output().lift_progress;
+    tick(Manipulation::Lift, load(), 0.015);
+    waited += g.output().lift_progress == before;
+    ++ticks;
+  }
+  EXPECT_NEAR(waited * dt, s.lift_duration, 2 * dt) << "[s] the wait in all";
+  EXPECT_DOUBLE_EQ(g.output().lift_progress, 1.0);
+}
+
+// A slide that the raised squeeze can still stop is not a loss: below max_squeeze the object is
+// lost only at twice lost_distance.
+TEST_F(GraspHoldTest, BelowMaxSqueezeTheObjectIsLostOnlyAtTwiceLostDistance) {
+  settings_.hold.slip_gain = 1.001;  // F_d creeps up: far below max_squeeze after 10 slips
+  GraspBehaviour slow(settings_, standing);
+  std::swap(g, slow);
+  to_hold();
+  double drop = 0.0, lost_at = -1.0;
+  for (int k = 0; k < 4000 && lost_at < 0; ++k) {
+    drop += 0.01 * dt;
+    tick(Manipulation::Hold, load(), drop);
+    if (g.output().object_lost) lost_at = drop;
+  }
+  EXPECT_LT(g.output().squeeze_limit, s.hold.max_squeeze);
+  EXPECT_NEAR(lost_at, 2.0 * s.hold.lost_distance, 1e-3) << "[m] lost at twice lost_distance";
 }
 
 TEST(RobotDescription, YamlOverridesAndErrorsNameTheKey) {

@@ -145,6 +145,17 @@ def test_summary_counts_reachable_trials_and_nans():
     assert s["success_rate"] == pytest.approx(1 / 3) and s["success_rate_reachable"] == 0.5
     assert s["failure_modes"] == {"dropped": 1, "unreachable_object": 1} and s["fell"] == 1
     assert s["trials_with_nan"] == 1
+    assert "feasible" not in s
+
+
+def test_summary_counts_feasible_trials_apart_from_reachable_ones():
+    rows = [{"success": True, "failure_mode": "", "fell": False, "reachable": True, "feasible": True},
+            {"success": False, "failure_mode": "handed_over", "fell": False, "reachable": True, "feasible": False},
+            {"success": False, "failure_mode": "dropped", "fell": False, "reachable": True, "feasible": True},
+            {"success": False, "failure_mode": "not_lifted", "fell": False, "reachable": True, "feasible": None}]
+    s = summarize(rows)
+    assert s["reachable"] == 4 and s["success_rate_reachable"] == 0.25
+    assert s["feasible"] == 2 and s["success_rate_feasible"] == 0.5
 
 
 @pytest.mark.parametrize("kw,message", [

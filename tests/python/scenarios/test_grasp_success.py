@@ -37,9 +37,20 @@ def test_a_box_out_of_reach_fails_as_unreachable_object():
     assert set(log.phase) == {"idle"} and not m["fell"]
 
 
-def test_a_box_pulled_out_of_the_hands_fails_as_dropped():
-    # 1 s into the hold a person pulls the box 30 cm away (1 s) and lets go: it falls, the robot has lost it
+def test_a_box_pulled_out_of_reach_is_handed_over_and_that_is_a_failure():
+    # 1 s into the hold a person pulls the box 30 cm away (1 s), out of reach: the robot lets go, and
+    # the person, about to let go at the end of the move, feels nothing else holding it and keeps it
     log, m = grasp.run(10.0, script=False, moves=[("hold", 1.0, (0.30, 0.0, 0.0), 1.0)])
+    assert np.array(log.held).any()
+    assert m["move_reachable"] is False
+    assert m["success"] is False and m["failure_mode"] == "handed_over", m
+    assert not m["box_held_at_end"] and m["box_taken_by_person"]
+
+
+def test_a_box_pulled_down_out_of_the_hands_onto_the_table_fails_as_dropped():
+    # 1 s into the hold a person pulls the box down (30 cm, stopped by the table) out of the hands and
+    # lets go: it lies on the table (so the person lets go), neither the robot nor the person holds it
+    log, m = grasp.run(10.0, script=False, moves=[("hold", 1.0, (0.0, 0.0, -0.30), 1.0)])
     assert np.array(log.held).any()
     assert m["success"] is False and m["failure_mode"] == "dropped", m
     assert not m["box_held_at_end"] and not m["box_taken_by_person"]

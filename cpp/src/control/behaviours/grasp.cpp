@@ -16,6 +16,10 @@ double smoothstep(double s) {
 
 bool closing(Manipulation m) { return m == Manipulation::Grasp || m == Manipulation::Lift || m == Manipulation::Hold; }
 
+// The lift waits while either hand's squeeze is below this share of F_d (a slip raised F_d), at most
+// one lift_duration in all: raising the hands before the grip holds only slides them up the object.
+constexpr double kLiftSqueezeShare = 0.9;
+
 }  // namespace
 
 GraspBehaviour::GraspBehaviour(const GraspBehaviourSettings& settings, const std::array<Pose, 2>& standing_hand)
@@ -41,7 +45,7 @@ void GraspBehaviour::resync(const std::array<Pose, 2>& commanded_hand) {
   }
 }
 
-void GraspBehaviour::enter(Manipulation mode, double t) {
+void GraspBehaviour::enter(Manipulation mode, double /*t: the lift keeps its own clock*/) {
   // Release keeps the squeeze offsets: they decay at open_rate (a reset would jump the targets by them)
   if (mode == Manipulation::Grasp) force_.reset(force_state_);
   if (mode == Manipulation::Approach || mode == Manipulation::Grasp) out_.object_lost = out_.object_taken = false;
@@ -54,7 +58,8 @@ void GraspBehaviour::enter(Manipulation mode, double t) {
   if (mode == Manipulation::Release) hold_pose_ = vobj;  // open the hands where they are
   if (mode == Manipulation::Lift) {
     lift_start_ = vobj.x;
-    lift_start_time_ = t;
+    lift_clock_ = lift_paused_ = 0.0;
+    out_.lift_progress = 0.0;
     hold_pose_ = vobj;
   }
 }
@@ -72,11 +77,21 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
                                                    const std::array<Eigen::Vector3d, 2>& measured_force,
                                                    const Eigen::Vector3d& forward,
                                                    const std::array<Pose, 2>* measured_hand) {
+  (void)t;  // the lift runs on its own clock (it waits for the squeeze)
   // the virtual object's target: the object, or the lifted / held / released pose
   Pose target = object;
   Twist target_twist = object_twist;
   if (mode == Manipulation::Lift) {
-    const double s = (t - lift_start_time_) / s_.lift_duration;
+    // the last tick's squeeze against F_d: a slip raised F_d and the hands have not caught up yet
+    bool short_of_squeeze = false;
+    for (int h = 0; h < 2; ++h)
+      short_of_squeeze |= out_.measured_force[h].norm() < kLiftSqueezeShare * force_state_.desired_force[h].norm();
+    if (short_of_squeeze && lift_paused_ < s_.lift_duration)
+      lift_paused_ += dt;
+    else
+      lift_clock_ += dt;
+    const double s = std::min(1.0, lift_clock_ / s_.lift_duration);
+    out_.lift_progress = s;
     target.x = lift_start_ + Eigen::Vector3d(0, 0, s_.lift_height * smoothstep(s));
     target.q = hold_pose_.q;
     target_twist = Twist{};
@@ -172,7 +187,11 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
       slip_anchor_ = rel;
       slip_rotation_ = rel_R;
     }
-    if (out_.slip > s_.hold.lost_distance || out_.slip_angle > s_.hold.lost_angle) out_.object_lost = true;
+    // lost: slipped that far with nothing left to squeeze harder, or twice that far in any case (a
+    // slide the raised squeeze stopped is a grip, not a loss)
+    const bool at_max_squeeze = s_.force.F_max * force_state_.force_scale >= s_.hold.max_squeeze - 1e-9;
+    const double over = at_max_squeeze ? 1.0 : 2.0;
+    if (out_.slip > over * s_.hold.lost_distance || out_.slip_angle > over * s_.hold.lost_angle) out_.object_lost = true;
   } else {
     out_.slip = out_.slip_angle = 0.0;
   }

@@ -31,8 +31,8 @@ struct HoldParameters {
   double slip_gain = 1.25;      // F_d multiplier per slip_distance slipped
   double max_squeeze = 40.0;    // the squeeze a slip may raise F_d to [N]
   double slip_angle = 0.05;     // object rotation relative to the hands that raises the squeeze [rad]
-  double lost_distance = 0.05;  // object this far from where it was gripped: lost [m]
-  double lost_angle = 0.35;     // object turned this far in the grip: lost [rad]
+  double lost_distance = 0.05;  // object this far from where it was gripped at max_squeeze (twice: at any): lost [m]
+  double lost_angle = 0.35;     // object turned this far in the grip at max_squeeze (twice: at any): lost [rad]
 };
 
 struct GraspBehaviourSettings {
@@ -61,7 +61,9 @@ struct GraspBehaviourOutput {
   double slip = 0.0;           // object's motion relative to the measured hands since the grip [m]
   double slip_angle = 0.0;     // its rotation relative to the measured hands since the grip [rad]
   double squeeze_limit = 0.0;  // F_d's magnitude now (F_max, raised on slip) [N]
-  bool object_lost = false;    // slipped lost_distance or turned lost_angle: the grasp failed
+  // Lift: how far the lift has come (0-1); it waits while the squeeze catches up with an F_d a slip raised
+  double lift_progress = 0.0;
+  bool object_lost = false;    // slipped lost_distance or turned lost_angle (at max_squeeze): the grasp failed
   bool object_taken = false;   // pulled beyond max_pull: someone takes the object
 };
 
@@ -90,7 +92,6 @@ class GraspBehaviour {
   /// The grasp poses on the faces of `object` (no approach offset), for the reachability check.
   std::array<Pose, 2> grasp_poses(const Pose& object, const Eigen::Vector3d& forward, double dt) const;
   const GraspBehaviourOutput& output() const { return out_; }
-  double lifted_for(double t) const { return t - lift_start_time_; }  // [s] since Lift began
 
  private:
   GraspBehaviourSettings s_;
@@ -99,7 +100,7 @@ class GraspBehaviour {
   std::array<Pose, 2> standing_hand_;
   Pose hold_pose_;
   Eigen::Vector3d lift_start_ = Eigen::Vector3d::Zero();
-  double lift_start_time_ = 0.0;
+  double lift_clock_ = 0.0, lift_paused_ = 0.0;  // [s] of lift done, [s] it waited for the squeeze
   CoordinatedGraspState grasp_state_;  // virtual object, grasp axis, desired hands, tau_x, tau_q
   ForceTrackingState force_state_;
   GraspBehaviourOutput out_;
