@@ -644,14 +644,19 @@ class World:
         """Pairs of the robot's own bodies in contact now (sorted, unique)."""
         return self.contacts(robot, robot)
 
-    def object_touched(self, name: str) -> bool:
-        """Whether any other body (a robot's, a table, the floor, another object) touches object `name` now."""
+    def object_contact_force(self, name: str) -> float:
+        """Sum of the magnitudes of the contact forces other bodies (a robot's hands, a table, the
+        floor, other objects) exert on object `name` now [N]: a squeeze or a support counts, a touch
+        hardly does."""
         bid = self._object(name)[0]
-        d = self.data
-        if d.ncon == 0:
-            return False
-        b = self.model.geom_bodyid[np.stack([d.contact.geom1[: d.ncon], d.contact.geom2[: d.ncon]], axis=1)]
-        return bool(np.any((b[:, 0] == bid) ^ (b[:, 1] == bid)))
+        m, d = self.model, self.data
+        total, f6 = 0.0, np.zeros(6)
+        for i in range(d.ncon):
+            b1, b2 = m.geom_bodyid[d.contact.geom1[i]], m.geom_bodyid[d.contact.geom2[i]]
+            if (b1 == bid) != (b2 == bid):
+                mujoco.mj_contactForce(m, d, i, f6)
+                total += float(np.linalg.norm(f6[:3]))
+        return total
 
     def contact_wrench(self, body: str, other: str | None = None) -> np.ndarray:
         """Total contact force [N] and torque about the body's origin [N.m] (world axes, (6,)) that
