@@ -569,7 +569,7 @@ void bind_control(py::module_& m) {
            "Start over from configuration q (nq,) (the localisation fix: where the robot stands).")
       .def(
           "update",
-          [](StateEstimator& e, const py::dict& sensors) {
+          [](StateEstimator& e, const py::dict& sensors, const std::array<std::string, 2>& foot_ft_sensors) {
             EstimatorInput in;
             const int nj = e.estimate().q.size() - 7;
             in.time = vec(sensors, "time", 1, "StateEstimator.update")(0);
@@ -580,8 +580,8 @@ void bind_control(py::module_& m) {
                                           std::to_string(nj) + " entries");
             in.imu_quat = vec(sensors, "imu_quat", 4, "StateEstimator.update").head<4>();
             in.imu_gyro = vec(sensors, "imu_gyro", 3, "StateEstimator.update").head<3>();
-            in.foot_force[0] = vec(sensors, "l_ankle_wrench", 3, "StateEstimator.update").head<3>();
-            in.foot_force[1] = vec(sensors, "r_ankle_wrench", 3, "StateEstimator.update").head<3>();
+            for (int f = 0; f < 2; ++f)
+              in.foot_force[f] = vec(sensors, (foot_ft_sensors[f] + "_wrench").c_str(), 3, "StateEstimator.update").head<3>();
             const StateEstimate& s = e.update(in);
             py::dict d;
             d["time"] = s.time;
@@ -599,9 +599,10 @@ void bind_control(py::module_& m) {
             d["contact_switches"] = s.contact_switches;
             return d;
           },
-          py::arg("sensors"),
-          "sensors: dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro (IMU axes), l_ankle_wrench,\n"
-          "r_ankle_wrench (sensor frame, force first), as the sim's robot ports give. Returns a dict: q (nq,),\n"
+          py::arg("sensors"), py::arg("foot_ft_sensors") = std::array<std::string, 2>{"l_ankle", "r_ankle"},
+          "sensors: dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro (IMU axes) and the feet's\n"
+          "<sensor>_wrench (sensor frame, force first; foot_ft_sensors: the (left, right) sensor names, default\n"
+          "the iCub's l_ankle, r_ankle), as the sim's robot ports give. Returns a dict: q (nq,),\n"
           "v (nv,), base_pos, base_quat, base_lin_vel, base_ang_vel, com, com_velocity [m, m/s], contact (l, r),\n"
           "normal_force (l, r) [N], anchors (2, 3) [m], contact_switches. ValueError on bad input.");
 }

@@ -290,6 +290,7 @@ class StateEstimator:
         ValueError naming the setting for a frame the model lacks or contact_on <= contact_off."""
     def reset(self, q: ArrayLike) -> None:
         """Start over from configuration q (nq,): the localisation fix."""
-    def update(self, sensors: dict[str, Any]) -> dict[str, Any]:
-        """q (nq,), v (nv,), base_pos, base_quat, base_lin_vel, base_ang_vel, com, com_velocity, contact,
-        normal_force, anchors (2, 3), contact_switches."""
+    def update(self, sensors: dict[str, Any], foot_ft_sensors: tuple[str, str] = ("l_ankle", "r_ankle")) -> dict[str, Any]:
+        """sensors: time, q, dq, imu_quat, imu_gyro and <foot_ft_sensors[i]>_wrench (the feet's F/T, sensor
+        frame). Returns q (nq,), v (nv,), base_pos, base_quat, base_lin_vel, base_ang_vel, com, com_velocity,
+        contact, normal_force, anchors (2, 3), contact_switches."""

@@ -169,6 +169,13 @@ def test_bad_input_is_rejected_naming_the_field(robot):
                               ("dq", np.zeros(3), "entries"), ("l_ankle_wrench", [np.inf, 0, 0], "left foot")):
         with pytest.raises(ValueError, match=words):
             est.update({**good, key: value})
+    # another robot's feet sensors by name; a missing one is named
+    renamed = {k: v for k, v in good.items() if not k.endswith("_wrench")}
+    renamed.update(left_foot_ft_wrench=np.zeros(6), right_foot_ft_wrench=np.zeros(6))
+    est.update(renamed, foot_ft_sensors=("left_foot_ft", "right_foot_ft"))
+    with pytest.raises(ValueError, match="right_foot_ft_wrench"):
+        est.update({k: v for k, v in renamed.items() if k != "right_foot_ft_wrench"},
+                   foot_ft_sensors=("left_foot_ft", "right_foot_ft"))
     with pytest.raises(ValueError, match="contact_on"):
         s = control.EstimatorSettings()
         s.contact_off = 50.0
