@@ -24,6 +24,20 @@ using dshumanoid_bindings::InUse;
 
 namespace {
 
+// A task's weight from Python: a number (one for every row) or one number per row; a bool or
+// anything else is a ValueError naming `who`.
+Eigen::VectorXd row_weights(const py::object& weight, const std::string& who) {
+  const bool listed = py::isinstance<py::array>(weight) || py::isinstance<py::sequence>(weight);
+  if (!listed && !PyBool_Check(weight.ptr()) && PyNumber_Check(weight.ptr()))
+    return Eigen::VectorXd::Constant(1, py::float_(weight).cast<double>());
+  if (listed) try {
+      return weight.cast<Eigen::VectorXd>();
+    } catch (const py::cast_error&) {
+    }
+  throw std::invalid_argument(who + ": weight must be a number or one number per row, got " +
+                              py::repr(weight).cast<std::string>().substr(0, 80));
+}
+
 // Every binding taking an IkData: it must be this ik's and not in a solve of another thread.
 void check_ik_data(const WholeBodyIk& ik, const IkData& data) {
   ik.check_data(data);
@@ -87,16 +101,7 @@ void bind_ik(py::module_& m) {
              t.frame = frame;
              t.reference_frame = reference_frame;
              // as documented: a scalar weight or hard flag is one for every row
-             const bool listed = py::isinstance<py::array>(weight) || py::isinstance<py::sequence>(weight);
-             if (!listed && !PyBool_Check(weight.ptr()) && PyNumber_Check(weight.ptr()))
-               t.weight = Eigen::VectorXd::Constant(1, py::float_(weight).cast<double>());
-             else
-               try {
-                 t.weight = weight.cast<Eigen::VectorXd>();
-               } catch (const py::cast_error&) {
-                 throw std::invalid_argument("TaskSpec '" + name + "': weight must be a number or one number per row, got " +
-                                             py::repr(weight).cast<std::string>().substr(0, 80));
-               }
+             t.weight = row_weights(weight, "TaskSpec '" + name + "'");
              if (PyBool_Check(hard.ptr()))
                t.hard = {hard.cast<bool>()};
              else
@@ -230,9 +235,7 @@ void bind_ik(py::module_& m) {
           [](const WholeBodyIk& ik, IkData& data, const py::object& task, const py::object& weight) {
             check_ik_data(ik, data);
             const int t = task_of(ik, task);
-            if (py::isinstance<py::float_>(weight) || py::isinstance<py::int_>(weight))
-              return ik.set_weight(data, t, Eigen::VectorXd::Constant(1, weight.cast<double>()));
-            ik.set_weight(data, t, weight.cast<Eigen::VectorXd>());
+            ik.set_weight(data, t, row_weights(weight, "set_weight"));
           },
           py::arg("data"), py::arg("task"), py::arg("weight"), "Weight of a task's rows: one per row or one for all (>= 0).")
       .def(

@@ -272,6 +272,16 @@ def test_task_spec_takes_a_scalar_weight_and_hard_flag_as_documented():
         TaskSpec("com", "com", hard="maybe")
 
 
+def test_set_weight_takes_what_task_spec_takes_and_names_a_bad_weight(setup):
+    model, ik, _, q0 = setup
+    data = ik.create_data()
+    ik.set_weight(data, "com", 2.0)                   # one for every row
+    ik.set_weight(data, "com", np.array([1.0, 2.0, 3.0]))
+    for bad in (True, "x", None):                     # True was a silent 1.0, the others a TypeError
+        with pytest.raises(ValueError, match=r"set_weight: weight must be a number or one number per row"):
+            ik.set_weight(data, "com", bad)
+
+
 # --- the IK contract (issue 12) ----------------------------------------------------------------
 
 def test_solve_refuses_tasks_whose_targets_were_never_set(setup):
