@@ -107,6 +107,7 @@ GraspPoints box_grasp_points(const BoxGraspParameters& parameters, BoxGraspState
   require_finite(right_hand, "right hand position");
   require_finite(forward, "forward direction");
   if (!(parameters.size.minCoeff() > 0.0)) throw std::invalid_argument("box size must be positive");
+  if (!std::isfinite(parameters.hand_drop)) throw std::invalid_argument("box hand_drop must be finite");
   if (forward.norm() < 1e-9) throw std::invalid_argument("forward direction must be non-zero");
   const Eigen::Matrix3d R = quat_to_matrix(virtual_object.q);
   const Eigen::Vector3d fwd = forward.normalized();
@@ -142,15 +143,16 @@ GraspPoints box_grasp_points(const BoxGraspParameters& parameters, BoxGraspState
   out.axis = best;
   for (int h = 0; h < 2; ++h) {
     const double side = h == kLeft ? 1.0 : -1.0;
-    const Eigen::Vector3d r = side * half * n;
-    out.pose[h].x = virtual_object.x + r;
-    out.twist[h].v = virtual_object_twist.v + virtual_object_twist.w.cross(r) + side * half_dot * n;
-    out.twist[h].w = virtual_object_twist.w;
     Eigen::Matrix3d R_grasp;
     const Eigen::Vector3d z_axis = -side * n;  // palm normal into the object
     R_grasp.col(0) = x_axis;
     R_grasp.col(1) = z_axis.cross(x_axis);
     R_grasp.col(2) = z_axis;
+    // the grasp frames' y: up for the left hand, down for the right (a box upright): "below" is -side y
+    const Eigen::Vector3d r = side * half * n - parameters.hand_drop * side * R_grasp.col(1);
+    out.pose[h].x = virtual_object.x + r;
+    out.twist[h].v = virtual_object_twist.v + virtual_object_twist.w.cross(r) + side * half_dot * n;
+    out.twist[h].w = virtual_object_twist.w;
     out.pose[h].q = quat_from_matrix(R_grasp * parameters.grasp_R_hand[h]);
   }
   state.expansion = closing ? state.expansion * std::exp(-k * dt) : 1.0 - (1.0 - state.expansion) * std::exp(-k * dt);

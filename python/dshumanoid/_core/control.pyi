@@ -44,6 +44,8 @@ class GraspControllerSettings:
     """edge lengths of the grasped box [m]"""
     approach_offset: float
     """[m] (0.05)"""
+    hand_drop: float
+    """the hand frames this far below the grasped faces' centres (where the palm touches) [m] (0)"""
     closing_rate: float
     """[1/s] (5)"""
     sync_rate: float

@@ -77,7 +77,7 @@ class BoxGraspState:
 class BoxGraspParameters:
     def __init__(self, size: ArrayLike, *, approach_offset: float = 0.05, closing_rate: float = 5.0,
                  axis_hysteresis: float = 0.1, grasp_R_left_hand: ArrayLike | None = None,
-                 grasp_R_right_hand: ArrayLike | None = None) -> None: ...
+                 grasp_R_right_hand: ArrayLike | None = None, hand_drop: float = 0.0) -> None: ...
     size: NDArray[np.float64]
     """box edge lengths along the object axes (3,) [m]"""
     approach_offset: float
@@ -86,6 +86,8 @@ class BoxGraspParameters:
     """decay rate of approach_offset while closing [1/s]"""
     axis_hysteresis: float
     """|cos| margin before the grasp axis changes [-]"""
+    hand_drop: float
+    """the hand frames this far below the faces' centres (where the palm touches) [m]"""
     grasp_R_left_hand: NDArray[np.float64]
     """left hand frame orientation in its grasp frame (3, 3) (z into the object, x forward)"""
     grasp_R_right_hand: NDArray[np.float64]

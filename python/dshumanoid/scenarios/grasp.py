@@ -91,6 +91,9 @@ def make_controller(model, q_standing, *, dt=0.005, collision=True, cache_dir=No
     s.servo_stiffness = IcubSimSettings.kp
     # 12 cm commanded: what is left of the sag (about 1 cm at the hands with 3 kg) keeps the lift >= 10 cm
     s.lift_height = 0.12
+    # the iCub's palm touches ~4 cm above its hand frame: at 0 the hands held a 12 cm box by its top
+    # edges (the contact normals tilted 8-10 deg on a shorter one, which a low friction cannot carry)
+    s.hand_drop = 0.04
     for name, value in settings.items():
         setattr(s, name, value)
     cm = None
@@ -373,9 +376,12 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
             for mv in list(pending_moves):
                 p_, d_, dx_, T_, keep_ = mv
                 if p_ in phase_first and t - phase_first[p_] >= d_:
+                    # a held box the robot let go of during the move the person keeps (its weight carried,
+                    # a box slid on the table may not touch it: that keep_if_free rule is for held ones)
+                    handing = p_ == "hold" and not keep_
                     path = backend.move_object(BOX, np.array(sensors["object_pos"]) + dx_, T_, hold=keep_,
-                                               keep_if_free=not keep_)
-                    if not keep_:
+                                               keep_if_free=handing)
+                    if handing:
                         let_go_at.append(path.t_end)
                     what = "takes the box away" if keep_ else "moves the box"
                     events.append((t, f"person {what} by {np.round(dx_, 3).tolist()} m during {p_}"))

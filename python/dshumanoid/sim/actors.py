@@ -224,9 +224,10 @@ class FollowPath(Actor):
     the object where it is at the first update (its pose should be the path's there).
     `force` / `torque`: what the hand applied at the last update (world [N], [N.m]; zero when not
     gripping); `holding`: the person grips the object.
-    keep_if_free: at `until`, when nothing else holds the object (the other bodies' contact forces
-    on it sum to less than its weight: a robot let go of it during the move, its open hands at most
-    touching it), the person keeps gripping it as with `hold` instead of dropping it; `kept` says so.
+    keep_if_free: at `until`, when nothing else holds the object (World.object_supported: it rests
+    on nothing and no squeeze carries its weight; a robot let go of it during the move, its open
+    hands at most touching it), the person keeps gripping it as with `hold` instead of dropping it;
+    `kept` says so.
     """
 
     def __init__(self, obj: str, path: ObjectPath, *, until: float | None = None, hold: bool = False,
@@ -289,8 +290,7 @@ class FollowPath(Actor):
         t_path = min(t, self.until) if self.until is not None else t
         pos, quat = self._pose(t_path)
         world.move_handle(self.obj, pos, quat)          # the hand's target (a marker, no constraint)
-        if (ended and not self.hold and self.keep_if_free and
-                world.object_contact_force(self.obj) < float(np.linalg.norm(self._weight))):
+        if ended and not self.hold and self.keep_if_free and not world.object_supported(self.obj):
             self.hold = self.kept = True                # a person does not drop a box handed back
         if ended and not self.hold:
             self.release(world)

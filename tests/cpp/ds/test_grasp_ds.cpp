@@ -223,6 +223,39 @@ TEST(BoxGrasp, FacesAlignedWithTheHandsAndPalmsInward) {
   }
 }
 
+// hand_drop lowers both hand frames along the faces, across the forward axis (world -z for an upright
+// box, any yaw), without changing the squeeze axis or the palms' orientation; the twists follow.
+TEST(BoxGrasp, HandDropLowersBothHandsAlongTheFaces) {
+  BoxGraspParameters p;
+  p.size = Eigen::Vector3d(0.12, 0.2, 0.12);
+  p.approach_offset = 0.0;
+  BoxGraspParameters dropped = p;
+  dropped.hand_drop = 0.04;
+  for (double yaw : {0.0, 0.3, -0.35}) {
+    Pose object;
+    object.x = Eigen::Vector3d(0.3, 0.05, 0.56);
+    object.q = quat_from_matrix(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix());
+    Twist turning;
+    turning.w = Eigen::Vector3d(0, 0, 0.5);
+    BoxGraspState s0, s1;
+    const GraspPoints a = box_grasp_points(p, s0, object, turning, Eigen::Vector3d(0.3, 0.2, 0.6),
+                                           Eigen::Vector3d(0.3, -0.2, 0.6), Eigen::Vector3d::UnitX(), false, 0.01);
+    const GraspPoints b = box_grasp_points(dropped, s1, object, turning, Eigen::Vector3d(0.3, 0.2, 0.6),
+                                           Eigen::Vector3d(0.3, -0.2, 0.6), Eigen::Vector3d::UnitX(), false, 0.01);
+    for (int h = 0; h < 2; ++h) {
+      EXPECT_LT((b.pose[h].x - a.pose[h].x - Eigen::Vector3d(0, 0, -0.04)).norm(), 1e-12) << "yaw " << yaw << " hand " << h;
+      EXPECT_LT(rotation_angle(a.pose[h].q, b.pose[h].q), 1e-12);
+      // a vertical offset turning about z moves as the object turns: no added velocity
+      EXPECT_LT((b.twist[h].v - a.twist[h].v).norm(), 1e-12);
+    }
+  }
+  BoxGraspState s;
+  dropped.hand_drop = std::nan("");
+  EXPECT_THROW(box_grasp_points(dropped, s, Pose{}, Twist{}, Eigen::Vector3d(0, 0.2, 0), Eigen::Vector3d(0, -0.2, 0),
+                                Eigen::Vector3d::UnitX(), false, 0.01),
+               std::invalid_argument);
+}
+
 TEST(WalkDs, ConvergesAndSaturates) {
   WalkDsParameters p;
   p.A << -1.0, 0.3, 0.3, -0.5;

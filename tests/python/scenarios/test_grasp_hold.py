@@ -24,8 +24,7 @@ MOVES = {"left-10": (0.0, 0.10, 0.0), "right-10": (0.0, -0.10, 0.0), "up-10": (0
          "left-20": (0.0, 0.20, 0.0), "right-20": (0.0, -0.20, 0.0), "back-up-14": (-0.10, 0.0, 0.10)}
 # measured: the hold settles, but the let-go hands the box's weight back to servos with 10 N.m.s/rad of
 # damping and the whole robot sways (1.2 s period) before it settles; leaning back the most
-DRIFT_LEFT = {"up-10": "drift 1.05 cm", "left-20": "drift 1.6 cm", "right-20": "drift 1.6 cm",
-              "back-up-14": "drift 4.1 cm (a sway leaning back)"}
+DRIFT_LEFT = {"back-up-14": "drift 3.3 cm (a sway leaning back)"}
 
 
 @functools.lru_cache(maxsize=None)
@@ -91,15 +90,20 @@ def test_a_slippery_box_falls_without_the_slip_detection(blind_squeeze):
     assert m["success"] is False, m
 
 
-# 5 kg: lifted with the raised squeeze but pitched beyond the tilt limit; friction 0.05: 2 x 0.05 x 40 N = 4 N < 4.9 N
+# 5 kg: held with the raised squeeze but lifted 7.3 cm, short of the 8 cm (before hand_drop: pitched
+# beyond the tilt limit); friction 0.05: 2 x 0.05 x 40 N = 4 N < 4.9 N
 @pytest.mark.parametrize("box", [{"box_mass": 5.0}, {"box_friction": 0.05}], ids=["5-kg", "friction-0.05"])
 def test_a_box_that_cannot_be_held_is_a_reported_failure_and_the_robot_stands(box):
     log, m = grasp.run(14.0, script=False, **box)
     assert m["success"] is False and m["failure_mode"] in ("not_lifted", "dropped", "hold_too_short", "tilted"), m
     assert not m["fell"]
-    # it lets go of a box slipping out; a box it lifts but holds pitched beyond the limit it keeps, reported
-    assert "release" in log.phase or m["failure_mode"] == "tilted", "the controller let go of the box it could not hold"
     t = np.array(log.t)
     end = t >= t[-1] - 1.0
-    assert set(np.array(log.phase)[end]) == {"idle"} or m["box_held_s"] == 0.0
+    if m["box_held_at_end"]:
+        # a box it holds but lifts short of the lift height or pitched beyond the limit it keeps, reported
+        assert m["failure_mode"] in ("not_lifted", "tilted"), m
+    else:
+        # a box slipping out it lets go of, and stands
+        assert "release" in log.phase or m["box_held_s"] == 0.0, "the controller let go of the box it could not hold"
+        assert set(np.array(log.phase)[end]) == {"idle"} or m["box_held_s"] == 0.0
     assert np.max(np.array(log.tilt)[end]) < 0.1, "standing upright at the end"

@@ -161,7 +161,7 @@ def test_a_squeeze_too_low_to_hold_is_seen_after_the_person_lets_go(blind_squeez
     # box's 4.9 N, and no slip detection to raise it; the person's move and let-go as in the demo. The check
     # of the demo's test must say so.
     blind_squeeze(2.0)
-    log, m = grasp.run(13.0)
+    log, m = grasp.run(15.0)     # the lift waits up to 2 s for the squeeze it never gets
     assert "hold" in log.phase                                 # the controller believes it holds the box ...
     h = hold_after_the_let_go(log, m)
     assert h["window_s"] > 2.0, h

@@ -49,15 +49,15 @@ def test_a_person_told_keep_if_free_keeps_a_box_nothing_else_holds(world):
     mover = MoveObject("box", target, duration=0.5, keep_if_free=True)
     actors = [mover]
     world.step(502, actors)
-    assert world.object_contact_force("box") == 0.0
+    assert not world.object_supported("box")
     assert mover.kept and mover.holding and not mover.done and world.object_held("box")
     world.step(500, actors)
     assert np.linalg.norm(world.object_pose("box")[0] - target) < 0.01     # still held up there, 0.5 s on
 
 
 def test_a_person_told_keep_if_free_lets_go_of_a_box_on_the_table(world):
-    # pressed onto the table (the path ends 3 cm below its rest: 12 N through the grip) the table
-    # holds the box at the end: the person lets go as usual
+    # pressed onto the table (the path ends 3 cm below its rest) the box rests on it at the end: the
+    # person lets go as usual
     p0, _ = world.object_pose("box")
     mover = MoveObject("box", p0 + [0.0, 0.0, -0.03], duration=0.5, keep_if_free=True)
     actors = [mover]

@@ -80,6 +80,10 @@ struct BoxGraspParameters {
   double approach_offset = 0.05;  // extra face distance while approaching (reference: max_expansion) [m]
   double closing_rate = 5.0;      // decay rate of that offset while grasping (reference: 5 /s) [1/s]
   double axis_hysteresis = 0.1;   // |cos| margin before the grasp axis changes [-]
+  // The hand frames go this far below the grasped faces' centres, along the face and across the
+  // robot's forward axis (robot-specific: where the palm's contact patch sits relative to the hand
+  // frame; the iCub's touches ~4 cm above it, at a 12 cm box's top edge with 0) [m]
+  double hand_drop = 0.0;
   // Orientation of each hand frame in its grasp frame (robot-specific). The grasp frame has z
   // along the inward face normal (into the object) and x along the object axis nearest to the
   // robot's forward direction.
