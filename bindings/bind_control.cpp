@@ -295,13 +295,37 @@ void bind_control(py::module_& m) {
              "slip that loses the object: release, stand [m]");
   def_nested(grasp_settings, "lost_angle", &GraspControllerSettings::hold, &HoldParameters::lost_angle,
              "rotation in the grip that loses the object: release, stand [rad]");
+  def_nested(grasp_settings, "step_time", &GraspControllerSettings::walk, &WalkParameters::step_time,
+             "Walk: step period [s] (0.4)");
+  def_nested(grasp_settings, "swing_height", &GraspControllerSettings::walk, &WalkParameters::swing_height,
+             "Walk: foot lift [m] (0.02)");
+  def_nested(grasp_settings, "walk_speed_limits", &GraspControllerSettings::walk, &WalkParameters::speed_limits,
+             "Walk: |vx|, |vy| [m/s] and |yaw rate| [rad/s] a request saturates at (3,) ((0.3, 0.3, 1.0))");
+  def_nested(grasp_settings, "walk_velocity_rate", &GraspControllerSettings::walk, &WalkParameters::velocity_rate,
+             "Walk: first-order approach of the requested (vx, vy, yaw rate), once per step (3,) [1/s] ((0.5, 1, 2))");
+  def_nested(grasp_settings, "footstep_feedback", &GraspControllerSettings::walk, &WalkParameters::footstep_feedback,
+             "Walk: time-projection footstep feedback from the state estimate (True)");
+  def_nested(grasp_settings, "max_footstep_adjustment", &GraspControllerSettings::walk,
+             &WalkParameters::max_footstep_adjustment, "Walk: the feedback K e clipped per axis [m] (0.1)");
+  def_nested(grasp_settings, "feedback_after_steps", &GraspControllerSettings::walk, &WalkParameters::feedback_after_steps,
+             "Walk: steps walked before the feedback is on (2)");
+  def_nested(grasp_settings, "walk_start_steps", &GraspControllerSettings::walk, &WalkParameters::start_steps,
+             "Walk: steps over which the sway and the lift ramp up from standing (2)");
+  def_nested(grasp_settings, "walk_stop_steps", &GraspControllerSettings::walk, &WalkParameters::stop_steps,
+             "Walk: steps over which they ramp down to standing (2)");
+  def_nested(grasp_settings, "step_width", &GraspControllerSettings::walk, &WalkParameters::step_width,
+             "Walk: lateral distance of the feet [m] (0: as they stand)");
+  def_nested(grasp_settings, "swing_weight", &GraspControllerSettings::walk, &WalkParameters::swing_weight,
+             "Walk: IK weight of the soft swing-foot task (10)");
   dshumanoid_bindings::def_pickle_by_attributes(
       grasp_settings, {"dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
                        "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
                        "release_time", "auto_grasp", "auto_lift", "collision_check", "box_size", "approach_offset",
                        "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
                        "hold_deadband", "max_pull", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
-                       "lost_distance", "lost_angle", "servo_stiffness"});
+                       "lost_distance", "lost_angle", "servo_stiffness", "step_time", "swing_height",
+                       "walk_speed_limits", "walk_velocity_rate", "footstep_feedback", "max_footstep_adjustment",
+                       "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight"});
 
   py::class_<ForceTorque>(m, "ForceTorque", "A six-axis F/T reading in its sensor frame: the distal side's wrench on "
                                            "the proximal side.")
@@ -433,6 +457,21 @@ void bind_control(py::module_& m) {
         c.request_release();
       }, "Ask to let go: approach returns to idle, grasp, lift and hold go to release (the hands open); "
           "cleared on entering idle or release.")
+      .def("request_walk", [](GraspController& c, double vx, double vy, double yaw_rate) {
+        check_not_in_use(&c, "GraspController");
+        c.request_walk(vx, vy, yaw_rate);
+      }, py::arg("vx"), py::arg("vy") = 0.0, py::arg("yaw_rate") = 0.0,
+          "Walk at (vx, vy) [m/s] in the robot's axes (x forward, y left), turning at yaw_rate [rad/s], each\n"
+          "saturated at settings.walk_speed_limits. From stand (manipulation idle) the walk starts stepping in\n"
+          "place, then approaches the velocity; while walking it sets a new velocity. ValueError when not finite.")
+      .def("request_stop", [](GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        c.request_stop();
+      }, "Stop walking: the velocity decays, the steps ramp down, the feet come together, then stand.")
+      .def_property_readonly("walk_state", [](const GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        return std::string(to_string(c.walk_state()));
+      }, "walk behaviour state: idle, start, walk, stiff, stop")
       .def_property_readonly("phase", [](const GraspController& c) {
         check_not_in_use(&c, "GraspController");
         return std::string(to_string(c.manipulation()));
@@ -521,6 +560,19 @@ void bind_control(py::module_& m) {
             d["contact"] = py::make_tuple(i.estimate.contact[0], i.estimate.contact[1]);
             d["virtual_object"] = pose_dict(i.grasp.virtual_object);
             d["object"] = pose_dict(i.object);
+            d["walk_state"] = std::string(to_string(i.walk.state));
+            d["walk_phase"] = i.walk.phase;
+            d["stance"] = std::string(i.walk.stance == 0 ? "left" : "right");
+            d["walk_steps"] = i.walk.steps;
+            d["walk_amplitude"] = i.walk.amplitude;
+            d["walk_velocity"] = arr(i.walk.velocity);
+            d["walk_requested_velocity"] = arr(i.walk.requested);
+            d["footstep_feedback_on"] = i.walk.feedback_on;
+            d["footstep_adjustment"] = arr(i.walk.footstep_adjustment);
+            d["landing_offset"] = arr(i.walk.landing_offset);
+            d["walk_error"] = Eigen::Matrix<double, 4, 2>(i.walk.error);
+            d["foot_target_pos"] = pair(i.walk.foot[0], i.walk.foot[1]);
+            d["com_target"] = arr(i.walk.com);
             d["seconds"] = i.seconds;
             py::dict stages;
             for (int k = 0; k < kStageCount; ++k) stages[to_string(static_cast<Stage>(k))] = i.stage_seconds[k];

@@ -35,6 +35,7 @@ add_library(dshumanoid_core STATIC
   src/control/estimator.cpp
   src/control/robot_description.cpp
   src/control/behaviours/grasp.cpp
+  src/control/behaviours/walk.cpp
   src/io/yaml_checks.cpp
   src/collision/mesh_io.cpp
   src/collision/self_collision.cpp

@@ -12,6 +12,7 @@
 
 #include "dshumanoid/io/yaml_checks.hpp"
 #include "dshumanoid/model/kinematics.hpp"
+#include "dshumanoid/walking/three_lp.hpp"
 
 namespace dshumanoid {
 
@@ -56,7 +57,7 @@ constexpr int kIdle = static_cast<int>(Manipulation::Idle), kApproach = static_c
 // no wait: tau_x rises from the tick the object is reachable (Sec. II-A); after a failed grasp
 // auto_grasp waits for request_grasp() (no retry loop on an object it cannot hold)
 bool start_grasp(const Controller& c) {
-  return c.data().reachable && ((c.settings().auto_grasp && !c.data().grasp_failed) || c.data().grasp_requested);
+  return c.data().locomotion == Locomotion::Stand && c.data().reachable && ((c.settings().auto_grasp && !c.data().grasp_failed) || c.data().grasp_requested);
 }
 bool lost_or_released(const Controller& c) { return !c.data().reachable || c.data().release_requested; }
 bool hands_at_grasp_points(const Controller& c) {
@@ -77,8 +78,18 @@ bool led_too_far(const Controller& c) {
 bool lifted(const Controller& c) { return c.manipulation_time() >= c.settings().lift_duration; }
 bool opened(const Controller& c) { return c.manipulation_time() >= c.settings().release_time; }
 
+// ---- guards of the locomotion region: walking only with the hands idle
+bool walk_requested(const Controller& c) {
+  return c.data().walk_requested && c.data().manipulation == Manipulation::Idle;
+}
+bool walk_finished(const Controller& c) { return c.walk_state() == WalkState::Idle; }
+constexpr int kStand = static_cast<int>(Locomotion::Stand), kWalk = static_cast<int>(Locomotion::Walk);
+
 std::array<Controller::Supervisor::Table, 2> transition_tables() {
-  Controller::Supervisor::Table locomotion;  // Stand only until the walking behaviour lands
+  Controller::Supervisor::Table locomotion = {
+      {kStand, walk_requested, kWalk, "walk requested"},
+      {kWalk, walk_finished, kStand, "walk stopped"},
+  };
   Controller::Supervisor::Table manipulation = {
       {kIdle, start_grasp, kApproach, "object reachable"},
       {kApproach, lost_or_released, kIdle, "object lost or release requested"},
@@ -134,6 +145,8 @@ GraspBehaviourSettings grasp_settings(const GraspControllerSettings& s) {
 }
 
 // Horizontal unit vector of the base's facing direction at configuration q.
+Quat yaw_quat(double yaw) { return Quat(std::cos(0.5 * yaw), 0.0, 0.0, std::sin(0.5 * yaw)); }
+
 Eigen::Vector3d heading(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Vector3d& base_forward) {
   Eigen::Vector3d f = quat_to_matrix(quat_normalize(q.segment<4>(3))) * base_forward;
   f.z() = 0.0;
@@ -227,6 +240,22 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
     }
   }
   grasp_ = std::make_unique<GraspBehaviour>(grasp_settings(s_), standing_hand);
+  task_pelvis_ = ik_->task_id("pelvis");
+  task_torso_ = ik_->task_id("torso");
+  task_head_ = ik_->task_id("head");
+  standing_orientation_ = {ik_data_->target_orientation[task_pelvis_], ik_data_->target_orientation[task_torso_],
+                           ik_data_->target_orientation[task_head_]};
+  standing_mid_ = 0.5 * (standing_foot_[kLeft] + standing_foot_[kRight]);
+  {
+    // the walk's 3LP model: the refit of this robot standing; its step width: the feet's distance
+    // across the heading
+    const ThreeLpParameters lp = three_lp_parameters_from_robot(model_, q_standing_, d.feet[kLeft].frame, d.feet[kRight].frame);
+    const Eigen::Vector3d left = standing_forward_.cross(Eigen::Vector3d::UnitZ()) * -1.0;
+    const double width = std::abs((standing_foot_[kLeft] - standing_foot_[kRight]).dot(left));
+    walk_ = std::make_unique<WalkBehaviour>(s_.walk, lp, s_.dt, width);
+  }
+  swing_weight_ = Eigen::VectorXd::Constant(1, s_.walk.swing_weight);
+  foot_weight_ = Eigen::VectorXd::Constant(1, 1.0);
   q_cmd_ = q_standing_;
   q_new_ = q_standing_;
   out_.position = q_standing_.tail(model_.njoints);
@@ -250,7 +279,26 @@ void GraspController::reset() {
   static_torque_.setZero();
   sag_feedforward_.setZero();
   data_.commanded_hand = grasp_->output().desired_hand;
+  walk_->reset();
+  stand_foot_ = standing_foot_;
+  stand_foot_q_ = standing_foot_q_;
+  stand_com_ = standing_com_;
+  walked_yaw_ = 0.0;
+  walked_mid_ = standing_mid_;
+  ik_->set_orientation_target(*ik_data_, task_pelvis_, standing_orientation_[0]);
+  ik_->set_orientation_target(*ik_data_, task_torso_, standing_orientation_[1]);
+  ik_->set_orientation_target(*ik_data_, task_head_, standing_orientation_[2]);
   stand_task_targets();
+}
+
+void GraspController::request_walk(double vx, double vy, double yaw_rate) {
+  walk_->request(Eigen::Vector3d(vx, vy, yaw_rate));  // checks finiteness first: nothing changes on error
+  data_.walk_requested = true;
+}
+
+void GraspController::request_stop() {
+  walk_->request_stop();
+  data_.walk_requested = false;
 }
 
 Eigen::Matrix4d GraspController::world_transform() const {
@@ -321,6 +369,24 @@ void GraspController::update_sag_feedforward(const RobotData& at, const std::arr
 }
 
 void GraspController::on_transition(int region, int /*from*/, int to) {
+  if (region == kLocomotion) {
+    data_.locomotion = static_cast<Locomotion>(to);
+    if (to == kWalk) {
+      const Eigen::Vector3d f = data_.forward;
+      walk_->start(data_.time, stand_foot_, stand_foot_q_, std::atan2(f.y(), f.x()), stand_com_);
+      data_.walk_requested = false;
+    } else {
+      // stand where the walk left the feet, the CoM over them as it stood
+      const WalkOutput& w = walk_->output();
+      stand_foot_ = w.foot;
+      stand_foot_q_ = w.foot_q;
+      const Eigen::Vector3d mid = 0.5 * (w.foot[kLeft] + w.foot[kRight]);
+      Eigen::Vector3d c = quat_to_matrix(yaw_quat(walked_yaw_)) * (standing_com_ - standing_mid_);
+      stand_com_ = mid + c;
+      stand_com_.z() = standing_com_.z();
+    }
+    return;
+  }
   if (region != kManipulation) return;
   data_.manipulation = static_cast<Manipulation>(to);
   data_.manipulation_since = data_.time;
@@ -337,9 +403,43 @@ void GraspController::stand_task_targets() {
   for (int f = 0; f < 2; ++f) {
     const int task = f == kLeft ? task_left_foot_ : task_right_foot_;
     ik_->set_hard(*ik_data_, task, true);
-    ik_->set_target(*ik_data_, task, standing_foot_[f], standing_foot_q_[f]);
+    ik_->set_target(*ik_data_, task, stand_foot_[f], stand_foot_q_[f]);
   }
-  ik_->set_position_target(*ik_data_, task_com_, standing_com_);
+  ik_->set_position_target(*ik_data_, task_com_, stand_com_);
+}
+
+// The Walk behaviour's targets: the stance foot hard, the swing foot soft (both hard once it
+// stopped), the CoM x/y on the 3LP gait, the pelvis, torso and head turned with the walk.
+void GraspController::walk_task_targets(const WalkOutput& w) {
+  for (int f = 0; f < 2; ++f) {
+    const int task = f == kLeft ? task_left_foot_ : task_right_foot_;
+    const bool hard = w.state == WalkState::Idle || f == w.stance;
+    ik_->set_hard(*ik_data_, task, hard);
+    ik_->set_weight(*ik_data_, task, hard ? foot_weight_ : swing_weight_);
+    ik_->set_target(*ik_data_, task, w.foot[f], w.foot_q[f]);
+  }
+  ik_->set_position_target(*ik_data_, task_com_, Eigen::Vector3d(w.com.x(), w.com.y(), standing_com_.z()));
+  const Eigen::Vector3d f0 = standing_forward_;
+  walked_yaw_ = w.yaw - std::atan2(f0.y(), f0.x());
+  walked_mid_ = 0.5 * (w.foot[kLeft] + w.foot[kRight]);
+  const Quat turn = yaw_quat(walked_yaw_);
+  ik_->set_orientation_target(*ik_data_, task_pelvis_, quat_normalize(quat_multiply(turn, standing_orientation_[0])));
+  ik_->set_orientation_target(*ik_data_, task_torso_, quat_normalize(quat_multiply(turn, standing_orientation_[1])));
+  ik_->set_orientation_target(*ik_data_, task_head_, quat_normalize(quat_multiply(turn, standing_orientation_[2])));
+}
+
+// Idle hands go along with the robot: their standing targets moved and turned as the walk moved it
+// (identity until the first walk).
+void GraspController::locomotion_frame_hands() {
+  if (data_.manipulation != Manipulation::Idle || (walked_yaw_ == 0.0 && walked_mid_ == standing_mid_)) return;
+  const Eigen::Matrix3d R = quat_to_matrix(yaw_quat(walked_yaw_));
+  const Quat turn = yaw_quat(walked_yaw_);
+  const int tasks[2] = {task_left_, task_right_};
+  for (int h = 0; h < 2; ++h) {
+    Eigen::Vector3d p = walked_mid_ + R * (data_.grasp.hand_target[h] - standing_mid_);
+    p.z() = data_.grasp.hand_target[h].z();
+    ik_->set_target(*ik_data_, tasks[h], p, quat_normalize(quat_multiply(turn, data_.grasp.desired_hand[h].q)));
+  }
 }
 
 const JointCommand& GraspController::step(const RobotSensors& in) {
@@ -458,13 +558,24 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
     lap(kSupervise);
 
     // 5. behaviours -> task set
-    stand_task_targets();
+    if (data_.locomotion == Locomotion::Walk) {
+      WalkMeasurement wm;
+      wm.com = data_.measured_com;
+      wm.com_velocity = R_w_ * est.com_velocity;
+      for (int f = 0; f < 2; ++f) wm.sole[f] = R_w_ * frame_position(model_, estimator_.robot(), frame_sole_[f]) + p_w_;
+      data_.walk = walk_->update(t, wm);
+      walk_task_targets(data_.walk);
+    } else {
+      data_.walk = walk_->output();
+      stand_task_targets();
+    }
     const GraspBehaviourOutput& g = grasp_->update(data_.manipulation, t, dt, data_.object, data_.object_twist,
                                                    data_.reachable, data_.hand_force, data_.forward,
                                                    &data_.measured_hand);
     data_.grasp = g;
     ik_->set_target(*ik_data_, task_left_, g.hand_target[kLeft], g.desired_hand[kLeft].q);
     ik_->set_target(*ik_data_, task_right_, g.hand_target[kRight], g.desired_hand[kRight].q);
+    locomotion_frame_hands();
     lap(kBehaviours);
 
     // 6. whole-body IK from the previous command
@@ -624,6 +735,17 @@ const std::vector<SettingField>& setting_fields() {
       num("lost_distance", [](S& s) { return &s.hold.lost_distance; }, 0.0, 10.0, open, "[m]"),
       num("lost_angle", [](S& s) { return &s.hold.lost_angle; }, 0.0, 3.14159265358979, open, "[rad]"),
       num("servo_stiffness", [](S& s) { return &s.servo_stiffness; }, 0.0, 1e6, closed, "[N.m/rad]"),
+      num("step_time", [](S& s) { return &s.walk.step_time; }, 0.05, 5.0, closed, "[s]"),
+      num("swing_height", [](S& s) { return &s.walk.swing_height; }, 0.0, 0.2, closed, "[m]"),
+      vec3("walk_speed_limits", [](S& s) { return &s.walk.speed_limits; }, 0.0, 2.0, closed, "[m/s, m/s, rad/s]"),
+      vec3("walk_velocity_rate", [](S& s) { return &s.walk.velocity_rate; }, 0.0, 1000.0, open, "[1/s]"),
+      flag("footstep_feedback", [](S& s) { return &s.walk.footstep_feedback; }),
+      num("max_footstep_adjustment", [](S& s) { return &s.walk.max_footstep_adjustment; }, 0.0, 1.0, closed, "[m]"),
+      integer("feedback_after_steps", [](S& s) { return &s.walk.feedback_after_steps; }, 0, 1000),
+      integer("walk_start_steps", [](S& s) { return &s.walk.start_steps; }, 0, 100),
+      integer("walk_stop_steps", [](S& s) { return &s.walk.stop_steps; }, 1, 100),
+      num("step_width", [](S& s) { return &s.walk.step_width; }, 0.0, 1.0, closed, "[m]"),
+      num("swing_weight", [](S& s) { return &s.walk.swing_weight; }, 0.0, 1e6, open, "[-]"),
   };
   return f;
 }

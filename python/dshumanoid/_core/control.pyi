@@ -82,6 +82,28 @@ class GraspControllerSettings:
     """slip that loses the object: release, stand [m] (0.05)"""
     lost_angle: float
     """rotation in the grip that loses the object: release, stand [rad] (0.35)"""
+    step_time: float
+    """Walk: step period [s] (0.4)"""
+    swing_height: float
+    """Walk: foot lift [m] (0.02)"""
+    walk_speed_limits: NDArray[np.float64]
+    """Walk: |vx|, |vy| [m/s] and |yaw rate| [rad/s] a request saturates at (3,) ((0.3, 0.3, 1.0))"""
+    walk_velocity_rate: NDArray[np.float64]
+    """Walk: first-order approach of the requested (vx, vy, yaw rate), once per step (3,) [1/s] ((0.5, 1, 2))"""
+    footstep_feedback: bool
+    """Walk: time-projection footstep feedback from the state estimate (True)"""
+    max_footstep_adjustment: float
+    """Walk: the feedback K e clipped per axis [m] (0.1)"""
+    feedback_after_steps: int
+    """Walk: steps walked before the feedback is on (2)"""
+    walk_start_steps: int
+    """Walk: steps over which the sway and the lift ramp up from standing (2)"""
+    walk_stop_steps: int
+    """Walk: steps over which they ramp down to standing (2)"""
+    step_width: float
+    """Walk: lateral distance of the feet [m] (0: as they stand)"""
+    swing_weight: float
+    """Walk: IK weight of the soft swing-foot task (10)"""
     @staticmethod
     def from_yaml(path: str) -> GraspControllerSettings:
         """Settings from a YAML file: one flat mapping whose keys are these attribute names (box_size a
@@ -232,6 +254,15 @@ class GraspController:
     def request_release(self) -> None:
         """Ask to let go: approach returns to idle, grasp, lift and hold go to release (the hands open); cleared
         on entering idle or release."""
+    def request_walk(self, vx: float, vy: float = 0.0, yaw_rate: float = 0.0) -> None:
+        """Walk at (vx, vy) [m/s] in the robot's axes (x forward, y left), turning at yaw_rate [rad/s], each
+        saturated at settings.walk_speed_limits. From stand (manipulation idle) the walk starts stepping in
+        place, then approaches the velocity; while walking it sets a new velocity. ValueError when not finite."""
+    def request_stop(self) -> None:
+        """Stop walking: the velocity decays, the steps ramp down, the feet come together, then stand."""
+    @property
+    def walk_state(self) -> str:
+        """walk behaviour state: idle, start, walk, stiff or stop"""
     @property
     def phase(self) -> str:
         """manipulation state: idle, approach, grasp, lift, hold or release"""

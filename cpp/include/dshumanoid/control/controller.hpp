@@ -31,6 +31,7 @@
 
 #include "dshumanoid/collision/self_collision.hpp"
 #include "dshumanoid/control/behaviours/grasp.hpp"
+#include "dshumanoid/control/behaviours/walk.hpp"
 #include "dshumanoid/control/estimator.hpp"
 #include "dshumanoid/control/robot_description.hpp"
 #include "dshumanoid/control/supervisor.hpp"
@@ -51,6 +52,7 @@ struct GraspControllerSettings {
   ForceTrackingParameters force;           // k_F 0.005 m/(N s), F_max 15 N, k_G 2 /s
   BoxGraspParameters box;                  // box size [m], approach offset [m], closing rate
   HoldParameters hold;                     // Lift and Hold: admittance to a pull, slip detection
+  WalkParameters walk;                     // step time, lift, speed limits, footstep feedback, start/stop
   // The joints' position-servo stiffness [N.m/rad] (0: off). A PD servo sags by torque / stiffness
   // under the robot's weight and the loads; the command adds the static torques of the commanded
   // posture (gravity, the hands' vertical load while lifting and holding, the feet's share of the
@@ -114,6 +116,17 @@ struct GraspControllerSettings {
 ///   lost_distance: 0.05             # slip that loses the object [m]
 ///   lost_angle: 0.35                # rotation in the grip that loses the object [rad]
 ///   servo_stiffness: 0.0            # joint servo stiffness [N.m/rad]: sag feed-forward (0: off)
+///   step_time: 0.4                  # Walk: step period [s]
+///   swing_height: 0.02              # Walk: foot lift [m]
+///   walk_speed_limits: [0.3, 0.3, 1.0]  # Walk: |vx|, |vy| [m/s], |yaw rate| [rad/s] the request saturates at
+///   walk_velocity_rate: [0.5, 1.0, 2.0]  # Walk: first-order approach of the request [1/s]
+///   footstep_feedback: true         # Walk: time-projection footstep feedback
+///   max_footstep_adjustment: 0.1    # Walk: K e clipped per axis [m]
+///   feedback_after_steps: 2         # Walk: steps before the feedback is on
+///   walk_start_steps: 2             # Walk: steps over which sway and lift ramp up
+///   walk_stop_steps: 2              # Walk: and down
+///   step_width: 0.0                 # Walk: feet's lateral distance [m] (0: as they stand)
+///   swing_weight: 10.0              # Walk: weight of the soft swing-foot task
 /// An empty document gives the defaults. std::invalid_argument (Python: ValueError) naming the key
 /// on an unknown key, a wrong type (number / integer / bool / string / list of 3 numbers) or a
 /// non-finite number, a repeated key, a value out of its range (validate_grasp_settings), and on
@@ -199,8 +212,10 @@ struct ControllerData {
   bool grasp_requested = false, lift_requested = false, release_requested = false;  // user requests
   double commanded_bow = 0.0;  // the command's forward pitch of the pelvis from the standing one [rad]
   bool grasp_failed = false;  // the object slipped out (released); auto_grasp waits for request_grasp()
+  bool walk_requested = false;  // request_walk() since the last stop (taken in Stand x Idle)
   // 5 behaviours
   GraspBehaviourOutput grasp;                      // hand targets and the DS state
+  WalkOutput walk;                                 // walk state, phase, stance, foot and CoM targets, feedback
   // 6 IK, 7 gate
   bool ik_failed = false;                          // the IK failed or broke hard tasks (command kept)
   bool collision = false;                          // the IK result was in self-collision (command kept)
@@ -241,6 +256,14 @@ class GraspController {
   }
   void request_lift() { data_.lift_requested = true; }
   void request_release() { data_.release_requested = true; }
+  /// Walk at (vx, vy) [m/s] in the robot's axes and turn at yaw_rate [rad/s], saturated at the walk
+  /// speed limits; from Stand it starts (stepping in place first) when manipulation is idle; while
+  /// walking it changes the velocity. std::invalid_argument when not finite.
+  void request_walk(double vx, double vy, double yaw_rate);
+  /// Stop walking: the velocity decays, the steps ramp down and the feet come together, then Stand.
+  void request_stop();
+  WalkState walk_state() const { return data_.walk.state; }
+  const WalkBehaviour& walk() const { return *walk_; }
 
   Manipulation manipulation() const { return data_.manipulation; }
   Locomotion locomotion() const { return data_.locomotion; }
@@ -266,6 +289,8 @@ class GraspController {
   void on_transition(int region, int from, int to);
   void update_sag_feedforward(const RobotData& at, const std::array<bool, 2>& contact);
   void stand_task_targets();
+  void walk_task_targets(const WalkOutput& w);
+  void locomotion_frame_hands();
 
   const RobotModel& model_;
   const CollisionModel* collision_;
@@ -282,6 +307,7 @@ class GraspController {
   StateEstimator estimator_;
   EstimatorInput estimator_input_;
   std::unique_ptr<GraspBehaviour> grasp_;
+  std::unique_ptr<WalkBehaviour> walk_;
   Supervisor supervisor_;
   int task_left_ = -1, task_right_ = -1, task_left_foot_ = -1, task_right_foot_ = -1, task_com_ = -1;
   std::array<int, 2> frame_hand_{-1, -1}, frame_hand_ft_{-1, -1};
@@ -293,6 +319,16 @@ class GraspController {
   std::array<Eigen::Vector3d, 2> standing_foot_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   std::array<Quat, 2> standing_foot_q_{Quat(1, 0, 0, 0), Quat(1, 0, 0, 0)};
   Eigen::Vector3d standing_com_ = Eigen::Vector3d::Zero();
+  // Stand's targets: the standing ones until a walk ends, then where it left the feet
+  std::array<Eigen::Vector3d, 2> stand_foot_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  std::array<Quat, 2> stand_foot_q_{Quat(1, 0, 0, 0), Quat(1, 0, 0, 0)};
+  Eigen::Vector3d stand_com_ = Eigen::Vector3d::Zero();
+  // the robot's displacement by walking (yaw, then the feet's midpoint moved) from standing
+  double walked_yaw_ = 0.0;
+  Eigen::Vector3d walked_mid_ = Eigen::Vector3d::Zero(), standing_mid_ = Eigen::Vector3d::Zero();
+  int task_pelvis_ = -1, task_torso_ = -1, task_head_ = -1;
+  std::array<Quat, 3> standing_orientation_{Quat(1, 0, 0, 0), Quat(1, 0, 0, 0), Quat(1, 0, 0, 0)};  // pelvis, torso, head
+  Eigen::VectorXd swing_weight_, foot_weight_;  // (1): the swing foot's and a stance foot's task weight
 
   // state
   bool initialised_ = false;
