@@ -252,6 +252,9 @@ void bind_control(py::module_& m) {
       .def_readwrite("servo_stiffness", &GraspControllerSettings::servo_stiffness,
                      "the joints' position-servo stiffness [N.m/rad]: the command adds the static torques at the\n"
                      "measured posture over it, so the servos do not sag (0: off) (0)")
+      .def_readwrite("servo_damping", &GraspControllerSettings::servo_damping,
+                     "the servos' damping on the joint velocity [N.m.s/rad] (a position actuator's kv): the command\n"
+                     "leads by servo_damping / servo_stiffness times its own velocity, so the servos do not lag (0: off) (0)")
       .def_readwrite("collision_check", &GraspControllerSettings::collision_check,
                      "self-collision check of every command; needs the CollisionModel (True)")
       .def_property(
@@ -317,15 +320,18 @@ void bind_control(py::module_& m) {
              "Walk: lateral distance of the feet [m] (0: as they stand)");
   def_nested(grasp_settings, "swing_weight", &GraspControllerSettings::walk, &WalkParameters::swing_weight,
              "Walk: IK weight of the soft swing-foot task (10)");
+  def_nested(grasp_settings, "error_bias_rate", &GraspControllerSettings::walk, &WalkParameters::error_bias_rate,
+             "Walk: the CoM error's recurring part per phase and stance side is learnt as a running mean with this\n"
+             "weight per update and taken off the feedback's error (0: off, the error against the 3LP alone) (0.2)");
   dshumanoid_bindings::def_pickle_by_attributes(
       grasp_settings, {"dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
                        "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
                        "release_time", "auto_grasp", "auto_lift", "collision_check", "box_size", "approach_offset",
                        "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
                        "hold_deadband", "max_pull", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
-                       "lost_distance", "lost_angle", "servo_stiffness", "step_time", "swing_height",
+                       "lost_distance", "lost_angle", "servo_stiffness", "servo_damping", "step_time", "swing_height",
                        "walk_speed_limits", "walk_velocity_rate", "footstep_feedback", "max_footstep_adjustment",
-                       "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight"});
+                       "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate"});
 
   py::class_<ForceTorque>(m, "ForceTorque", "A six-axis F/T reading in its sensor frame: the distal side's wrench on "
                                            "the proximal side.")
@@ -571,6 +577,7 @@ void bind_control(py::module_& m) {
             d["footstep_adjustment"] = arr(i.walk.footstep_adjustment);
             d["landing_offset"] = arr(i.walk.landing_offset);
             d["walk_error"] = Eigen::Matrix<double, 4, 2>(i.walk.error);
+            d["walk_error_bias"] = Eigen::Matrix<double, 4, 2>(i.walk.error_bias);
             d["foot_target_pos"] = pair(i.walk.foot[0], i.walk.foot[1]);
             d["com_target"] = arr(i.walk.com);
             d["seconds"] = i.seconds;

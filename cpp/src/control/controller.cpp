@@ -199,6 +199,7 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
   for (int f = 0; f < 2; ++f) frame_sole_[f] = model_.frame_id(d.feet[f].frame);
   static_torque_ = Eigen::VectorXd::Zero(model_.njoints);
   sag_feedforward_ = Eigen::VectorXd::Zero(model_.njoints);
+  previous_command_ = q_standing_.tail(model_.njoints);
   standing_foot_ = {ik_data_->target_position[task_left_foot_], ik_data_->target_position[task_right_foot_]};
   standing_foot_q_ = {ik_data_->target_orientation[task_left_foot_], ik_data_->target_orientation[task_right_foot_]};
   standing_com_ = ik_data_->target_position[task_com_];
@@ -278,6 +279,7 @@ void GraspController::reset() {
   data_ = ControllerData{};
   static_torque_.setZero();
   sag_feedforward_.setZero();
+  previous_command_ = q_standing_.tail(model_.njoints);
   data_.commanded_hand = grasp_->output().desired_hand;
   walk_->reset();
   stand_foot_ = standing_foot_;
@@ -413,7 +415,7 @@ void GraspController::stand_task_targets() {
 void GraspController::walk_task_targets(const WalkOutput& w) {
   for (int f = 0; f < 2; ++f) {
     const int task = f == kLeft ? task_left_foot_ : task_right_foot_;
-    const bool hard = w.state == WalkState::Idle || f == w.stance;
+    const bool hard = !w.swing_lifted || f == w.stance;
     ik_->set_hard(*ik_data_, task, hard);
     ik_->set_weight(*ik_data_, task, hard ? foot_weight_ : swing_weight_);
     ik_->set_target(*ik_data_, task, w.foot[f], w.foot_q[f]);
@@ -631,6 +633,9 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
     if (!ok) grasp_->resync(data_.commanded_hand);  // the DS goes on from the kept command, not open loop
     if (q_cmd_.tail(nj).allFinite()) {
       out_.position = q_cmd_.tail(nj) + sag_feedforward_;
+      if (s_.servo_damping > 0.0 && s_.servo_stiffness > 0.0)  // lead: the servo's lag behind a moving target
+        out_.position += (s_.servo_damping / s_.servo_stiffness / dt) * (q_cmd_.tail(nj) - previous_command_);
+      previous_command_ = q_cmd_.tail(nj);
       out_.position = out_.position.cwiseMax(model_.lower_limits).cwiseMin(model_.upper_limits);
     }
     out_.status = data_.ik_failed ? CommandStatus::kIkFailed
@@ -735,6 +740,7 @@ const std::vector<SettingField>& setting_fields() {
       num("lost_distance", [](S& s) { return &s.hold.lost_distance; }, 0.0, 10.0, open, "[m]"),
       num("lost_angle", [](S& s) { return &s.hold.lost_angle; }, 0.0, 3.14159265358979, open, "[rad]"),
       num("servo_stiffness", [](S& s) { return &s.servo_stiffness; }, 0.0, 1e6, closed, "[N.m/rad]"),
+      num("servo_damping", [](S& s) { return &s.servo_damping; }, 0.0, 1e6, closed, "[N.m.s/rad]"),
       num("step_time", [](S& s) { return &s.walk.step_time; }, 0.05, 5.0, closed, "[s]"),
       num("swing_height", [](S& s) { return &s.walk.swing_height; }, 0.0, 0.2, closed, "[m]"),
       vec3("walk_speed_limits", [](S& s) { return &s.walk.speed_limits; }, 0.0, 2.0, closed, "[m/s, m/s, rad/s]"),
@@ -746,6 +752,7 @@ const std::vector<SettingField>& setting_fields() {
       integer("walk_stop_steps", [](S& s) { return &s.walk.stop_steps; }, 1, 100),
       num("step_width", [](S& s) { return &s.walk.step_width; }, 0.0, 1.0, closed, "[m]"),
       num("swing_weight", [](S& s) { return &s.walk.swing_weight; }, 0.0, 1e6, open, "[-]"),
+      num("error_bias_rate", [](S& s) { return &s.walk.error_bias_rate; }, 0.0, 1.0, closed, "[-]"),
   };
   return f;
 }

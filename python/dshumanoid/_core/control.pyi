@@ -70,6 +70,9 @@ class GraspControllerSettings:
     servo_stiffness: float
     """the joints' position-servo stiffness [N.m/rad]: the command adds the static torques of the torso and arm
     joints at the measured posture over it, so those servos do not sag (0: off) (0)"""
+    servo_damping: float
+    """the servos' damping on the joint velocity [N.m.s/rad] (a position actuator's kv): the command leads by
+    servo_damping / servo_stiffness times its own velocity, so the servos do not lag (0: off) (0)"""
     slip_distance: float
     """object motion relative to the measured hands that raises the squeeze [m] (0.01)"""
     slip_gain: float
@@ -104,6 +107,9 @@ class GraspControllerSettings:
     """Walk: lateral distance of the feet [m] (0: as they stand)"""
     swing_weight: float
     """Walk: IK weight of the soft swing-foot task (10)"""
+    error_bias_rate: float
+    """Walk: the CoM error's recurring part per phase and stance side is learnt as a running mean with this
+    weight per update and taken off the feedback's error (0: off, the error against the 3LP alone) (0.2)"""
     @staticmethod
     def from_yaml(path: str) -> GraspControllerSettings:
         """Settings from a YAML file: one flat mapping whose keys are these attribute names (box_size a

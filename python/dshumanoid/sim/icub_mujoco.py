@@ -146,7 +146,8 @@ class IcubSimSettings:
     (rotor inertia added to each joint [kg.m^2]), sole_thickness [m], sole_friction and hand_friction
     (sliding), hand_condim (4: with torsional friction), torsional_friction [m], base_yaw (root_link
     yaw in the world [rad]; pi: facing +x), base_xy (root_link on the floor [m]), initial_joints
-    ({joint: position [rad]}), solver_iterations, visual_meshes (add the URDF's visual meshes).
+    ({joint: position [rad]}), solver_iterations, visual_meshes (add the URDF's visual meshes), impratio
+    (MuJoCo's frictional-to-normal impedance ratio) and elliptic_cones (`walking()`: the walking values).
     """
 
     robot: str = DEFAULT_ROBOT            # icub-models robot name
@@ -168,12 +169,23 @@ class IcubSimSettings:
     initial_joints: Mapping[str, float] = field(default_factory=lambda: dict(STANDING_JOINTS))
     solver_iterations: int = 50
     visual_meshes: bool = True            # add the URDF's visual meshes where they differ from collision
+    impratio: float = 1.0                 # MuJoCo's frictional-to-normal impedance ratio (1: its default);
+                                          # walking raises it against the soles' slip
+    elliptic_cones: bool = False          # elliptic friction cones (MuJoCo's advice with impratio > 1)
+
+    @classmethod
+    def walking(cls, **overrides) -> "IcubSimSettings":
+        """The settings walking needs on top of the defaults (reference facts, "MuJoCo pitfalls"): box
+        soles (the default) with a higher impratio and elliptic cones against slip; implicitfast and
+        position actuators with damping are the defaults already. `overrides`: any other field."""
+        values = {"impratio": 10.0, "elliptic_cones": True, **overrides}
+        return cls(**values).validated()  # type: ignore[arg-type]
 
     def validated(self) -> "IcubSimSettings":
         """self after checking it: ValueError naming the field for a non-positive timestep, kp, sole_thickness
         or placeholder_effort_limit, a negative gain or friction, a hand_condim not in (1, 3, 4, 6) or a
         non-finite initial joint."""
-        for name in ("timestep", "kp", "sole_thickness", "placeholder_effort_limit"):
+        for name in ("timestep", "kp", "sole_thickness", "placeholder_effort_limit", "impratio"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"IcubSimSettings.{name} must be finite and > 0, got {v!r}")
@@ -409,6 +421,9 @@ def configure_spec(spec: mujoco.MjSpec, settings: IcubSimSettings) -> None:
     spec.option.timestep = settings.timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.iterations = settings.solver_iterations
+    spec.option.impratio = settings.impratio
+    if settings.elliptic_cones:
+        spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     spec.compiler.autolimits = True
     spec.compiler.degree = False          # joint ranges in radians (MJCF's default is degrees)

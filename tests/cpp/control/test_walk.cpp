@@ -77,10 +77,10 @@ TEST(WalkBehaviour, StartsWalksAndStopsInPlaceThroughItsStates) {
   for (std::size_t i = 0; i < expected.size(); ++i)
     EXPECT_EQ(run.states[i], expected[i]) << "state " << i << ": " << to_string(run.states[i]);
   const WalkOutput& end = w.output();
-  // stopped with the feet side by side at the step width (within the last step's frozen 0.2 mm of feedback
-  // at 10 % amplitude), 8 s of ~0.1 m/s ahead
-  EXPECT_NEAR(end.foot[0].x(), end.foot[1].x(), 1e-3);
-  EXPECT_NEAR(end.foot[0].y() - end.foot[1].y(), kWidth, 1e-3);
+  // stopped with the feet side by side at the step width (within what the feedback made of the CoM
+  // target's velocity changes while the velocity decayed), 8 s of ~0.1 m/s ahead
+  EXPECT_NEAR(end.foot[0].x(), end.foot[1].x(), 5e-3);
+  EXPECT_NEAR(end.foot[0].y() - end.foot[1].y(), kWidth, 5e-3);
   EXPECT_GT(end.foot[0].x(), 0.4);
   EXPECT_EQ(end.foot[0].z(), 0.0);
   EXPECT_EQ(end.foot[1].z(), 0.0);
@@ -154,11 +154,11 @@ TEST(WalkBehaviour, FootstepFeedbackIsOffForTheFirstStepsAndMovesTheLandingAfter
   }
   bool before = false, after = false;
   for (const WalkOutput& o : run.out) {
-    if (o.steps < p.feedback_after_steps) {
+    if (o.lifted_steps <= p.feedback_after_steps) {
       before = true;
       EXPECT_FALSE(o.feedback_on);
       EXPECT_EQ(o.landing_offset.norm(), 0.0);
-    } else if (o.steps == p.feedback_after_steps && o.phase > 0.5) {  // the first step it moves
+    } else if (o.lifted_steps == p.feedback_after_steps + 1 && o.phase > 0.5) {  // the first step it moves
       after = true;
       EXPECT_TRUE(o.feedback_on);
       EXPECT_GT(o.landing_offset.x(), 0.02) << "a CoM ahead steps further ahead";

@@ -58,6 +58,10 @@ struct GraspControllerSettings {
   // posture (gravity, the hands' vertical load while lifting and holding, the feet's share of the
   // ground reaction) divided by it, so the joints settle where the IK put them.
   double servo_stiffness = 0.0;
+  // The servos' damping [N.m.s/rad] on the joint velocity itself (a position actuator's kv, not on the
+  // velocity error): following a moving target it lags by damping / stiffness. The command leads by that
+  // much of its own velocity (needs servo_stiffness; 0: off).
+  double servo_damping = 0.0;
   // Gauss-Newton iterations of the control IK per tick: one step from the last command tracks
   // the DS at 200 Hz (the next tick corrects what the linearisation missed, docs/benchmarks.md)
   int ik_iterations = 1;
@@ -116,6 +120,7 @@ struct GraspControllerSettings {
 ///   lost_distance: 0.05             # slip that loses the object [m]
 ///   lost_angle: 0.35                # rotation in the grip that loses the object [rad]
 ///   servo_stiffness: 0.0            # joint servo stiffness [N.m/rad]: sag feed-forward (0: off)
+///   servo_damping: 0.0              # joint servo damping on the velocity [N.m.s/rad]: velocity lead (0: off)
 ///   step_time: 0.4                  # Walk: step period [s]
 ///   swing_height: 0.02              # Walk: foot lift [m]
 ///   walk_speed_limits: [0.3, 0.3, 1.0]  # Walk: |vx|, |vy| [m/s], |yaw rate| [rad/s] the request saturates at
@@ -127,6 +132,7 @@ struct GraspControllerSettings {
 ///   walk_stop_steps: 2              # Walk: and down
 ///   step_width: 0.0                 # Walk: feet's lateral distance [m] (0: as they stand)
 ///   swing_weight: 10.0              # Walk: weight of the soft swing-foot task
+///   error_bias_rate: 0.2            # Walk: running-mean weight of the CoM error's recurring part (0: off)
 /// An empty document gives the defaults. std::invalid_argument (Python: ValueError) naming the key
 /// on an unknown key, a wrong type (number / integer / bool / string / list of 3 numbers) or a
 /// non-finite number, a repeated key, a value out of its range (validate_grasp_settings), and on
@@ -313,6 +319,7 @@ class GraspController {
   std::array<int, 2> frame_hand_{-1, -1}, frame_hand_ft_{-1, -1};
   // sag feed-forward: the static torques [N.m] at the measured posture, their command offset [rad]
   Eigen::VectorXd static_torque_, sag_feedforward_;
+  Eigen::VectorXd previous_command_;  // last tick's joint command (servo damping lead) [rad]
   std::array<ExternalWrench, 4> wrenches_;      // the hands' loads, the feet's reactions
   std::array<int, 2> frame_sole_{-1, -1};
   Eigen::Vector3d standing_forward_ = Eigen::Vector3d::UnitX();

@@ -28,7 +28,10 @@ constexpr int kTableRows = 201;      // nominal gait samples over a step's phase
 constexpr double kStopSpeed = 0.01;
 // the landing is frozen from this phase on: K changes fast near touch-down, and a foot target still
 // moving then would land with speed
-constexpr double kFreezePhase = 0.8;  // a decaying velocity below this (per component) is zero [m/s, rad/s]
+constexpr double kFreezePhase = 0.8;
+// the feedback never puts the swing foot closer than this fraction of the step width beside the stance
+// foot (the legs would collide)
+constexpr double kMinWidthFraction = 0.6;  // a decaying velocity below this (per component) is zero [m/s, rad/s]
 
 void require(bool ok, const std::string& field, const std::string& range, double value) {
   if (!ok)
@@ -101,6 +104,8 @@ WalkBehaviour::WalkBehaviour(const WalkParameters& parameters, const ThreeLpPara
   require(std::isfinite(p_.step_width) && p_.step_width >= 0.0 && p_.step_width <= 1.0, "step_width",
           "in [0, 1] [m] (0: as the feet stand)", p_.step_width);
   require(std::isfinite(p_.swing_weight) && p_.swing_weight > 0.0, "swing_weight", "> 0", p_.swing_weight);
+  require(std::isfinite(p_.error_bias_rate) && p_.error_bias_rate >= 0.0 && p_.error_bias_rate <= 1.0, "error_bias_rate",
+          "in [0, 1]", p_.error_bias_rate);
   require(std::isfinite(standing_width) && standing_width > 0.0, "standing width", "> 0 [m]", standing_width);
   width_ = p_.step_width > 0.0 ? p_.step_width : standing_width;
   // the periodic gait is linear in the velocity: three gaits span every command
@@ -162,6 +167,7 @@ void WalkBehaviour::start(double t, const std::array<Eigen::Vector3d, 2>& foot, 
   swing_offset_ = liftoff_ - Eigen::Vector2d(0.0, side_ * width_);
   swing_offset_velocity_.setZero();
   com_offset_.setZero();
+  for (auto& side : bias_seen_) side.fill(false);
   com_bias_ = rot2(heading).transpose() * (com - 0.5 * (foot[0] + foot[1])).head<2>();
   out_.com = com.head<2>();
 }
@@ -234,6 +240,8 @@ void WalkBehaviour::begin_step(double t0) {
       break;
     case WalkState::Idle: break;
   }
+  out_.swing_lifted = out_.state == WalkState::Walk || out_.state == WalkState::Stiff;
+  if (out_.swing_lifted) ++out_.lifted_steps;
   // this step's velocity: a first-order approach of the request (zero unless walking)
   const Eigen::Vector3d target = out_.state == WalkState::Walk ? requested_ : Eigen::Vector3d::Zero();
   for (int i = 0; i < 3; ++i) {
@@ -288,7 +296,21 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
   const Eigen::Vector2d e_p = rel - com_nom, e_pv = R.transpose() * m.com_velocity.head<2>() - com_v_nom;
   for (int ax = 0; ax < 2; ++ax)
     out_.error.col(ax) << swing_offset_[ax], e_p[ax], swing_offset_velocity_[ax], e_pv[ax];
-  out_.feedback_on = p_.footstep_feedback && out_.steps >= p_.feedback_after_steps && out_.error.allFinite();
+  // the recurring part of the CoM error (rows 1, 3) at this phase and side, learnt while lifting
+  const int bin = static_cast<int>(std::lround(ph * (kBiasBins - 1)));
+  StepError& bias = bias_[stance][bin];
+  out_.error_bias = bias_seen_[stance][bin] ? bias : StepError::Zero();
+  if (out_.swing_lifted && p_.error_bias_rate > 0.0 && out_.error.allFinite()) {
+    const double r = bias_seen_[stance][bin] ? p_.error_bias_rate : 1.0;
+    for (int row : {1, 3}) bias.row(row) += r * (out_.error.row(row) - bias.row(row));
+    bias_seen_[stance][bin] = true;
+  }
+  if (p_.error_bias_rate > 0.0) {
+    out_.error.row(1) -= out_.error_bias.row(1);
+    out_.error.row(3) -= out_.error_bias.row(3);
+  }
+  out_.feedback_on = p_.footstep_feedback && out_.swing_lifted && out_.lifted_steps > p_.feedback_after_steps &&
+                     out_.error.allFinite();
   if (out_.feedback_on && ph >= kFreezePhase) {
     // landing frozen: keep the last tick's adjustment
   } else if (out_.feedback_on) {
@@ -296,19 +318,28 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
     const double fade = a * (1.0 - std::exp(-std::pow(tau / (T / 3.0), 2)));
     const double clip = p_.max_footstep_adjustment;
     out_.footstep_adjustment = fade * projection_data_.adjustment;
-    out_.landing_offset = fade * (e_p.cwiseMax(-clip).cwiseMin(clip) + projection_data_.adjustment);
+    const Eigen::Vector2d e_pelvis = out_.error.row(1).transpose();
+    out_.landing_offset = fade * (e_pelvis.cwiseMax(-clip).cwiseMin(clip) + projection_data_.adjustment);
+    Eigen::Vector2d c1, s1, cv1, sv1;
+    nominal(1.0, side_, v, c1, s1, cv1, sv1);
+    const double lateral = side_ * (s1.y() + out_.landing_offset.y()), narrowest = kMinWidthFraction * width_;
+    if (lateral < narrowest) out_.landing_offset.y() += side_ * (narrowest - lateral);
   } else {
     out_.footstep_adjustment.setZero();
     out_.landing_offset.setZero();
   }
 
   // swing foot: the nominal path, blended from the lift-off to the (moved) landing
-  const Eigen::Vector2d swing_rel = path + (1.0 - w) * (liftoff_ - path0) + w * out_.landing_offset;
-  const Eigen::Vector2d offset = swing_rel - path;
-  swing_offset_velocity_ = (offset - swing_offset_) / dt_;
-  swing_offset_ = offset;
+  const Eigen::Vector2d swing_rel =
+      out_.swing_lifted ? Eigen::Vector2d(path + (1.0 - w) * (liftoff_ - path0) + w * out_.landing_offset) : liftoff_;
+  // the swing error for the next tick: its offset from the nominal path, and that offset's velocity from
+  // the blend alone (the landing's own change left out: differencing it would feed the feedback back
+  // into itself at every tick)
+  swing_offset_ = swing_rel - path;
+  const double dw = out_.swing_lifted ? 30.0 * ph * ph * (1.0 - ph) * (1.0 - ph) / T : 0.0;
+  swing_offset_velocity_ = dw * (out_.landing_offset - (liftoff_ - path0));
   out_.foot[swing].head<2>() = stance_.head<2>() + R * swing_rel;
-  out_.foot[swing].z() = stance_.z() + a * p_.swing_height * lift(ph);
+  out_.foot[swing].z() = stance_.z() + (out_.swing_lifted ? p_.swing_height * lift(ph) : 0.0);
   const double swing_yaw = liftoff_yaw_ + w * (landing_yaw_ - heading0_ - liftoff_yaw_);
   out_.foot_q[swing] = quat_normalize(quat_multiply(yaw_quat(swing_yaw), foot_q0_[swing]));
   out_.foot[stance] = stance_;

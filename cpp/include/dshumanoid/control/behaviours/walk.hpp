@@ -15,10 +15,11 @@
 //     relative to the measured stance sole, and the swing foot's offset, through K(phase); the landing
 //     moves by the pelvis error plus K e (clipped), faded in over each step by 1 - exp(-(t/(T/3))^2)
 //     and enabled after feedback_after_steps steps;
-//   - states Idle -> Start (the sway and the lift ramp up over start_steps steps, stepping in place)
-//     -> Walk (the velocity approaches the request, first order, once per step) -> Stiff (a stop:
-//     the velocity decays to zero) -> Stop (the sway and the lift ramp down over stop_steps steps,
-//     the last step lands beside the stance foot) -> Idle.
+//   - states Idle -> Start (the sway ramps up over start_steps steps with both feet down: a 3LP
+//     sway scaled by a < 1 needs its CoP between the stance foot and the feet's midpoint, which only
+//     double support has) -> Walk (the swing foot lifts; the velocity approaches the request, first
+//     order, once per step) -> Stiff (a stop: the velocity decays to zero, still stepping) -> Stop
+//     (the sway ramps down over stop_steps steps, feet down) -> Idle.
 // Axes: x forward, y left of the stance foot's heading; the controller world's z up.
 #include <Eigen/Core>
 #include <array>
@@ -37,11 +38,17 @@ struct WalkParameters {
   Eigen::Vector3d velocity_rate{0.5, 1.0, 2.0};  // first-order approach of the request (vx, vy, yaw rate) [1/s]
   bool footstep_feedback = true;       // time-projection footstep feedback on
   double max_footstep_adjustment = 0.1;  // clip of K e per axis [m]
-  int feedback_after_steps = 2;        // steps walked before the feedback is on
-  int start_steps = 2;                 // steps over which the sway and the lift ramp up
+  int feedback_after_steps = 2;        // lifted steps before the feedback is on
+  int start_steps = 2;                 // steps over which the sway ramps up, feet down
   int stop_steps = 2;                  // and down
   double step_width = 0.0;             // lateral distance of the feet [m]; 0: as they stand
-  double swing_weight = 10.0;          // weight of the (soft) swing foot task
+  double swing_weight = 10.0;          // weight of the (soft) swing-foot task
+  // The robot's own undisturbed sway is not the 3LP's (its CoP cannot jump between the feet, its
+  // servos are compliant): the CoM error's recurring part, per phase and stance side, is learnt as a
+  // running mean (this weight per update, ~1.6 updates per phase bin and step; the first lifted step
+  // sets it) and taken off the error the feedback sees, so the feedback answers disturbances, not the
+  // model mismatch. 0: off (the error against the 3LP alone).
+  double error_bias_rate = 0.2;
 };
 
 enum class WalkState : int { Idle = 0, Start, Walk, Stiff, Stop };
@@ -60,6 +67,8 @@ struct WalkOutput {
   double phase = 0.0;          // of the current step [0, 1)
   int stance = 1;              // 0 left, 1 right
   int steps = 0;               // completed since the walk started
+  int lifted_steps = 0;        // steps with the swing foot in the air (Walk, Stiff), this one included
+  bool swing_lifted = false;   // this step lifts the swing foot (else both feet stay down: Start, Stop)
   double amplitude = 0.0;      // sway and lift scale (0 standing, 1 walking)
   std::array<Eigen::Vector3d, 2> foot{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // sole targets [m]
   std::array<Quat, 2> foot_q{Quat(1, 0, 0, 0), Quat(1, 0, 0, 0)};
@@ -70,7 +79,8 @@ struct WalkOutput {
   Eigen::Vector2d footstep_adjustment = Eigen::Vector2d::Zero();  // K e, clipped, as applied (faded) [m]
   Eigen::Vector2d landing_offset = Eigen::Vector2d::Zero();  // landing moved from the nominal (stance axes) [m]
   bool feedback_on = false;
-  StepError error = StepError::Zero();                    // [swing, pelvis, their velocities] x (x, y)
+  StepError error = StepError::Zero();                    // [swing, pelvis, their velocities] x (x, y), less the bias
+  StepError error_bias = StepError::Zero();               // the learnt recurring part at this phase
 };
 
 class WalkBehaviour {
@@ -144,6 +154,9 @@ class WalkBehaviour {
   Eigen::Vector2d com_bias_ = Eigen::Vector2d::Zero();  // standing CoM from the soles' midpoint, heading axes [m]
   double liftoff_yaw_ = 0.0;  // the swing foot's turn at lift-off [rad]
   TimeProjectionData projection_data_;
+  static constexpr int kBiasBins = 51;
+  std::array<std::array<StepError, kBiasBins>, 2> bias_{};  // per stance side (left, right) and phase bin
+  std::array<std::array<bool, kBiasBins>, 2> bias_seen_{};
 };
 
 }  // namespace dshumanoid
