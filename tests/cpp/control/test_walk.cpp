@@ -139,6 +139,7 @@ TEST(WalkBehaviour, TheSwingFootLiftsAndLandsWithZeroVelocityAndStaysFlat) {
 
 TEST(WalkBehaviour, FootstepFeedbackIsOffForTheFirstStepsAndMovesTheLandingAfter) {
   WalkParameters p;
+  p.error_bias_rate = 0.0;  // against the 3LP alone: a constant error is an error
   WalkBehaviour w(p, ThreeLpParameters::paper_icub(), kDt, kWidth);
   w.start(0.0, standing_feet(), kFlat, 0.0, Eigen::Vector3d::Zero());
   Follower f;
@@ -166,6 +167,26 @@ TEST(WalkBehaviour, FootstepFeedbackIsOffForTheFirstStepsAndMovesTheLandingAfter
     }
   }
   EXPECT_TRUE(before && after);
+}
+
+TEST(WalkBehaviour, TheLearntBiasTakesARecurringErrorOffAndLeavesANewOne) {
+  WalkParameters p;
+  WalkBehaviour w(p, ThreeLpParameters::paper_icub(), kDt, kWidth);
+  w.start(0.0, standing_feet(), kFlat, 0.0, Eigen::Vector3d::Zero());
+  Follower f;
+  double before = 0.0, pushed = 0.0;
+  const int n = static_cast<int>(6.0 / kDt);
+  for (int k = 0; k < n; ++k) {
+    WalkMeasurement m = f.m;
+    m.com.x() += 0.02;                              // recurring: always 2 cm ahead
+    if (k * kDt > 5.0) m.com.y() += 0.02;           // new: 2 cm to the left from 5 s on
+    const WalkOutput& o = w.update(k * kDt, m);
+    f.follow(o);
+    if (o.feedback_on && k * kDt < 5.0) before = std::max(before, std::abs(o.landing_offset.x()));
+    if (o.feedback_on && k * kDt > 5.1) pushed = std::max(pushed, std::abs(o.landing_offset.y()));
+  }
+  EXPECT_LT(before, 1e-3) << "the recurring 2 cm was learnt away";
+  EXPECT_GT(pushed, 0.02) << "a new error moves the landing";
 }
 
 TEST(WalkBehaviour, RequestsSaturateAndBadInputIsRefused) {
@@ -281,7 +302,7 @@ TEST(WalkInTheController, StandWalkStandThroughTheLocomotionRegionWithoutAllocat
   EXPECT_GT(0.5 * (l.x() + r.x()), 0.05) << "2 s at the request's first-order approach of 0.1 m/s, then the stop";
   EXPECT_LT((l - c.data().walk.foot[0]).norm(), 2e-3) << "the command's feet are the walk's";
   EXPECT_LT((r - c.data().walk.foot[1]).norm(), 2e-3);
-  EXPECT_NEAR(l.x(), r.x(), 2e-3);
+  EXPECT_NEAR(l.x(), r.x(), 2e-3) << "the last step lands beside the stance foot";
   EXPECT_NEAR(at.com.y(), 0.5 * (l.y() + r.y()), 5e-3);
   EXPECT_FALSE(c.data().ik_failed) << c.data().error;
 }

@@ -309,8 +309,10 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
     out_.error.row(1) -= out_.error_bias.row(1);
     out_.error.row(3) -= out_.error_bias.row(3);
   }
-  out_.feedback_on = p_.footstep_feedback && out_.swing_lifted && out_.lifted_steps > p_.feedback_after_steps &&
-                     out_.error.allFinite();
+  // the last lifted step of a stop (velocity decayed to zero) lands beside the stance foot: no feedback
+  const bool last_step = out_.state == WalkState::Stiff && out_.velocity.isZero();
+  out_.feedback_on = p_.footstep_feedback && out_.swing_lifted && !last_step &&
+                     out_.lifted_steps > p_.feedback_after_steps && out_.error.allFinite();
   if (out_.feedback_on && ph >= kFreezePhase) {
     // landing frozen: keep the last tick's adjustment
   } else if (out_.feedback_on) {
