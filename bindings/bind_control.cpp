@@ -322,7 +322,10 @@ void bind_control(py::module_& m) {
              "Walk: IK weight of the soft swing-foot task (10)");
   def_nested(grasp_settings, "error_bias_rate", &GraspControllerSettings::walk, &WalkParameters::error_bias_rate,
              "Walk: the CoM error's recurring part per phase and stance side is learnt as a running mean with this\n"
-             "weight per update and taken off the feedback's error (0: off, the error against the 3LP alone) (0.2)");
+             "weight per update and taken off the feedback's error (0: off, the error against the 3LP alone) (0.05)");
+  def_nested(grasp_settings, "feedback_deadband", &GraspControllerSettings::walk, &WalkParameters::feedback_deadband,
+             "Walk: the landing moves by the footstep feedback's change beyond this per axis (the stance ankle holds\n"
+             "smaller errors) [m] (0.03)");
   dshumanoid_bindings::def_pickle_by_attributes(
       grasp_settings, {"dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
                        "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
@@ -331,7 +334,7 @@ void bind_control(py::module_& m) {
                        "hold_deadband", "max_pull", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
                        "lost_distance", "lost_angle", "servo_stiffness", "servo_damping", "step_time", "swing_height",
                        "walk_speed_limits", "walk_velocity_rate", "footstep_feedback", "max_footstep_adjustment",
-                       "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate"});
+                       "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate", "feedback_deadband"});
 
   py::class_<ForceTorque>(m, "ForceTorque", "A six-axis F/T reading in its sensor frame: the distal side's wrench on "
                                            "the proximal side.")

@@ -753,6 +753,7 @@ const std::vector<SettingField>& setting_fields() {
       num("step_width", [](S& s) { return &s.walk.step_width; }, 0.0, 1.0, closed, "[m]"),
       num("swing_weight", [](S& s) { return &s.walk.swing_weight; }, 0.0, 1e6, open, "[-]"),
       num("error_bias_rate", [](S& s) { return &s.walk.error_bias_rate; }, 0.0, 1.0, closed, "[-]"),
+      num("feedback_deadband", [](S& s) { return &s.walk.feedback_deadband; }, 0.0, 1.0, closed, "[m]"),
   };
   return f;
 }

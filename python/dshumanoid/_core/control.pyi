@@ -109,7 +109,10 @@ class GraspControllerSettings:
     """Walk: IK weight of the soft swing-foot task (10)"""
     error_bias_rate: float
     """Walk: the CoM error's recurring part per phase and stance side is learnt as a running mean with this
-    weight per update and taken off the feedback's error (0: off, the error against the 3LP alone) (0.2)"""
+    weight per update and taken off the feedback's error (0: off, the error against the 3LP alone) (0.05)"""
+    feedback_deadband: float
+    """Walk: the landing moves by the footstep feedback's change beyond this per axis (the stance ankle holds
+    smaller errors) [m] (0.03)"""
     @staticmethod
     def from_yaml(path: str) -> GraspControllerSettings:
         """Settings from a YAML file: one flat mapping whose keys are these attribute names (box_size a

@@ -176,9 +176,11 @@ class IcubSimSettings:
     @classmethod
     def walking(cls, **overrides) -> "IcubSimSettings":
         """The settings walking needs on top of the defaults (reference facts, "MuJoCo pitfalls"): box
-        soles (the default) with a higher impratio and elliptic cones against slip; implicitfast and
-        position actuators with damping are the defaults already. `overrides`: any other field."""
-        values = {"impratio": 10.0, "elliptic_cones": True, **overrides}
+        soles (the default) with a higher impratio and elliptic cones against slip, and the position
+        actuators' damping raised from 10 to 30 N.m.s/rad: at 10 the stepping excites the robot's lateral
+        sway (it fell within 5 s stepping in place; 22 steps in 10 s at 30); implicitfast is the
+        default already. `overrides`: any other field."""
+        values = {"impratio": 10.0, "elliptic_cones": True, "kd": 30.0, **overrides}
         return cls(**values).validated()  # type: ignore[arg-type]
 
     def validated(self) -> "IcubSimSettings":

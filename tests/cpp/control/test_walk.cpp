@@ -139,7 +139,8 @@ TEST(WalkBehaviour, TheSwingFootLiftsAndLandsWithZeroVelocityAndStaysFlat) {
 
 TEST(WalkBehaviour, FootstepFeedbackIsOffForTheFirstStepsAndMovesTheLandingAfter) {
   WalkParameters p;
-  p.error_bias_rate = 0.0;  // against the 3LP alone: a constant error is an error
+  p.error_bias_rate = 0.0;    // against the 3LP alone: a constant error is an error
+  p.feedback_deadband = 0.0;  // every error is stepped on
   WalkBehaviour w(p, ThreeLpParameters::paper_icub(), kDt, kWidth);
   w.start(0.0, standing_feet(), kFlat, 0.0, Eigen::Vector3d::Zero());
   Follower f;
@@ -169,8 +170,29 @@ TEST(WalkBehaviour, FootstepFeedbackIsOffForTheFirstStepsAndMovesTheLandingAfter
   EXPECT_TRUE(before && after);
 }
 
+TEST(WalkBehaviour, ErrorsTheDeadbandCoversDoNotMoveTheLanding) {
+  WalkParameters p;
+  p.error_bias_rate = 0.0;
+  p.feedback_deadband = 0.1;  // the 2 cm error's change of the landing (< 7 cm) is the ankle's
+  WalkBehaviour w(p, ThreeLpParameters::paper_icub(), kDt, kWidth);
+  w.start(0.0, standing_feet(), kFlat, 0.0, Eigen::Vector3d::Zero());
+  Follower f;
+  bool on = false;
+  for (int k = 0; k < static_cast<int>(4.0 / kDt); ++k) {
+    WalkMeasurement m = f.m;
+    m.com.x() += 0.02;
+    const WalkOutput& o = w.update(k * kDt, m);
+    f.follow(o);
+    on = on || o.feedback_on;
+    EXPECT_EQ(o.landing_offset.norm(), 0.0);
+  }
+  EXPECT_TRUE(on);
+}
+
 TEST(WalkBehaviour, TheLearntBiasTakesARecurringErrorOffAndLeavesANewOne) {
   WalkParameters p;
+  p.error_bias_rate = 0.2;
+  p.feedback_deadband = 0.0;
   WalkBehaviour w(p, ThreeLpParameters::paper_icub(), kDt, kWidth);
   w.start(0.0, standing_feet(), kFlat, 0.0, Eigen::Vector3d::Zero());
   Follower f;

@@ -132,7 +132,8 @@ struct GraspControllerSettings {
 ///   walk_stop_steps: 2              # Walk: and down
 ///   step_width: 0.0                 # Walk: feet's lateral distance [m] (0: as they stand)
 ///   swing_weight: 10.0              # Walk: weight of the soft swing-foot task
-///   error_bias_rate: 0.2            # Walk: running-mean weight of the CoM error's recurring part (0: off)
+///   error_bias_rate: 0.05           # Walk: running-mean weight of the CoM error's recurring part (0: off)
+///   feedback_deadband: 0.03         # Walk: the landing moves by the feedback beyond this per axis [m]
 /// An empty document gives the defaults. std::invalid_argument (Python: ValueError) naming the key
 /// on an unknown key, a wrong type (number / integer / bool / string / list of 3 numbers) or a
 /// non-finite number, a repeated key, a value out of its range (validate_grasp_settings), and on

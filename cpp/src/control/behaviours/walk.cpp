@@ -104,6 +104,8 @@ WalkBehaviour::WalkBehaviour(const WalkParameters& parameters, const ThreeLpPara
   require(std::isfinite(p_.step_width) && p_.step_width >= 0.0 && p_.step_width <= 1.0, "step_width",
           "in [0, 1] [m] (0: as the feet stand)", p_.step_width);
   require(std::isfinite(p_.swing_weight) && p_.swing_weight > 0.0, "swing_weight", "> 0", p_.swing_weight);
+  require(std::isfinite(p_.feedback_deadband) && p_.feedback_deadband >= 0.0 && p_.feedback_deadband <= 1.0,
+          "feedback_deadband", "in [0, 1] [m]", p_.feedback_deadband);
   require(std::isfinite(p_.error_bias_rate) && p_.error_bias_rate >= 0.0 && p_.error_bias_rate <= 1.0, "error_bias_rate",
           "in [0, 1]", p_.error_bias_rate);
   require(std::isfinite(standing_width) && standing_width > 0.0, "standing width", "> 0 [m]", standing_width);
@@ -322,6 +324,10 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
     out_.footstep_adjustment = fade * projection_data_.adjustment;
     const Eigen::Vector2d e_pelvis = out_.error.row(1).transpose();
     out_.landing_offset = fade * (e_pelvis.cwiseMax(-clip).cwiseMin(clip) + projection_data_.adjustment);
+    for (int ax = 0; ax < 2; ++ax) {
+      const double x = out_.landing_offset[ax];
+      out_.landing_offset[ax] = std::copysign(std::max(0.0, std::abs(x) - p_.feedback_deadband), x);
+    }
     Eigen::Vector2d c1, s1, cv1, sv1;
     nominal(1.0, side_, v, c1, s1, cv1, sv1);
     const double lateral = side_ * (s1.y() + out_.landing_offset.y()), narrowest = kMinWidthFraction * width_;

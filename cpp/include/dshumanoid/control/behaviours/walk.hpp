@@ -48,7 +48,10 @@ struct WalkParameters {
   // running mean (this weight per update, ~1.6 updates per phase bin and step; the first lifted step
   // sets it) and taken off the error the feedback sees, so the feedback answers disturbances, not the
   // model mismatch. 0: off (the error against the 3LP alone).
-  double error_bias_rate = 0.2;
+  double error_bias_rate = 0.05;
+  // A position-controlled stance ankle holds small CoM errors itself (its CoP moves within the sole);
+  // stepping answers what it cannot: the landing moves by the feedback's change beyond this per axis [m].
+  double feedback_deadband = 0.03;
 };
 
 enum class WalkState : int { Idle = 0, Start, Walk, Stiff, Stop };
