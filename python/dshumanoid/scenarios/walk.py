@@ -94,9 +94,10 @@ def _has_body(m, name: str) -> bool:
 
 
 def run(duration: float = 10.0, *, commands: Sequence = ((0.5, (0.0, 0.0, 0.0)),), pushes: Sequence = (),
-        sim: dict | None = None, collision: bool = True, stop_on_fall: bool = True, **settings):
+        sim: dict | None = None, collision: bool = True, stop_on_fall: bool = True, video: str | None = None,
+        camera: str = "side", **settings):
     """Runs the scenario for `duration` [s]; returns (Log, metrics). `sim`: IcubSimSettings.walking() overrides;
-    `settings`: GraspControllerSettings overrides."""
+    `settings`: GraspControllerSettings overrides; video: MP4 path (None: no rendering) from `camera`."""
     import time
 
     from ..sim.backend import MujocoBackend
@@ -114,6 +115,10 @@ def run(duration: float = 10.0, *, commands: Sequence = ((0.5, (0.0, 0.0, 0.0)),
     for start, force, dur in pushes:
         backend.push("root_link", force, dur, start=start)
     feet = FootContacts(backend)
+    rec = None
+    if video:
+        from ..sim.render import VideoRecorder
+        rec = VideoRecorder(backend.model, backend.data, video, fps=15, width=480, height=360, camera=camera)
     log = Log()
     pending = sorted(commands, key=lambda c: c[0])
     k = 0
@@ -149,11 +154,15 @@ def run(duration: float = 10.0, *, commands: Sequence = ((0.5, (0.0, 0.0, 0.0)),
         log.error.append(np.asarray(info["walk_error"]))
         log.phase.append(info["walk_phase"])
         log.status.append(cmd_out.status)
+        if rec is not None:
+            rec.capture()
         if fell_at is None and (log.tilt[-1] > TILT_MAX_RAD or log.base[-1][2] < BASE_MIN_Z_M):
             fell_at = backend.time
             if stop_on_fall:
                 break
-    m = compute_metrics(log, duration, time.perf_counter() - wall0)
+    if rec is not None:
+        rec.close()
+    m = compute_metrics(log, duration, time.perf_counter() - wall0, commands=pending)
     return log, m
 
 
@@ -176,7 +185,30 @@ def contact_switches(contact: np.ndarray, dt: float, min_s: float = 0.1) -> int:
     return steps
 
 
-def compute_metrics(log: Log, duration: float, wall: float) -> dict:
+def speed_error(log: Log, commands: Sequence, settle_s: float = 4.0, window_s: float = 0.8) -> tuple[float, float]:
+    """(mean forward speed [m/s], RMS speed error [m/s]) of MuJoCo's base against the requested vx, over the
+    times a non-zero request has stood for settle_s (the first-order approach) until the next command; the speed
+    is the base's travel over window_s (two steps) along x. nan when no such time."""
+    t = np.asarray(log.t)
+    x = np.asarray(log.base)[:, 0] if len(t) else np.zeros(0)
+    errs, speeds = [], []
+    for k, (t0, cmd) in enumerate(commands):
+        if cmd is None or cmd[0] == 0.0:
+            continue
+        t1 = commands[k + 1][0] if k + 1 < len(commands) else (t[-1] if len(t) else t0)
+        sel = np.flatnonzero((t >= t0 + settle_s) & (t <= t1 - window_s))
+        n = int(round(window_s / (t[1] - t[0]))) if len(t) > 1 else 0
+        for i in sel:
+            if i + n < len(t):
+                v = (x[i + n] - x[i]) / (t[i + n] - t[i])
+                speeds.append(v)
+                errs.append(v - cmd[0])
+    if not errs:
+        return math.nan, math.nan
+    return float(np.mean(speeds)), float(np.sqrt(np.mean(np.square(errs))))
+
+
+def compute_metrics(log: Log, duration: float, wall: float, commands: Sequence = ()) -> dict:
     t = np.asarray(log.t)
     base = np.asarray(log.base).reshape(-1, 3)
     tilt = np.asarray(log.tilt)
@@ -196,7 +228,8 @@ def compute_metrics(log: Log, duration: float, wall: float) -> dict:
         "travel_m": [float(travel[0]), float(travel[1])],
         "left_single_support_s": float(np.sum(contact[:, 0] & ~contact[:, 1]) * dt),
         "right_single_support_s": float(np.sum(contact[:, 1] & ~contact[:, 0]) * dt),
-        "mean_speed_mps": float(np.linalg.norm(travel) / t[-1]) if len(t) else 0.0,
+        "mean_speed_mps": speed_error(log, commands)[0],
+        "rms_speed_error_mps": speed_error(log, commands)[1],
         "held_ticks": int(sum(s != "tracking" for s in log.status)),
         "wall_s": wall,
         "failure_mode": "fell" if fell else "",
@@ -239,17 +272,29 @@ def plot(log: Log, metrics: dict, path: Path) -> None:
     plt.close(fig)
 
 
-DEFAULT_SCRIPT = ((0.5, (0.0, 0.0, 0.0)), (3.0, (0.1, 0.0, 0.0)), (10.0, None))
+#: The demo: step in place from 0.5 s, walk forward at 0.1 m/s from 2 s, stop at 10 s, stand.
+DEFAULT_SCRIPT = ((0.5, (0.0, 0.0, 0.0)), (2.0, (0.1, 0.0, 0.0)), (10.0, None))
+DEMO_S = 20.0
+DEMO_MIN_TRAVEL_M = 0.5
 
 
-def main(out: str = "out/walk", duration: float = 16.0) -> dict:
-    """`dshumanoid run walk`: step in place, walk forward at 0.1 m/s, stop; plots and metrics.json in out."""
+def main(out: str = "out/walk", model_name: str | None = None, video: bool = True) -> int:
+    """`dshumanoid run walk`: the demo script; walk.mp4 (unless video False), walk_plots.png and
+    walk_metrics.json in `out`. Success (from MuJoCo): no fall and at least 0.5 m forward."""
+    if model_name is not None and model_name != models.DEFAULT_ICUB:
+        raise ValueError(f"the walk scenario runs {models.DEFAULT_ICUB} only, not {model_name!r}")
     d = Path(out)
     d.mkdir(parents=True, exist_ok=True)
-    log, m = run(duration, commands=DEFAULT_SCRIPT)
-    plot(log, m, d / "walk.png")
-    (d / "metrics.json").write_text(json.dumps(m, indent=2))
-    return m
+    log, m = run(DEMO_S, commands=DEFAULT_SCRIPT, video=os.fspath(d / "walk.mp4") if video else None)
+    travel_x = m["travel_m"][0]
+    if not m["fell"] and travel_x < DEMO_MIN_TRAVEL_M:
+        m["success"], m["failure_mode"] = False, "did_not_walk"
+    plot(log, m, d / "walk_plots.png")
+    (d / "walk_metrics.json").write_text(json.dumps(m, indent=2))
+    print(f"walk: success {m['success']} ({m['failure_mode'] or 'ok'}), {m['steps']} steps, "
+          f"{travel_x:.2f} m forward, mean speed {m['mean_speed_mps']:.3f} m/s "
+          f"(RMS error {m['rms_speed_error_mps']:.3f}), max tilt {m['max_tilt_rad']:.3f} rad; wrote {os.fspath(d)}")
+    return 0 if m["success"] else 1
 
 
 if __name__ == "__main__":  # pragma: no cover
