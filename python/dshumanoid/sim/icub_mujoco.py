@@ -423,7 +423,8 @@ def configure_spec(spec: mujoco.MjSpec, settings: IcubSimSettings) -> None:
     spec.option.timestep = settings.timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.iterations = settings.solver_iterations
-    spec.option.impratio = settings.impratio
+    if settings.impratio != 1.0:  # MuJoCo's default otherwise: the spec keeps its own
+        spec.option.impratio = settings.impratio
     if settings.elliptic_cones:
         spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE

@@ -14,13 +14,17 @@ ATTRS = ("dt", "ik_iterations", "feasibility_iterations", "check_period", "reach
          "release_time", "auto_grasp", "auto_lift", "collision_check",
          "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
          "hold_deadband", "max_pull", "max_speed", "max_bow", "servo_stiffness", "slip_distance", "slip_gain", "max_squeeze", "slip_angle", "lost_distance",
-         "lost_angle")
+         "lost_angle", "servo_damping", "step_time", "swing_height", "footstep_feedback", "max_footstep_adjustment",
+         "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate",
+         "feedback_deadband")
+VECTORS = ("box_size", "walk_speed_limits", "walk_velocity_rate")
 
 
 def same(a, b):
     for k in ATTRS:
         assert getattr(a, k) == getattr(b, k), k
-    np.testing.assert_array_equal(a.box_size, b.box_size)
+    for k in VECTORS:
+        np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
 
 
 def test_file_overrides_and_keeps_defaults(tmp_path):
@@ -38,7 +42,7 @@ def test_file_overrides_and_keeps_defaults(tmp_path):
 def test_defaults_documented_and_round_trip():
     d = GraspControllerSettings()
     text = d.to_yaml()
-    for k in ATTRS + ("box_size",):
+    for k in ATTRS + VECTORS:
         assert f"{k}:" in text, k
     same(GraspControllerSettings.from_yaml_string(text), d)
     same(GraspControllerSettings.from_yaml_string(""), d)  # empty document: the defaults
@@ -46,7 +50,7 @@ def test_defaults_documented_and_round_trip():
     block = [line[3:].split("#")[0] for line in
              (ROOT / "cpp/include/dshumanoid/control/controller.hpp").read_text().splitlines()
              if re.match(r"^///   \w+: ", line)]
-    assert {line.split(":")[0].strip() for line in block} == set(ATTRS + ("box_size",))
+    assert {line.split(":")[0].strip() for line in block} == set(ATTRS + VECTORS)
     same(GraspControllerSettings.from_yaml_string("\n".join(block)), d)
     stub = (ROOT / "python/dshumanoid/_core/control.pyi").read_text()
     stub = stub[stub.index("class GraspControllerSettings"):]
