@@ -1,4 +1,6 @@
 """GraspController (issue 5): validation, never NaN, standing posture when the object is unreachable."""
+import re
+
 import numpy as np
 import pytest
 
@@ -263,3 +265,42 @@ def test_robot_description_file_errors(tmp_path):
         RobotDescription.from_yaml(str(tmp_path))
     with pytest.raises(FileNotFoundError, match="no such file"):
         RobotDescription.from_yaml(str(tmp_path / "none.yaml"))
+
+
+def test_walk_requests_drive_the_locomotion_region(setup):
+    """request_walk starts the walk from stand (idle hands), request_stop ends it; the rows are data."""
+    model, q0, _ = setup
+    c = make(setup, auto_grasp=False)
+    loco = [r for r in c.transitions if r[0] == "locomotion"]
+    assert ("locomotion", "stand", "walk requested", "walk") in loco
+    assert ("locomotion", "walk", "walk stopped", "stand") in loco
+    c.step(sensors(model, q0, 0.0))
+    assert c.locomotion == "stand" and c.walk_state == "idle"
+    c.request_walk(0.5, 0.0, 0.0)  # saturated at walk_speed_limits
+    c.step(sensors(model, q0, 0.005))
+    info = c.info()
+    assert c.locomotion == "walk" and info["walk_state"] == "start"
+    assert np.allclose(info["walk_requested_velocity"], [0.3, 0.0, 0.0])
+    assert info["stance"] == "right" and 0.0 <= info["walk_phase"] < 1.0
+    c.request_stop()
+    c.step(sensors(model, q0, 0.01))
+    assert np.allclose(c.info()["walk_requested_velocity"], 0.0)
+
+
+@pytest.mark.parametrize("args", [(float("nan"), 0.0, 0.0), (0.0, float("inf"), 0.0), (0.0, 0.0, float("nan"))])
+def test_bad_walk_request_raises_value_error_and_changes_nothing(setup, args):
+    model, q0, _ = setup
+    c = make(setup, auto_grasp=False)
+    c.step(sensors(model, q0, 0.0))
+    with pytest.raises(ValueError, match=r"WalkBehaviour.request: the velocity \(vx, vy, yaw rate\) must be finite"):
+        c.request_walk(*args)
+    c.step(sensors(model, q0, 0.005))
+    assert c.locomotion == "stand"
+
+
+def test_bad_walk_settings_rejected(setup):
+    for name, value, text in [("step_time", 0.0, "GraspControllerSettings.step_time must be in [0.05, 5] [s], got 0"),
+                              ("swing_height", -0.01, "GraspControllerSettings.swing_height must be in [0, 0.2] [m]"),
+                              ("walk_stop_steps", 0, "GraspControllerSettings.walk_stop_steps must be in [1, 100]")]:
+        with pytest.raises(ValueError, match=re.escape(text)):
+            make(setup, **{name: value})
