@@ -45,6 +45,7 @@ class Log:
     t: list = field(default_factory=list)
     base: list = field(default_factory=list)          # root_link position, MuJoCo [m]
     tilt: list = field(default_factory=list)          # [rad]
+    heading: list = field(default_factory=list)       # the robot's facing direction's yaw, MuJoCo [rad]
     com: list = field(default_factory=list)           # simulated CoM [m]
     contact: list = field(default_factory=list)       # (left, right) feet on the floor (MuJoCo)
     foot_force: list = field(default_factory=list)    # (left, right) floor normal force [N]
@@ -144,6 +145,8 @@ def run(duration: float = 10.0, *, commands: Sequence = ((0.5, (0.0, 0.0, 0.0)),
         log.t.append(backend.time)
         log.base.append(backend.base_pose()[0])
         log.tilt.append(backend.base_tilt())
+        f_dir = backend.world.facing(backend.robot_name)
+        log.heading.append(math.atan2(f_dir[1], f_dir[0]))
         log.com.append(backend.robot_com())
         log.foot_force.append(f)
         log.contact.append(f > CONTACT_N)
@@ -226,6 +229,7 @@ def compute_metrics(log: Log, duration: float, wall: float, commands: Sequence =
         "steps": int(steps),
         "distance_m": float(np.linalg.norm(travel)),
         "travel_m": [float(travel[0]), float(travel[1])],
+        "turned_rad": float(np.sum(np.angle(np.exp(1j * np.diff(np.asarray(log.heading)))))) if len(t) > 1 else 0.0,
         "left_single_support_s": float(np.sum(contact[:, 0] & ~contact[:, 1]) * dt),
         "right_single_support_s": float(np.sum(contact[:, 1] & ~contact[:, 0]) * dt),
         "mean_speed_mps": speed_error(log, commands)[0],

@@ -115,3 +115,19 @@ def test_run_walk_writes_the_metrics_contract_read_from_the_physics(tmp_path):
     assert m["travel_m"][0] >= walk.DEMO_MIN_TRAVEL_M and m["steps"] >= 20, m
     assert abs(m["mean_speed_mps"] - 0.1) < 0.02 and m["rms_speed_error_mps"] < 0.05, m
     assert (tmp_path / "walk_plots.png").stat().st_size > 0 and not (tmp_path / "walk.mp4").exists()
+
+
+TURN = ((0.5, (0.0, 0.0, 0.0)), (2.0, (0.0, 0.0, 0.5)), (10.0, None))
+
+
+def test_turns_in_place_at_half_a_radian_per_second():
+    # measured: 4.04 rad turned (MuJoCo's facing direction), 29 steps, tilt <= 0.096 rad, drift 1.5 cm
+    log, m = walk.run(16.0, commands=TURN)
+    assert not m["fell"] and m["duration_s"] >= 16.0 - 1e-6, m
+    assert m["turned_rad"] > 3.0 and m["distance_m"] < 0.1, m
+
+
+def test_without_a_yaw_rate_it_does_not_turn():
+    # the behaviour broken: the yaw rate saturated at zero; the turn check must fail
+    log, m = walk.run(16.0, commands=TURN, walk_speed_limits=np.array([0.3, 0.3, 0.0]))
+    assert m["turned_rad"] < 3.0, m
