@@ -10,8 +10,8 @@ import pytest
 from dshumanoid.scenarios import walk
 
 IN_PLACE = ((0.5, (0.0, 0.0, 0.0)),)
-MIN_STEPS_10_S = 15          # 2.5 steps/s at 0.4 s, less the start: 22 measured
-MIN_SINGLE_SUPPORT_S = 2.0   # each foot alone on the floor (4.0 / 4.1 s measured)
+MIN_STEPS_10_S = 15          # 2.5 steps/s at 0.4 s, less the start: 23 measured
+MIN_SINGLE_SUPPORT_S = 2.0   # each foot alone on the floor (3.1 / 3.4 s measured; 1.3 / 1.9 without lift)
 
 
 @functools.lru_cache(maxsize=None)
