@@ -13,9 +13,10 @@
 //   4 supervise   two orthogonal regions (Locomotion {Stand, Walk} x Manipulation {Idle, Approach,
 //                 Grasp, Lift, Hold, Release}); transitions are rows (from, guard, to) of
 //                 transition tables, guards functions of ControllerData;
-//   5 behaviours  Stand (feet hard at their targets, CoM x/y over the support polygon) and the
-//                 grasp behaviour (virtual object, grasp points, grasp-DS, force tracking) write
-//                 the IK's runtime task set;
+//   5 behaviours  Stand (feet hard at their targets, CoM x/y over the support polygon) or Walk
+//                 (behaviours/walk.hpp: stance foot hard, swing foot soft, CoM on the 3LP gait,
+//                 footstep feedback), and the grasp behaviour (virtual object, grasp points,
+//                 grasp-DS, force tracking) write the IK's runtime task set;
 //   6 IK          settings.ik_iterations Gauss-Newton steps from the previous command;
 //   7 gate        self-collision of the result; on a collision, an IK failure or a broken hard
 //                 task the previous command is kept and the grasp-DS re-synced with its hands;
