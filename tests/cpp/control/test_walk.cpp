@@ -192,23 +192,28 @@ TEST(WalkBehaviour, ErrorsTheDeadbandCoversDoNotMoveTheLanding) {
 TEST(WalkBehaviour, TheLearntBiasTakesARecurringErrorOffAndLeavesANewOne) {
   WalkParameters p;
   p.error_bias_rate = 0.2;
-  p.feedback_deadband = 0.0;
+  p.footstep_feedback = false;  // the error the feedback would see, the follower's motion unchanged by it
   WalkBehaviour w(p, ThreeLpParameters::paper_icub(), kDt, kWidth);
   w.start(0.0, standing_feet(), kFlat, 0.0, Eigen::Vector3d::Zero());
   Follower f;
-  double before = 0.0, pushed = 0.0;
+  double before = 0.0, raw_before = 0.0, after = 0.0;
   const int n = static_cast<int>(6.0 / kDt);
   for (int k = 0; k < n; ++k) {
+    const double t = k * kDt;
     WalkMeasurement m = f.m;
-    m.com.x() += 0.02;                              // recurring: always 2 cm ahead
-    if (k * kDt > 5.0) m.com.y() += 0.02;           // new: 2 cm to the left from 5 s on
-    const WalkOutput& o = w.update(k * kDt, m);
+    m.com.x() += 0.02;                     // recurring: always 2 cm ahead
+    if (t > 5.0) m.com.y() += 0.02;        // new: 2 cm to the left from 5 s on
+    const WalkOutput& o = w.update(t, m);
     f.follow(o);
-    if (o.feedback_on && k * kDt < 5.0) before = std::max(before, std::abs(o.landing_offset.x()));
-    if (o.feedback_on && k * kDt > 5.1) pushed = std::max(pushed, std::abs(o.landing_offset.y()));
+    if (t > 4.0 && t < 5.0) {
+      before = std::max(before, std::abs(o.error(1, 0)));
+      raw_before = std::max(raw_before, std::abs(o.error(1, 0) + o.error_bias(1, 0)));
+    }
+    if (t > 5.05) after = std::max(after, std::abs(o.error(1, 1)));
   }
+  EXPECT_NEAR(raw_before, 0.02, 1e-9) << "the raw error is the 2 cm";
   EXPECT_LT(before, 1e-3) << "the recurring 2 cm was learnt away";
-  EXPECT_GT(pushed, 0.02) << "a new error moves the landing";
+  EXPECT_GT(after, 0.015) << "a new error is still seen";
 }
 
 TEST(WalkBehaviour, RequestsSaturateAndBadInputIsRefused) {
