@@ -170,6 +170,7 @@ void WalkBehaviour::start(double t, const std::array<Eigen::Vector3d, 2>& foot, 
   swing_offset_velocity_.setZero();
   com_offset_.setZero();
   for (auto& side : bias_seen_) side.fill(false);
+  for (auto& side : bias_) side.fill(StepError::Zero());
   com_bias_ = rot2(heading).transpose() * (com - 0.5 * (foot[0] + foot[1])).head<2>();
   out_.com = com.head<2>();
 }
@@ -303,8 +304,9 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
   StepError& bias = bias_[stance][bin];
   out_.error_bias = bias_seen_[stance][bin] ? bias : StepError::Zero();
   if (out_.swing_lifted && p_.error_bias_rate > 0.0 && out_.error.allFinite()) {
-    const double r = bias_seen_[stance][bin] ? p_.error_bias_rate : 1.0;
-    for (int row : {1, 3}) bias.row(row) += r * (out_.error.row(row) - bias.row(row));
+    for (int row : {1, 3})
+      bias.row(row) = bias_seen_[stance][bin] ? Eigen::RowVector2d(bias.row(row) + p_.error_bias_rate * (out_.error.row(row) - bias.row(row)))
+                                              : Eigen::RowVector2d(out_.error.row(row));
     bias_seen_[stance][bin] = true;
   }
   if (p_.error_bias_rate > 0.0) {
