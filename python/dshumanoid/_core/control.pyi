@@ -72,6 +72,9 @@ class GraspControllerSettings:
     servo_stiffness: float
     """the joints' position-servo stiffness [N.m/rad]: the command adds the static torques of the torso and arm
     joints at the measured posture over it, so those servos do not sag (0: off) (0)"""
+    servo_damping: float
+    """the servos' damping on the joint velocity [N.m.s/rad] (a position actuator's kv): the command leads by
+    servo_damping / servo_stiffness times its own velocity, so the servos do not lag (0: off) (0)"""
     slip_distance: float
     """object motion relative to the measured hands that raises the squeeze [m] (0.01)"""
     slip_gain: float
@@ -84,6 +87,34 @@ class GraspControllerSettings:
     """slip that loses the object at max_squeeze (twice that below it): release, stand [m] (0.05)"""
     lost_angle: float
     """rotation in the grip that loses the object at max_squeeze (twice that below it): release, stand [rad] (0.35)"""
+    step_time: float
+    """Walk: step period [s] (0.4)"""
+    swing_height: float
+    """Walk: foot lift [m] (0.02)"""
+    walk_speed_limits: NDArray[np.float64]
+    """Walk: |vx|, |vy| [m/s] and |yaw rate| [rad/s] a request saturates at (3,) ((0.3, 0.3, 1.0))"""
+    walk_velocity_rate: NDArray[np.float64]
+    """Walk: first-order approach of the requested (vx, vy, yaw rate), once per step (3,) [1/s] ((0.5, 1, 2))"""
+    footstep_feedback: bool
+    """Walk: time-projection footstep feedback from the state estimate (True)"""
+    max_footstep_adjustment: float
+    """Walk: the feedback K e clipped per axis [m] (0.1)"""
+    feedback_after_steps: int
+    """Walk: steps walked before the feedback is on (2)"""
+    walk_start_steps: int
+    """Walk: steps over which the sway and the lift ramp up from standing (2)"""
+    walk_stop_steps: int
+    """Walk: steps over which they ramp down to standing (2)"""
+    step_width: float
+    """Walk: lateral distance of the feet [m] (0: as they stand)"""
+    swing_weight: float
+    """Walk: IK weight of the soft swing-foot task (10)"""
+    error_bias_rate: float
+    """Walk: the CoM error's recurring part per phase and stance side is learnt as a running mean with this
+    weight per update and taken off the feedback's error (0: off, the error against the 3LP alone) (0.05)"""
+    feedback_deadband: float
+    """Walk: the landing moves by the footstep feedback's change beyond this per axis (the stance ankle holds
+    smaller errors) [m] (0.03)"""
     @staticmethod
     def from_yaml(path: str) -> GraspControllerSettings:
         """Settings from a YAML file: one flat mapping whose keys are these attribute names (box_size a
@@ -234,6 +265,15 @@ class GraspController:
     def request_release(self) -> None:
         """Ask to let go: approach returns to idle, grasp, lift and hold go to release (the hands open); cleared
         on entering idle or release."""
+    def request_walk(self, vx: float, vy: float = 0.0, yaw_rate: float = 0.0) -> None:
+        """Walk at (vx, vy) [m/s] in the robot's axes (x forward, y left), turning at yaw_rate [rad/s], each
+        saturated at settings.walk_speed_limits. From stand (manipulation idle) the walk starts stepping in
+        place, then approaches the velocity; while walking it sets a new velocity. ValueError when not finite."""
+    def request_stop(self) -> None:
+        """Stop walking: the velocity decays, the steps ramp down, the feet come together, then stand."""
+    @property
+    def walk_state(self) -> str:
+        """walk behaviour state: idle, start, walk, stiff or stop"""
     @property
     def phase(self) -> str:
         """manipulation state: idle, approach, grasp, lift, hold or release"""
