@@ -37,25 +37,8 @@ double angle_between(const Quat& a, const Quat& b) {  // [rad]
 }
 
 // The test posture facing +x with the soles on z = 0.
-Eigen::VectorXd standing(const RobotModel& model) {
-  Eigen::VectorXd q = dsh_test::icub_standing_posture(model);
-  RobotData d = model.create_data();
-  forward_kinematics(model, d, q);
-  q[2] -= frame_placement(model, d, model.frame_id("l_sole")).translation().z();
-  return q;
-}
-
-std::vector<FootPatch> feet() {
-  std::vector<FootPatch> out;
-  for (const char* frame : {"l_sole", "r_sole"}) {
-    FootPatch p;
-    p.frame = frame;
-    for (double x : {-0.054, 0.106})
-      for (double y : {-0.036, 0.036}) p.corners.emplace_back(x, y, 0.0);
-    out.push_back(p);
-  }
-  return out;
-}
+Eigen::VectorXd standing(const RobotModel& model) { return dsh_test::icub_standing_on_floor(model); }
+std::vector<FootPatch> feet() { return dsh_test::icub_feet(); }
 
 // Standing still sensors: the ankle sensors carry the weight (sensor frame = foot frame, z up).
 RobotSensors standing_sensors(const RobotModel& model, const Eigen::VectorXd& q, double t, const Eigen::Vector3d& object) {

@@ -240,25 +240,8 @@ TEST(WalkBehaviour, RequestsSaturateAndBadInputIsRefused) {
 
 namespace {
 
-Eigen::VectorXd standing(const RobotModel& model) {
-  Eigen::VectorXd q = dsh_test::icub_standing_posture(model);
-  RobotData d = model.create_data();
-  forward_kinematics(model, d, q);
-  q[2] -= frame_placement(model, d, model.frame_id("l_sole")).translation().z();
-  return q;
-}
-
-std::vector<FootPatch> feet() {
-  std::vector<FootPatch> out;
-  for (const char* frame : {"l_sole", "r_sole"}) {
-    FootPatch p;
-    p.frame = frame;
-    for (double x : {-0.054, 0.106})
-      for (double y : {-0.036, 0.036}) p.corners.emplace_back(x, y, 0.0);
-    out.push_back(p);
-  }
-  return out;
-}
+Eigen::VectorXd standing(const RobotModel& model) { return dsh_test::icub_standing_on_floor(model); }
+std::vector<FootPatch> feet() { return dsh_test::icub_feet(); }
 
 // Sensors of a robot that is exactly at configuration q, its weight on the feet in `load` [N].
 void sensors_at(const RobotModel& model, RobotData& d, const Eigen::VectorXd& q, double t, const std::array<double, 2>& load,

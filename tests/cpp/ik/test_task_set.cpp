@@ -198,15 +198,7 @@ TEST(TaskSet, SettersRejectBadInputNamingTheTask) {
 TEST(TaskSet, SupportPolygonComesFromTheHardFeet) {
   const RobotModel& model = icub();
   WholeBodyIk ik(model, default_humanoid_tasks());
-  std::vector<FootPatch> feet;
-  for (const char* frame : {"l_sole", "r_sole"}) {
-    FootPatch p;
-    p.frame = frame;
-    for (double x : {-0.054, 0.106})
-      for (double y : {-0.036, 0.036}) p.corners.emplace_back(x, y, 0.0);
-    feet.push_back(p);
-  }
-  FeasibilityChecker checker(ik, feet);
+  FeasibilityChecker checker(ik, dsh_test::icub_feet());
   const Eigen::VectorXd q0 = standing(model);
   FeasibilityData data = checker.create_data(q0);
   RobotData rd = model.create_data();

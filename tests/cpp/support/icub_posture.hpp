@@ -7,6 +7,10 @@
 #include <string>
 #include <utility>
 
+#include <vector>
+
+#include "dshumanoid/ik/feasibility.hpp"
+#include "dshumanoid/model/kinematics.hpp"
 #include "dshumanoid/model/robot_model.hpp"
 #include "dshumanoid/model/urdf_loader.hpp"
 
@@ -30,6 +34,28 @@ inline Eigen::VectorXd icub_standing_posture(const dshumanoid::RobotModel& model
                              {"r_elbow", 0.8}, {"l_shoulder_roll", 0.4}, {"r_shoulder_roll", 0.4}})
     q[7 + model.joint_id(name)] = value;
   return q;
+}
+
+// The standing posture facing +x with the soles on z = 0.
+inline Eigen::VectorXd icub_standing_on_floor(const dshumanoid::RobotModel& model) {
+  Eigen::VectorXd q = icub_standing_posture(model);
+  dshumanoid::RobotData d = model.create_data();
+  dshumanoid::forward_kinematics(model, d, q);
+  q[2] -= dshumanoid::frame_placement(model, d, model.frame_id("l_sole")).translation().z();
+  return q;
+}
+
+// The iCub's sole patches (l_sole, r_sole): 16 x 7.2 cm, from 5.4 cm behind the sole frame.
+inline std::vector<dshumanoid::FootPatch> icub_feet() {
+  std::vector<dshumanoid::FootPatch> out;
+  for (const char* frame : {"l_sole", "r_sole"}) {
+    dshumanoid::FootPatch p;
+    p.frame = frame;
+    for (double x : {-0.054, 0.106})
+      for (double y : {-0.036, 0.036}) p.corners.emplace_back(x, y, 0.0);
+    out.push_back(p);
+  }
+  return out;
 }
 
 }  // namespace dsh_test
