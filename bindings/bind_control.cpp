@@ -4,12 +4,14 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "dshumanoid/collision/self_collision.hpp"
 #include "dshumanoid/control/controller.hpp"
 #include "dshumanoid/control/estimator.hpp"
+#include "dshumanoid/control/sensor_layout.hpp"
 #include "dshumanoid/model/robot_model.hpp"
 #include "in_use.hpp"
 #include "pickle_state.hpp"
@@ -395,6 +397,39 @@ void bind_control(py::module_& m) {
                "', njoints=" + std::to_string(c.position.size()) + ")";
       }, "time, status and size");
 
+  py::class_<SensorLayout>(m, "SensorLayout",
+                           "Where each RobotSensors field sits in one flat reading array (MuJoCo's sensordata) and\n"
+                           "where each joint target goes in a flat command array (MuJoCo's ctrl): 0-based indices,\n"
+                           "for GraspController.step_flat (control/sensor_layout.hpp). A sim RobotPort builds one:\n"
+                           "port.sensor_layout(model). Object fields -1: no object (pose NaN, velocities zero).")
+      .def(py::init<>(), "Every index -1 (no object) or 0, empty joint lists: fill it, or use port.sensor_layout(model).")
+      .def_readwrite("q", &SensorLayout::q, "(njoints) indices of the joint positions, model joint order")
+      .def_readwrite("dq", &SensorLayout::dq, "(njoints) indices of the joint velocities")
+      .def_readwrite("imu_quat", &SensorLayout::imu_quat, "4 indices (w, x, y, z)")
+      .def_readwrite("imu_gyro", &SensorLayout::imu_gyro, "3 indices")
+      .def_readwrite("foot_ft", &SensorLayout::foot_ft, "(left, right) x 6 indices: force x y z, torque x y z")
+      .def_readwrite("hand_ft", &SensorLayout::hand_ft, "(left, right) x 6 indices: force x y z, torque x y z")
+      .def_readwrite("wrench_sign", &SensorLayout::wrench_sign,
+                     "1 or -1 (MuJoCo's force/torque sensors give the parent's wrench on the child: -1)")
+      .def_readwrite("base_pos", &SensorLayout::base_pos, "3 indices")
+      .def_readwrite("base_quat", &SensorLayout::base_quat, "4 indices")
+      .def_readwrite("object_pos", &SensorLayout::object_pos, "3 indices, or all -1")
+      .def_readwrite("object_quat", &SensorLayout::object_quat, "4 indices, or all -1")
+      .def_readwrite("object_lin_vel", &SensorLayout::object_lin_vel, "3 indices, or all -1")
+      .def_readwrite("object_ang_vel", &SensorLayout::object_ang_vel, "3 indices, or all -1")
+      .def_readwrite("command_index", &SensorLayout::command_index, "(njoints) command-array index of each joint's target")
+      .def_readwrite("command_lo", &SensorLayout::command_lo, "(njoints) lower clip of the targets [rad]")
+      .def_readwrite("command_hi", &SensorLayout::command_hi, "(njoints) upper clip of the targets [rad]")
+      .def("validate", &SensorLayout::validate, py::arg("njoints"), py::arg("reading_size"), py::arg("command_size"),
+           "ValueError naming the field, entry and value of an index outside the arrays' sizes, or a size mismatch.")
+      .def("read", [](const SensorLayout& l, const Eigen::Ref<const Eigen::VectorXd>& readings, double time) {
+             l.validate(static_cast<int>(l.q.size()), readings.size(), std::numeric_limits<int>::max());
+             RobotSensors s;
+             read_sensors(l, readings, time, s);
+             return s;
+           }, py::arg("readings"), py::arg("time"),
+           "The RobotSensors these readings give (time [s]); what step_flat passes to the tick.");
+
   py::class_<GraspController>(m, "GraspController",
                               "Grasp controller: step(sensors) -> JointCommand (joint targets (njoints,), model joint order).")
       .def(py::init([](const RobotModel& model, const Eigen::VectorXd& q_standing,
@@ -417,6 +452,8 @@ void bind_control(py::module_& m) {
            "feet: [(sole frame, corners (k, 3))] as dshumanoid.models.foot_patches(model); collision: a "
            "CollisionModel or None; description: a RobotDescription (default: the iCub's).")
       .def_property_readonly("description", &GraspController::description, "The RobotDescription it was built with (frames and sensors).")
+      .def_property_readonly("model", &GraspController::model, py::return_value_policy::reference_internal,
+                             "The RobotModel it runs on (its joint order is the command's).")
       .def_property_readonly("settings", &GraspController::settings, "The GraspControllerSettings it was built with.")
       .def(
           "step",
@@ -448,6 +485,40 @@ void bind_control(py::module_& m) {
           "Returns the JointCommand (its position: the joint targets (njoints,) [rad], never NaN; numpy takes it\n"
           "as that array). ValueError on bad input. Releases the GIL during the tick (a second thread's call on\n"
           "the same controller meanwhile raises ValueError).")
+      .def(
+          "step_flat",
+          [](GraspController& c, const py::array_t<double, py::array::c_style>& readings, double time,
+             const SensorLayout& layout, py::array commands) {
+            check_not_in_use(&c, "GraspController");
+            if (readings.ndim() != 1 || commands.ndim() != 1)
+              throw std::invalid_argument("GraspController.step_flat: readings and commands must be 1-D float64 arrays, got " +
+                                          std::to_string(readings.ndim()) + "-D and " + std::to_string(commands.ndim()) + "-D");
+            // the commands are written in place: a converted copy would take the targets silently
+            if (!commands.dtype().is(py::dtype::of<double>()) || !(commands.flags() & py::array::c_style) ||
+                !commands.writeable())
+              throw std::invalid_argument("GraspController.step_flat: commands must be a writable, contiguous float64 array "
+                                          "(e.g. MuJoCo's data.ctrl), got dtype " +
+                                          std::string(py::str(commands.dtype())) +
+                                          (commands.writeable() ? "" : ", read-only"));
+            layout.validate(c.model().njoints, readings.shape(0), commands.shape(0));
+            thread_local RobotSensors s;  // sized once per thread: the fast path allocates nothing per tick
+            read_sensors(layout, Eigen::Map<const Eigen::VectorXd>(readings.data(), readings.shape(0)), time, s);
+            {
+              InUse in_use(&c, "GraspController");
+              py::gil_scoped_release release;
+              c.step(s);
+            }
+            write_command(layout, c.joint_command(),
+                          Eigen::Map<Eigen::VectorXd>(static_cast<double*>(commands.mutable_data()), commands.shape(0)));
+            return std::string(to_string(c.joint_command().status));
+          },
+          py::arg("readings"), py::arg("time"), py::arg("layout"), py::arg("commands"),
+          "One tick from a flat reading array straight into a flat command array, with no sensor dict:\n"
+          "readings (k,) float64 (MuJoCo's data.sensordata), time [s] of the readings, layout a SensorLayout\n"
+          "(port.sensor_layout(model)), commands (m,) float64 written in place at layout.command_index, clipped\n"
+          "(MuJoCo's data.ctrl; other entries untouched). Returns the command status (str); the command is\n"
+          "also in joint_command. The same tick as step(port.read_sensors()). ValueError on a bad layout\n"
+          "(the field, entry and value), a wrong dtype (no silent copy: the commands must be the array itself).")
       .def("reset", [](GraspController& c) {
         check_not_in_use(&c, "GraspController");
         c.reset();

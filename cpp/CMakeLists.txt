@@ -34,6 +34,7 @@ add_library(dshumanoid_core STATIC
   src/control/controller.cpp
   src/control/estimator.cpp
   src/control/robot_description.cpp
+  src/control/sensor_layout.cpp
   src/control/behaviours/grasp.cpp
   src/control/behaviours/walk.cpp
   src/io/yaml_checks.cpp

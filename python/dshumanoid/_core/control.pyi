@@ -234,6 +234,49 @@ class JointCommand:
     def __len__(self) -> int:
         """njoints"""
 
+class SensorLayout:
+    """Where each RobotSensors field sits in one flat reading array (MuJoCo's sensordata) and where each
+    joint target goes in a flat command array (MuJoCo's ctrl): 0-based indices, for
+    GraspController.step_flat (control/sensor_layout.hpp). A sim RobotPort builds one:
+    port.sensor_layout(model). Object fields -1: no object (pose NaN, velocities zero)."""
+    def __init__(self) -> None: ...
+    q: list[int]
+    """(njoints) indices of the joint positions, model joint order"""
+    dq: list[int]
+    """(njoints) indices of the joint velocities"""
+    imu_quat: list[int]
+    """4 indices (w, x, y, z)"""
+    imu_gyro: list[int]
+    """3 indices"""
+    foot_ft: list[list[int]]
+    """(left, right) x 6 indices: force x y z, torque x y z"""
+    hand_ft: list[list[int]]
+    """(left, right) x 6 indices: force x y z, torque x y z"""
+    wrench_sign: float
+    """1 or -1 (MuJoCo's force/torque sensors give the parent's wrench on the child: -1)"""
+    base_pos: list[int]
+    """3 indices"""
+    base_quat: list[int]
+    """4 indices"""
+    object_pos: list[int]
+    """3 indices, or all -1"""
+    object_quat: list[int]
+    """4 indices, or all -1"""
+    object_lin_vel: list[int]
+    """3 indices, or all -1"""
+    object_ang_vel: list[int]
+    """3 indices, or all -1"""
+    command_index: list[int]
+    """(njoints) command-array index of each joint's target"""
+    command_lo: NDArray[np.float64]
+    """(njoints) lower clip of the targets [rad]"""
+    command_hi: NDArray[np.float64]
+    """(njoints) upper clip of the targets [rad]"""
+    def validate(self, njoints: int, reading_size: int, command_size: int) -> None:
+        """ValueError naming the field, entry and value of an index outside the arrays' sizes, or a size mismatch."""
+    def read(self, readings: ArrayLike, time: float) -> RobotSensors:
+        """The RobotSensors these readings give (time [s]); what step_flat passes to the tick."""
+
 class GraspController:
     """The controller: one staged tick per step(sensors) (validate, estimate, feasibility, supervise,
     behaviours, ik, gate, command); supervisor regions locomotion {stand, walk} x manipulation
@@ -247,6 +290,17 @@ class GraspController:
     @property
     def description(self) -> RobotDescription:
         """The RobotDescription it was built with (frames and sensors)."""
+    @property
+    def model(self) -> RobotModel:
+        """The RobotModel it runs on (its joint order is the command's)."""
+    def step_flat(self, readings: NDArray[np.float64], time: float, layout: SensorLayout,
+                  commands: NDArray[np.float64]) -> str:
+        """One tick from a flat reading array straight into a flat command array, with no sensor dict:
+        readings (k,) float64 (MuJoCo's data.sensordata), time [s] of the readings, layout a SensorLayout
+        (port.sensor_layout(model)), commands (m,) float64 written in place at layout.command_index, clipped
+        (MuJoCo's data.ctrl; other entries untouched). Returns the command status (str); the command is
+        also in joint_command. The same tick as step(port.read_sensors()). ValueError on a bad layout
+        (the field, entry and value), a wrong dtype (no silent copy: the commands must be the array itself)."""
     def step(self, sensors: Mapping[str, ArrayLike] | RobotSensors) -> JointCommand:
         """sensors: a RobotSensors, or a dict with time, q, dq (njoints), imu_quat (w,x,y,z), imu_gyro,
         <ft_sensor>_wrench of the description's feet and hands (sensor frame), base_pos, base_quat (first

@@ -1,8 +1,9 @@
 """`dshumanoid bench scenario-grasp`: the grasp scenario (issue 5) without video, timed.
 
 The loop is the scenario's own (MuJoCo at 1 kHz, the C++ GraspController at 200 Hz, every 5
-physics steps) stripped of logging: read sensors -> controller.step -> write targets -> 5 physics
-steps. The box is reached, squeezed, lifted and held; 3 s into the hold a "person" grips it (a
+physics steps) stripped of logging: sensors -> controller tick -> targets -> 5 physics steps,
+ticked flat (sensordata -> tick -> ctrl through the port's SensorLayout, as sim.loop.run does), then
+once more through the sensor dict (read_sensors -> step -> write_joint_targets) for its glue cost. The box is reached, squeezed, lifted and held; 3 s into the hold a "person" grips it (a
 force-limited spring-damper), moves it 10 cm to the left in 2 s and lets go (as in `dshumanoid run
 grasp`). `samples` is the number of SIMULATED SECONDS (default
 15; the hold starts at ~7-8 s).
@@ -43,17 +44,16 @@ def _stats_ms(a) -> dict:
             "max_ms": float(a.max()), "n": int(a.size)}
 
 
-def run(samples: int = 15, seed: int = 0, control_every: int = 5) -> dict:
-    """samples: simulated seconds. seed: unused (the scenario is deterministic), kept for the CLI."""
-    from .. import models
+def _loop(model, q0, duration: float, control_every: int, flat: bool):
+    """One timed run of the loop; flat: the tick without a sensor dict (RobotPort.step_controller, as
+    sim.loop.run ticks a GraspController), else read_sensors -> step -> write_joint_targets."""
     from ..scenarios import grasp
     from ..sim.backend import MujocoBackend
 
-    duration = float(samples)
-    model = models.load_icub()
-    q0 = models.standing_configuration(model)
     backend = MujocoBackend(grasp.make_scene())
     ctrl = grasp.make_controller(model, q0, dt=backend.dt * control_every)
+    port = backend.port
+    layout = port.sensor_layout(model, ctrl.description)
     n_ticks = int(round(duration / (backend.dt * control_every)))
     tick = np.zeros(n_ticks)
     parts = np.zeros((n_ticks, len(PARTS)))
@@ -65,9 +65,11 @@ def run(samples: int = 15, seed: int = 0, control_every: int = 5) -> dict:
     record_s = 0.0    # the bench's own bookkeeping, left out of the loop's wall time
     wall0 = time.perf_counter()
     for k in range(n_ticks):
-        sensors = backend.read_sensors()
-        command = ctrl.step(sensors)
-        backend.write_joint_targets(command.position)
+        if flat:
+            status = port.step_controller(ctrl, layout)
+        else:
+            status = ctrl.step(backend.read_sensors()).status
+            backend.write_joint_targets(ctrl.joint_command.position)
         s0 = time.perf_counter()
         backend.step(control_every)
         s1 = time.perf_counter()
@@ -77,15 +79,30 @@ def run(samples: int = 15, seed: int = 0, control_every: int = 5) -> dict:
         parts[k] = timing[1:]
         phase = ctrl.phase
         phases[phase] = phases.get(phase, 0) + 1
-        collisions += command.status == "collision"
-        record_s += time.perf_counter() - s1
+        collisions += status == "collision"
         if phase == "hold" and not moved:
-            t = float(sensors["time"])
+            t = backend.time
             t_hold = t if t_hold is None else t_hold
             if t - t_hold > 3.0:
-                backend.move_object(grasp.BOX, np.array(sensors["object_pos"]) + [0.0, 0.10, 0.0], 2.0)
+                backend.move_object(grasp.BOX, backend.object_pose(grasp.BOX)[0] + [0.0, 0.10, 0.0], 2.0)
                 moved = True
+        record_s += time.perf_counter() - s1
     wall = time.perf_counter() - wall0 - record_s
+    return backend, tick, parts, sim_s, wall, record_s, phases, moved, collisions
+
+
+def run(samples: int = 15, seed: int = 0, control_every: int = 5) -> dict:
+    """samples: simulated seconds. seed: unused (the scenario is deterministic), kept for the CLI.
+    The loop runs twice: ticked flat (the measurement) and through the sensor dict (for its glue)."""
+    from .. import models
+
+    duration = float(samples)
+    model = models.load_icub()
+    q0 = models.standing_configuration(model)
+    backend, tick, parts, sim_s, wall, record_s, phases, moved, collisions = _loop(model, q0, duration,
+                                                                                   control_every, flat=True)
+    _, tick_d, _, sim_d, wall_d, _, _, _, _ = _loop(model, q0, duration, control_every, flat=False)
+    n_ticks = tick.size
     ctrl_s = float(tick.sum())
     with_check = parts[:, PARTS.index("feasibility")] > 1e-6  # a check runs an IK (us); other ticks read ~ns
     r = {
@@ -97,6 +114,10 @@ def run(samples: int = 15, seed: int = 0, control_every: int = 5) -> dict:
         "real_time_factor_simulation_only": duration / sim_s if sim_s > 0 else None,
         "real_time_factor_controller_only": duration / ctrl_s if ctrl_s > 0 else None,
         "controller_share_of_wall": ctrl_s / wall,
+        "glue": "flat (RobotPort.step_controller: sensordata -> tick -> ctrl, no sensor dict)",
+        "glue_us_per_tick": 1e6 * (wall - sim_s - ctrl_s) / n_ticks,
+        "real_time_factor_dict_glue": duration / wall_d,
+        "glue_us_per_tick_dict": 1e6 * (wall_d - sim_d - float(tick_d.sum())) / n_ticks,
         "tick": _stats_ms(tick),
         "tick_with_feasibility_check": _stats_ms(tick[with_check]),
         "tick_without_feasibility_check": _stats_ms(tick[~with_check]),
@@ -125,6 +146,8 @@ def format_table(r: dict) -> str:
              f"  simulation alone {r['real_time_factor_simulation_only']:.2f}x, controller alone "
              f"{r['real_time_factor_controller_only']:.2f}x; controller share of the wall time "
              f"{100 * r['controller_share_of_wall']:.1f} %",
+             f"  glue (sensors in, targets out) {r['glue_us_per_tick']:.0f} us per tick ticked flat; through the "
+             f"sensor dict {r['glue_us_per_tick_dict']:.0f} us, loop {r['real_time_factor_dict_glue']:.2f}x",
              f"{'controller tick':<40}{'median ms':>10}{'p95 ms':>10}{'mean ms':>10}{'max ms':>10}{'share':>8}"]
 
     def row(label, s, share=None):

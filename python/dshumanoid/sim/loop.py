@@ -13,6 +13,11 @@ world advances control_substeps physics steps with the actors updated before eac
 callback is called with the world. A robot mapped to None is not controlled (its actuators keep
 their targets). The wall time of each controller's tick is recorded separately from the physics
 (and from the ports' reads and writes), per robot.
+
+A GraspController itself (not its bound `.step` or a wrapper) is ticked without a sensor dict:
+RobotPort.step_controller reads data.sensordata and writes data.ctrl through the port's
+SensorLayout, the same tick at a fraction of the glue's cost (its reading and writing then count
+as the controller's time, not io_s).
 """
 from __future__ import annotations
 
@@ -23,6 +28,7 @@ from typing import TYPE_CHECKING, Callable, Iterable, Mapping
 
 import numpy as np
 
+from ..control import GraspController
 from .ports import RobotBackend, RobotPort
 
 if TYPE_CHECKING:
@@ -110,6 +116,10 @@ def run(world: "World | RobotBackend", controllers: Mapping[str | RobotPort, obj
         else:
             raise ValueError(f"run: unknown robot {key!r} in controllers; robots: {', '.join(world.robot_names)}")
         fn = _as_callable(port.name, c)
+        if isinstance(c, GraspController):
+            # the tick without a sensor dict: sensordata and ctrl through index arrays (the same tick)
+            layout = port.sensor_layout(c.model, c.description)
+            fn = _FlatTick(port, c, layout)
         if fn is not None:
             entries.append((port.name, port, fn))
     names = [n for n, _, _ in entries]
@@ -141,10 +151,22 @@ def run(world: "World | RobotBackend", controllers: Mapping[str | RobotPort, obj
     return stats
 
 
+class _FlatTick:
+    """A GraspController ticked through its port's SensorLayout (RobotPort.step_controller)."""
+
+    def __init__(self, port: RobotPort, controller, layout):
+        self.port, self.controller, self.layout = port, controller, layout
+
+
 def _tick(port: RobotBackend, fn, stats: RunStats, name: str, k: int) -> None:
     """One control period of one robot: read, controller, write; the controller's wall time into
     stats.controller_s[name][k], the reading and writing into stats.io_s."""
     clock = time.perf_counter
+    if isinstance(fn, _FlatTick):      # reading and writing are inside the tick: all of it is the controller's
+        t0 = clock()
+        fn.port.step_controller(fn.controller, fn.layout)
+        stats.controller_s[name][k] = clock() - t0
+        return
     t0 = clock()
     sensors = port.read_sensors()
     t1 = clock()

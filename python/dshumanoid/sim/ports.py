@@ -249,6 +249,57 @@ class RobotPort(RobotBackend):
             raise ValueError(f"non-finite joint target(s) for {', '.join(names)}: {q[bad].tolist()}")
         ctrl[self._act] = np.clip(q, self._ctrl_lo, self._ctrl_hi)
 
+    def sensor_layout(self, model, description=None):
+        """The SensorLayout (dshumanoid.control) of this port for a controller on `model` (its joint order)
+        and `description` (a RobotDescription, default the iCub's: its feet's and hands' F/T sensors):
+        indices into the world's data.sensordata and data.ctrl, for GraspController.step_flat (the tick
+        without a sensor dict; see step_controller). ValueError for a model joint this port does not
+        read, or an F/T sensor the robot does not have."""
+        from .. import control
+        desc = control.RobotDescription() if description is None else description
+        missing = [n for n in model.joint_names if n not in self._index]
+        if missing:
+            raise ValueError(f"robot {self.name!r}: the port does not read model joint(s) {missing}; build the port "
+                             "with joint_names=None or the model's joints")
+        order = np.array([self._index[n] for n in model.joint_names], dtype=int)
+
+        def at(key):
+            return self._gather[self._slices[key]] if key in self._slices else None
+
+        fts = list(self.world.robot_info(self.name).ft_sensors)
+
+        def ft(name):
+            if name not in fts:
+                raise ValueError(f"robot {self.name!r} has no F/T sensor {name!r}; it has: {', '.join(fts)}")
+            k = fts.index(name)
+            return [int(i) for i in (*at("_ft_f")[3 * k:3 * k + 3], *at("_ft_t")[3 * k:3 * k + 3])]
+
+        lay = control.SensorLayout()
+        lay.q, lay.dq = at("q")[order].tolist(), at("dq")[order].tolist()
+        lay.imu_quat, lay.imu_gyro = at("imu_quat").tolist(), at("imu_gyro").tolist()
+        lay.foot_ft = [ft(desc.feet[f].ft_sensor) for f in range(2)]
+        lay.hand_ft = [ft(desc.hands[f].ft_sensor) for f in range(2)]
+        lay.wrench_sign = -1.0     # as read_sensors: the distal side's wrench on the proximal side
+        lay.base_pos, lay.base_quat = at("base_pos").tolist(), at("base_quat").tolist()
+        for key in ("object_pos", "object_quat", "object_lin_vel", "object_ang_vel"):
+            idx = at(key)
+            setattr(lay, key, idx.tolist() if idx is not None else [-1] * (4 if key == "object_quat" else 3))
+        lay.command_index = self._act[order].tolist()
+        lay.command_lo, lay.command_hi = self._ctrl_lo[order], self._ctrl_hi[order]
+        lay.validate(model.njoints, self.world.data.sensordata.size, self.world.data.ctrl.size)
+        return lay
+
+    def step_controller(self, controller, layout=None) -> str:
+        """One tick of a GraspController on this port without a sensor dict: the world's sensordata
+        through `layout` (default: sensor_layout(controller.model, controller.description), built per
+        call: build it once for a loop) to the tick, its targets into data.ctrl (clipped as
+        write_joint_targets). The same tick as write_joint_targets(controller.step(read_sensors())).
+        Returns the command status."""
+        if layout is None:
+            layout = self.sensor_layout(controller.model, controller.description)
+        d = self.world.data
+        return controller.step_flat(d.sensordata, self.world.sample_time, layout, d.ctrl)
+
     def read_sensors(self) -> dict[str, np.ndarray]:
         """The sensor snapshot MuJoCo computed at the start of the last physics step (`time` is that
         instant: one physics step before `self.time`, as a real robot's sensors are read before the

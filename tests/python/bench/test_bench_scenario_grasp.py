@@ -15,12 +15,14 @@ def test_bench_scenario_grasp_json():
     assert r["benchmark"] == "scenario-grasp" and r["simulated_s"] == 3.0
     assert r["ticks"] == 600
     for key in ("wall_s", "real_time_factor", "real_time_factor_simulation_only", "real_time_factor_controller_only",
-                "controller_share_of_wall", "speedup_vs_paper_tick"):
+                "controller_share_of_wall", "speedup_vs_paper_tick", "real_time_factor_dict_glue",
+                "glue_us_per_tick_dict"):
         assert r[key] > 0, key
     s = r["tick"]
     assert 0 < s["median_ms"] <= s["p95_ms"] <= s["max_ms"] and s["mean_ms"] > 0
     assert r["tick_with_feasibility_check"]["n"] + r["tick_without_feasibility_check"]["n"] == 600
     assert r["tick"]["n"] == 600
+    assert r["glue"].startswith("flat") and isinstance(r["glue_us_per_tick"], float)
     assert set(r["parts"]) == {"validate", "estimate", "feasibility", "supervise", "behaviours", "ik", "gate", "command"}
     for part, s in r["parts"].items():
         assert s["n"] == 600 and s["mean_ms"] > 0 and s["max_ms"] > 0, part
