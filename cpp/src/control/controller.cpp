@@ -278,6 +278,8 @@ void GraspController::reset() {
   supervisor_.reset(0.0);
   grasp_->reset(Pose{});
   data_ = ControllerData{};
+  data_.estimate.q = q_standing_;  // sized before the first tick: info() reads the base from it
+  data_.estimate.v = Eigen::VectorXd::Zero(model_.nv);
   static_torque_.setZero();
   sag_feedforward_.setZero();
   previous_command_ = q_standing_.tail(model_.njoints);

@@ -211,6 +211,8 @@ def _clip(v: np.ndarray, limit: float) -> np.ndarray:
 
 
 _PATH_DT = 1e-4     # [s] finite difference of the path for its velocity (any callable path)
+CATCH_DROP_M = 0.01    # keep_if_free: a let-go object sinking this much [m] is falling: the person catches it
+CATCH_WINDOW_S = 0.5   # keep_if_free: how long the person watches it after letting go [s]
 
 
 class FollowPath(Actor):
@@ -224,10 +226,11 @@ class FollowPath(Actor):
     the object where it is at the first update (its pose should be the path's there).
     `force` / `torque`: what the hand applied at the last update (world [N], [N.m]; zero when not
     gripping); `holding`: the person grips the object.
-    keep_if_free: at `until`, when nothing else holds the object (World.object_supported: it rests
-    on nothing and no squeeze carries its weight; a robot let go of it during the move, its open
-    hands at most touching it), the person keeps gripping it as with `hold` instead of dropping it;
-    `kept` says so.
+    keep_if_free: at `until` the person lets go as usual but watches the object for CATCH_WINDOW_S:
+    when it falls (sinks more than CATCH_DROP_M, e.g. a robot let go of it during the move and its
+    retracting hands only touched it), the person catches it and keeps gripping it as with `hold`;
+    `kept` says so. A person handing an object over feels whether the other side took it; asking
+    the contacts' geometry instead (a touch under an edge "supports" it) let boxes fall.
     """
 
     def __init__(self, obj: str, path: ObjectPath, *, until: float | None = None, hold: bool = False,
@@ -243,7 +246,9 @@ class FollowPath(Actor):
         self.until = None if until is None else float(until)
         self.hold = bool(hold)
         self.keep_if_free = bool(keep_if_free)
-        self.kept = False              # kept at until because nothing else held the object
+        self.kept = False              # caught after until (keep_if_free): nothing else held the object
+        self._watch_from: float | None = None   # keep_if_free: let go at this time, watching for a fall
+        self._watch_z = 0.0
         self.grip = (Grip() if grip is None else grip).validated(f"path for {obj!r}")
         self.holding = False           # the person grips the object
         self.force, self.torque = np.zeros(3), np.zeros(3)
@@ -278,6 +283,18 @@ class FollowPath(Actor):
         self.force, self.torque = np.zeros(3), np.zeros(3)
         if self.done:
             return
+        if self._watch_from is not None:               # let go (keep_if_free): catch it if it falls
+            if self._watch_z - float(world.object_pose(self.obj)[0][2]) > CATCH_DROP_M:
+                self._watch_from = None
+                self.hold = self.kept = True
+                world.grab_object(self.obj)
+                self.holding = True
+            elif t - self._watch_from >= CATCH_WINDOW_S - _EPS_T:
+                self._watch_from = None
+                self.done = True
+                return
+            else:
+                return
         if not self.holding:
             if not self._begin(world, t):
                 return
@@ -290,8 +307,11 @@ class FollowPath(Actor):
         t_path = min(t, self.until) if self.until is not None else t
         pos, quat = self._pose(t_path)
         world.move_handle(self.obj, pos, quat)          # the hand's target (a marker, no constraint)
-        if ended and not self.hold and self.keep_if_free and not world.object_supported(self.obj):
-            self.hold = self.kept = True                # a person does not drop a box handed back
+        if ended and not self.hold and self.keep_if_free:
+            world.release_object(self.obj)             # hands open, watching (above)
+            self.holding = False
+            self._watch_from, self._watch_z = t, float(world.object_pose(self.obj)[0][2])
+            return
         if ended and not self.hold:
             self.release(world)
             return

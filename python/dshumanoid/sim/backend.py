@@ -170,7 +170,8 @@ class MujocoBackend(RobotBackend):
         (min-jerk, through the spring-damper `grip`, default actors.Grip()), then lets go (from then
         on only the robot, the table or the floor act on it), unless `hold`: then the person keeps
         gripping it at the target until `release_object` (e.g. takes it away). keep_if_free: the
-        person keeps it when nothing else touches it at the end (the robot let go). Returns the path."""
+        person lets go at the end but catches it and keeps it if it falls (the robot had let go;
+        actors.FollowPath). Returns the path."""
         pos, quat = self.object_pose(name)
         path = MinJerkPath(pos, target_pos, self.time if start is None else start, duration, quat)
         actor = FollowPath(name, path, until=None if hold else path.t_end, hold=hold, grip=grip,

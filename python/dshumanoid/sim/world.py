@@ -644,24 +644,6 @@ class World:
         """Pairs of the robot's own bodies in contact now (sorted, unique)."""
         return self.contacts(robot, robot)
 
-    def object_supported(self, name: str) -> bool:
-        """Whether other bodies hold object `name` now, so that it would not fall if let go: it rests
-        on one (a contact normal within 45 degrees of vertical: a table, the floor, a palm under it),
-        or their contact forces on it (a squeeze) sum to at least its weight. Open hands touching its
-        sides hold it by neither."""
-        bid = self._object(name)[0]
-        m, d = self.model, self.data
-        weight = float(m.body_subtreemass[bid] * np.linalg.norm(m.opt.gravity))
-        total, f6 = 0.0, np.zeros(6)
-        for i in range(d.ncon):
-            b1, b2 = m.geom_bodyid[d.contact.geom1[i]], m.geom_bodyid[d.contact.geom2[i]]
-            if (b1 == bid) != (b2 == bid):
-                if abs(d.contact.frame[i, 2]) > math.sqrt(0.5):     # frame[:3] is the contact normal
-                    return True
-                mujoco.mj_contactForce(m, d, i, f6)
-                total += float(np.linalg.norm(f6[:3]))
-        return total >= weight
-
     def contact_wrench(self, body: str, other: str | None = None) -> np.ndarray:
         """Total contact force [N] and torque about the body's origin [N.m] (world axes, (6,)) that
         other bodies (or only `other`) exert on `body`: ground truth for the F/T readings."""

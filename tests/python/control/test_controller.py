@@ -304,3 +304,28 @@ def test_bad_walk_settings_rejected(setup):
                               ("walk_stop_steps", 0, "GraspControllerSettings.walk_stop_steps must be in [1, 100]")]:
         with pytest.raises(ValueError, match=re.escape(text)):
             make(setup, **{name: value})
+
+
+def test_every_accessor_works_before_the_first_tick_and_after_a_reset():
+    # info() read the estimated base from an empty vector before the first tick: a segfault (a subprocess
+    # here, so a crash fails this test instead of killing pytest)
+    import subprocess
+    import sys
+    code = """
+import numpy as np
+from dshumanoid import models
+from dshumanoid._core.control import GraspController
+m = models.load_icub(); q0 = models.standing_configuration(m)
+c = GraspController(m, q0, models.foot_patches(m))
+for when in ("before the first tick", "after reset"):
+    i = c.info()
+    assert np.allclose(i["estimated_base_pos"], q0[:3]) and np.allclose(i["estimated_base_quat"], q0[3:7]), when
+    assert i["phase"] == "idle" and i["locomotion"] == "stand", when
+    assert np.allclose(c.command, q0) and np.allclose(c.joint_command.position, q0[7:]), when
+    assert c.tick_seconds.shape == (9,) and c.world_transform.shape == (4, 4), when
+    assert c.walk_state == "idle" and c.model.njoints == len(q0) - 7, when
+    c.reset()
+print("ok")
+"""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0 and proc.stdout.strip() == "ok", (proc.returncode, proc.stderr[-2000:])

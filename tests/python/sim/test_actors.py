@@ -48,8 +48,7 @@ def test_a_person_told_keep_if_free_keeps_a_box_nothing_else_holds(world):
     target = p0 + [0.0, 0.0, 0.15]
     mover = MoveObject("box", target, duration=0.5, keep_if_free=True)
     actors = [mover]
-    world.step(502, actors)
-    assert not world.object_supported("box")
+    world.step(600, actors)                                     # let go at 0.5 s, it falls, caught
     assert mover.kept and mover.holding and not mover.done and world.object_held("box")
     world.step(500, actors)
     assert np.linalg.norm(world.object_pose("box")[0] - target) < 0.01     # still held up there, 0.5 s on
@@ -62,7 +61,29 @@ def test_a_person_told_keep_if_free_lets_go_of_a_box_on_the_table(world):
     mover = MoveObject("box", p0 + [0.0, 0.0, -0.03], duration=0.5, keep_if_free=True)
     actors = [mover]
     world.step(502, actors)
-    assert mover.done and not mover.kept and not world.object_held("box")
+    assert not mover.done and not world.object_held("box")      # let go, watching
+    world.step(502, actors)
+    assert mover.done and not mover.kept and not world.object_held("box") and actors == []
+
+
+# the default table's top spans x 0.25-0.65 m; the 12 cm box centred 3 cm beyond its far edge rests on
+# a 3 cm strip: contacts with vertical normals, yet it tips off once let go
+OVERHANG = np.array([0.65 + 0.03 - 0.36, 0.0, 0.0])
+
+
+def test_a_person_told_keep_if_free_keeps_a_box_that_would_tip_off_the_table_edge(world):
+    # moved to overhang the far edge (its bottom on a 3 cm strip of the table) the box rests on contacts with
+    # vertical normals but tips off once let go: the person catches it and keeps it
+    p0, _ = world.object_pose("box")
+    target = p0 + OVERHANG + [0.0, 0.0, 0.002]
+    mover = MoveObject("box", target, duration=0.5, keep_if_free=True)
+    actors = [mover]
+    world.step(502, actors)
+    assert not mover.kept and not world.object_held("box") and not mover.done    # let go, watching
+    world.step(500, actors)
+    assert mover.kept and mover.holding and world.object_held("box")
+    world.step(500, actors)
+    assert np.linalg.norm(world.object_pose("box")[0] - target) < 0.01    # back up there, not tipped off
 
 
 def test_grip_moves_a_free_box_along_the_path_and_carries_its_weight(world):
