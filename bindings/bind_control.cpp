@@ -638,6 +638,7 @@ void bind_control(py::module_& m) {
             d["object_lost"] = i.grasp.object_lost;
             d["object_taken"] = i.grasp.object_taken;
             d["grasp_failed"] = i.grasp_failed;
+            d["handed_over"] = i.handed_over;
             d["commanded_bow"] = i.commanded_bow;
             d["static_torque"] = arr(c.static_torque());
             d["sag_feedforward"] = arr(c.sag_feedforward());

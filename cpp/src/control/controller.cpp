@@ -55,9 +55,11 @@ constexpr int kIdle = static_cast<int>(Manipulation::Idle), kApproach = static_c
 
 // ---- guards of the manipulation region (functions of the last tick's data)
 // no wait: tau_x rises from the tick the object is reachable (Sec. II-A); after a failed grasp
-// auto_grasp waits for request_grasp() (no retry loop on an object it cannot hold)
+// or a handover auto_grasp waits for request_grasp() (no retry loop on an object it cannot hold, no
+// reaching after one a person took)
 bool start_grasp(const Controller& c) {
-  return c.data().locomotion == Locomotion::Stand && c.data().reachable && ((c.settings().auto_grasp && !c.data().grasp_failed) || c.data().grasp_requested);
+  const bool armed = c.settings().auto_grasp && !c.data().grasp_failed && !c.data().handed_over;
+  return c.data().locomotion == Locomotion::Stand && c.data().reachable && (armed || c.data().grasp_requested);
 }
 bool lost_or_released(const Controller& c) { return !c.data().reachable || c.data().release_requested; }
 bool hands_at_grasp_points(const Controller& c) {
@@ -393,10 +395,12 @@ void GraspController::on_transition(int region, int /*from*/, int to) {
     return;
   }
   if (region != kManipulation) return;
+  const bool was_holding = data_.manipulation == Manipulation::Lift || data_.manipulation == Manipulation::Hold;
   data_.manipulation = static_cast<Manipulation>(to);
   data_.manipulation_since = data_.time;
   if (to == kApproach) data_.grasp_requested = false;
   if (to == kRelease && data_.grasp.object_lost) data_.grasp_failed = true;
+  if (to == kRelease && was_holding && (data_.grasp.object_taken || led_too_far(*this))) data_.handed_over = true;
   if (to == kLift) data_.lift_requested = false;
   if (to == kIdle || to == kRelease) data_.release_requested = false;
   grasp_->enter(data_.manipulation, data_.time);
@@ -548,7 +552,10 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       const bool hands = std::max(r.hand_position_error[0], r.hand_position_error[1]) <= k * s_.reach_tolerance &&
                          std::max(r.hand_orientation_error[0], r.hand_orientation_error[1]) <=
                              k * s_.reach_orientation_tolerance;
-      data_.reachable = hands && r.balanced && r.collision_free;
+      // holding, the tick's own gate keeps every command collision-free: the check's posture in
+      // collision is the checker's, not the hold's (a box pulled against the chest was let go of)
+      const bool holding = data_.manipulation == Manipulation::Lift || data_.manipulation == Manipulation::Hold;
+      data_.reachable = hands && r.balanced && (r.collision_free || holding);
     } else if (t - last_check_ >= s_.check_period - 1e-9 || t < last_check_) {
       last_check_ = t;
       const std::array<Pose, 2> gp = grasp_->grasp_poses(data_.object, data_.forward, dt);

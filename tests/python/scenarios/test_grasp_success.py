@@ -39,12 +39,26 @@ def test_a_box_out_of_reach_fails_as_unreachable_object():
 
 def test_a_box_pulled_out_of_reach_is_handed_over_and_that_is_a_failure():
     # 1 s into the hold a person pulls the box 30 cm away (1 s), out of reach: the robot lets go, and
-    # the person, about to let go at the end of the move, feels nothing else holding it and keeps it
+    # the person, letting go at the end of the move, catches the falling box and keeps it
     log, m = grasp.run(10.0, script=False, moves=[("hold", 1.0, (0.30, 0.0, 0.0), 1.0)])
     assert np.array(log.held).any()
     assert m["move_reachable"] is False
     assert m["success"] is False and m["failure_mode"] == "handed_over", m
     assert not m["box_held_at_end"] and m["box_taken_by_person"]
+
+
+def test_after_a_handover_the_robot_does_not_reach_for_the_box_again():
+    # a person leads the held box 6 cm out and 14 cm aside (campaign seed 7, trial 2): the robot bows after
+    # it beyond max_bow and lets go; the person keeps it within reach, and the robot used to approach it
+    # again at once (bowing 0.36 rad after the person's box). Now it stands until request_grasp().
+    o = grasp.GraspOptions(mass=0.48, size=(0.101, 0.143, 0.103), position=(0.344, 0.011), yaw=0.044,
+                           friction=0.81, duration=12.0, video=False, person=False).validated()
+    log, m = grasp.run(12.0, moves=[("hold", 1.0, (0.06, 0.14, 0.0), 1.5)], **o.run_kwargs())
+    assert m["failure_mode"] == "handed_over" and not m["fell"], m
+    phases = log.phase
+    released = phases.index("release")
+    assert "approach" not in phases[released:], "reached for the box the person took"
+    assert phases[-1] == "idle"
 
 
 def test_a_box_pulled_down_out_of_the_hands_onto_the_table_fails_as_dropped():

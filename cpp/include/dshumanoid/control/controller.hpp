@@ -220,6 +220,7 @@ struct ControllerData {
   bool grasp_requested = false, lift_requested = false, release_requested = false;  // user requests
   double commanded_bow = 0.0;  // the command's forward pitch of the pelvis from the standing one [rad]
   bool grasp_failed = false;  // the object slipped out (released); auto_grasp waits for request_grasp()
+  bool handed_over = false;   // a person took the held object (taken away, or led so far the robot bowed); as grasp_failed
   bool walk_requested = false;  // request_walk() since the last stop (taken in Stand x Idle)
   // 5 behaviours
   GraspBehaviourOutput grasp;                      // hand targets and the DS state
@@ -261,6 +262,7 @@ class GraspController {
   void request_grasp() {
     data_.grasp_requested = true;
     data_.grasp_failed = false;
+    data_.handed_over = false;
   }
   void request_lift() { data_.lift_requested = true; }
   void request_release() { data_.release_requested = true; }
