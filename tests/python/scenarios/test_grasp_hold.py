@@ -22,9 +22,11 @@ def let_go_time(log) -> float:
 
 MOVES = {"left-10": (0.0, 0.10, 0.0), "right-10": (0.0, -0.10, 0.0), "up-10": (0.0, 0.0, 0.10),
          "left-20": (0.0, 0.20, 0.0), "right-20": (0.0, -0.20, 0.0), "back-up-14": (-0.10, 0.0, 0.10)}
-# measured: the hold settles, but the let-go hands the box's weight back to servos with 10 N.m.s/rad of
-# damping and the whole robot sways (1.2 s period) before it settles; leaning back the most
-DRIFT_LEFT = {"back-up-14": "drift 3.3 cm (a sway leaning back)"}
+# measured: pushing the box back and up, the person leans the robot back through its arms (pelvis tilt
+# 0.198 rad against 0.166 commanded); let go, it springs forward: a 3.1 cm swing (1.2 s period) settling
+# 2 cm from the let-go pose. Damping the stand's CoM with its measured velocity (tried 0.05 and 0.15 s:
+# 3.1 and 2.6 cm) shortens the swing only; the spring-back is the servos' compliance under the push
+DRIFT_LEFT = {"back-up-14": "drift 3.3 cm (the robot springs back from the person's push)"}
 
 
 @functools.lru_cache(maxsize=None)
