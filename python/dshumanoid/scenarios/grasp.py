@@ -107,23 +107,36 @@ def _cache_dir() -> str:
     return os.path.join(os.path.expanduser("~"), ".cache", "dshumanoid")
 
 
+class ReachCheck:
+    """Is an object in the controller's reach set, the robot standing at the start? One GraspController
+    with auto_grasp off and a full reachability IK (50 iterations, a check every other tick), reset
+    and ticked on each sensor set given: its FeasibilityChecker's verdict (the grasp poses on the
+    box's faces: hands within reach_tolerance, balanced, free of self-collision). Built once for
+    several poses (a controller and its collision model cost far more than a check)."""
+
+    def __init__(self, model, q_standing, *, box_size=BOX_SIZE, collision=True, dt=0.005):
+        self.dt = float(dt)
+        self.controller = make_controller(model, q_standing, dt=dt, collision=collision, box_size=box_size,
+                                          auto_grasp=False, feasibility_iterations=50, check_period=0.0)
+
+    def __call__(self, sensors: Mapping) -> dict:
+        """{reachable, reach_position_error_m (max of the two hands)} of the object in `sensors`."""
+        ctrl = self.controller
+        ctrl.reset()
+        s = dict(sensors)
+        t0 = float(s["time"])
+        info = {}
+        for k in range(4):  # a check is solved on one tick and evaluated on the next
+            s["time"] = t0 + k * self.dt
+            ctrl.step(s)
+            info = ctrl.info()
+        err = np.asarray(info.get("reach_position_error", [np.nan, np.nan]), float)
+        return {"reachable": bool(info["reachable"]), "reach_position_error_m": float(np.max(err))}
+
+
 def reach_check(model, q_standing, sensors: Mapping, *, box_size=BOX_SIZE, collision=True, dt=0.005) -> dict:
-    """Is the object of `sensors` (the robot standing at the start) in the controller's reach set?
-    A GraspController with auto_grasp off and a full reachability IK (50 iterations, a check every
-    other tick) is ticked on these sensors: its FeasibilityChecker's verdict (the grasp poses on
-    the box's faces: hands within reach_tolerance, balanced, free of self-collision).
-    Returns {reachable, reach_position_error_m (max of the two hands)}."""
-    ctrl = make_controller(model, q_standing, dt=dt, collision=collision, box_size=box_size, auto_grasp=False,
-                           feasibility_iterations=50, check_period=0.0)
-    s = dict(sensors)
-    t0 = float(s["time"])
-    info = {}
-    for k in range(4):  # a check is solved on one tick and evaluated on the next
-        s["time"] = t0 + k * dt
-        ctrl.step(s)
-        info = ctrl.info()
-    err = np.asarray(info.get("reach_position_error", [np.nan, np.nan]), float)
-    return {"reachable": bool(info["reachable"]), "reach_position_error_m": float(np.max(err))}
+    """ReachCheck(...)(sensors) for one pose: {reachable, reach_position_error_m}."""
+    return ReachCheck(model, q_standing, box_size=box_size, collision=collision, dt=dt)(sensors)
 
 
 @dataclass
@@ -277,11 +290,11 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
         raise RuntimeError("MuJoCo and controller joint orders differ")
     ctrl = make_controller(model, q0, dt=backend.dt * control_every, collision=collision, box_size=box_size)
     sensors0 = backend.read_sensors()
-    reach = reach_check(model, q0, sensors0, box_size=box_size, collision=collision, dt=backend.dt * control_every)
+    checker = ReachCheck(model, q0, box_size=box_size, collision=collision, dt=backend.dt * control_every)
+    reach = checker(sensors0)
     # the poses the person moves a held box to: is the box still in the reach set there?
     lifted = np.array([0.0, 0.0, ctrl.settings.lift_height])
-    move_reach = [reach_check(model, q0, {**sensors0, "object_pos": np.asarray(sensors0["object_pos"]) + lifted + mv[2]},
-                              box_size=box_size, collision=collision, dt=backend.dt * control_every)["reachable"]
+    move_reach = [checker({**sensors0, "object_pos": np.asarray(sensors0["object_pos"]) + lifted + mv[2]})["reachable"]
                   for mv in pending_moves if mv[0] == "hold" and not mv[4]]
     let_go_at: list[float] = []     # when the person lets go after a move (unless the robot let go first)
     probe = PhysicalProbe(backend)

@@ -86,3 +86,23 @@ def test_time_the_person_grips_the_box_is_not_held_by_the_robot():
     assert m["box_held_s"] <= (len(t) - person.sum()) * tick - m["first_held_s"] + 1e-6
     assert person[-1] and not m["box_held_at_end"]   # still gripping at the end: not the robot's box
     assert m["box_taken_by_person"] and m["success"] is True, m   # held >= HOLD_MIN_S before the person took it
+
+
+def test_one_reach_check_gives_each_pose_the_verdict_of_a_fresh_one():
+    # ReachCheck is reset between poses: reused on a reachable, an unreachable and the reachable pose
+    # again it answers as a new checker would each time
+    from dshumanoid import models
+    from dshumanoid.sim.backend import MujocoBackend
+
+    model = models.load_icub()
+    q0 = models.standing_configuration(model)
+    s0 = MujocoBackend(grasp.make_scene()).read_sensors()
+    far = {**s0, "object_pos": np.asarray(s0["object_pos"]) + [0.15, 0.0, 0.0]}
+    checker = grasp.ReachCheck(model, q0)
+    answers = [checker(s) for s in (s0, far, s0)]
+    assert [a["reachable"] for a in answers] == [True, False, True]
+    for s, a in zip((s0, far), answers):
+        fresh = grasp.reach_check(model, q0, s)
+        assert fresh["reachable"] == a["reachable"]
+        assert fresh["reach_position_error_m"] == pytest.approx(a["reach_position_error_m"], abs=1e-9)
+    assert answers[2] == answers[0]
