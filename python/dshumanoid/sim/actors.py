@@ -211,7 +211,10 @@ def _clip(v: np.ndarray, limit: float) -> np.ndarray:
 
 
 _PATH_DT = 1e-4     # [s] finite difference of the path for its velocity (any callable path)
-CATCH_DROP_M = 0.01    # keep_if_free: a let-go object sinking this much [m] is falling: the person catches it
+# keep_if_free: a let-go object sinking this much [m] this fast [m/s] is falling (free fall passes both
+# within 30 ms; a box a robot takes over settles slower, 1-2 cm in 0.2-0.3 s): the person catches it
+CATCH_DROP_M = 0.005
+CATCH_SPEED_MPS = 0.25
 CATCH_WINDOW_S = 0.5   # keep_if_free: how long the person watches it after letting go [s]
 
 
@@ -227,8 +230,9 @@ class FollowPath(Actor):
     `force` / `torque`: what the hand applied at the last update (world [N], [N.m]; zero when not
     gripping); `holding`: the person grips the object.
     keep_if_free: at `until` the person lets go as usual but watches the object for CATCH_WINDOW_S:
-    when it falls (sinks more than CATCH_DROP_M, e.g. a robot let go of it during the move and its
-    retracting hands only touched it), the person catches it and keeps gripping it as with `hold`;
+    when it falls (sinks more than CATCH_DROP_M faster than CATCH_SPEED_MPS, e.g. a robot let go of
+    it during the move and its retracting hands only touched it; not a box settling into a robot's
+    hands as they take its weight), the person catches it and keeps gripping it as with `hold`;
     `kept` says so. A person handing an object over feels whether the other side took it; asking
     the contacts' geometry instead (a touch under an edge "supports" it) let boxes fall.
     """
@@ -284,7 +288,8 @@ class FollowPath(Actor):
         if self.done:
             return
         if self._watch_from is not None:               # let go (keep_if_free): catch it if it falls
-            if self._watch_z - float(world.object_pose(self.obj)[0][2]) > CATCH_DROP_M:
+            sinking = float(world.body_velocity(self._bid)[0][2]) < -CATCH_SPEED_MPS
+            if sinking and self._watch_z - float(world.object_pose(self.obj)[0][2]) > CATCH_DROP_M:
                 self._watch_from = None
                 self.hold = self.kept = True
                 world.grab_object(self.obj)
