@@ -2,7 +2,8 @@
 
 The loop is the scenario's own (MuJoCo at 1 kHz, the C++ GraspController at 200 Hz, every 5
 physics steps) stripped of logging: sensors -> controller tick -> targets -> 5 physics steps,
-ticked flat (sensordata -> tick -> ctrl through the port's SensorLayout, as sim.loop.run does), then
+ticked flat (GraspController.step_flat: sensordata -> tick -> ctrl through the port's SensorLayout, as
+sim.loop.run does), then
 once more through the sensor dict (read_sensors -> step -> write_joint_targets) for its glue cost. The box is reached, squeezed, lifted and held; 3 s into the hold a "person" grips it (a
 force-limited spring-damper), moves it 10 cm to the left in 2 s and lets go (as in `dshumanoid run
 grasp`). `samples` is the number of SIMULATED SECONDS (default
@@ -54,6 +55,7 @@ def _loop(model, q0, duration: float, control_every: int, flat: bool):
     ctrl = grasp.make_controller(model, q0, dt=backend.dt * control_every)
     port = backend.port
     layout = port.sensor_layout(model, ctrl.description)
+    readings, commands = backend.data.sensordata, backend.data.ctrl     # views of MuJoCo's memory
     n_ticks = int(round(duration / (backend.dt * control_every)))
     tick = np.zeros(n_ticks)
     parts = np.zeros((n_ticks, len(PARTS)))
@@ -66,7 +68,7 @@ def _loop(model, q0, duration: float, control_every: int, flat: bool):
     wall0 = time.perf_counter()
     for k in range(n_ticks):
         if flat:
-            status = port.step_controller(ctrl, layout)
+            status = ctrl.step_flat(readings, backend.world.sample_time, layout, commands)
         else:
             status = ctrl.step(backend.read_sensors()).status
             backend.write_joint_targets(ctrl.joint_command.position)
@@ -114,7 +116,7 @@ def run(samples: int = 15, seed: int = 0, control_every: int = 5) -> dict:
         "real_time_factor_simulation_only": duration / sim_s if sim_s > 0 else None,
         "real_time_factor_controller_only": duration / ctrl_s if ctrl_s > 0 else None,
         "controller_share_of_wall": ctrl_s / wall,
-        "glue": "flat (RobotPort.step_controller: sensordata -> tick -> ctrl, no sensor dict)",
+        "glue": "flat (GraspController.step_flat on the world's sensordata and ctrl: no sensor dict)",
         "glue_us_per_tick": 1e6 * (wall - sim_s - ctrl_s) / n_ticks,
         "real_time_factor_dict_glue": duration / wall_d,
         "glue_us_per_tick_dict": 1e6 * (wall_d - sim_d - float(tick_d.sum())) / n_ticks,

@@ -152,10 +152,16 @@ def run(world: "World | RobotBackend", controllers: Mapping[str | RobotPort, obj
 
 
 class _FlatTick:
-    """A GraspController ticked through its port's SensorLayout (RobotPort.step_controller)."""
+    """A GraspController ticked through its port's SensorLayout (as RobotPort.step_controller, with the
+    world's sensordata and ctrl arrays bound once: views of MuJoCo's memory, valid as long as its data)."""
 
     def __init__(self, port: RobotPort, controller, layout):
-        self.port, self.controller, self.layout = port, controller, layout
+        d = port.world.data
+        self.world, self.layout = port.world, layout
+        self.readings, self.commands, self.step = d.sensordata, d.ctrl, controller.step_flat
+
+    def tick(self) -> None:
+        self.step(self.readings, self.world.sample_time, self.layout, self.commands)
 
 
 def _tick(port: RobotBackend, fn, stats: RunStats, name: str, k: int) -> None:
@@ -164,7 +170,7 @@ def _tick(port: RobotBackend, fn, stats: RunStats, name: str, k: int) -> None:
     clock = time.perf_counter
     if isinstance(fn, _FlatTick):      # reading and writing are inside the tick: all of it is the controller's
         t0 = clock()
-        fn.port.step_controller(fn.controller, fn.layout)
+        fn.tick()
         stats.controller_s[name][k] = clock() - t0
         return
     t0 = clock()
