@@ -400,7 +400,14 @@ void GraspController::on_transition(int region, int /*from*/, int to) {
   data_.manipulation_since = data_.time;
   if (to == kApproach) data_.grasp_requested = false;
   if (to == kRelease && data_.grasp.object_lost) data_.grasp_failed = true;
-  if (to == kRelease && was_holding && (data_.grasp.object_taken || led_too_far(*this))) data_.handed_over = true;
+  // let go while holding, unasked: taken (pulled, led, out of reach) or not holdable (slipped out, the
+  // hands could not follow it); either way no auto re-grasp (it reached for a box the person now held)
+  if (to == kRelease && was_holding && !data_.release_requested) {
+    if (data_.grasp.object_taken || led_too_far(*this) || !data_.reachable)
+      data_.handed_over = true;
+    else
+      data_.grasp_failed = true;
+  }
   if (to == kLift) data_.lift_requested = false;
   if (to == kIdle || to == kRelease) data_.release_requested = false;
   grasp_->enter(data_.manipulation, data_.time);

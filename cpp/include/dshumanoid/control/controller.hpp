@@ -219,8 +219,8 @@ struct ControllerData {
   double manipulation_since = 0.0;                 // time the manipulation state was entered [s]
   bool grasp_requested = false, lift_requested = false, release_requested = false;  // user requests
   double commanded_bow = 0.0;  // the command's forward pitch of the pelvis from the standing one [rad]
-  bool grasp_failed = false;  // the object slipped out (released); auto_grasp waits for request_grasp()
-  bool handed_over = false;   // a person took the held object (taken away, or led so far the robot bowed); as grasp_failed
+  bool grasp_failed = false;  // the object slipped out, or the hands could not follow it (released); auto_grasp waits for request_grasp()
+  bool handed_over = false;   // a person took the held object (pulled, led so the robot bowed, out of reach); as grasp_failed
   bool walk_requested = false;  // request_walk() since the last stop (taken in Stand x Idle)
   // 5 behaviours
   GraspBehaviourOutput grasp;                      // hand targets and the DS state
