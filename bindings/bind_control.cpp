@@ -328,6 +328,15 @@ void bind_control(py::module_& m) {
   def_nested(grasp_settings, "feedback_deadband", &GraspControllerSettings::walk, &WalkParameters::feedback_deadband,
              "Walk: the landing moves by the footstep feedback's change beyond this per axis (the stance ankle holds\n"
              "smaller errors) [m] (0.03)");
+  def_nested(grasp_settings, "walk_compliance", &GraspControllerSettings::walk, &WalkParameters::compliance,
+             "Walk, the damper: this fraction of the CoM velocity error's mean over a lifted step (beyond\n"
+             "walk_compliance_deadband) joins the next step's velocity: a push or a pull is walked along (0: off) (0.5)");
+  def_nested(grasp_settings, "walk_compliance_deadband", &GraspControllerSettings::walk,
+             &WalkParameters::compliance_deadband, "Walk: the damper's deadband on the step's mean CoM velocity error [m/s] (0.03)");
+  def_nested(grasp_settings, "walk_landing_correction_rate", &GraspControllerSettings::walk,
+             &WalkParameters::landing_correction_rate,
+             "Walk: where a foot lands against its commanded place (measured at touch-down) is learnt per foot with\n"
+             "this gain per landing and taken off its next landings (0: off) (0.3)");
   dshumanoid_bindings::def_pickle_by_attributes(
       grasp_settings, {"dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
                        "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
@@ -336,7 +345,9 @@ void bind_control(py::module_& m) {
                        "hold_deadband", "max_pull", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
                        "lost_distance", "lost_angle", "servo_stiffness", "servo_damping", "step_time", "swing_height",
                        "walk_speed_limits", "walk_velocity_rate", "footstep_feedback", "max_footstep_adjustment",
-                       "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate", "feedback_deadband"});
+                       "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate", "feedback_deadband",
+                       "walk_compliance", "walk_compliance_deadband",
+                       "walk_landing_correction_rate"});
 
   py::class_<ForceTorque>(m, "ForceTorque", "A six-axis F/T reading in its sensor frame: the distal side's wrench on "
                                            "the proximal side.")
@@ -588,6 +599,8 @@ void bind_control(py::module_& m) {
             d["walk_amplitude"] = i.walk.amplitude;
             d["walk_velocity"] = arr(i.walk.velocity);
             d["walk_requested_velocity"] = arr(i.walk.requested);
+            d["walk_compliance_velocity"] = arr(i.walk.compliance_velocity);
+            d["walk_landing_correction"] = arr(i.walk.landing_correction);
             d["footstep_feedback_on"] = i.walk.feedback_on;
             d["footstep_adjustment"] = arr(i.walk.footstep_adjustment);
             d["landing_offset"] = arr(i.walk.landing_offset);

@@ -565,7 +565,11 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       WalkMeasurement wm;
       wm.com = data_.measured_com;
       wm.com_velocity = R_w_ * est.com_velocity;
-      for (int f = 0; f < 2; ++f) wm.sole[f] = R_w_ * frame_position(model_, estimator_.robot(), frame_sole_[f]) + p_w_;
+      for (int f = 0; f < 2; ++f) {
+        const Eigen::Isometry3d sole = frame_placement(model_, estimator_.robot(), frame_sole_[f]);
+        wm.sole[f] = R_w_ * sole.translation() + p_w_;
+        wm.sole_rotation[f] = R_w_ * sole.linear();
+      }
       data_.walk = walk_->update(t, wm);
       walk_task_targets(data_.walk);
     } else {
@@ -756,6 +760,9 @@ const std::vector<SettingField>& setting_fields() {
       num("swing_weight", [](S& s) { return &s.walk.swing_weight; }, 0.0, 1e6, open, "[-]"),
       num("error_bias_rate", [](S& s) { return &s.walk.error_bias_rate; }, 0.0, 1.0, closed, "[-]"),
       num("feedback_deadband", [](S& s) { return &s.walk.feedback_deadband; }, 0.0, 1.0, closed, "[m]"),
+      num("walk_compliance", [](S& s) { return &s.walk.compliance; }, 0.0, 1.0, closed, "[-]"),
+      num("walk_compliance_deadband", [](S& s) { return &s.walk.compliance_deadband; }, 0.0, 1.0, closed, "[m/s]"),
+      num("walk_landing_correction_rate", [](S& s) { return &s.walk.landing_correction_rate; }, 0.0, 1.0, closed, "[-]"),
   };
   return f;
 }

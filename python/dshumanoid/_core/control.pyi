@@ -115,6 +115,14 @@ class GraspControllerSettings:
     feedback_deadband: float
     """Walk: the landing moves by the footstep feedback's change beyond this per axis (the stance ankle holds
     smaller errors) [m] (0.03)"""
+    walk_compliance: float
+    """Walk, the damper: this fraction of the CoM velocity error's mean over a lifted step (beyond
+    walk_compliance_deadband) joins the next step's velocity: a push or a pull is walked along (0: off) (0.5)"""
+    walk_compliance_deadband: float
+    """Walk: the damper's deadband on the step's mean CoM velocity error [m/s] (0.03)"""
+    walk_landing_correction_rate: float
+    """Walk: where a foot lands against its commanded place (measured at touch-down) is learnt per foot with
+    this gain per landing and taken off its next landings (0: off) (0.3)"""
     @staticmethod
     def from_yaml(path: str) -> GraspControllerSettings:
         """Settings from a YAML file: one flat mapping whose keys are these attribute names (box_size a

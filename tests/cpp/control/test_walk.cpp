@@ -35,6 +35,7 @@ struct Follower {
     last_com = w.com;
     first = false;
     m.sole = w.foot;
+    for (int k = 0; k < 2; ++k) m.sole_rotation[k] = quat_to_matrix(w.foot_q[k]);
   }
 };
 
@@ -216,6 +217,74 @@ TEST(WalkBehaviour, TheLearntBiasTakesARecurringErrorOffAndLeavesANewOne) {
   EXPECT_GT(after, 0.015) << "a new error is still seen";
 }
 
+TEST(WalkBehaviour, TheDamperWalksAlongAMeasuredVelocityErrorAndLetsItDecay) {
+  WalkParameters p;
+  p.footstep_feedback = false;  // the plan's velocity alone
+  p.error_bias_rate = 0.0;      // a lasting error is an error
+  WalkBehaviour w(p, ThreeLpParameters::paper_icub(), kDt, kWidth);
+  w.request(Eigen::Vector3d::Zero());
+  w.start(0.0, standing_feet(), kFlat, 0.0, Eigen::Vector3d::Zero());
+  Follower f;
+  double vmax = 0.0, v_end = -1.0;  // the largest |vx| in the last second
+  const int n = static_cast<int>(14.0 / kDt);
+  for (int k = 0; k < n; ++k) {
+    const double t = k * kDt;
+    WalkMeasurement m = f.m;
+    if (t > 2.0 && t < 4.0) m.com_velocity.x() += 0.2;  // pushed forward: 0.2 m/s more than planned for 2 s
+    const WalkOutput& o = w.update(t, m);
+    f.follow(o);
+    vmax = std::max(vmax, o.velocity.x());
+    if (t > 13.0) v_end = std::max(v_end, std::abs(o.velocity.x()));
+  }
+  EXPECT_GT(vmax, 0.1) << "the plan walked along the push";
+  EXPECT_LE(vmax, p.speed_limits.x() + 1e-12);
+  EXPECT_EQ(v_end, 0.0) << "and decayed back to the request (zero)";
+  p.compliance = 0.0;  // off: the request alone
+  WalkBehaviour off(p, ThreeLpParameters::paper_icub(), kDt, kWidth);
+  off.request(Eigen::Vector3d::Zero());
+  off.start(0.0, standing_feet(), kFlat, 0.0, Eigen::Vector3d::Zero());
+  Follower g;
+  for (int k = 0; k < n; ++k) {
+    WalkMeasurement m = g.m;
+    if (k * kDt > 2.0 && k * kDt < 4.0) m.com_velocity.x() += 0.2;
+    g.follow(off.update(k * kDt, m));
+    EXPECT_EQ(off.output().velocity.x(), 0.0);
+  }
+}
+
+TEST(WalkBehaviour, AFootLandingFurtherThanCommandedIsCorrected) {
+  WalkParameters p;
+  p.footstep_feedback = false;
+  WalkBehaviour w(p, ThreeLpParameters::paper_icub(), kDt, kWidth);
+  w.request(Eigen::Vector3d(0.2, 0.0, 0.0));
+  w.start(0.0, standing_feet(), kFlat, 0.0, Eigen::Vector3d::Zero());
+  Follower f;
+  // the robot's swing foot lands 1 cm further forward than commanded (relative to the stance foot)
+  Eigen::Vector2d correction = Eigen::Vector2d::Zero();
+  for (int k = 0; k < static_cast<int>(10.0 / kDt); ++k) {
+    WalkMeasurement m = f.m;
+    const WalkOutput& prev = w.output();
+    if (prev.swing_lifted) m.sole[1 - prev.stance].x() += 0.01;
+    const WalkOutput& o = w.update(k * kDt, m);
+    f.follow(o);
+    if (o.swing_lifted) correction = o.landing_correction;
+  }
+  EXPECT_NEAR(correction.x(), 0.01, 1e-3) << "learnt: the command lands 1 cm short so that the foot lands as planned";
+  EXPECT_NEAR(correction.y(), 0.0, 1e-9);
+}
+
+TEST(WalkBehaviour, SidewaysTheTrailingFootClosesToTheStepWidth) {
+  WalkBehaviour w(WalkParameters{}, ThreeLpParameters::paper_icub(), kDt, kWidth);
+  const double v = 0.15, T = w.parameters().step_time;
+  Eigen::Vector2d c, s, cv, sv;
+  w.nominal(1.0, +1, Eigen::Vector2d(0.0, v), c, s, cv, sv);  // the left foot leads to the left
+  EXPECT_NEAR(s.y(), kWidth + 2.0 * v * T, 1e-9);
+  w.nominal(1.0, -1, Eigen::Vector2d(0.0, v), c, s, cv, sv);  // the right foot trails
+  EXPECT_NEAR(s.y(), -kWidth, 1e-9);
+  w.nominal(0.0, -1, Eigen::Vector2d(0.0, v), c, s, cv, sv);
+  EXPECT_NEAR(s.y(), -kWidth - 2.0 * v * T, 1e-9) << "it lifts off where the last step left it";
+}
+
 TEST(WalkBehaviour, RequestsSaturateAndBadInputIsRefused) {
   WalkBehaviour w(WalkParameters{}, ThreeLpParameters::paper_icub(), kDt, kWidth);
   w.request(Eigen::Vector3d(2.0, -2.0, 5.0));
@@ -225,6 +294,14 @@ TEST(WalkBehaviour, RequestsSaturateAndBadInputIsRefused) {
   bad.swing_height = -0.01;
   expect_error([&] { WalkBehaviour(bad, ThreeLpParameters::paper_icub(), kDt, kWidth); },
                {"WalkParameters.swing_height must be in [0, 0.2] [m], got -0.01"});
+  bad = WalkParameters{};
+  bad.compliance = 1.5;
+  expect_error([&] { WalkBehaviour(bad, ThreeLpParameters::paper_icub(), kDt, kWidth); },
+               {"WalkParameters.compliance must be in [0, 1], got 1.5"});
+  bad = WalkParameters{};
+  bad.landing_correction_rate = NAN;
+  expect_error([&] { WalkBehaviour(bad, ThreeLpParameters::paper_icub(), kDt, kWidth); },
+               {"WalkParameters.landing_correction_rate must be in [0, 1]"});
   GraspControllerSettings s;
   s.walk.step_time = 0.0;
   expect_error([&] { validate_grasp_settings(s); }, {"GraspControllerSettings.step_time must be in [0.05, 5] [s], got 0"});

@@ -301,6 +301,9 @@ def test_bad_walk_request_raises_value_error_and_changes_nothing(setup, args):
 def test_bad_walk_settings_rejected(setup):
     for name, value, text in [("step_time", 0.0, "GraspControllerSettings.step_time must be in [0.05, 5] [s], got 0"),
                               ("swing_height", -0.01, "GraspControllerSettings.swing_height must be in [0, 0.2] [m]"),
-                              ("walk_stop_steps", 0, "GraspControllerSettings.walk_stop_steps must be in [1, 100]")]:
+                              ("walk_stop_steps", 0, "GraspControllerSettings.walk_stop_steps must be in [1, 100]"),
+                              ("walk_compliance", -0.1, "GraspControllerSettings.walk_compliance must be in [0, 1]"),
+                              ("walk_landing_correction_rate", 2.0,
+                               "GraspControllerSettings.walk_landing_correction_rate must be in [0, 1]")]:
         with pytest.raises(ValueError, match=re.escape(text)):
             make(setup, **{name: value})

@@ -16,7 +16,8 @@ ATTRS = ("dt", "ik_iterations", "feasibility_iterations", "check_period", "reach
          "hold_deadband", "max_pull", "max_speed", "max_bow", "servo_stiffness", "slip_distance", "slip_gain", "max_squeeze", "slip_angle", "lost_distance",
          "lost_angle", "servo_damping", "step_time", "swing_height", "footstep_feedback", "max_footstep_adjustment",
          "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate",
-         "feedback_deadband")
+         "feedback_deadband", "walk_compliance", "walk_compliance_deadband",
+         "walk_landing_correction_rate")
 VECTORS = ("box_size", "walk_speed_limits", "walk_velocity_rate")
 
 

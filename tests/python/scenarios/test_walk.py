@@ -79,26 +79,22 @@ def pushed(case: str, **settings):
     return walk.run(10.0, commands=IN_PLACE, pushes=((t, (0.0, sign * PUSH_NS / 0.1, 0.0), 0.1),), **settings)[1]
 
 
-# measured (feedback on): these fall; with the feedback off the robot falls after every right push and
-# after the left one at 5.3 s, and survives the left ones at 5.0-5.2 s
-NOT_SURVIVED = {"right-at-5.1s": "fell at 7.67 s (tilt > 0.3 rad)", "left-at-5.2s": "fell at 6.43 s",
-                "left-at-5.3s": "fell at 6.42 s"}
-
-
-@pytest.mark.parametrize("case", [c if c not in NOT_SURVIVED else
-                                  pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=NOT_SURVIVED[c]))
-                                  for c in PUSHES])
+# measured: all 8 survive (5 of 8 before the 3 cm lift, the landing correction and the damper)
+@pytest.mark.parametrize("case", list(PUSHES))
 def test_a_5_Ns_sideways_push_while_stepping_is_survived(case):
     m = pushed(case)
     assert not m["fell"] and m["duration_s"] >= 10.0 - 1e-6, m
 
 
-@pytest.mark.parametrize("case", ["right-at-5.0s", "right-at-5.2s", "right-at-5.3s"])
-def test_without_footstep_feedback_a_push_it_survives_is_not_survived(case):
-    # the behaviour broken: no time-projection footstep feedback; the check above must fail (for the
-    # left pushes at 5.0-5.1 s it does not: the robot survives those without stepping on the error)
-    m = pushed(case, footstep_feedback=False)
-    assert m["fell"], m
+def test_the_footstep_feedback_keeps_the_robot_upright_after_a_7_5_Ns_push():
+    # 5 and 7.5 N.s sideways pushes are now survived with the feedback off too; what the feedback still
+    # does is to step under the push: the peak tilt after a 7.5 N.s push to the right at 5.0 s is 0.093 rad
+    # with it and 0.169 rad without (measured); the twin is the run without it
+    push = ((5.0, (0.0, -75.0, 0.0), 0.1),)
+    on = walk.run(10.0, commands=IN_PLACE, pushes=push)[1]
+    off = walk.run(10.0, commands=IN_PLACE, pushes=push, footstep_feedback=False)[1]
+    assert not on["fell"] and on["duration_s"] >= 10.0 - 1e-6, on
+    assert on["max_tilt_rad"] < 0.75 * off["max_tilt_rad"], (on["max_tilt_rad"], off["max_tilt_rad"])
 
 
 def test_run_walk_writes_the_metrics_contract_read_from_the_physics(tmp_path):
@@ -117,17 +113,74 @@ def test_run_walk_writes_the_metrics_contract_read_from_the_physics(tmp_path):
     assert (tmp_path / "walk_plots.png").stat().st_size > 0 and not (tmp_path / "walk.mp4").exists()
 
 
-TURN = ((0.5, (0.0, 0.0, 0.0)), (2.0, (0.0, 0.0, 0.5)), (10.0, None))
+TURN = ((0.5, (0.0, 0.0, 0.0)), (2.0, (0.0, 0.0, 1.0)), (10.0, None))
+MIN_TURN_RAD = 6.0  # 8 s at 1 rad/s less the approach (2 1/s) and plus the decay: 8.3 rad measured
 
 
-def test_turns_in_place_at_half_a_radian_per_second():
-    # measured: 4.04 rad turned (MuJoCo's facing direction), 29 steps, tilt <= 0.096 rad, drift 1.5 cm
+def test_turns_in_place_at_one_radian_per_second():
+    # measured: 8.32 rad turned (MuJoCo's facing direction), 28 steps, tilt <= 0.082 rad, drift 3 mm
     log, m = walk.run(16.0, commands=TURN)
     assert not m["fell"] and m["duration_s"] >= 16.0 - 1e-6, m
-    assert m["turned_rad"] > 3.0 and m["distance_m"] < 0.1, m
+    assert m["turned_rad"] > MIN_TURN_RAD and m["distance_m"] < 0.1, m
 
 
 def test_without_a_yaw_rate_it_does_not_turn():
     # the behaviour broken: the yaw rate saturated at zero; the turn check must fail
     log, m = walk.run(16.0, commands=TURN, walk_speed_limits=np.array([0.3, 0.3, 0.0]))
-    assert m["turned_rad"] < 3.0, m
+    assert m["turned_rad"] < MIN_TURN_RAD, m
+
+
+# Forward at 0.3 m/s: 13 s here (7 s, ~2 m, after the 4 s approach); the 10 m run is
+# `python scripts/walk_quality.py forward-0.3` (docs/walking.md)
+FAST = ((0.5, (0.0, 0.0, 0.0)), (2.0, (0.3, 0.0, 0.0)))
+FAST_S = 13.0
+MAX_RMS_SPEED_ERROR = 0.05  # the bound [m/s]
+
+
+@functools.lru_cache(maxsize=None)
+def fast(**settings):
+    return walk.run(FAST_S, commands=FAST, **settings)[1]
+
+
+def test_walks_forward_at_0_3_mps_with_a_small_speed_error():
+    # measured: mean 0.296 m/s, RMS error 0.0096 m/s, tilt <= 0.057 rad, 29 steps
+    m = fast()
+    assert not m["fell"] and m["duration_s"] >= FAST_S - 1e-6, m
+    assert m["rms_speed_error_mps"] <= MAX_RMS_SPEED_ERROR and abs(m["mean_speed_mps"] - 0.3) < 0.03, m
+
+
+def test_with_the_previous_gait_it_does_not_walk_at_0_3_mps():
+    # the behaviour broken: the previous gait, the swing foot lifted 2 cm (it scuffs and lands late) and no
+    # landing correction (the steps ~1 cm longer than planned); measured: RMS error 0.092 m/s, tilt 0.287 rad
+    m = fast(swing_height=0.02, walk_landing_correction_rate=0.0)
+    assert m["fell"] or m["rms_speed_error_mps"] > MAX_RMS_SPEED_ERROR or abs(m["mean_speed_mps"] - 0.3) >= 0.03, m
+
+
+# A constant 15 N pull forward at the pelvis for 3 s while stepping in place
+PULL_N, PULL_START, PULL_S, PULL_RUN_S = 15.0, 4.0, 3.0, 13.0
+MIN_PULL_TRAVEL_M = 0.1  # along the pull while it lasts (PULL_MEASURED)
+
+
+@functools.lru_cache(maxsize=None)
+def pulled(**settings):
+    log, m = walk.run(PULL_RUN_S, commands=IN_PLACE, pushes=((PULL_START, (PULL_N, 0.0, 0.0), PULL_S),), **settings)
+    t, base = np.asarray(log.t), np.asarray(log.base)
+    i0, i1 = np.searchsorted(t, PULL_START), min(np.searchsorted(t, PULL_START + PULL_S), len(t) - 1)
+    last = t >= t[-1] - 2.0
+    return m, {"travel_during_pull_m": float(base[i1, 0] - base[i0, 0]),
+               "sideways_m": float(abs(base[-1, 1] - base[i0, 1])),
+               "base_speed_last_2_s_mps": float(np.linalg.norm(base[last][-1, :2] - base[last][0, :2]) / 2.0)}
+
+
+def test_a_15_N_pull_at_the_pelvis_is_walked_along_and_it_stops_after():
+    m, s = pulled()
+    assert not m["fell"] and m["duration_s"] >= PULL_RUN_S - 1e-6, (m, s)
+    assert s["travel_during_pull_m"] >= MIN_PULL_TRAVEL_M and s["sideways_m"] < 0.1, s
+    assert s["base_speed_last_2_s_mps"] < 0.02, s
+
+
+def test_without_stepping_on_it_a_15_N_pull_is_not_walked_along():
+    # the behaviour broken: neither the footstep feedback nor the damper (walk_compliance 0) answers the
+    # pull, the steps stay in place (measured: falls at 5.5 s; the feedback alone walks along, 0.14 m)
+    m, s = pulled(walk_compliance=0.0, footstep_feedback=False)
+    assert m["fell"] or s["travel_during_pull_m"] < MIN_PULL_TRAVEL_M, (m, s)

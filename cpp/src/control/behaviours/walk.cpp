@@ -32,6 +32,8 @@ constexpr double kFreezePhase = 0.8;
 // the feedback never puts the swing foot closer than this fraction of the step width beside the stance
 // foot (the legs would collide)
 constexpr double kMinWidthFraction = 0.6;  // a decaying velocity below this (per component) is zero [m/s, rad/s]
+constexpr double kMaxLandingCorrection = 0.05;  // the learnt landing correction's clip per axis [m]
+constexpr double kMaxLandingSpeed = 1.0;  // the feedback moves the landing at most this fast per axis [m/s]
 
 void require(bool ok, const std::string& field, const std::string& range, double value) {
   if (!ok)
@@ -108,16 +110,22 @@ WalkBehaviour::WalkBehaviour(const WalkParameters& parameters, const ThreeLpPara
           "feedback_deadband", "in [0, 1] [m]", p_.feedback_deadband);
   require(std::isfinite(p_.error_bias_rate) && p_.error_bias_rate >= 0.0 && p_.error_bias_rate <= 1.0, "error_bias_rate",
           "in [0, 1]", p_.error_bias_rate);
+  require(std::isfinite(p_.compliance) && p_.compliance >= 0.0 && p_.compliance <= 1.0, "compliance", "in [0, 1]",
+          p_.compliance);
+  require(std::isfinite(p_.compliance_deadband) && p_.compliance_deadband >= 0.0 && p_.compliance_deadband <= 1.0,
+          "compliance_deadband", "in [0, 1] [m/s]", p_.compliance_deadband);
+  require(std::isfinite(p_.landing_correction_rate) && p_.landing_correction_rate >= 0.0 && p_.landing_correction_rate <= 1.0,
+          "landing_correction_rate", "in [0, 1]", p_.landing_correction_rate);
   require(std::isfinite(standing_width) && standing_width > 0.0, "standing width", "> 0 [m]", standing_width);
   width_ = p_.step_width > 0.0 ? p_.step_width : standing_width;
-  // the periodic gait is linear in the velocity: three gaits span every command
-  const Eigen::Vector2d base[3] = {Eigen::Vector2d::Zero(), Eigen::Vector2d(table_speed_, 0.0),
-                                   Eigen::Vector2d(0.0, table_speed_)};
-  for (int b = 0; b < 3; ++b) {
+  // the periodic gait is linear in the velocity and the step width: four gaits span every command
+  const Eigen::Vector2d base[4] = {Eigen::Vector2d::Zero(), Eigen::Vector2d(table_speed_, 0.0),
+                                   Eigen::Vector2d(0.0, table_speed_), Eigen::Vector2d::Zero()};
+  for (int b = 0; b < 4; ++b) {
     GaitCommand c;
     c.velocity = base[b];
     c.timing.step_time = p_.step_time;
-    c.step_width = width_;
+    c.step_width = width_ + (b == 3 ? kWidthStep : 0.0);
     const PeriodicGait g = periodic_gait(model_, c);
     for (int k = 0; k < 2; ++k) {
       table_[b][k].resize(kTableRows, 8);
@@ -138,7 +146,8 @@ void WalkBehaviour::nominal(double phase, int side, const Eigen::Vector2d& v, Ei
     return (1.0 - f) * table_[b][k].row(i) + f * table_[b][k].row(i + 1);
   };
   const Eigen::Matrix<double, 1, 8> r0 = at(0);
-  const Eigen::Matrix<double, 1, 8> r = r0 + (v.x() / table_speed_) * (at(1) - r0) + (v.y() / table_speed_) * (at(2) - r0);
+  const Eigen::Matrix<double, 1, 8> r = r0 + (v.x() / table_speed_) * (at(1) - r0) + (v.y() / table_speed_) * (at(2) - r0) +
+                                        (std::abs(v.y()) * p_.step_time / kWidthStep) * (at(3) - r0);
   com = r.segment<2>(0).transpose();
   swing = r.segment<2>(2).transpose();
   com_velocity = r.segment<2>(4).transpose();
@@ -169,6 +178,9 @@ void WalkBehaviour::start(double t, const std::array<Eigen::Vector3d, 2>& foot, 
   swing_offset_ = liftoff_ - Eigen::Vector2d(0.0, side_ * width_);
   swing_offset_velocity_.setZero();
   com_offset_.setZero();
+  velocity_error_sum_.setZero();
+  velocity_error_count_ = 0;
+  landing_correction_ = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
   for (auto& side : bias_seen_) side.fill(false);
   for (auto& side : bias_) side.fill(StepError::Zero());
   com_bias_ = rot2(heading).transpose() * (com - 0.5 * (foot[0] + foot[1])).head<2>();
@@ -191,9 +203,24 @@ void WalkBehaviour::request_stop() {
 
 // A step boundary at t0: the swing foot lands and becomes the stance foot; the state machine moves
 // on; the next step's velocity and turn are fixed.
-void WalkBehaviour::begin_step(double t0) {
+void WalkBehaviour::begin_step(double t0, const WalkMeasurement& m) {
   const int swing = side_ > 0 ? 0 : 1, stance = 1 - swing;
   const Eigen::Vector3d old_stance = stance_;
+  // the landing foot's measured place against the intended one (the command plus its correction), each
+  // in its own stance sole's frame: the robot's heading drifts from the command's while it turns
+  if (p_.landing_correction_rate > 0.0 && out_.swing_lifted && m.sole[0].allFinite() && m.sole[1].allFinite() &&
+      m.sole_rotation[stance].allFinite()) {
+    const Eigen::Matrix3d R_cmd = quat_to_matrix(out_.foot_q[stance]);
+    const Eigen::Vector3d measured_sole = m.sole_rotation[stance].transpose() * (m.sole[swing] - m.sole[stance]);
+    const Eigen::Vector3d commanded_sole = R_cmd.transpose() * (out_.foot[swing] - stance_);
+    const Eigen::Matrix2d Rt = rot2(yaw_).transpose();
+    const Eigen::Vector2d commanded = Rt * (out_.foot[swing] - stance_).head<2>();
+    const Eigen::Vector2d measured = commanded + Rt * (R_cmd * (measured_sole - commanded_sole)).head<2>();
+    const Eigen::Vector2d intended = commanded + landing_correction_[swing];
+    landing_correction_[swing] = (landing_correction_[swing] + p_.landing_correction_rate * (measured - intended))
+                                     .cwiseMax(-kMaxLandingCorrection)
+                                     .cwiseMin(kMaxLandingCorrection);
+  }
   stance_ = out_.foot[swing];
   stance_.z() = old_stance.z();
   out_.foot[swing] = stance_;
@@ -201,6 +228,7 @@ void WalkBehaviour::begin_step(double t0) {
   out_.foot_q[swing] = quat_normalize(quat_multiply(yaw_quat(foot_yaw_[swing]), foot_q0_[swing]));
   yaw_ = landing_yaw_;
   liftoff_yaw_ = foot_yaw_[stance];
+  out_.landing_offset.setZero();  // the new step's feedback starts from its nominal landing
   side_ = -side_;
   out_.stance = swing;
   ++out_.steps;
@@ -247,8 +275,19 @@ void WalkBehaviour::begin_step(double t0) {
   if (out_.swing_lifted) ++out_.lifted_steps;
   // this step's velocity: a first-order approach of the request (zero unless walking)
   const Eigen::Vector3d target = out_.state == WalkState::Walk ? requested_ : Eigen::Vector3d::Zero();
+  // the damper: the last lifted step's mean CoM velocity error beyond the deadband is walked along
+  out_.compliance_velocity.setZero();
+  if (out_.state == WalkState::Walk && p_.compliance > 0.0 && velocity_error_count_ > 0) {
+    const Eigen::Vector2d mean = velocity_error_sum_ / velocity_error_count_;
+    for (int ax = 0; ax < 2; ++ax)
+      out_.compliance_velocity[ax] =
+          p_.compliance * std::copysign(std::max(0.0, std::abs(mean[ax]) - p_.compliance_deadband), mean[ax]);
+  }
+  velocity_error_sum_.setZero();
+  velocity_error_count_ = 0;
   for (int i = 0; i < 3; ++i) {
     out_.velocity[i] += (1.0 - std::exp(-p_.velocity_rate[i] * p_.step_time)) * (target[i] - out_.velocity[i]);
+    if (i < 2) out_.velocity[i] = std::clamp(out_.velocity[i] + out_.compliance_velocity[i], -p_.speed_limits[i], p_.speed_limits[i]);
     if (target[i] == 0.0 && std::abs(out_.velocity[i]) < kStopSpeed) out_.velocity[i] = 0.0;
   }
   landing_yaw_ = yaw_ + out_.velocity.z() * p_.step_time;
@@ -268,7 +307,7 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
   if (out_.state == WalkState::Idle) return out_;
   const double T = p_.step_time;
   if (t - step_start_ >= T - 1e-9) {
-    begin_step(step_start_ + T);
+    begin_step(step_start_ + T, m);
     if (out_.state == WalkState::Idle) return out_;
   }
   const double tau = std::max(0.0, t - step_start_);
@@ -313,6 +352,10 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
     out_.error.row(1) -= out_.error_bias.row(1);
     out_.error.row(3) -= out_.error_bias.row(3);
   }
+  if (out_.swing_lifted && out_.error.allFinite()) {
+    velocity_error_sum_ += out_.error.row(3).transpose();
+    ++velocity_error_count_;
+  }
   // the last lifted step of a stop (velocity decayed to zero) lands beside the stance foot: no feedback
   const bool last_step = out_.state == WalkState::Stiff && out_.velocity.isZero();
   out_.feedback_on = p_.footstep_feedback && out_.swing_lifted && !last_step &&
@@ -325,11 +368,16 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
     const double clip = p_.max_footstep_adjustment;
     out_.footstep_adjustment = fade * projection_data_.adjustment;
     const Eigen::Vector2d e_pelvis = out_.error.row(1).transpose();
+    const Eigen::Vector2d last = out_.landing_offset;
     out_.landing_offset = fade * (e_pelvis.cwiseMax(-clip).cwiseMin(clip) + projection_data_.adjustment);
     for (int ax = 0; ax < 2; ++ax) {
       const double x = out_.landing_offset[ax];
       out_.landing_offset[ax] = std::copysign(std::max(0.0, std::abs(x) - p_.feedback_deadband), x);
     }
+    // a jump of the measured error (a contact switch in the estimate) must not make the foot target jump:
+    // the IK would lose its hard tasks following it
+    const double max_change = kMaxLandingSpeed * dt_;
+    out_.landing_offset = last + (out_.landing_offset - last).cwiseMax(-max_change).cwiseMin(max_change);
     Eigen::Vector2d c1, s1, cv1, sv1;
     nominal(1.0, side_, v, c1, s1, cv1, sv1);
     const double lateral = side_ * (s1.y() + out_.landing_offset.y()), narrowest = kMinWidthFraction * width_;
@@ -348,7 +396,8 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
   swing_offset_ = swing_rel - path;
   const double dw = out_.swing_lifted ? 30.0 * ph * ph * (1.0 - ph) * (1.0 - ph) / T : 0.0;
   swing_offset_velocity_ = dw * (out_.landing_offset - (liftoff_ - path0));
-  out_.foot[swing].head<2>() = stance_.head<2>() + R * swing_rel;
+  out_.landing_correction = out_.swing_lifted ? landing_correction_[swing] : Eigen::Vector2d::Zero();
+  out_.foot[swing].head<2>() = stance_.head<2>() + R * (swing_rel - w * out_.landing_correction);
   out_.foot[swing].z() = stance_.z() + (out_.swing_lifted ? p_.swing_height * lift(ph) : 0.0);
   const double swing_yaw = liftoff_yaw_ + w * (landing_yaw_ - heading0_ - liftoff_yaw_);
   out_.foot_q[swing] = quat_normalize(quat_multiply(yaw_quat(swing_yaw), foot_q0_[swing]));

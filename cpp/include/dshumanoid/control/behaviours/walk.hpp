@@ -33,7 +33,7 @@ namespace dshumanoid {
 
 struct WalkParameters {
   double step_time = 0.4;        // T [s] (the reference's 2.5 Hz)
-  double swing_height = 0.02;    // foot lift [m]
+  double swing_height = 0.03;    // foot lift [m] (at 0.02 the feet scuffed and landed late above ~0.25 m/s)
   Eigen::Vector3d speed_limits{0.3, 0.3, 1.0};  // |vx|, |vy| [m/s], |yaw rate| [rad/s] (the reference's sim)
   Eigen::Vector3d velocity_rate{0.5, 1.0, 2.0};  // first-order approach of the request (vx, vy, yaw rate) [1/s]
   bool footstep_feedback = true;       // time-projection footstep feedback on
@@ -52,6 +52,16 @@ struct WalkParameters {
   // A position-controlled stance ankle holds small CoM errors itself (its CoP moves within the sole);
   // stepping answers what it cannot: the landing moves by the feedback's change beyond this per axis [m].
   double feedback_deadband = 0.03;
+  // The damper: this fraction of the measured CoM velocity error (its mean over a lifted step, beyond
+  // compliance_deadband) joins the next step's velocity, so a push or a pull is walked along, and the
+  // velocity then returns to the request at velocity_rate. 0: off (the plan's velocity is the request's).
+  double compliance = 0.5;
+  double compliance_deadband = 0.03;  // [m/s]
+  // Where a foot lands against its commanded place relative to the stance foot (both measured at
+  // touch-down: the compliant servos and the body's lean carry it ~1 cm further per step at 0.3 m/s)
+  // is learnt per foot, an integrator with this gain per landing (clipped +-0.05 m), and taken off its
+  // next landings, so the steps are as long as planned. 0: off.
+  double landing_correction_rate = 0.3;
 };
 
 enum class WalkState : int { Idle = 0, Start, Walk, Stiff, Stop };
@@ -62,6 +72,7 @@ struct WalkMeasurement {
   Eigen::Vector3d com = Eigen::Vector3d::Zero();           // [m]
   Eigen::Vector3d com_velocity = Eigen::Vector3d::Zero();  // [m/s]
   std::array<Eigen::Vector3d, 2> sole{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // left, right [m]
+  std::array<Eigen::Matrix3d, 2> sole_rotation{Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity()};
 };
 
 /// One update's targets and state (controller world).
@@ -79,6 +90,8 @@ struct WalkOutput {
   double yaw = 0.0;                                       // pelvis heading target [rad]
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();     // this step's (vx, vy, yaw rate), robot axes
   Eigen::Vector3d requested = Eigen::Vector3d::Zero();    // the saturated request
+  Eigen::Vector2d compliance_velocity = Eigen::Vector2d::Zero();  // the damper's share of this step's (vx, vy)
+  Eigen::Vector2d landing_correction = Eigen::Vector2d::Zero();   // taken off the swing foot's landing (stance axes) [m]
   Eigen::Vector2d footstep_adjustment = Eigen::Vector2d::Zero();  // K e, clipped, as applied (faded) [m]
   Eigen::Vector2d landing_offset = Eigen::Vector2d::Zero();  // landing moved from the nominal (stance axes) [m]
   bool feedback_on = false;
@@ -119,7 +132,9 @@ class WalkBehaviour {
   double step_width() const { return width_; }
 
   /// The nominal 3LP quantities relative to the stance foot at `phase` of a step whose swing side is
-  /// `side` (+1 left) for velocity v (x, y): CoM, swing foot, and their velocities [m, m/s].
+  /// `side` (+1 left) for velocity v (x, y): CoM, swing foot, and their velocities [m, m/s]. Sideways
+  /// the steps widen by |vy| T: the leading foot steps out by 2 |vy| T and the trailing one closes to
+  /// the step width (the 3LP's symmetric d b +- vy T would bring the feet within b - 2 |vy| T).
   void nominal(double phase, int side, const Eigen::Vector2d& v, Eigen::Vector2d& com, Eigen::Vector2d& swing,
                Eigen::Vector2d& com_velocity, Eigen::Vector2d& swing_velocity) const;
   /// The swing profile's blend and lift factor at a phase: min-jerk 10 s^3 - 15 s^4 + 6 s^5 and
@@ -128,14 +143,15 @@ class WalkBehaviour {
   static double lift(double phase);
 
  private:
-  void begin_step(double t);
+  void begin_step(double t, const WalkMeasurement& measured);
   WalkParameters p_;
   ThreeLp model_;
   TimeProjection projection_;
   double dt_, width_, table_speed_ = 0.1;
-  // per base gait (v = 0, (v0, 0), (0, v0)) and step (left swings, right swings): rows over the
+  // per base gait (v = 0, (v0, 0), (0, v0), v = 0 kWidthStep wider) and step (left swings, right swings): rows over the
   // phase of (com x, y, swing x, y, com velocity x, y, swing velocity x, y) relative to the stance foot
-  std::array<std::array<Eigen::Matrix<double, Eigen::Dynamic, 8>, 2>, 3> table_;
+  std::array<std::array<Eigen::Matrix<double, Eigen::Dynamic, 8>, 2>, 4> table_;
+  static constexpr double kWidthStep = 0.05;  // [m]
   WalkOutput out_;
   Eigen::Vector3d requested_ = Eigen::Vector3d::Zero();
   bool stop_requested_ = false;
@@ -149,6 +165,9 @@ class WalkBehaviour {
   double amplitude_start_ = 0.0;           // amplitude when the ramp (Start or Stop) began
   Eigen::Vector3d stance_ = Eigen::Vector3d::Zero();
   Eigen::Vector2d liftoff_ = Eigen::Vector2d::Zero();  // swing foot at lift-off, stance axes [m]
+  Eigen::Vector2d velocity_error_sum_ = Eigen::Vector2d::Zero();  // this step's CoM velocity errors (the damper's)
+  int velocity_error_count_ = 0;
+  std::array<Eigen::Vector2d, 2> landing_correction_{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};  // per foot
   Eigen::Vector2d swing_offset_ = Eigen::Vector2d::Zero();  // last tick's swing minus nominal [m]
   Eigen::Vector2d swing_offset_velocity_ = Eigen::Vector2d::Zero();  // [m/s]
   // the CoM target's offset from the nominal at the step start (stance axes), faded out over the step:
