@@ -303,7 +303,7 @@ void bind_control(py::module_& m) {
   def_nested(grasp_settings, "step_time", &GraspControllerSettings::walk, &WalkParameters::step_time,
              "Walk: step period [s] (0.4)");
   def_nested(grasp_settings, "swing_height", &GraspControllerSettings::walk, &WalkParameters::swing_height,
-             "Walk: foot lift [m] (0.02)");
+             "Walk: foot lift [m] (0.03)");
   def_nested(grasp_settings, "walk_speed_limits", &GraspControllerSettings::walk, &WalkParameters::speed_limits,
              "Walk: |vx|, |vy| [m/s] and |yaw rate| [rad/s] a request saturates at (3,) ((0.3, 0.3, 1.0))");
   def_nested(grasp_settings, "walk_velocity_rate", &GraspControllerSettings::walk, &WalkParameters::velocity_rate,

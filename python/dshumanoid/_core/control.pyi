@@ -90,7 +90,7 @@ class GraspControllerSettings:
     step_time: float
     """Walk: step period [s] (0.4)"""
     swing_height: float
-    """Walk: foot lift [m] (0.02)"""
+    """Walk: foot lift [m] (0.03)"""
     walk_speed_limits: NDArray[np.float64]
     """Walk: |vx|, |vy| [m/s] and |yaw rate| [rad/s] a request saturates at (3,) ((0.3, 0.3, 1.0))"""
     walk_velocity_rate: NDArray[np.float64]

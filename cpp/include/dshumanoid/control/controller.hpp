@@ -123,7 +123,7 @@ struct GraspControllerSettings {
 ///   servo_stiffness: 0.0            # joint servo stiffness [N.m/rad]: sag feed-forward (0: off)
 ///   servo_damping: 0.0              # joint servo damping on the velocity [N.m.s/rad]: velocity lead (0: off)
 ///   step_time: 0.4                  # Walk: step period [s]
-///   swing_height: 0.02              # Walk: foot lift [m]
+///   swing_height: 0.03              # Walk: foot lift [m]
 ///   walk_speed_limits: [0.3, 0.3, 1.0]  # Walk: |vx|, |vy| [m/s], |yaw rate| [rad/s] the request saturates at
 ///   walk_velocity_rate: [0.5, 1.0, 2.0]  # Walk: first-order approach of the request [1/s]
 ///   footstep_feedback: true         # Walk: time-projection footstep feedback
@@ -135,6 +135,9 @@ struct GraspControllerSettings {
 ///   swing_weight: 10.0              # Walk: weight of the soft swing-foot task
 ///   error_bias_rate: 0.05           # Walk: running-mean weight of the CoM error's recurring part (0: off)
 ///   feedback_deadband: 0.03         # Walk: the landing moves by the feedback beyond this per axis [m]
+///   walk_compliance: 0.5            # Walk, the damper: share of a step's CoM velocity error walked along (0: off)
+///   walk_compliance_deadband: 0.03  # Walk: the damper's deadband [m/s]
+///   walk_landing_correction_rate: 0.3  # Walk: gain of the learnt landing correction per landing (0: off)
 /// An empty document gives the defaults. std::invalid_argument (Python: ValueError) naming the key
 /// on an unknown key, a wrong type (number / integer / bool / string / list of 3 numbers) or a
 /// non-finite number, a repeated key, a value out of its range (validate_grasp_settings), and on

@@ -15,6 +15,9 @@
 //     relative to the measured stance sole, and the swing foot's offset, through K(phase); the landing
 //     moves by the pelvis error plus K e (clipped), faded in over each step by 1 - exp(-(t/(T/3))^2)
 //     and enabled after feedback_after_steps steps;
+//   - landing correction: each foot's measured landing against the intended one, integrated per foot
+//     and taken off its next landings; the damper: a step's mean CoM velocity error joins the next
+//     step's velocity (a push or a pull is walked along, then the velocity returns to the request);
 //   - states Idle -> Start (the sway ramps up over start_steps steps with both feet down: a 3LP
 //     sway scaled by a < 1 needs its CoP between the stance foot and the feet's midpoint, which only
 //     double support has) -> Walk (the swing foot lifts; the velocity approaches the request, first
