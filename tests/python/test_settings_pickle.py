@@ -38,11 +38,12 @@ def changed_instances():
                             hand_drop=0.03, closing_rate=4.0, sync_rate=3.0, F_max=12.0, k_F=0.004, k_G=1.5, max_offset=0.1,
                             hold_admittance=0.01, hold_deadband=2.0, max_pull=20.0, max_speed=0.2, max_bow=0.3, servo_stiffness=250.0, slip_distance=0.02, slip_gain=1.5,
                             max_squeeze=30.0, slip_angle=0.1, lost_distance=0.06, lost_angle=0.4,
-                            servo_damping=20.0, step_time=0.5, swing_height=0.03,
+                            servo_damping=20.0, step_time=0.5, swing_height=0.04,
                             walk_speed_limits=np.array([0.2, 0.1, 0.5]), walk_velocity_rate=np.array([1.0, 2.0, 3.0]),
                             footstep_feedback=False, max_footstep_adjustment=0.05, feedback_after_steps=3,
                             walk_start_steps=3, walk_stop_steps=3, step_width=0.15, swing_weight=5.0,
-                            error_bias_rate=0.1, feedback_deadband=0.02).items():
+                            error_bias_rate=0.1, feedback_deadband=0.02, walk_compliance=0.3,
+                            walk_compliance_deadband=0.05, walk_landing_correction_rate=0.2).items():
         setattr(g, name, value)
     e = EstimatorSettings()
     e.imu_frame, e.foot_frames, e.foot_ft_frames, e.contact_on, e.contact_off = "chest", ["a", "b"], ["c", "d"], 50.0, 25.0
