@@ -139,7 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--backend", choices=("ray", "local"), default="ray",
                       help="ray (default) or local: the trials one after the other in this process")
     camp.add_argument("--duration", type=_grasp_option("duration"), default=None,
-                      help="simulated seconds per trial (grasp: default 12)")
+                      help="simulated seconds per trial (grasp: default 12; push: seconds after the push, "
+                           "default 5)")
     camp.add_argument("--moves", action="store_true", help="grasp: a person moves the box while it is held, "
                                                            "then lets go (drawn per trial)")
     camp.add_argument("--pushes", action="store_true", help="grasp: a sideways push on the pelvis while holding "
@@ -228,6 +229,10 @@ def _campaign(args) -> int:
     campaign = load_campaign(args.name, **settings)
     rows = run_campaign(campaign, args.trials, args.seed, args.out, backend=args.backend,
                         workers=args.workers or 2, address=args.address, progress=args.progress)
+    if args.name == "push":
+        from .campaign.push import summary_lines
+        print("\n".join(summary_lines(rows, args.out)))
+        return 0
     s = summarize(rows)
     line = f"{s['successes']}/{s['trials']} trials succeeded"
     if "success_rate_reachable" in s and s["reachable"]:

@@ -17,6 +17,9 @@ EXTRA_HINT = "pip install 'dshumanoid[campaign]'"
 CAMPAIGNS = {
     "grasp": ("dshumanoid.campaign.grasp", "make_campaign",
               "the grasp scenario over box pose (within and beyond reach), size, mass, yaw, friction"),
+    "push": ("dshumanoid.campaign.push", "make_campaign",
+             "pelvis pushes (8 directions x 4 phases, standing and walking): largest impulse survived, stepping "
+             "against stance-only and the 3LP model (push.parquet, push_polar.png)"),
 }
 
 #: columns every row has, in this order, with their Arrow types (pyarrow function names)
@@ -41,6 +44,7 @@ class Campaign:
     settings: Mapping[str, Any] = field(default_factory=dict)
     timing: tuple[str, ...] = ()
     plot_pairs: tuple[tuple[str, str], ...] = ()
+    finish: Callable[[Sequence[Mapping[str, Any]], Path], None] | None = None  # (rows, out folder): extra outputs
 
 
 def load_campaign(name: str, **settings) -> Campaign:
@@ -254,6 +258,8 @@ def run_campaign(campaign: Campaign, trials: int, seed: int, out: str | os.PathL
     if plot and rows:
         from .plot import plot_success
         plot_success(campaign, rows, out / f"{campaign.name}_success.png")
+    if campaign.finish is not None and rows:
+        campaign.finish(rows, out)
     return rows
 
 
