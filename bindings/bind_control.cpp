@@ -479,6 +479,39 @@ void bind_control(py::module_& m) {
         check_not_in_use(&c, "GraspController");
         c.request_stop();
       }, "Stop walking: the velocity decays, the steps ramp down, the feet come together, then stand.")
+      .def("request_walk_to", [](GraspController& c, double x, double y, double heading, double gain, double max_speed,
+                                 double heading_gain, double max_turn_rate, double arrive_radius, double heading_tolerance) {
+        check_not_in_use(&c, "GraspController");
+        WalkToSettings s;
+        s.target = Eigen::Vector2d(x, y);
+        s.heading = heading, s.gain = gain, s.max_speed = max_speed, s.heading_gain = heading_gain;
+        s.max_turn_rate = max_turn_rate;
+        s.arrive_radius = arrive_radius, s.heading_tolerance = heading_tolerance;
+        c.request_walk_to(s);
+      }, py::arg("x"), py::arg("y"), py::arg("heading") = 0.0, py::kw_only(), py::arg("gain") = 1.0,
+          py::arg("max_speed") = 0.1, py::arg("heading_gain") = 2.0, py::arg("max_turn_rate") = 0.5,
+          py::arg("arrive_radius") = 0.05,
+          py::arg("heading_tolerance") = 0.1,
+          "Walk the CoM to (x, y) [m] (controller world) and turn to `heading` [rad] through the walk-DS: each tick\n"
+          "x_dot = -gain (x - x*) saturated at max_speed and the walking limits, the heading turned toward the\n"
+          "motion at up to max_turn_rate [rad/s]; within arrive_radius [m] it turns in place; within it and heading_tolerance [rad] it stops.\n"
+          "request_walk / request_stop end it. ValueError naming a bad argument.")
+      .def("request_guided_walk", [](GraspController& c, double gain, double deadband, double turn_gain,
+                                     double average_time) {
+        check_not_in_use(&c, "GraspController");
+        GuidedWalkSettings s;
+        s.gain = gain, s.deadband = deadband, s.turn_gain = turn_gain, s.average_time = average_time;
+        c.request_guided_walk(s);
+      }, py::kw_only(), py::arg("gain") = 3.0, py::arg("deadband") = 0.01, py::arg("turn_gain") = 1.0,
+          py::arg("average_time") = 0.8,
+          "Guided walking: the hands' mean displacement from their hold pose (encoders' FK against the command, less\n"
+          "its offset at the start, averaged over average_time [s]) beyond `deadband` [m] times `gain` [1/s] is the walk\n"
+          "velocity, and the robot\n"
+          "turns toward a pull ahead at turn_gain [1/s] per rad. ValueError naming a bad argument.")
+      .def_property_readonly("walk_command_mode", [](const GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        return std::string(to_string(c.data().walk_command.mode));
+      }, "what drives the walk: manual (request_walk), walk_to, guided")
       .def_property_readonly("walk_state", [](const GraspController& c) {
         check_not_in_use(&c, "GraspController");
         return std::string(to_string(c.walk_state()));
@@ -595,6 +628,11 @@ void bind_control(py::module_& m) {
             d["walk_error_bias"] = Eigen::Matrix<double, 4, 2>(i.walk.error_bias);
             d["foot_target_pos"] = pair(i.walk.foot[0], i.walk.foot[1]);
             d["com_target"] = arr(i.walk.com);
+            d["walk_command_mode"] = std::string(to_string(i.walk_command.mode));
+            d["walk_command_velocity"] = arr(i.walk_command.velocity);
+            d["walk_arrived"] = i.walk_command.arrived;
+            d["walk_target_distance"] = i.walk_command.distance;
+            d["hand_displacement"] = arr(i.walk_command.hand_displacement);
             d["seconds"] = i.seconds;
             py::dict stages;
             for (int k = 0; k < kStageCount; ++k) stages[to_string(static_cast<Stage>(k))] = i.stage_seconds[k];

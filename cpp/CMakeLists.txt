@@ -32,6 +32,7 @@ add_library(dshumanoid_core STATIC
   src/ik/force_tracking.cpp
   src/ik/feasibility.cpp
   src/control/controller.cpp
+  src/control/walk_command.cpp
   src/control/estimator.cpp
   src/control/robot_description.cpp
   src/control/behaviours/grasp.cpp

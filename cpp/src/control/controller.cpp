@@ -255,6 +255,7 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
     const Eigen::Vector3d left = standing_forward_.cross(Eigen::Vector3d::UnitZ()) * -1.0;
     const double width = std::abs((standing_foot_[kLeft] - standing_foot_[kRight]).dot(left));
     walk_ = std::make_unique<WalkBehaviour>(s_.walk, lp, s_.dt, width);
+    walk_command_ = std::make_unique<WalkCommandSource>(s_.walk.speed_limits, s_.dt);
   }
   swing_weight_ = Eigen::VectorXd::Constant(1, s_.walk.swing_weight);
   foot_weight_ = Eigen::VectorXd::Constant(1, 1.0);
@@ -283,6 +284,7 @@ void GraspController::reset() {
   previous_command_ = q_standing_.tail(model_.njoints);
   data_.commanded_hand = grasp_->output().desired_hand;
   walk_->reset();
+  walk_command_->clear();
   stand_foot_ = standing_foot_;
   stand_foot_q_ = standing_foot_q_;
   stand_com_ = standing_com_;
@@ -296,12 +298,14 @@ void GraspController::reset() {
 
 void GraspController::request_walk(double vx, double vy, double yaw_rate) {
   walk_->request(Eigen::Vector3d(vx, vy, yaw_rate));  // checks finiteness first: nothing changes on error
+  walk_command_->clear();
   data_.walk_requested = true;
 }
 
 void GraspController::request_stop() {
   walk_->request_stop();
   data_.walk_requested = false;
+  walk_command_->clear();
 }
 
 Eigen::Matrix4d GraspController::world_transform() const {
@@ -534,6 +538,7 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       data_.measured_hand[h].q = quat_from_matrix(R_w_ * T.linear());
     }
     data_.forward = heading(q_cmd_, description_.base_forward);
+    if (walk_command_->mode() != WalkCommandMode::Manual) apply_walk_command();
     lap(kEstimate);
 
     // 3. reachability, amortised: every check_period a few IK iterations from the last check's

@@ -271,6 +271,17 @@ class GraspController:
         place, then approaches the velocity; while walking it sets a new velocity. ValueError when not finite."""
     def request_stop(self) -> None:
         """Stop walking: the velocity decays, the steps ramp down, the feet come together, then stand."""
+    def request_walk_to(self, x: float, y: float, heading: float = 0.0, *, gain: float = 1.0, max_speed: float = 0.1,
+                        heading_gain: float = 2.0, max_turn_rate: float = 0.5, arrive_radius: float = 0.05, heading_tolerance: float = 0.1) -> None:
+        """Walk the CoM to (x, y) [m] (controller world) and turn to `heading` [rad] through the walk-DS; stops
+        there. request_walk / request_stop end it. ValueError naming a bad argument."""
+    def request_guided_walk(self, *, gain: float = 3.0, deadband: float = 0.01, turn_gain: float = 1.0,
+                            average_time: float = 0.8) -> None:
+        """Guided walking: the hands' displacement from their hold pose beyond `deadband` [m] times `gain` [1/s]
+        is the walk velocity; the robot turns toward a pull ahead. ValueError naming a bad argument."""
+    @property
+    def walk_command_mode(self) -> str:
+        """what drives the walk: manual (request_walk), walk_to, guided"""
     @property
     def walk_state(self) -> str:
         """walk behaviour state: idle, start, walk, stiff or stop"""

@@ -33,6 +33,7 @@
 #include "dshumanoid/collision/self_collision.hpp"
 #include "dshumanoid/control/behaviours/grasp.hpp"
 #include "dshumanoid/control/behaviours/walk.hpp"
+#include "dshumanoid/control/walk_command.hpp"
 #include "dshumanoid/control/estimator.hpp"
 #include "dshumanoid/control/robot_description.hpp"
 #include "dshumanoid/control/supervisor.hpp"
@@ -224,6 +225,7 @@ struct ControllerData {
   // 5 behaviours
   GraspBehaviourOutput grasp;                      // hand targets and the DS state
   WalkOutput walk;                                 // walk state, phase, stance, foot and CoM targets, feedback
+  WalkCommandOutput walk_command;                  // the walk-DS / guided source's last request (estimate stage)
   // 6 IK, 7 gate
   bool ik_failed = false;                          // the IK failed or broke hard tasks (command kept)
   bool collision = false;                          // the IK result was in self-collision (command kept)
@@ -270,6 +272,12 @@ class GraspController {
   void request_walk(double vx, double vy, double yaw_rate);
   /// Stop walking: the velocity decays, the steps ramp down and the feet come together, then Stand.
   void request_stop();
+  /// Walk to a CoM position and heading through the walk-DS (walk_command.hpp), the request recomputed
+  /// each tick from the estimate; stops there. request_walk / request_stop end it. std::invalid_argument
+  /// naming a bad field.
+  void request_walk_to(const WalkToSettings& settings);
+  /// Guided walking: the hands pulled from their hold pose set the walk's velocity (walk_command.hpp).
+  void request_guided_walk(const GuidedWalkSettings& settings);
   WalkState walk_state() const { return data_.walk.state; }
   const WalkBehaviour& walk() const { return *walk_; }
 
@@ -299,6 +307,7 @@ class GraspController {
   void stand_task_targets();
   void walk_task_targets(const WalkOutput& w);
   void locomotion_frame_hands();
+  void apply_walk_command();  // walk_command.cpp
 
   const RobotModel& model_;
   const CollisionModel* collision_;
@@ -316,6 +325,7 @@ class GraspController {
   EstimatorInput estimator_input_;
   std::unique_ptr<GraspBehaviour> grasp_;
   std::unique_ptr<WalkBehaviour> walk_;
+  std::unique_ptr<WalkCommandSource> walk_command_;
   Supervisor supervisor_;
   int task_left_ = -1, task_right_ = -1, task_left_foot_ = -1, task_right_foot_ = -1, task_com_ = -1;
   std::array<int, 2> frame_hand_{-1, -1}, frame_hand_ft_{-1, -1};

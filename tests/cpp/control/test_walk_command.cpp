@@ -1,0 +1,179 @@
+// The walk command sources (walk-DS to a target, guided by the hands) alone: direction, saturation at
+// the walking limits, arrival, the hold offset, the deadband, bad settings, no allocation per update.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "dshumanoid/control/walk_command.hpp"
+#include "support/allocation_counter.hpp"
+#include "support/expect_error.hpp"
+
+using namespace dshumanoid;
+
+namespace {
+
+const Eigen::Vector3d kLimits(0.3, 0.3, 1.0);
+constexpr double kDt = 0.005;
+
+WalkCommandInput at(double x, double y, double heading) {
+  WalkCommandInput in;
+  in.com = Eigen::Vector2d(x, y);
+  in.heading = heading;
+  return in;
+}
+
+}  // namespace
+
+TEST(WalkCommand, WalkToHeadsForTheTargetSaturatedAndTurnsTowardIt) {
+  WalkCommandSource src(kLimits, kDt);
+  WalkToSettings s;
+  s.target = Eigen::Vector2d(2.0, 0.0);
+  src.walk_to(s);
+  // facing the target: forward at the DS's saturation, no turn
+  WalkCommandOutput o = src.update(at(0.0, 0.0, 0.0));
+  EXPECT_EQ(o.mode, WalkCommandMode::WalkTo);
+  EXPECT_NEAR(o.velocity.x(), s.max_speed, 1e-12);
+  EXPECT_NEAR(o.velocity.y(), 0.0, 1e-12);
+  EXPECT_NEAR(o.velocity.z(), 0.0, 1e-12);
+  EXPECT_NEAR(o.distance, 2.0, 1e-12);
+  EXPECT_FALSE(o.arrived);
+  // facing left (+90 deg): the motion is to the robot's right, and it turns right at max_turn_rate
+  o = src.update(at(0.0, 0.0, M_PI / 2));
+  EXPECT_NEAR(o.velocity.x(), 0.0, 1e-12);
+  EXPECT_NEAR(o.velocity.y(), -s.max_speed, 1e-12);
+  EXPECT_NEAR(o.velocity.z(), -s.max_turn_rate, 1e-12);
+  // near the target the DS is linear: -gain (x - x*)
+  o = src.update(at(1.94, 0.0, 0.0));
+  EXPECT_NEAR(o.velocity.x(), 0.06, 1e-12);
+}
+
+TEST(WalkCommand, WalkToTurnsInPlaceAtTheTargetThenArrives) {
+  WalkCommandSource src(kLimits, kDt);
+  WalkToSettings s;
+  s.target = Eigen::Vector2d(1.0, 1.0);
+  s.heading = M_PI / 2;
+  src.walk_to(s);
+  WalkCommandOutput o = src.update(at(1.01, 1.0, 0.0));  // inside the radius, facing +x
+  EXPECT_FALSE(o.arrived);
+  EXPECT_EQ(o.velocity.head<2>().norm(), 0.0);
+  EXPECT_NEAR(o.velocity.z(), s.max_turn_rate, 1e-12);   // -2 (0 - pi/2) saturated
+  o = src.update(at(1.01, 1.0, M_PI / 2 - 0.05));
+  EXPECT_TRUE(o.arrived);
+  EXPECT_EQ(o.velocity.norm(), 0.0);
+}
+
+TEST(WalkCommand, WalkToSaturatesAtTheWalkingLimits) {
+  WalkCommandSource src(Eigen::Vector3d(0.05, 0.02, 0.3), kDt);
+  WalkToSettings s;
+  s.target = Eigen::Vector2d(5.0, 5.0);
+  s.max_speed = 1.0;
+  s.max_turn_rate = 2.0;
+  src.walk_to(s);
+  const WalkCommandOutput& o = src.update(at(0.0, 0.0, 0.0));
+  EXPECT_LE(std::abs(o.velocity.x()), 0.05 + 1e-12);
+  EXPECT_LE(std::abs(o.velocity.y()), 0.02 + 1e-12);
+  EXPECT_NEAR(o.velocity.z(), 0.3, 1e-12);
+}
+
+TEST(WalkCommand, GuidedFollowsTheHandsBeyondTheirHoldOffset) {
+  WalkCommandSource src(kLimits, kDt);
+  GuidedWalkSettings g;
+  g.gain = 3.0;
+  g.deadband = 0.01;
+  g.average_time = 0.0;  // each sample as it is (the average: its own test)
+  src.guide(g);
+  WalkCommandInput in = at(0.0, 0.0, M_PI / 2);  // facing +y
+  // the servos' sag: the hands 2 cm below and 1 cm behind the command at the start: the hold offset
+  for (int h = 0; h < 2; ++h) {
+    in.commanded_hand[h] = Eigen::Vector3d(0.2 * h, 0.3, 0.8);
+    in.measured_hand[h] = in.commanded_hand[h] + Eigen::Vector3d(0.0, -0.01, -0.02);
+  }
+  EXPECT_EQ(src.update(in).velocity.norm(), 0.0);
+  // pulled 5 cm along +y (the robot's forward): 3 (0.05 - 0.01) forward, no turn
+  for (int h = 0; h < 2; ++h) in.measured_hand[h].y() += 0.05;
+  WalkCommandOutput o = src.update(in);
+  EXPECT_NEAR(o.hand_displacement.x(), 0.05, 1e-12);
+  EXPECT_NEAR(o.velocity.x(), 0.12, 1e-12);
+  EXPECT_NEAR(o.velocity.y(), 0.0, 1e-12);
+  EXPECT_NEAR(o.velocity.z(), 0.0, 1e-12);
+  // pulled ahead and to the left (-x in the world): it turns left
+  for (int h = 0; h < 2; ++h) in.measured_hand[h].x() -= 0.05;
+  o = src.update(in);
+  EXPECT_GT(o.velocity.z(), 0.5);
+  EXPECT_GT(o.velocity.y(), 0.0);
+  // inside the deadband: nothing
+  for (int h = 0; h < 2; ++h) in.measured_hand[h] = in.commanded_hand[h] + Eigen::Vector3d(0.0, -0.01 + 0.008, -0.02);
+  EXPECT_EQ(src.update(in).velocity.norm(), 0.0);
+}
+
+TEST(WalkCommand, GuidedAveragesTheStepsSwayOut) {
+  WalkCommandSource src(kLimits, kDt);
+  GuidedWalkSettings g;
+  g.average_time = 0.8;
+  src.guide(g);
+  WalkCommandInput in = at(0.0, 0.0, 0.0);
+  src.update(in);  // the hold offset: zero
+  // the hands swaying +-4 cm sideways with the two-step period (0.8 s), pulled 3 cm forward
+  WalkCommandOutput o;
+  for (int k = 1; k <= 400; ++k) {
+    const double y = 0.04 * std::sin(2.0 * M_PI * k * kDt / 0.8);
+    for (int h = 0; h < 2; ++h) in.measured_hand[h] = Eigen::Vector3d(0.03, y, 0.0);
+    o = src.update(in);
+  }
+  EXPECT_NEAR(o.hand_displacement.x(), 0.03, 1e-12);
+  EXPECT_NEAR(o.hand_displacement.y(), 0.0, 1e-12);
+  EXPECT_NEAR(o.velocity.x(), 3.0 * 0.02, 1e-12);
+  EXPECT_NEAR(o.velocity.z(), 0.0, 1e-12);
+  g.average_time = 10.0;
+  expect_error([&] { src.guide(g); }, {"guided walk: average_time must be at most 5.12", "got 10"});
+}
+
+TEST(WalkCommand, GuidedWithGainZeroDoesNotFollow) {
+  WalkCommandSource src(kLimits, kDt);
+  GuidedWalkSettings g;
+  g.gain = 0.0;
+  g.average_time = 0.0;
+  src.guide(g);
+  WalkCommandInput in = at(0.0, 0.0, 0.0);
+  src.update(in);
+  for (int h = 0; h < 2; ++h) in.measured_hand[h].x() += 0.2;
+  EXPECT_EQ(src.update(in).velocity.norm(), 0.0);
+}
+
+TEST(WalkCommand, UpdatesAllocateNothing) {
+  WalkCommandSource src(kLimits, kDt);
+  WalkToSettings s;
+  s.target = Eigen::Vector2d(1.0, 0.5);
+  src.walk_to(s);
+  WalkCommandInput in = at(0.0, 0.0, 0.3);
+  src.update(in);
+  dsh_test::AllocationWindow w;
+  for (int i = 0; i < 100; ++i) {
+    in.com.x() += 0.01;
+    dsh_test::do_not_optimize(src.update(in));
+  }
+  w.stop();
+  EXPECT_EQ(w.total(), 0);
+}
+
+TEST(WalkCommand, BadSettingsNameTheField) {
+  WalkCommandSource src(kLimits, kDt);
+  WalkToSettings s;
+  s.target = Eigen::Vector2d(NAN, 0.0);
+  expect_error([&] { src.walk_to(s); }, {"walk_to: target must be finite"});
+  s = WalkToSettings{};
+  s.max_speed = 0.0;
+  expect_error([&] { src.walk_to(s); }, {"walk_to: max_speed must be positive and finite, got 0"});
+  s = WalkToSettings{};
+  s.arrive_radius = -1.0;
+  expect_error([&] { src.walk_to(s); }, {"walk_to: arrive_radius must be positive and finite, got -1"});
+  EXPECT_EQ(src.mode(), WalkCommandMode::Manual);  // nothing changed on error
+  GuidedWalkSettings g;
+  g.gain = -1.0;
+  expect_error([&] { src.guide(g); }, {"guided walk: gain must be >= 0 and finite, got -1"});
+  g = GuidedWalkSettings{};
+  g.deadband = INFINITY;
+  expect_error([&] { src.guide(g); }, {"guided walk: deadband must be >= 0 and finite, got inf"});
+  expect_error([&] { WalkCommandSource(Eigen::Vector3d(0.1, -0.1, 1.0), kDt); },
+               {"walk command source: limits must be finite and >= 0"});
+}
