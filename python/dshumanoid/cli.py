@@ -13,8 +13,10 @@ SCENARIOS = {
     "grasp": ("dshumanoid.scenarios.grasp",
               "reach, squeeze, lift and hold the box; a person moves it, then takes it out of reach (MP4, plots, JSON)"),
     "model": ("dshumanoid.scenarios.model_summary", "load the iCub model, print a summary, plot its frames standing"),
-    "walk": ("dshumanoid.scenarios.walk",
-             "step in place, walk forward at 0.1 m/s, stop and stand; success from MuJoCo (MP4, plots, JSON)"),
+    "walk": ("dshumanoid.scenarios.walk_to",
+             "walk to a target through the walk-DS, take a push, turn, stop; success from MuJoCo (MP4, plots, JSON)"),
+    "guided-walk": ("dshumanoid.scenarios.guided_walk",
+                    "a simulated person leads the robot by its hands 3 m with two turns (MP4, plots, JSON)"),
 }
 BENCHMARKS = {
     "kinematics": ("dshumanoid.bench.kinematics", "FK / Jacobians / CoM: ours (Python and C++) against Pinocchio"),
@@ -190,7 +192,7 @@ def _main(argv: list[str] | None) -> int:
         module = _lookup(parser, "scenario", SCENARIOS, args.scenario)
         options = {"out": args.out or f"out/{args.scenario}", "model_name": args.model}
         given = {k: getattr(args, k) for k in GRASP_OPTIONS if getattr(args, k) is not None}
-        if args.scenario == "walk" and "video" in given:
+        if args.scenario in ("walk", "guided-walk") and "video" in given:
             options["video"] = given.pop("video")  # the one grasp option the walk scenario has too
         if args.scenario != "grasp":
             extra = [f"--{k.replace('_', '-')}" for k in given] + (["--config"] if args.config else [])

@@ -6,7 +6,7 @@ the base's tilt and height (no fall), the feet's floor contacts (stepping), the 
     log, m = run(10.0, commands=[(0.5, (0.0, 0.0, 0.0)), (8.0, None)])   # step in place, stop at 8 s
     m["success"], m["fell"], m["steps"], m["distance_m"]
 
-`commands`: (time [s], (vx, vy, yaw rate) or None = stop) in time order; `pushes`: (start [s],
+`commands`: (time [s], (vx, vy, yaw rate) or None = stop or a callable f(controller, backend)) in time order; `pushes`: (start [s],
 force (3,) world [N], duration [s]) at root_link.
 """
 from __future__ import annotations
@@ -130,7 +130,9 @@ def run(duration: float = 10.0, *, commands: Sequence = ((0.5, (0.0, 0.0, 0.0)),
         t = float(s["time"])
         while k < len(pending) and pending[k][0] <= t + 1e-9:
             cmd = pending[k][1]
-            if cmd is None:
+            if callable(cmd):      # a scenario's own act: cmd(controller, backend)
+                cmd(ctrl, backend)
+            elif cmd is None:
                 ctrl.request_stop()
             else:
                 ctrl.request_walk(*cmd)
@@ -196,7 +198,7 @@ def speed_error(log: Log, commands: Sequence, settle_s: float = 4.0, window_s: f
     x = np.asarray(log.base)[:, 0] if len(t) else np.zeros(0)
     errs, speeds = [], []
     for k, (t0, cmd) in enumerate(commands):
-        if cmd is None or cmd[0] == 0.0:
+        if cmd is None or callable(cmd) or cmd[0] == 0.0:
             continue
         t1 = commands[k + 1][0] if k + 1 < len(commands) else (t[-1] if len(t) else t0)
         sel = np.flatnonzero((t >= t0 + settle_s) & (t <= t1 - window_s))

@@ -193,6 +193,13 @@ class MujocoBackend(RobotBackend):
         other bodies (or only `other`) exert on `body`: ground truth for the F/T readings."""
         return self.world.contact_wrench(body, other)
 
+    def add_actor(self, actor: Actor) -> Actor:
+        """A scripted actor (sim.actors, e.g. a SpringPull on a hand) in force from now on; returns it."""
+        if not isinstance(actor, Actor):
+            raise TypeError(f"add_actor takes a sim.actors.Actor, got {type(actor).__name__}")
+        self._add(actor)
+        return actor
+
     def _add(self, actor: Actor) -> None:
         self.actors.append(actor)
         self.world.apply_actors(self.actors)        # in force now, as before the next step

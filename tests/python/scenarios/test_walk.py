@@ -101,22 +101,6 @@ def test_without_footstep_feedback_a_push_it_survives_is_not_survived(case):
     assert m["fell"], m
 
 
-def test_run_walk_writes_the_metrics_contract_read_from_the_physics(tmp_path):
-    import json
-    import subprocess
-    import sys
-
-    p = subprocess.run([sys.executable, "-m", "dshumanoid", "run", "walk", "--no-video", "--out", str(tmp_path)],
-                       capture_output=True, text=True, timeout=900)
-    assert p.returncode == 0, p.stdout + p.stderr
-    m = json.loads((tmp_path / "walk_metrics.json").read_text())
-    assert {"success", "failure_mode", "fell", "steps", "mean_speed_mps", "rms_speed_error_mps"} <= set(m)
-    assert m["success"] is True and m["failure_mode"] == "" and m["fell"] is False, m
-    assert m["travel_m"][0] >= walk.DEMO_MIN_TRAVEL_M and m["steps"] >= 20, m
-    assert abs(m["mean_speed_mps"] - 0.1) < 0.02 and m["rms_speed_error_mps"] < 0.05, m
-    assert (tmp_path / "walk_plots.png").stat().st_size > 0 and not (tmp_path / "walk.mp4").exists()
-
-
 TURN = ((0.5, (0.0, 0.0, 0.0)), (2.0, (0.0, 0.0, 0.5)), (10.0, None))
 
 
