@@ -35,7 +35,8 @@ class Campaign:
     "" on success) and fell (bool)). settings: what the trial depends on besides its parameters
     (e.g. the simulated duration), stored in the file and checked on resume. timing: metrics that
     are wall-clock measurements (not reproducible; wall_s and cpu_s always are). plot_pairs: parameter pairs
-    the success plot draws. Draw and trial must be picklable (module-level functions, or
+    the success plot draws. finish: (all rows, the output folder) -> None, called at the end for a
+    campaign's own files (e.g. push.parquet). Draw and trial must be picklable (module-level functions, or
     functools.partial of them) for Ray to send them to its workers."""
 
     name: str
@@ -44,7 +45,7 @@ class Campaign:
     settings: Mapping[str, Any] = field(default_factory=dict)
     timing: tuple[str, ...] = ()
     plot_pairs: tuple[tuple[str, str], ...] = ()
-    finish: Callable[[Sequence[Mapping[str, Any]], Path], None] | None = None  # (rows, out folder): extra outputs
+    finish: Callable[[Sequence[Mapping[str, Any]], Path], None] | None = None
 
 
 def load_campaign(name: str, **settings) -> Campaign:
