@@ -13,8 +13,10 @@ SCENARIOS = {
     "grasp": ("dshumanoid.scenarios.grasp",
               "reach, squeeze, lift and hold the box; a person moves it, then takes it out of reach (MP4, plots, JSON)"),
     "model": ("dshumanoid.scenarios.model_summary", "load the iCub model, print a summary, plot its frames standing"),
-    "walk": ("dshumanoid.scenarios.walk",
-             "step in place, walk forward at 0.1 m/s, stop and stand; success from MuJoCo (MP4, plots, JSON)"),
+    "walk": ("dshumanoid.scenarios.walk_to",
+             "walk to a target through the walk-DS, take a push, turn, stop; success from MuJoCo (MP4, plots, JSON)"),
+    "guided-walk": ("dshumanoid.scenarios.guided_walk",
+                    "a simulated person leads the robot by its hands 3 m with two turns (MP4, plots, JSON)"),
 }
 BENCHMARKS = {
     "kinematics": ("dshumanoid.bench.kinematics", "FK / Jacobians / CoM: ours (Python and C++) against Pinocchio"),
@@ -22,6 +24,8 @@ BENCHMARKS = {
     "collision": ("dshumanoid.bench.collision", "self-collision: ours (C++, Python) against FCL C++ and python-fcl"),
     "scenario-grasp": ("dshumanoid.bench.scenario_grasp",
                        "grasp scenario without video: real-time factor, controller tick (estimate / DS / feasibility / IK / collision / rest)"),
+    "walking": ("dshumanoid.bench.walking",
+                "walk scenario without video: real-time factor against MuJoCo alone, walking tick (estimate / time projection / IK / collision)"),
     "lpvds": ("dshumanoid.bench.lpvds",
               "LPV-DS learning on the 26 LASA shapes (--data folder): errors, DTWD, stability, fit time; A-step vs cvxpy SDP"),
     "ds": ("dshumanoid.bench.ds", "LPV-DS evaluation (K=8, M=2,3) against NumPy; one grasp-DS step"),
@@ -115,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     bench.add_argument("--samples", type=_positive_int, default=None,
                        help="size of the run, >= 1: random configurations (kinematics 1000, ik 100, collision "
-                            "1000), evaluation points (ds 1000), simulated seconds (scenario-grasp 15), the "
+                            "1000), evaluation points (ds 1000), simulated seconds (scenario-grasp 15, walking 12), the "
                             "first n LASA shapes (lpvds 26)")
     bench.add_argument("--seed", type=_seed, default=0, help="random seed, >= 0 (default 0)")
     bench.add_argument("--data", type=_folder, default=None,
@@ -137,7 +141,8 @@ def build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--backend", choices=("ray", "local"), default="ray",
                       help="ray (default) or local: the trials one after the other in this process")
     camp.add_argument("--duration", type=_grasp_option("duration"), default=None,
-                      help="simulated seconds per trial (grasp: default 12)")
+                      help="simulated seconds per trial (grasp: default 12; push: seconds after the push, "
+                           "default 5)")
     camp.add_argument("--moves", action="store_true", help="grasp: a person moves the box while it is held, "
                                                            "then lets go (drawn per trial)")
     camp.add_argument("--pushes", action="store_true", help="grasp: a sideways push on the pelvis while holding "
@@ -187,7 +192,7 @@ def _main(argv: list[str] | None) -> int:
         module = _lookup(parser, "scenario", SCENARIOS, args.scenario)
         options = {"out": args.out or f"out/{args.scenario}", "model_name": args.model}
         given = {k: getattr(args, k) for k in GRASP_OPTIONS if getattr(args, k) is not None}
-        if args.scenario == "walk" and "video" in given:
+        if args.scenario in ("walk", "guided-walk") and "video" in given:
             options["video"] = given.pop("video")  # the one grasp option the walk scenario has too
         if args.scenario != "grasp":
             extra = [f"--{k.replace('_', '-')}" for k in given] + (["--config"] if args.config else [])
@@ -226,6 +231,10 @@ def _campaign(args) -> int:
     campaign = load_campaign(args.name, **settings)
     rows = run_campaign(campaign, args.trials, args.seed, args.out, backend=args.backend,
                         workers=args.workers or 2, address=args.address, progress=args.progress)
+    if args.name == "push":
+        from .campaign.push import summary_lines
+        print("\n".join(summary_lines(rows, args.out)))
+        return 0
     s = summarize(rows)
     line = f"{s['successes']}/{s['trials']} trials succeeded"
     if "success_rate_reachable" in s and s["reachable"]:

@@ -41,6 +41,7 @@ dsh_add_test(test_whole_body_ik_no_alloc ALLOCATION_COUNTER ik/test_whole_body_i
 dsh_add_test(test_controller ALLOCATION_COUNTER control/test_controller.cpp)
 dsh_add_test(test_walk ALLOCATION_COUNTER control/test_walk.cpp)
 dsh_add_test(test_sensor_layout ALLOCATION_COUNTER control/test_sensor_layout.cpp)
+dsh_add_test(test_walk_command ALLOCATION_COUNTER control/test_walk_command.cpp)
 dsh_add_test(test_trajectory_metrics learn/test_trajectory_metrics.cpp)
 dsh_add_test(test_file_not_found io/test_file_not_found.cpp)
 dsh_add_test(test_pc_gmm learn/test_pc_gmm.cpp)

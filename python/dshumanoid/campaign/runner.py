@@ -17,6 +17,9 @@ EXTRA_HINT = "pip install 'dshumanoid[campaign]'"
 CAMPAIGNS = {
     "grasp": ("dshumanoid.campaign.grasp", "make_campaign",
               "the grasp scenario over box pose (within and beyond reach), size, mass, yaw, friction"),
+    "push": ("dshumanoid.campaign.push", "make_campaign",
+             "pelvis pushes (8 directions x 4 phases, standing and walking): largest impulse survived, stepping "
+             "against stance-only and the 3LP model (push.parquet, push_polar.png)"),
 }
 
 #: columns every row has, in this order, with their Arrow types (pyarrow function names)
@@ -32,7 +35,8 @@ class Campaign:
     "" on success) and fell (bool)). settings: what the trial depends on besides its parameters
     (e.g. the simulated duration), stored in the file and checked on resume. timing: metrics that
     are wall-clock measurements (not reproducible; wall_s and cpu_s always are). plot_pairs: parameter pairs
-    the success plot draws. Draw and trial must be picklable (module-level functions, or
+    the success plot draws. finish: (all rows, the output folder) -> None, called at the end for a
+    campaign's own files (e.g. push.parquet). Draw and trial must be picklable (module-level functions, or
     functools.partial of them) for Ray to send them to its workers."""
 
     name: str
@@ -41,6 +45,7 @@ class Campaign:
     settings: Mapping[str, Any] = field(default_factory=dict)
     timing: tuple[str, ...] = ()
     plot_pairs: tuple[tuple[str, str], ...] = ()
+    finish: Callable[[Sequence[Mapping[str, Any]], Path], None] | None = None
 
 
 def load_campaign(name: str, **settings) -> Campaign:
@@ -254,6 +259,8 @@ def run_campaign(campaign: Campaign, trials: int, seed: int, out: str | os.PathL
     if plot and rows:
         from .plot import plot_success
         plot_success(campaign, rows, out / f"{campaign.name}_success.png")
+    if campaign.finish is not None and rows:
+        campaign.finish(rows, out)
     return rows
 
 
