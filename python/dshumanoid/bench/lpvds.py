@@ -29,6 +29,7 @@ import numpy as np
 from ..learn import (LASA_SHAPE_NAMES, evaluate_rollouts, lasa_directory, load_lasa_shape, subsample,
                      velocity_cosine_error, velocity_rmse)
 from ..learn.fit import fit_lpvds
+from ..learn.metrics import DEFAULT_MAX_STEPS
 from .._core import learn as _learn
 
 # Anchors from ../shared/reference/reference-facts.md (not measured here).
@@ -47,7 +48,7 @@ def default_data_dir() -> Path:
 
 def _errors(fit, positions, velocities) -> dict:
     pred = [fit.ds.velocity(p) for p in positions]
-    ro = evaluate_rollouts(fit.ds, positions)
+    ro = evaluate_rollouts(fit.ds, positions, max_steps=DEFAULT_MAX_STEPS)  # the ds-opt protocol
     return {"rmse": velocity_rmse(pred, velocities), "e_dot": velocity_cosine_error(pred, velocities),
             "dtwd": float(np.mean(ro["dtw"])), "converged": bool(np.all(ro["converged"])),
             "max_final_distance": float(np.max(ro["final_distance"]))}

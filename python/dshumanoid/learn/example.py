@@ -48,7 +48,9 @@ def learn_example_lpvds(seed: int = 0, dt: float = 0.05):
     from .fit import fit_lpvds
 
     positions, velocities = example_demonstrations(dt)
-    return fit_lpvds(positions, np.zeros(2), velocities=velocities, dt=dt, seed=seed, name="example-navigation")
+    # the shipped file's pipeline: no rest to trim (exact velocities), no merge pass, dt not stored
+    return fit_lpvds(positions, np.zeros(2), velocities=velocities, seed=seed, name="example-navigation",
+                     trim=False, merge=False)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -3,14 +3,19 @@
 
 - velocity RMSE: for each point the root of the mean over the M coordinates of the squared
   velocity error, averaged over all points;
-- e_dot: the mean over points of |1 - cos angle(f(x_i), xdot_i)|;
+- e_dot: the mean over points of |1 - cos angle(f(x_i), xdot_i)|; velocity_errors also gives it on
+  the moving samples only (moving_samples), since near-rest samples have a noisy direction and
+  dominate it on walking data (0.35-0.57 on all samples against 0.13-0.20 on the moving ones);
 - DTWD: the dynamic time warping distance (sum of the Euclidean costs along the optimal warping
   path, Sakoe-Chiba window max(20, |n_s - n_t|)) between a rollout of the DS and a demonstration;
 - the final distance of the rollouts to the attractor.
 
 Rollouts follow the ds-opt protocol: explicit Euler with dt 0.01 s, at most 3000 steps, from the
 20th point (0-based row 19) of each demonstration, stopping once within ``tolerance`` of the
-attractor. DTW and LpvDS rollouts run in C++ (dshumanoid._core.learn); any other velocity
+attractor. evaluate_rollouts' max_steps=None (its default) scales the step count to the data:
+at least 3000, and enough for ROLLOUT_HORIZON times the longest demo's path at the DS's median speed
+along the demos (walking demos at 0.25 m/s over 4 m need ~10x LASA's 30 s); rollout_settings gives
+dt, max_steps and tolerance from the demos' speed and extent. DTW and LpvDS rollouts run in C++ (dshumanoid._core.learn); any other velocity
 function is rolled out in Python.
 
 Shapes: a point (M,), a trajectory (N, M) [L], velocities (N, M) [L/s]; several demonstrations are
@@ -36,7 +41,9 @@ __all__ = [
     "dtw_distances",
     "evaluate_rollouts",
     "final_distances",
+    "moving_samples",
     "rollout",
+    "rollout_settings",
     "rollouts_from_demos",
     "velocity_cosine_error",
     "velocity_errors",
@@ -49,6 +56,8 @@ DEFAULT_MAX_STEPS = 3000      # steps at most per rollout
 DEFAULT_START_INDEX = 19      # rollouts start at the 20th point of each demo (0-based row 19)
 DEFAULT_DTW_WINDOW = 20       # Sakoe-Chiba half-width, widened to |n_s - n_t|
 DEFAULT_TOLERANCE = 1e-3      # stop within this distance of the attractor [L] (ds-opt's opt_sim.tol)
+ROLLOUT_HORIZON = 5.0         # rollouts may last this many times the longest demo's path / the DS's speed
+MOVING_FRACTION = 0.1         # moving samples: speed above this fraction of the 95th-percentile speed
 _ZERO_SPEED_PRODUCT = 1e-10   # |f| |xdot| below this: the angle is undefined, e_dot counts 0 there
 
 VelocityField = Union[LpvDS, Callable[[np.ndarray], np.ndarray]]
@@ -80,17 +89,33 @@ def velocity_cosine_error(predicted: Trajectories, demonstrated: Trajectories) -
     return float(np.mean(err))
 
 
+def moving_samples(velocities: Trajectories, fraction: float = MOVING_FRACTION) -> np.ndarray:
+    """Mask (sum N_i,) of the samples whose demonstrated speed exceeds ``fraction`` x the 95th
+    percentile of all speeds (pooled over the demos): the samples where the direction is defined."""
+    V = _stack(velocities, "moving_samples")
+    if not np.isfinite(fraction) or not 0 <= fraction < 1:
+        raise ValueError(f"moving_samples: fraction is {fraction}, expected in [0, 1)")
+    speed = np.linalg.norm(V, axis=1)
+    return speed > fraction * np.percentile(speed, 95) if len(speed) else np.zeros(0, bool)
+
+
 def velocity_errors(velocity: VelocityField, positions: Trajectories, velocities: Trajectories) -> dict:
-    """RMSE and e_dot of a DS at the demonstrated points.
+    """RMSE and e_dot of a DS at the demonstrated points, on all of them and on the moving ones.
 
     velocity: an LpvDS, or a function mapping a batch of points (N, M) to velocities (N, M).
-    Returns {"rmse": float [L/s], "e_dot": float, "predicted": (sum N_i, M) [L/s]}.
+    Returns {"rmse": float [L/s], "e_dot": float (all samples, ds-opt's), "rmse_moving", "e_dot_moving"
+    (samples of moving_samples; NaN when none moves), "moving_fraction": float, "predicted": (sum N_i, M) [L/s]}.
     """
     X, V = _paired(positions, velocities, "velocity_errors")
     F = np.asarray(velocity.velocity(X) if isinstance(velocity, LpvDS) else velocity(X), dtype=float)
     if F.shape != X.shape:
         raise ValueError(f"velocity_errors: the velocity function returned shape {F.shape} for points {X.shape}")
-    return {"rmse": velocity_rmse(F, V), "e_dot": velocity_cosine_error(F, V), "predicted": F}
+    moving = moving_samples(V)
+    some = bool(moving.any())
+    return {"rmse": velocity_rmse(F, V), "e_dot": velocity_cosine_error(F, V),
+            "rmse_moving": velocity_rmse(F[moving], V[moving]) if some else float("nan"),
+            "e_dot_moving": velocity_cosine_error(F[moving], V[moving]) if some else float("nan"),
+            "moving_fraction": float(np.mean(moving)), "predicted": F}
 
 
 # ---------------------------------------------------------------- DTW
@@ -154,9 +179,41 @@ def final_distances(rollouts: Sequence[np.ndarray], attractor) -> np.ndarray:
     return np.asarray(out)
 
 
+def rollout_settings(demos: Sequence[np.ndarray], dt: float | None = None, *, velocity: VelocityField | None = None,
+                     horizon: float = ROLLOUT_HORIZON) -> dict:
+    """Rollout settings {dt [s], max_steps, tolerance [L]} scaled to demonstrations (N_i, M) [L].
+
+    speed: the median moving speed of the demos (finite differences with their sample time dt),
+    or of ``velocity`` (a DS) at the demo points when dt is None. dt: the demos' own dt, else
+    DEFAULT_ROLLOUT_DT. max_steps: at least DEFAULT_MAX_STEPS, and enough for ``horizon`` times the
+    longest demo's path length at that speed. tolerance: 1e-3 of the demos' extent (bounding-box
+    diagonal), at most DEFAULT_TOLERANCE: 1 mm on 1-m walks, as 1e-3 mm-units on LASA.
+    """
+    items = [demos] if isinstance(demos, np.ndarray) else list(demos)
+    X = _stack(items, "rollout_settings")
+    paths = [float(np.sum(np.linalg.norm(np.diff(np.asarray(d, float), axis=0), axis=1))) for d in items]
+    if dt is not None:
+        if not np.isfinite(dt) or dt <= 0:
+            raise ValueError(f"rollout_settings: dt is {dt}, expected > 0 [s]")
+        speeds = np.concatenate([np.linalg.norm(np.diff(np.asarray(d, float), axis=0), axis=1) / dt for d in items])
+    elif velocity is not None:
+        F = np.asarray(velocity.velocity(X) if isinstance(velocity, LpvDS) else velocity(X), dtype=float)
+        speeds = np.linalg.norm(F, axis=1)
+    else:
+        raise ValueError("rollout_settings: give dt (the demos' sample time [s]) or velocity (a DS)")
+    speed = float(np.median(speeds[speeds > MOVING_FRACTION * np.percentile(speeds, 95)])) if speeds.size else 0.0
+    step = float(dt) if dt is not None else DEFAULT_ROLLOUT_DT
+    steps = DEFAULT_MAX_STEPS
+    if speed > 0 and np.isfinite(speed):
+        steps = max(steps, int(np.ceil(horizon * max(paths) / speed / step)))
+    extent = float(np.linalg.norm(X.max(0) - X.min(0)))
+    tolerance = min(DEFAULT_TOLERANCE, 1e-3 * extent) if extent > 0 else DEFAULT_TOLERANCE
+    return {"dt": step, "max_steps": steps, "tolerance": tolerance}
+
+
 def evaluate_rollouts(velocity: VelocityField, demos: Sequence[np.ndarray], *, attractor=None,
                       start_index: int = DEFAULT_START_INDEX, dt: float = DEFAULT_ROLLOUT_DT,
-                      max_steps: int = DEFAULT_MAX_STEPS, tolerance: float = DEFAULT_TOLERANCE,
+                      max_steps: int | None = None, tolerance: float = DEFAULT_TOLERANCE,
                       window: int | None = DEFAULT_DTW_WINDOW, compare_from_start: bool = False) -> dict:
     """The ds-opt rollout metrics of one DS on demonstrations (N_i, M).
 
@@ -164,7 +221,12 @@ def evaluate_rollouts(velocity: VelocityField, demos: Sequence[np.ndarray], *, a
     compare_from_start, against its rows start_index..). Returns a dict of
     rollouts (list of (n_i, M)), dtw (n,) [L], final_distance (n,) [L], steps (n,) int and
     converged (n,) bool (final distance < tolerance). LpvDS: all in C++ (GIL released).
+    max_steps: None scales it to the data: at least DEFAULT_MAX_STEPS (ds-opt's 3000), and enough for
+    ROLLOUT_HORIZON x the longest demo's path at the DS's median moving speed along the demos (an LpvDS;
+    DEFAULT_MAX_STEPS for a velocity function).
     """
+    if max_steps is None:
+        max_steps = _scaled_steps(velocity, demos, dt)
     if isinstance(velocity, LpvDS):
         _check_lpv_attractor(velocity, attractor)
         return _learn.evaluate_rollouts(velocity, list(demos), dt=dt, max_steps=max_steps, tolerance=tolerance,
@@ -181,6 +243,21 @@ def evaluate_rollouts(velocity: VelocityField, demos: Sequence[np.ndarray], *, a
 
 
 # ---------------------------------------------------------------- helpers
+
+def _scaled_steps(velocity: VelocityField, demos: Sequence[np.ndarray], dt: float) -> int:
+    if not isinstance(velocity, LpvDS) or isinstance(demos, np.ndarray) or not len(demos) or not dt > 0:
+        return DEFAULT_MAX_STEPS  # a function of one point has no batch call; bad arguments are named further on
+    try:
+        X = _stack(demos, "demos")
+        speeds = np.linalg.norm(velocity.velocity(X), axis=1)
+    except ValueError:
+        return DEFAULT_MAX_STEPS
+    moving = speeds[speeds > MOVING_FRACTION * np.percentile(speeds, 95)]
+    if not moving.size or not np.isfinite(moving).all():
+        return DEFAULT_MAX_STEPS
+    path = max(float(np.sum(np.linalg.norm(np.diff(np.asarray(d, float), axis=0), axis=1))) for d in demos)
+    return max(DEFAULT_MAX_STEPS, int(np.ceil(ROLLOUT_HORIZON * path / float(np.median(moving)) / dt)))
+
 
 def _stack(x: Trajectories, field: str) -> np.ndarray:
     items = [x] if isinstance(x, np.ndarray) else list(x)

@@ -17,7 +17,8 @@ def _with_unit(name: str, unit: str) -> str:
 
 def plot_lpvds(fit, ax=None, *, dims: Sequence[int] = (0, 1), grid: int = 60, margin: float = 0.15,
                rollouts: bool = True, title: str | None = None, units: str = "", colorbar: bool = True,
-               legend: bool = True, density: float = 1.2):
+               legend: bool = True, density: float = 1.2, rollout_dt: float | None = None,
+               rollout_steps: int | None = None, rollout_tolerance: float | None = None):
     """Draw `fit` (an LpvDsFit from fit_lpvds) on a matplotlib Axes (created when None); returns it.
 
     dims: the two coordinates shown (the others are held at the attractor's values for the
@@ -26,6 +27,9 @@ def plot_lpvds(fit, ax=None, *, dims: Sequence[int] = (0, 1), grid: int = 60, ma
     none); the speed's colour bar is then in units/s. colorbar: a colour bar of the streamlines'
     speed beside the Axes. legend: a legend of demonstrations, Gaussians, streamlines, rollouts
     and attractor. density: the streamlines' density (matplotlib's streamplot; fewer below 1).
+    rollout_dt [s], rollout_steps, rollout_tolerance [L]: the rollouts' Euler step, step limit and stop
+    distance; None: metrics.rollout_settings of the fit's demos (the model's dt when known, else 0.01 s;
+    steps for 5x the longest demo at its median speed; 1e-3 of the extent, at most 1e-3).
     The demonstration points and the ellipses share their cluster's colour.
     """
     import matplotlib.pyplot as plt
@@ -67,8 +71,14 @@ def plot_lpvds(fit, ax=None, *, dims: Sequence[int] = (0, 1), grid: int = 60, ma
                              fill=False, color=colours[k], lw=1.2, zorder=4,
                              label=f"Gaussians (2-sigma, K = {fit.ds.K})" if k == 0 else "_nolegend_"))
     if rollouts:
+        from .metrics import rollout_settings
+
+        auto = rollout_settings(fit.positions, fit.ds.dt if fit.ds.dt > 0 else None, velocity=fit.ds)
+        settings = (auto["dt"] if rollout_dt is None else rollout_dt,
+                    auto["max_steps"] if rollout_steps is None else rollout_steps,
+                    auto["tolerance"] if rollout_tolerance is None else rollout_tolerance)
         for n, p in enumerate(fit.positions):
-            r = fit.ds.rollout(p[0], 0.01, 3000, 1e-3)
+            r = fit.ds.rollout(p[0], *settings)
             ax.plot(r[:, i], r[:, j], "r-", lw=1.2, zorder=5,
                     label="rollouts from the demo starts" if n == 0 else "_nolegend_")
     ax.plot(*fit.attractor[[i, j]], "k*", ms=12, zorder=6, label="attractor x*")

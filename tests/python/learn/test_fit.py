@@ -116,7 +116,7 @@ def test_a_step_matches_a_cvxpy_sdp_within_one_percent(lasa_dir):
 def test_velocities_estimated_when_not_given(lasa_dir):
     shape, _, _ = lasa(lasa_dir)
     pos = shape.positions([0, 1, 2])
-    fit = learn.fit_lpvds(pos, dt=shape.dt, subsample=2, seed=0)
+    fit = learn.fit_lpvds(pos, dt=shape.dt, subsample=2, seed=0, trim=False)  # rows as the true velocities
     assert fit.ds.stable
     vel = learn.subsample(shape.velocities([0, 1, 2]), 2)
     pred = [fit.ds.velocity(p) for p in fit.positions]
@@ -136,8 +136,10 @@ def test_degenerate_input_gives_a_sane_model_or_a_clear_error():
     # demos ending away from the attractor: shifted (default) or fitted as they are
     a = line + [0.3, -0.2]
     b = np.hstack([1 - t, -(1 - t)]) + [0.1, 0.1]
+    with pytest.warns(learn.DemonstrationWarning, match=r"demo 0 by 0\.3606, demo 1 by 0\.1414"):
+        shifted = learn.fit_lpvds([a, b], np.zeros(2), dt=0.01, seed=0)
     for align in (True, False):
-        fit = learn.fit_lpvds([a, b], np.zeros(2), dt=0.01, seed=0, align_ends=align)
+        fit = shifted if align else learn.fit_lpvds([a, b], np.zeros(2), dt=0.01, seed=0, align_ends=False)
         assert fit.ds.stable
         np.testing.assert_array_equal(fit.attractor, [0.0, 0.0])
         for p in fit.positions:

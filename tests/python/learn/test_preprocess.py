@@ -1,9 +1,13 @@
 """Preprocessing of demonstrations: velocity estimation accuracy on an analytic circle (with and
-without noise), subsampling, alignment to the attractor and input validation messages."""
+without noise), subsampling, alignment to the attractor (with its shift warning), trimming of
+standing-still starts and ends, the warning for stacked demos and input validation messages (transposition)."""
 import numpy as np
 import pytest
 
-from dshumanoid.learn import align_to_attractor, estimate_velocities, subsample, validate_demonstrations
+from dshumanoid import learn
+from dshumanoid.learn import (DemonstrationWarning, align_to_attractor, check_jumps, estimate_velocities, still_bounds,
+                             subsample, trim_still, validate_demonstrations)
+from dshumanoid.learn.preprocess import TRIM_RADIUS, TRIM_THRESHOLD
 
 
 def circle(n=1000, dt=0.003, radius=100.0, omega=2.0):
@@ -123,7 +127,8 @@ def test_subsample_rejects_empty_demos():
 def test_align_to_the_mean_final_point_as_ds_opt():
     a = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.1]])
     b = np.array([[5.0, 0.0], [3.0, 1.9]])
-    (sa, sb), att = align_to_attractor([a, b])
+    with pytest.warns(DemonstrationWarning, match=r"demo 0 by 0\.5099, demo 1 by 0\.5099"):
+        (sa, sb), att = align_to_attractor([a, b])
     np.testing.assert_allclose(att, [2.5, 2.0])
     np.testing.assert_array_equal(sa[-1], att)
     np.testing.assert_array_equal(sb[-1], att)
@@ -134,7 +139,8 @@ def test_align_to_the_mean_final_point_as_ds_opt():
 
 def test_align_to_a_given_attractor_and_single_demo():
     a = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])
-    shifted, att = align_to_attractor(a, [0.0, 0.0, 0.5])
+    with pytest.warns(DemonstrationWarning, match=r"demo 0 by 1\.5"):
+        shifted, att = align_to_attractor(a, [0.0, 0.0, 0.5])
     assert isinstance(shifted, np.ndarray)
     np.testing.assert_array_equal(shifted, [[-1.0, -1.0, -0.5], [0.0, 0.0, 0.5]])
     with pytest.raises(ValueError, match=r"attractor has shape \(2,\), expected \(3,\)"):
@@ -192,3 +198,86 @@ def test_estimated_velocities_of_every_lasa_demo_match_the_files(lasa_dir):
             rel = velocity_rmse(est[inner], demo.vel[inner]) / np.linalg.norm(demo.vel, axis=1).mean()
             worst = max(worst, rel)
     assert worst < 0.01
+
+
+def test_a_small_shift_does_not_warn_and_the_tolerance_is_an_option():
+    a = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])
+    b = a + [0.0, 0.01]  # ends 1 cm from a: 0.35 % of the extent, under the 2 % default
+    align_to_attractor([a, b])  # warnings are errors in the tests
+    with pytest.warns(DemonstrationWarning, match=r"by more than 0\.001 \[L\]: demo 0 by 0\.005, demo 1 by 0\.005"):
+        align_to_attractor([a, b], tolerance=1e-3)
+
+
+# ---------------------------------------------------------------- trimming, jumps, transposition
+
+def walk_with_rests(rng, still=(100, 150), noise=1e-4):
+    """A straight 2-m walk at up to 0.5 m/s (dt 0.01 s) with a smooth start and stop, standing still before and after."""
+    dt = 0.01
+    tau = np.linspace(0, 1, 800)
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    walk = np.outer(s, [2.0, 0.0])
+    x = np.vstack([np.repeat(walk[:1], still[0], 0), walk, np.repeat(walk[-1:], still[1], 0)])
+    return x + rng.normal(scale=noise, size=x.shape), dt
+
+
+def test_trim_cuts_the_standing_still_start_and_end_with_hysteresis(rng):
+    x, dt = walk_with_rests(rng)
+    v = estimate_velocities(x, dt, zero_final_velocity=False)
+    first, last = still_bounds(v)
+    speed = np.linalg.norm(v, axis=1)
+    high = TRIM_THRESHOLD * np.percentile(speed, 95)
+    # the rests are cut (motion starts at row 100, ends at row 899) ...
+    assert 100 <= first < 200 and 800 < last <= 900, (first, last)
+    # ... but the ramps below the start threshold and above the lower (hysteresis) one are kept
+    assert speed[first] < high and speed[last] < high
+    assert first < np.flatnonzero(speed > high)[0] and last > np.flatnonzero(speed > high)[-1]
+    trimmed = trim_still(x, dt)
+    np.testing.assert_array_equal(trimmed, x[first:last + 1])
+    # no hysteresis (low = high): a shorter cut part
+    f1, l1 = still_bounds(v, hysteresis=1.0)
+    assert f1 > first and l1 < last
+    with pytest.raises(ValueError, match=r"hysteresis is 0, expected in \(0, 1\]"):
+        still_bounds(v, hysteresis=0)
+
+
+def test_trim_keeps_a_slow_approach_that_still_travels():
+    t = np.linspace(0, 10, 1001)
+    x = np.outer(np.exp(-t), [1.0, 0.5])  # an exponential approach: slow at the end, never still
+    v = np.gradient(x, t, axis=0)
+    first, last = still_bounds(v, x)
+    assert np.linalg.norm(x[last] - x[-1]) <= TRIM_RADIUS * np.linalg.norm(x.max(0) - x.min(0)) + 1e-12
+    assert still_bounds(v)[1] < last  # speed alone would cut the approach
+
+
+def test_fit_lpvds_trims_walking_demos(rng):
+    demos = [walk_with_rests(rng)[0] + [0.0, dy] for dy in (0.0, 0.02)]
+    fit = learn.fit_lpvds(demos, [2.0, 0.0], dt=0.01, seed=0)
+    assert all(len(p) < len(d) - 150 for p, d in zip(fit.positions, demos))
+    assert [b[0] for b in fit.trimmed] == [still_bounds(estimate_velocities(d, 0.01), d)[0] for d in demos]
+    full = learn.fit_lpvds(demos, [2.0, 0.0], dt=0.01, seed=0, trim=False)
+    assert [len(p) for p in full.positions] == [len(d) for d in demos]
+    with pytest.raises(ValueError, match="trim must be True, False or a dict of threshold"):
+        learn.fit_lpvds(demos, dt=0.01, trim={"speed": 1})
+
+
+def test_stacked_demos_warn_of_the_jump():
+    t = np.linspace(0, 1, 100)[:, None]
+    a = np.hstack([1 - t, 2 * (1 - t)])
+    b = np.hstack([-(1 - t), 1 - t])
+    with pytest.warns(DemonstrationWarning, match=r"demo 0 jumps 1 time\(s\) in position \(1\.414 between rows 99 and "
+                                                  r"100.*stacked into one array\? Pass them as a list"):
+        found = check_jumps(np.vstack([a, b]))
+    assert found == [(0, 100, pytest.approx(np.sqrt(2)))]
+    check_jumps([a, b])  # no warning: warnings are errors here
+    with pytest.warns(DemonstrationWarning, match="fit_lpvds: demo 0 jumps"):
+        learn.fit_lpvds(np.vstack([a, b]), np.zeros(2), dt=0.01, seed=0, align_ends=False)
+
+
+def test_transposed_input_is_named_with_its_shape():
+    x = np.zeros((3, 673))
+    with pytest.raises(ValueError, match=r"demo 0: positions has shape \(3, 673\).*transposed\? Points are rows, \(N, M\); "
+                                         r"pass its \.T, shape \(673, 3\)"):
+        learn.fit_lpvds(x, dt=0.01)
+    good = np.random.default_rng(0).normal(size=(5, 3))
+    with pytest.raises(ValueError, match=r"demo 1: positions has M = 5 .*expected M = 3.*transposed\? it has shape \(3, 5\)"):
+        validate_demonstrations([good, good.T])
