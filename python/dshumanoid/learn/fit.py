@@ -182,8 +182,8 @@ def fit_lpvds(trajectories: Sequence[np.ndarray] | np.ndarray, attractor=None, *
     velocities: (N_i, M) [L/s] like trajectories; when None they are estimated, which needs dt.
     dt: sample time [s] (one value or one per demonstration), used to estimate velocities.
     subsample: keep every subsample-th point (after velocity estimation).
-    trim: cut each demo's standing-still start and end (preprocess.still_bounds: the speed, averaged
-        over 25 samples, above 0.1 x its 95th percentile starts the motion, which is extended while
+    trim: cut each demo's standing-still start and end (preprocess.still_bounds: the speed of the velocity
+        averaged over 25 samples, above 0.1 x its 95th percentile starts the motion, which is extended while
         above half that; only samples within 0.5 % of the extent of the demo's end point count as
         still); True, False, or a dict of still_bounds' threshold, hysteresis, min_speed [L/s],
         window [samples], radius. Without it the rest samples of walking demos get components of their

@@ -45,7 +45,7 @@ DEFAULT_POLYORDER = 3
 # TRIM_HYSTERESIS x that threshold, so the acceleration and braking ramps are kept.
 TRIM_THRESHOLD = 0.1
 TRIM_HYSTERESIS = 0.5
-TRIM_SPEED_WINDOW = 25       # moving average of the speed [samples]: noise spikes do not start motion
+TRIM_SPEED_WINDOW = 25       # moving average of the velocity [samples]: noise spikes do not start motion
 TRIM_REFERENCE_PERCENTILE = 95
 TRIM_RADIUS = 0.005          # only samples within this fraction of the extent of the demo's end are "still"
 
@@ -140,11 +140,12 @@ def still_bounds(velocities: np.ndarray, positions: np.ndarray | None = None, *,
                  window: int = TRIM_SPEED_WINDOW, radius: float = TRIM_RADIUS) -> tuple[int, int]:
     """(first, last) row of the moving part of one demonstration from its velocities (N, M) [L/s].
 
-    The speed |v| is averaged over ``window`` samples (centred). The demo starts moving where this
-    speed first exceeds the threshold ``high`` = threshold x (its 95th percentile), or ``min_speed``
-    [L/s] when given; ``first`` is then moved back to the last row whose speed is below
+    The speed is |v| of the velocity averaged over ``window`` samples (centred; the noise of a
+    standing robot cancels in the average, its norm's would not). The demo starts moving where this
+    speed first stays above the threshold ``high`` for ``window`` samples in a row; high = threshold x
+    (its 95th percentile), or ``min_speed`` [L/s] when given. ``first`` is then moved back to the last row whose speed is below
     ``low`` = hysteresis x high (the start of the acceleration). ``last`` is found the same way from
-    the end (the last row above high, moved forward while above low: the end of the braking).
+    the end (the last such run above high, moved forward while above low: the end of the braking).
     positions (N, M) [L], when given: only standing still is cut, i.e. samples within ``radius`` x the
     demo's extent (bounding-box diagonal) of its first (at the start) or last point (at the end); a
     slow but travelling approach to the attractor is kept, so that the trimmed demo still ends there.
@@ -157,10 +158,11 @@ def still_bounds(velocities: np.ndarray, positions: np.ndarray | None = None, *,
         raise ValueError(f"still_bounds: hysteresis is {hysteresis}, expected in (0, 1] (low = hysteresis x high)")
     if int(window) != window or window < 1:
         raise ValueError(f"still_bounds: window is {window!r}, expected an integer >= 1 [samples]")
+    w = min(int(window), len(v))
+    if w > 1:  # the velocity (not its norm) averaged: zero-mean noise cancels, a walk does not
+        padded = np.pad(v, ((w // 2, w - 1 - w // 2), (0, 0)), mode="edge")
+        v = np.column_stack([np.convolve(padded[:, j], np.full(w, 1.0 / w), mode="valid") for j in range(v.shape[1])])
     speed = np.linalg.norm(v, axis=1)
-    w = min(int(window), len(speed))
-    if w > 1:
-        speed = np.convolve(np.pad(speed, (w // 2, w - 1 - w // 2), mode="edge"), np.full(w, 1.0 / w), mode="valid")
     if min_speed is not None:
         if not np.isfinite(min_speed) or min_speed <= 0:
             raise ValueError(f"still_bounds: min_speed is {min_speed}, expected > 0 [L/s]")
@@ -171,10 +173,13 @@ def still_bounds(velocities: np.ndarray, positions: np.ndarray | None = None, *,
                              "demo's 95th-percentile speed)")
         high = threshold * float(np.percentile(speed, TRIM_REFERENCE_PERCENTILE))
     low = hysteresis * high
-    above = np.flatnonzero(speed > high)
-    if high <= 0 or above.size == 0:
+    # moving: above high for `window` samples in a row (an edge artefact or a spike is shorter)
+    run = max(1, min(w, len(speed)))
+    sustained = np.convolve((speed > high).astype(float), np.ones(run), mode="valid") >= run - 0.5
+    starts = np.flatnonzero(sustained)
+    if high <= 0 or starts.size == 0:
         return 0, len(speed) - 1
-    first, last = int(above[0]), int(above[-1])
+    first, last = int(starts[0]), int(starts[-1]) + run - 1
     while first > 0 and speed[first - 1] > low:
         first -= 1
     while last < len(speed) - 1 and speed[last + 1] > low:

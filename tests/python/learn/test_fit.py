@@ -199,3 +199,44 @@ def test_misspelt_clustering_option_is_named_with_a_hint():
     pos, vel = demos_of(known_lpvds(2), [[4.0, 3.0], [3.0, -3.0]])
     with pytest.raises(ValueError, match=r"unknown clustering option\(s\) 'sweps' \(did you mean 'sweeps'\?\)"):
         learn.fit_lpvds(pos, np.zeros(2), velocities=vel, clustering={"sweps": 3})
+
+
+def test_dt_is_kept_on_the_model_and_in_its_file(tmp_path):
+    t = np.linspace(0, 1, 200)[:, None]
+    line = np.hstack([1 - t, 2 * (1 - t)])
+    fit = learn.fit_lpvds(line, dt=0.01, seed=0, subsample=2)
+    assert fit.ds.dt == pytest.approx(0.02)  # the sample time of the training points
+    fit.ds.save(tmp_path / "line.yml")
+    assert LpvDS.load(tmp_path / "line.yml").dt == pytest.approx(0.02)
+    assert learn.fit_lpvds(line, velocities=np.gradient(line, 0.01, axis=0), seed=0).ds.dt == 0  # unknown
+    copy = learn.with_model_fields(fit.ds, dt=0.5)
+    np.testing.assert_array_equal(copy.A, fit.ds.A)
+    np.testing.assert_array_equal(copy.P, fit.ds.P)
+    assert copy.dt == 0.5 and copy.name == fit.ds.name
+
+
+def test_e_dot_is_reported_on_all_and_on_moving_samples():
+    rng = np.random.default_rng(3)
+    t = np.linspace(0, 1, 300)[:, None]
+    line = np.hstack([1 - t, 2 * (1 - t)])
+    rest = np.repeat(line[-1:], 300, axis=0) + rng.normal(scale=1e-4, size=(300, 2))
+    demo = np.vstack([line, rest])
+    vel = np.gradient(demo, 0.01, axis=0)
+    fit = learn.fit_lpvds(demo, np.zeros(2), velocities=vel, seed=0, trim=False, align_ends=False)
+    errors = learn.velocity_errors(fit.ds, fit.positions, fit.velocities)
+    assert fit.e_dot["all"] == pytest.approx(errors["e_dot"])
+    assert fit.e_dot["moving"] == pytest.approx(errors["e_dot_moving"])
+    # the noisy rest's directions are random: they dominate e_dot on all samples
+    assert fit.e_dot["moving"] < 0.05 < fit.e_dot["all"]
+    assert 0.4 < errors["moving_fraction"] < 0.6
+
+
+def test_the_merge_pass_takes_k_down_on_dense_demos():
+    true = known_lpvds(2)
+    pos, vel = demos_of(true, [[6, 4], [5, -3], [-3, 5]])
+    plain = learn.fit_lpvds(pos, np.zeros(2), velocities=vel, seed=0)
+    merged = learn.fit_lpvds(pos, np.zeros(2), velocities=vel, seed=0, merge=True)
+    assert merged.K <= plain.K // 2, (plain.K, merged.K)
+    assert merged.ds.stable and len(np.unique(np.concatenate(merged.labels))) == merged.K
+    with pytest.raises(ValueError, match="merge must be True, False or a tolerance > 0, got -1"):
+        learn.fit_lpvds(pos, np.zeros(2), velocities=vel, merge=-1)

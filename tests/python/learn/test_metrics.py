@@ -6,6 +6,8 @@ import pytest
 
 from dshumanoid.ds import LpvDS
 from dshumanoid.learn import (
+    moving_samples,
+    rollout_settings,
     dtw_distance,
     dtw_distances,
     evaluate_rollouts,
@@ -16,6 +18,7 @@ from dshumanoid.learn import (
     velocity_errors,
     velocity_rmse,
 )
+from dshumanoid.learn.metrics import DEFAULT_MAX_STEPS
 
 
 def reference_dtw(s, t, window=None):
@@ -205,3 +208,28 @@ def test_rollout_rejects_bad_settings():
         rollout(linear_ds(np.zeros(2)), np.ones(2), dt=0.0)
     with pytest.raises(ValueError, match=r"rollout 0: shape \(3,\), expected \(n >= 1, 2\)"):
         final_distances([np.zeros(3)], np.zeros(2))
+
+
+def test_rollout_steps_scale_with_the_data():
+    # a slow DS over a long way (rate 0.05 /s from 4 m): 3000 steps of 0.01 s end 4 exp(-1.5) = 0.89 m short
+    ds = LpvDS(np.array([1.0]), np.zeros((1, 2)), np.eye(2)[None], -0.05 * np.eye(2)[None], np.zeros(2))
+    demo = np.linspace([4.0, 0.0], [0.0, 0.0], 400)
+    short = evaluate_rollouts(ds, [demo], start_index=0, max_steps=DEFAULT_MAX_STEPS)
+    scaled = evaluate_rollouts(ds, [demo], start_index=0)
+    assert not short["converged"][0] and short["final_distance"][0] > 0.8
+    assert scaled["converged"][0] and scaled["steps"][0] > DEFAULT_MAX_STEPS
+    walk = np.linspace([4.0, 0.0], [0.0, 0.0], 4000)  # 0.1 m/s at dt 0.01 s: 40 s
+    s = rollout_settings([walk], 0.01)
+    assert s["dt"] == 0.01 and s["max_steps"] == pytest.approx(5 * 39.99 / 0.01, abs=2)  # 5 x 3999 steps of 0.01 s
+    assert s["tolerance"] == pytest.approx(1e-3)
+    assert rollout_settings([walk], velocity=ds)["max_steps"] > DEFAULT_MAX_STEPS  # the DS's speed along the demo
+    lasa_like = np.linspace([40.0, 0.0], [0.0, 0.0], 201)  # 2 s: 5 x 2 s is under 3000 steps of 0.01 s
+    assert rollout_settings([lasa_like], 0.01)["max_steps"] == DEFAULT_MAX_STEPS
+    with pytest.raises(ValueError, match="give dt"):
+        rollout_settings([demo])
+
+
+def test_moving_samples_leave_out_the_rest():
+    v = np.vstack([np.ones((30, 2)), np.full((70, 2), 1e-4)])
+    mask = moving_samples(v)
+    assert mask[:30].all() and not mask[30:].any()

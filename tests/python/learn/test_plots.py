@@ -101,3 +101,17 @@ def test_the_checker_on_small_figures():
     assert figure_problems(fig)[-1] == "'a [m]': '_child1' is coloured by a value without a colour bar"
     fig.colorbar(mesh, ax=axes[0], label="density [1/m^2]")
     assert all("colour bar" not in p for p in figure_problems(fig))
+
+
+def test_rollout_settings_of_the_plot_are_options(fit):
+    def rollout_lines(ax):
+        return [line for line in ax.get_lines() if line.get_color() == "r"]
+
+    _, ax = plt.subplots()
+    learn.plot_lpvds(fit, ax, rollout_dt=0.01, rollout_steps=10, colorbar=False)
+    assert {len(line.get_xdata()) for line in rollout_lines(ax)} == {11}  # x0 and 10 steps
+    _, ax = plt.subplots()
+    learn.plot_lpvds(fit, ax, colorbar=False)  # scaled to the demos: every rollout reaches the attractor
+    for line in rollout_lines(ax):
+        end = np.array([line.get_xdata()[-1], line.get_ydata()[-1]])
+        assert np.linalg.norm(end - fit.attractor) < 1e-3

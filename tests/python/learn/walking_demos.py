@@ -43,13 +43,22 @@ def walking_demos(models_dir: Path, target: str, seed: int = 0) -> tuple[list[np
     return demos, float(ds.dt), ds.attractor.copy()
 
 
+def by_arc_length(path: np.ndarray, n: int = 200) -> np.ndarray:
+    """n points evenly spaced along the path (its shape without its timing)."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    if s[-1] <= 0:
+        return np.repeat(path[:1], n, axis=0)
+    u = np.linspace(0, s[-1], n)
+    return np.column_stack([np.interp(u, s, path[:, j]) for j in range(path.shape[1])])
+
+
 def leave_one_out(demos: list[np.ndarray], dt: float, attractor: np.ndarray, **options) -> dict:
     """Each demo left out in turn: K of each fit, the held-out demo's DTW [m] (rollout from its first
     moving point against its moving part), final distance [m], and e_dot on all / moving samples of
     the training demos."""
     from dshumanoid import learn
 
-    out = {"K": [], "dtw": [], "final": [], "e_dot_all": [], "e_dot_moving": [], "fit_s": []}
+    out = {"K": [], "dtw": [], "path_distance": [], "final": [], "e_dot_all": [], "e_dot_moving": [], "fit_s": []}
     for i in range(len(demos)):
         train = [d for j, d in enumerate(demos) if j != i]
         fit = learn.fit_lpvds(train, attractor, dt=dt, seed=0, **options)
@@ -58,6 +67,9 @@ def leave_one_out(demos: list[np.ndarray], dt: float, attractor: np.ndarray, **o
         ro = learn.evaluate_rollouts(fit.ds, [held], start_index=0, **learn.rollout_settings(train, dt))
         out["K"].append(fit.K)
         out["dtw"].append(float(ro["dtw"][0]))
+        # DTW's sum grows with the samples a slow stretch adds; per point of 200 by arc length it is
+        # the mean distance between the two paths [m]
+        out["path_distance"].append(learn.dtw_distance(by_arc_length(ro["rollouts"][0]), by_arc_length(held)) / 200)
         out["final"].append(float(ro["final_distance"][0]))
         out["e_dot_all"].append(fit.e_dot["all"])
         out["e_dot_moving"].append(fit.e_dot["moving"])
@@ -78,7 +90,8 @@ def main(models_dir: Path) -> None:
         for label, options in (("before", BEFORE), ("trim", {}), ("trim + merge", dict(merge=True))):
             r = leave_one_out(demos, dt, att, **options)
             print(f"{target} (original K = {K0}) {label}: K {r['K']}, held-out DTW [m] "
-                  f"{np.round(r['dtw'], 1).tolist()} (mean {np.mean(r['dtw']):.1f}), final distance [m] "
+                  f"{np.round(r['dtw'], 1).tolist()} (mean {np.mean(r['dtw']):.1f}), path distance [m] "
+                  f"{np.round(r['path_distance'], 3).tolist()} (mean {np.mean(r['path_distance']):.3f}), final distance [m] "
                   f"max {max(r['final']):.3f}, e_dot all {np.mean(r['e_dot_all']):.3f} moving "
                   f"{np.mean(r['e_dot_moving']):.3f}, fit {max(r['fit_s']):.2f} s max")
 
