@@ -2,14 +2,12 @@
 original navigation models walked from their stored starts, standing still before and after), and
 its learned models loaded with their Lyapunov matrix. Needs the shared data (skips without it,
 fails on CI)."""
-import warnings
-
 import numpy as np
 import pytest
 
 from dshumanoid import learn
 from shared_data import require_shared_data
-from walking_demos import original_model, walking_demos
+from walking_demos import WALKING, original_model, walking_demos
 
 
 @pytest.fixture(scope="module")
@@ -23,13 +21,16 @@ def right(models_dir):
     return demos[:3], dt, attractor
 
 
-def test_trimming_the_rests_takes_k_down_and_keeps_dt(right):
+def test_trimming_the_rests_takes_k_down_and_keeps_dt(right, models_dir):
     demos, dt, attractor = right
     plain = learn.fit_lpvds(demos, attractor, dt=dt, seed=0, trim=False)
     fit = learn.fit_lpvds(demos, attractor, dt=dt, seed=0)
     merged = learn.fit_lpvds(demos, attractor, dt=dt, seed=0, merge=True)
     assert fit.K < plain.K and merged.K < fit.K, (plain.K, fit.K, merged.K)
     assert merged.K <= 10
+    # the prior scaled to a walk (wider expected clusters): K within 2x of the original's (3)
+    walking = learn.fit_lpvds(demos, attractor, dt=dt, seed=0, **WALKING)
+    assert walking.K <= 2 * original_model(models_dir, "nav-target1-right").K and walking.ds.stable, walking.K
     assert fit.ds.dt == dt and merged.ds.stable
     # e_dot on all samples is dominated by the rests; on the moving ones it is small
     assert plain.e_dot["moving"] < 0.1 < plain.e_dot["all"]

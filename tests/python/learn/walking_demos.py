@@ -5,7 +5,8 @@ them, sampled at the models' dt, standing still (with sensor noise) for a while 
 at the end, as a real recording has it.
 
 Run as a script (PYTHONPATH=python:tests/python) it prints the numbers of docs/usage.md's table:
-K, leave-one-out DTW, e_dot and rollout convergence before (trimming and merging off) and after.
+K, leave-one-out DTW and path distance, e_dot and rollout convergence before (trimming and
+merging off) and with the new options.
 """
 from __future__ import annotations
 
@@ -78,6 +79,7 @@ def leave_one_out(demos: list[np.ndarray], dt: float, attractor: np.ndarray, **o
 
 
 BEFORE = dict(trim=False, merge=False)   # the pipeline as it was: every sample, no merge pass
+WALKING = dict(clustering={"prior_spread": 1.0})  # wider expected clusters for a walk's gentle curves
 
 
 def main(models_dir: Path) -> None:
@@ -87,7 +89,8 @@ def main(models_dir: Path) -> None:
     for target in TARGETS:
         demos, dt, att = walking_demos(models_dir, target)
         K0 = original_model(models_dir, target).K
-        for label, options in (("before", BEFORE), ("trim", {}), ("trim + merge", dict(merge=True))):
+        for label, options in (("before", BEFORE), ("trim (default)", {}), ("trim + merge", dict(merge=True)),
+                               ("trim + prior_spread 1", WALKING)):
             r = leave_one_out(demos, dt, att, **options)
             print(f"{target} (original K = {K0}) {label}: K {r['K']}, held-out DTW [m] "
                   f"{np.round(r['dtw'], 1).tolist()} (mean {np.mean(r['dtw']):.1f}), path distance [m] "
