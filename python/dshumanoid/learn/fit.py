@@ -164,7 +164,7 @@ CLUSTERING_OPTIONS = ("alpha", "length_scale", "neighbours", "sweeps", "seed", "
                       "min_cluster_size", "max_points", "direction_weight")
 
 
-TRIM_OPTIONS = ("threshold", "hysteresis", "min_speed", "window", "radius")
+TRIM_OPTIONS = ("threshold", "hysteresis", "min_speed", "window", "radius", "min_still")
 MERGE_TOLERANCE = 0.002  # merge_components' default: each merge adds at most 0.2 % of the data's sum of |xdot|^2 as squared error
 
 
@@ -185,9 +185,9 @@ def fit_lpvds(trajectories: Sequence[np.ndarray] | np.ndarray, attractor=None, *
     trim: cut each demo's standing-still start and end (preprocess.still_bounds: the speed of the velocity
         averaged over 25 samples, above 0.1 x its 95th percentile starts the motion, which is extended while
         above half that; only samples within 0.5 % of the extent of the demo's end point count as
-        still); True, False, or a dict of still_bounds' threshold, hysteresis, min_speed [L/s],
-        window [samples], radius. Without it the rest samples of walking demos get components of their
-        own (K 21-34 instead of the original's 3-5 on the nav-target1 demos; docs/usage.md).
+        still, and only 50 or more of them are cut); True, False, or a dict of still_bounds'
+        threshold, hysteresis, min_speed [L/s], window [samples], radius, min_still [samples]. Without it the rests of walking demos get components of their own
+        and dominate e_dot (docs/usage.md, "Walking demonstrations").
     align_ends: translate each demonstration so that it ends at the attractor (ds-opt's practice;
         with False, demos that end elsewhere are fitted as they are and still converge to x*).
     shift_tolerance: a demo shifted by more than this [L] to end at the attractor gets a
@@ -195,7 +195,7 @@ def fit_lpvds(trajectories: Sequence[np.ndarray] | np.ndarray, attractor=None, *
     merge: merge neighbouring clusters (along a demo) while one least-squares linear DS for the pair
         raises the squared velocity error by less than MERGE_TOLERANCE (0.002, or the float given) of
         the data's sum of |xdot|^2 (merge_components); False (default) keeps PC-GMM's clusters. On
-        the nav-target1 walking demos True takes K from 12-19 to 7-10 (docs/usage.md); off by default
+        the nav-target1 walking demos True takes K from 13-18 to 7-10 (docs/usage.md); off by default
         as it costs accuracy on smooth data (a known 3-component DS: velocity RMSE 0.02-0.03 -> 0.05-0.14).
     lyapunov: "estimate" (from the data first, as ds-opt does for LASA; on the 26 LASA shapes it
         gave test e_dot 0.058 and DTWD 2589 mm against 0.083 and 3690 with P = I, at a test RMSE
@@ -210,6 +210,8 @@ def fit_lpvds(trajectories: Sequence[np.ndarray] | np.ndarray, attractor=None, *
     attractor_component: move the component nearest to the attractor onto it and give it a
         symmetric A (ds-opt's "first Gaussian at the attractor").
     clustering: keyword arguments for fit_pc_gmm (alpha, prior_spread, neighbours, sweeps, ...).
+        {"prior_spread": 1.0} (wider expected clusters than LASA's 0.3) keeps K within 2x of the
+        original's on walking demos (4-6 against 3 and 5; docs/usage.md).
     verbose: log progress at INFO on the logger ``dshumanoid.learn.fit`` (printed to stderr when the
         application has not configured logging); without it the same lines go to DEBUG.
 

@@ -48,6 +48,7 @@ TRIM_HYSTERESIS = 0.5
 TRIM_SPEED_WINDOW = 25       # moving average of the velocity [samples]: noise spikes do not start motion
 TRIM_REFERENCE_PERCENTILE = 95
 TRIM_RADIUS = 0.005          # only samples within this fraction of the extent of the demo's end are "still"
+TRIM_MIN_STILL = 50          # fewer still samples are kept: LASA's strokes cut 0-27 samples, 2.5 s of standing ~240
 
 # check_jumps: a step longer than JUMP_FACTOR x the median step and JUMP_EXTENT x the demo's extent
 # is a jump (a vstack of demos jumps from one end to the next start).
@@ -137,7 +138,8 @@ def estimate_velocities(positions: Demos, dt: float | Sequence[float], *,
 
 def still_bounds(velocities: np.ndarray, positions: np.ndarray | None = None, *, threshold: float = TRIM_THRESHOLD,
                  hysteresis: float = TRIM_HYSTERESIS, min_speed: float | None = None,
-                 window: int = TRIM_SPEED_WINDOW, radius: float = TRIM_RADIUS) -> tuple[int, int]:
+                 window: int = TRIM_SPEED_WINDOW, radius: float = TRIM_RADIUS,
+                 min_still: int = TRIM_MIN_STILL) -> tuple[int, int]:
     """(first, last) row of the moving part of one demonstration from its velocities (N, M) [L/s].
 
     The speed is |v| of the velocity averaged over ``window`` samples (centred; the noise of a
@@ -149,7 +151,8 @@ def still_bounds(velocities: np.ndarray, positions: np.ndarray | None = None, *,
     positions (N, M) [L], when given: only standing still is cut, i.e. samples within ``radius`` x the
     demo's extent (bounding-box diagonal) of its first (at the start) or last point (at the end); a
     slow but travelling approach to the attractor is kept, so that the trimmed demo still ends there.
-    A demo that never exceeds ``high`` is kept whole: (0, N - 1).
+    A still part shorter than ``min_still`` samples is kept (a demo that sets off at once, as LASA's
+    strokes do, loses nothing). A demo that never exceeds ``high`` is kept whole: (0, N - 1).
     """
     v = np.asarray(velocities, dtype=float)
     if v.ndim != 2 or v.shape[0] < 1:
@@ -195,13 +198,17 @@ def still_bounds(velocities: np.ndarray, positions: np.ndarray | None = None, *,
         away = np.flatnonzero(np.linalg.norm(x[last + 1:] - x[-1], axis=1) > r)
         if away.size:
             last = last + 1 + int(away[-1]) + 1
+    if first < min_still:
+        first = 0
+    if len(speed) - 1 - last < min_still:
+        last = len(speed) - 1
     return first, last
 
 
 def trim_still(positions: Demos, dt: float | Sequence[float] | None = None, *, velocities: Demos | None = None,
                threshold: float = TRIM_THRESHOLD, hysteresis: float = TRIM_HYSTERESIS,
-               min_speed: float | None = None, window: int = TRIM_SPEED_WINDOW,
-               return_bounds: bool = False):
+               min_speed: float | None = None, window: int = TRIM_SPEED_WINDOW, radius: float = TRIM_RADIUS,
+               min_still: int = TRIM_MIN_STILL, return_bounds: bool = False):
     """Demonstrations without their standing-still start and end (see still_bounds for the rule).
 
     velocities: (N_i, M) [L/s] like positions; when None they are estimated with dt
@@ -216,8 +223,8 @@ def trim_still(positions: Demos, dt: float | Sequence[float] | None = None, *, v
         if dt is None:
             raise ValueError("trim_still: give velocities, or dt [s] to estimate them from the positions")
         vel = estimate_velocities(checked, dt, zero_final_velocity=False)
-    bounds = [still_bounds(v, p, threshold=threshold, hysteresis=hysteresis, min_speed=min_speed, window=window)
-              for p, v in zip(checked, vel)]
+    bounds = [still_bounds(v, p, threshold=threshold, hysteresis=hysteresis, min_speed=min_speed, window=window,
+                           radius=radius, min_still=min_still) for p, v in zip(checked, vel)]
     out = [p[a:b + 1].copy() for p, (a, b) in zip(checked, bounds)]
     result = out[0] if single else out
     return (result, bounds) if return_bounds else result

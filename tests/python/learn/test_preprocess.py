@@ -281,3 +281,11 @@ def test_transposed_input_is_named_with_its_shape():
     good = np.random.default_rng(0).normal(size=(5, 3))
     with pytest.raises(ValueError, match=r"demo 1: positions has M = 5 .*expected M = 3.*transposed\? it has shape \(3, 5\)"):
         validate_demonstrations([good, good.T])
+
+
+def test_a_short_still_start_is_kept(rng):
+    x, dt = walk_with_rests(rng, still=(30, 150))
+    v = estimate_velocities(x, dt, zero_final_velocity=False)
+    first, last = still_bounds(v, x)
+    assert first == 0 and last < len(x) - 100  # 30 still samples (< 50) kept, the 150 at the end cut
+    assert still_bounds(v, x, min_still=10)[0] > 20
