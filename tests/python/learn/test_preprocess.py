@@ -283,9 +283,10 @@ def test_transposed_input_is_named_with_its_shape():
         validate_demonstrations([good, good.T])
 
 
-def test_a_short_still_start_is_kept(rng):
-    x, dt = walk_with_rests(rng, still=(30, 150))
-    v = estimate_velocities(x, dt, zero_final_velocity=False)
+def test_a_short_still_start_is_kept():
+    walk = np.linspace([0.0, 0.0], [2.0, 0.0], 800)  # sets off at once at 0.25 m/s (dt 0.01 s)
+    x = np.vstack([np.repeat(walk[:1], 30, axis=0), walk, np.repeat(walk[-1:], 150, axis=0)])
+    v = estimate_velocities(x, 0.01, zero_final_velocity=False)
     first, last = still_bounds(v, x)
-    assert first == 0 and last < len(x) - 100  # 30 still samples (< 50) kept, the 150 at the end cut
-    assert still_bounds(v, x, min_still=10)[0] > 20
+    assert first == 0 and 825 < last <= 845  # 30 still samples (< 50) kept, the 150 at the end cut (walk ends at 829)
+    assert 15 < still_bounds(v, x, min_still=10)[0] <= 30
