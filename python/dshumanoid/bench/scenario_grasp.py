@@ -3,8 +3,9 @@
 The loop is the scenario's own (MuJoCo at 1 kHz, the C++ GraspController at 200 Hz, every 5
 physics steps) stripped of logging: sensors -> controller tick -> targets -> 5 physics steps,
 ticked flat (GraspController.step_flat: sensordata -> tick -> ctrl through the port's SensorLayout, as
-sim.loop.run does), then
-once more through the sensor dict (read_sensors -> step -> write_joint_targets) for its glue cost. The box is reached, squeezed, lifted and held; 3 s into the hold a "person" grips it (a
+sim.loop.run does), then once more through the sensor dict (read_sensors -> step ->
+write_joint_targets) for its glue cost. The box is reached, squeezed, lifted and held; 3 s into
+the hold a "person" grips it (a
 force-limited spring-damper), moves it 10 cm to the left in 2 s and lets go (as in `dshumanoid run
 grasp`). `samples` is the number of SIMULATED SECONDS (default
 15; the hold starts at ~7-8 s).
@@ -46,8 +47,9 @@ def _stats_ms(a) -> dict:
 
 
 def _loop(model, q0, duration: float, control_every: int, flat: bool):
-    """One timed run of the loop; flat: the tick without a sensor dict (RobotPort.step_controller, as
-    sim.loop.run ticks a GraspController), else read_sensors -> step -> write_joint_targets."""
+    """One timed run of the loop; flat: the tick without a sensor dict (GraspController.step_flat on the
+    world's sensordata and ctrl, as sim.loop.run ticks a GraspController), else read_sensors -> step ->
+    write_joint_targets."""
     from ..scenarios import grasp
     from ..sim.backend import MujocoBackend
 
