@@ -144,7 +144,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="simulated seconds per trial (grasp: default 12; push: seconds after the push, "
                            "default 5)")
     camp.add_argument("--moves", action="store_true", help="grasp: a person moves the box while it is held, "
-                                                           "then lets go (drawn per trial)")
+                                                           "then lets go, or takes it away when it ends out of reach "
+                                                           "(drawn per trial)")
     camp.add_argument("--pushes", action="store_true", help="grasp: a sideways push on the pelvis while holding "
                                                             "(drawn per trial)")
     camp.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
@@ -240,7 +241,7 @@ def _campaign(args) -> int:
     if "success_rate_reachable" in s and s["reachable"]:
         line += (f"; of the {s['reachable']} reachable: {100 * s['success_rate_reachable']:.0f} %")
     if "success_rate_feasible" in s and s["feasible"]:
-        line += (f"; of the {s['feasible']} feasible (reachable, also after a move, liftable): "
+        line += (f"; of the {s['feasible']} feasible (reachable and liftable): "
                  f"{100 * s['success_rate_feasible']:.0f} %")
     modes = ", ".join(f"{m} {n}" for m, n in s["failure_modes"].items()) or "none"
     print(f"{line}; failures: {modes}; fell: {s['fell']}; trials with a NaN: {s['trials_with_nan']}")

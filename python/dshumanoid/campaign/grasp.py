@@ -4,13 +4,15 @@ Parameters of a trial (one Parquet column each): the box's x, y [m] (robot frame
 table's front edge to 0.50 m: within and beyond reach), mass [kg], friction, yaw [rad], size_x,
 size_y, size_z [m] (scenarios.grasp.draw_box), and the perturbations, off unless the campaign is
 made with them: person_move_x, person_move_y [m] (1 s into the hold a person grips the box,
-moves it by this much in 1.5 s and lets go, actors.Grip; 0: no move) and push_y_N [N] (a sideways push on the pelvis for
+moves it by this much in 1.5 s and lets go, actors.Grip, or takes it away when the move ends
+outside the reach set: a person does not give a robot back a box beyond its reach, so the robot
+is asked to hand it over cleanly; 0: no move) and push_y_N [N] (a sideways push on the pelvis for
 0.1 s at 8 s, ~2 s into the hold of a near box; 0: no push). Metrics: the run's
 (scenarios.grasp.compute_metrics), with `reachable` (the start reach check) and `move_reachable`
-(the person's target pose in the reach set too; None without a move); `liftable`: two hands at the
-squeeze limit can hold the weight by friction (2 friction max_squeeze >= m g); `feasible`: all three
-(a robot that cannot walk cannot follow a box led out of its reach, nor lift one too slippery for
-its squeeze: those trials should fail cleanly). A trial whose simulation diverges fails as "diverged".
+(the person's target pose in the reach set too, so the person lets go there; False: a take-away,
+`box_taken_away`; None without a move); `liftable`: two hands at the squeeze limit can hold the
+weight by friction (2 friction max_squeeze >= m g); `feasible`: reachable and liftable (a box too
+slippery for the squeeze should fail cleanly). A trial whose simulation diverges fails as "diverged".
 """
 from __future__ import annotations
 
@@ -23,7 +25,7 @@ from .runner import Campaign
 #: the run's metrics a row keeps (scalars)
 METRICS = ("success", "failure_mode", "fell", "reachable", "move_reachable", "reach_position_error_m", "first_held_s",
            "box_held_s",
-           "box_longest_hold_s", "box_held_at_end", "box_lift_while_held_m", "box_max_lift_m",
+           "box_longest_hold_s", "box_taken_away", "held_until_person_gripped", "box_held_at_end", "box_lift_while_held_m", "box_max_lift_m",
            "box_max_tilt_while_held_rad", "box_slip_while_held_m", "squeeze_contact_N", "squeeze_measured_N",
            "squeeze_desired_N", "hold_phase_without_box_s", "min_com_margin_m", "min_base_height_m", "max_tilt_rad",
            "collision_rejections", "sim_self_contact_ticks", "final_phase", "box_touches_robot_at_start",
@@ -58,7 +60,8 @@ def trial(params: dict, *, duration: float = 12.0) -> dict:
                               duration=duration, video=False, person=False).validated()
     moves, pushes = [], []
     if params.get("person_move_x", 0.0) or params.get("person_move_y", 0.0):
-        moves.append(("hold", 1.0, (params["person_move_x"], params["person_move_y"], 0.0), 1.5))
+        moves.append(("hold", 1.0, (params["person_move_x"], params["person_move_y"], 0.0), 1.5,
+                      scenario.KEEP_IF_UNREACHABLE))
     if params.get("push_y_N", 0.0):
         pushes.append((PUSH_T, "root_link", (0.0, params["push_y_N"], 0.0), 0.1))
     # two hands at the squeeze limit hold the box's weight by friction (necessary, not sufficient)
@@ -69,7 +72,7 @@ def trial(params: dict, *, duration: float = 12.0) -> dict:
         return {"success": False, "failure_mode": "diverged", "fell": False, "diverged": str(e), "liftable": liftable}
     row = {k: m[k] for k in METRICS}
     row["liftable"] = liftable
-    row["feasible"] = bool(m["reachable"]) and m["move_reachable"] is not False and liftable
+    row["feasible"] = bool(m["reachable"]) and liftable
     return row
 
 

@@ -12,8 +12,9 @@ by the robot on a tick when MuJoCo has contacts between the box and BOTH hand ge
 r_hand), none between the box and the table or the floor, the box is >= 1 cm above its start,
 and nothing else acts on it (World.object_attached: no person's grip, no applied force, no
 constraint; while the person grips the box it is the person's, not the robot's). A run succeeds when the robot did not fall and held the box that way for
-HOLD_MIN_S without a break, lifted >= LIFT_MIN_M (median while held in the controller's hold
-phase), tilted <= TILT_MAX_RAD, and still holds it at the end (or a person has taken it).
+HOLD_MIN_S without a break (or until a person took it away), lifted >= LIFT_MIN_M (median while
+held in the controller's hold phase), tilted <= TILT_MAX_RAD, and still holds it at the end, or
+a person has taken it and the hands no longer both touch it (released to the person).
 Otherwise `failure_mode` names the first reason of FAILURE_MODES that applies.
 """
 from __future__ import annotations
@@ -54,8 +55,10 @@ FAILURE_MODES = {
     "handed_over": "a person moved the box the robot held and let go at the end of the move, but the robot had let "
                    "go of it first (e.g. led out of reach): the person kept it",
     "dropped": "the robot held the box, and at the end neither it nor the person holds it",
+    "not_released": "a person took the box away (a move with keep) and at the end both hands still touch it",
     "tilted": "the box tilted more than TILT_MAX_RAD while held",
-    "hold_too_short": "held, but never HOLD_MIN_S without a break (e.g. a run too short)",
+    "hold_too_short": "held, but never HOLD_MIN_S without a break (e.g. a run too short), nor without a break until "
+                      "a person took it away",
 }
 
 
@@ -275,7 +278,10 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     applied by backend.push. moves: (phase, delay [s], delta (3,) sensor world [m], duration [s][,
     keep]): `delay` s after the controller first enters `phase`, a person grips the box and moves
     it by `delta` (a min-jerk path over `duration` through the Grip spring-damper), then lets go,
-    or with keep True keeps gripping it there (takes it away); independent of `script`. Every let-go is an event ("person lets go of the box"). video: MP4
+    or with keep True keeps gripping it there (takes it away); keep "if_unreachable" (a move
+    during "hold"): takes it away when the move ends outside the reach set (ReachCheck of the
+    start pose lifted and moved; a person does not hand a robot back a box beyond its reach), lets
+    go otherwise; independent of `script`. Every let-go is an event ("person lets go of the box"). video: MP4
     path (None: no rendering) seen from `camera` (dshumanoid.sim.CAMERAS). viewer: True shows the
     run in MuJoCo's viewer at real time (needs a display), or a factory (model, data) -> viewer;
     closing the window ends the run."""
@@ -294,8 +300,15 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     reach = checker(sensors0)
     # the poses the person moves a held box to: is the box still in the reach set there?
     lifted = np.array([0.0, 0.0, ctrl.settings.lift_height])
-    move_reach = [checker({**sensors0, "object_pos": np.asarray(sensors0["object_pos"]) + lifted + mv[2]})["reachable"]
-                  for mv in pending_moves if mv[0] == "hold" and not mv[4]]
+    move_reach = []
+    for n, mv in enumerate(pending_moves):
+        if mv[0] == "hold" and mv[4] is not True:
+            move_reach.append(checker({**sensors0, "object_pos": np.asarray(sensors0["object_pos"]) + lifted + mv[2]})
+                              ["reachable"])
+            if mv[4] == KEEP_IF_UNREACHABLE:
+                pending_moves[n] = mv[:4] + (not move_reach[-1],)
+    pending_moves = [mv[:4] + (mv[4] is True,) for mv in pending_moves]   # "if_unreachable" outside "hold": lets go
+    taken_away = False              # a person took the box away (a move with keep, the demo's last stage)
     let_go_at: list[float] = []     # when the person lets go after a move (unless the robot let go first)
     probe = PhysicalProbe(backend)
     start_contact = probe.read()["on_robot"]      # a box placed inside a hand: shoved at the first step
@@ -396,6 +409,7 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
                                                keep_if_free=handing)
                     if handing:
                         let_go_at.append(path.t_end)
+                    taken_away = taken_away or keep_
                     what = "takes the box away" if keep_ else "moves the box"
                     events.append((t, f"person {what} by {np.round(dx_, 3).tolist()} m during {p_}"))
                     pending_moves.remove(mv)
@@ -410,6 +424,7 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
                 elif stage == 1 and t - stage_t > 5.0:
                     target = np.array(sensors["object_pos"]) + [0.35, 0.0, 0.0]
                     backend.move_object(BOX, target, 4.0, hold=True)   # takes it away and keeps it
+                    taken_away = True
                     events.append((t, "person moves the box out of reach"))
                     stage, stage_t = 2, t
         backend.step()
@@ -435,7 +450,7 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     # the person was to let go but still grips the box at the end: the robot had let go of it
     handed_over = bool(let_go_at and log.person and log.person[-1] and log.t[-1] > max(let_go_at))
     metrics = compute_metrics(log, events, wall, ctrl_time, duration, reach=reach, render_s=render_s,
-                              handed_over=handed_over)
+                              handed_over=handed_over, taken_away=taken_away)
     metrics["move_reachable"] = all(move_reach) if move_reach else None
     metrics["box_touches_robot_at_start"] = bool(start_contact)
     metrics["box"] = {"position_m": [float(v) for v in box_pos], "size_m": [float(v) for v in box_size],
@@ -443,7 +458,10 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     return log, metrics
 
 
-def _move(mv) -> tuple[str, float, np.ndarray, float, bool]:
+KEEP_IF_UNREACHABLE = "if_unreachable"   # a move's keep: take the box away if the move ends out of reach
+
+
+def _move(mv) -> tuple[str, float, np.ndarray, float, bool | str]:
     """One entry of run's `moves`, checked: (phase, delay, delta, duration, keep)."""
     if not isinstance(mv, (tuple, list)) or len(mv) not in (4, 5):
         raise ValueError(f"moves: each move is (phase, delay [s], delta (3,) [m], duration [s][, keep]), got {mv!r}")
@@ -457,7 +475,10 @@ def _move(mv) -> tuple[str, float, np.ndarray, float, bool]:
         raise ValueError(f"moves: delay must be finite and >= 0 [s], got {delay!r}")
     if not (math.isfinite(float(duration)) and float(duration) > 0):
         raise ValueError(f"moves: duration must be > 0 [s], got {duration!r}")
-    return str(phase), float(delay), delta, float(duration), bool(mv[4]) if len(mv) == 5 else False
+    keep = mv[4] if len(mv) == 5 else False
+    if not (isinstance(keep, (bool, np.bool_)) or keep == KEEP_IF_UNREACHABLE):
+        raise ValueError(f"moves: keep must be True, False or {KEEP_IF_UNREACHABLE!r}, got {keep!r} in {mv!r}")
+    return str(phase), float(delay), delta, float(duration), keep if keep == KEEP_IF_UNREACHABLE else bool(keep)
 
 
 def _runs(flags) -> list[tuple[int, int]]:
@@ -473,10 +494,11 @@ def _median(a) -> float | None:
 
 
 def compute_metrics(log: Log, events, wall, ctrl_time, duration, *, reach: dict | None = None,
-                    render_s: float = 0.0, handed_over: bool = False) -> dict:
+                    render_s: float = 0.0, handed_over: bool = False, taken_away: bool = False) -> dict:
     """The run's metrics, the holding ones read from the physics (PhysicalProbe), with `success`
     and `failure_mode` (module docstring, FAILURE_MODES). reach: reach_check's result; handed_over:
-    a person who was to let go of the box after moving it kept it, the robot having let go."""
+    a person who was to let go of the box after moving it kept it, the robot having let go;
+    taken_away: a person took the box away (a move with keep)."""
     t = np.array(log.t)
     phase = np.array(log.phase)
     box = np.array(log.box_pos)
@@ -503,6 +525,11 @@ def compute_metrics(log: Log, events, wall, ctrl_time, duration, *, reach: dict 
     end = max(1, int(round(0.25 / tick))) if tick > 0 else 1   # the last 0.25 s
     end_held = bool(len(held) and held[-end:].all())
     end_person = bool(len(person) and person[-1])
+    # both hands still on the box in the last 0.25 s: still gripped (one hand may rest against a box held beside it)
+    end_grip = bool(len(contact) and (contact[-end:, 0] & contact[-end:, 1]).any())
+    # the hold up to the tick a person first gripped the box (a take-away ends the robot's hold)
+    grip0 = int(np.argmax(person)) if person.any() else None
+    held_until_grip = bool(grip0 and held[grip0 - 1])
     fell = (bool(np.min(log.base_z) < 0.40 or np.max(np.abs(np.array(log.tilt) - np.array(log.cmd_tilt))) > 0.5)
             if log.base_z else False)
     reachable = None if reach is None else bool(reach["reachable"])
@@ -522,11 +549,13 @@ def compute_metrics(log: Log, events, wall, ctrl_time, duration, *, reach: dict 
         mode = "handed_over"
     elif not (end_held or end_person):
         mode = "dropped"
+    elif taken_away and end_person and end_grip:
+        mode = "not_released"
     elif tilt[held].max() > TILT_MAX_RAD:
         mode = "tilted"
     elif float(np.median(lift_held)) < LIFT_MIN_M:
         mode = "not_lifted"
-    elif longest < HOLD_MIN_S - 1e-9:
+    elif longest < HOLD_MIN_S - 1e-9 and not (taken_away and held_until_grip):
         mode = "hold_too_short"
     else:
         mode = ""
@@ -552,6 +581,8 @@ def compute_metrics(log: Log, events, wall, ctrl_time, duration, *, reach: dict 
         "box_longest_hold_s": longest,
         "box_held_at_end": end_held,
         "box_taken_by_person": end_person,
+        "box_taken_away": bool(taken_away),
+        "held_until_person_gripped": held_until_grip,
         "box_lift_while_held_m": _median(lift_held),
         "box_max_lift_while_held_m": float(lift[held].max()) if held.any() else None,
         "box_max_lift_m": float(lift.max()) if len(lift) else None,

@@ -209,7 +209,9 @@ def test_a_short_run_writes_success_and_failure_mode(tmp_path):
     (("hold", 1.0, (0, 0), 1.0), r"moves: delta must be 3 finite numbers \[m\], got \(0, 0\)"),
     (("hold", 1.0, (0, 0, 0), 0.0), r"moves: duration must be > 0 \[s\], got 0.0"),
     (("hold", 1.0), r"moves: each move is \(phase, delay \[s\], delta \(3,\) \[m\], duration \[s\]\[, keep\]\)"),
-], ids=["phase", "delta", "duration", "length"])
+    (("hold", 1.0, (0, 0, 0), 1.0, "maybe"),
+     r"moves: keep must be True, False or 'if_unreachable', got 'maybe'"),
+], ids=["phase", "delta", "duration", "length", "keep"])
 def test_a_bad_move_is_named_before_the_run(move, message):
     with pytest.raises(ValueError, match=message):
         grasp.run(1.0, script=False, moves=[move])

@@ -47,6 +47,33 @@ def test_a_box_pulled_out_of_reach_is_handed_over_and_that_is_a_failure():
     assert not m["box_held_at_end"] and m["box_taken_by_person"]
 
 
+def test_a_box_taken_out_of_reach_is_released_to_the_person_and_that_is_a_success():
+    # the campaign's move: a person pulling the held box out of reach takes it away (keep "if_unreachable");
+    # the robot is asked to give it up: hands off the box, standing, the person holding it
+    log, m = grasp.run(10.0, script=False, moves=[("hold", 1.0, (0.30, 0.0, 0.0), 1.0, grasp.KEEP_IF_UNREACHABLE)])
+    assert m["move_reachable"] is False and m["box_taken_away"] is True
+    assert m["held_until_person_gripped"] and m["box_taken_by_person"] and not m["fell"]
+    assert not np.array(log.hand_contact)[-50:].any()            # the last 0.25 s: no hand on the box
+    assert m["success"] is True and m["failure_mode"] == "", m
+    assert log.phase[-1] == "idle"
+
+
+def test_a_move_if_unreachable_that_ends_in_reach_lets_go_and_the_robot_holds_on():
+    log, m = grasp.run(12.0, script=False, moves=[("hold", 1.0, (0.0, 0.05, 0.0), 1.0, grasp.KEEP_IF_UNREACHABLE)])
+    assert m["move_reachable"] is True and m["box_taken_away"] is False
+    assert any(e["what"] == "person lets go of the box" for e in m["events"]), m["events"]
+    assert m["box_held_at_end"] and m["success"] is True, m
+
+
+def test_a_person_keeping_the_box_the_robot_still_grips_fails_as_not_released():
+    # the scoring of a take-away broken on purpose: the person keeps the box 3 cm aside, inside the reach
+    # set, so the robot keeps holding it: a tug of war, not a handover
+    log, m = grasp.run(10.0, script=False, moves=[("hold", 1.0, (0.0, 0.03, 0.0), 1.0, True)])
+    assert m["box_taken_away"] is True and m["box_taken_by_person"]
+    assert np.array(log.hand_contact)[-1].all()
+    assert m["success"] is False and m["failure_mode"] == "not_released", m
+
+
 def test_after_a_handover_the_robot_does_not_reach_for_the_box_again():
     # a person leads the held box 6 cm out and 14 cm aside (campaign seed 7, trial 2): the robot bows after
     # it beyond max_bow and lets go; the person keeps it within reach, and the robot used to approach it
