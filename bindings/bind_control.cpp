@@ -579,17 +579,25 @@ void bind_control(py::module_& m) {
           "motion at up to max_turn_rate [rad/s]; within arrive_radius [m] it turns in place; within it and heading_tolerance [rad] it stops.\n"
           "request_walk / request_stop end it. ValueError naming a bad argument.")
       .def("request_guided_walk", [](GraspController& c, double gain, double deadband, double turn_gain,
-                                     double average_time) {
+                                     double average_time, double arm_compliance, double arm_force_deadband,
+                                     double arm_time_constant, double max_arm_offset) {
         check_not_in_use(&c, "GraspController");
         GuidedWalkSettings s;
         s.gain = gain, s.deadband = deadband, s.turn_gain = turn_gain, s.average_time = average_time;
+        s.arm_compliance = arm_compliance, s.arm_force_deadband = arm_force_deadband;
+        s.arm_time_constant = arm_time_constant, s.max_arm_offset = max_arm_offset;
         c.request_guided_walk(s);
       }, py::kw_only(), py::arg("gain") = 3.0, py::arg("deadband") = 0.01, py::arg("turn_gain") = 1.0,
-          py::arg("average_time") = 0.8,
+          py::arg("average_time") = 0.8, py::arg("arm_compliance") = GuidedWalkSettings{}.arm_compliance,
+          py::arg("arm_force_deadband") = GuidedWalkSettings{}.arm_force_deadband,
+          py::arg("arm_time_constant") = GuidedWalkSettings{}.arm_time_constant,
+          py::arg("max_arm_offset") = GuidedWalkSettings{}.max_arm_offset,
           "Guided walking: the hands' mean displacement from their hold pose (encoders' FK against the command, less\n"
-          "its offset at the start, averaged over average_time [s]) beyond `deadband` [m] times `gain` [1/s] is the walk\n"
-          "velocity, and the robot\n"
-          "turns toward a pull ahead at turn_gain [1/s] per rad. ValueError naming a bad argument.")
+          "its offset at the start, plus the arm admittance's offset, averaged over average_time [s]) beyond `deadband`\n"
+          "[m] times `gain` [1/s] is the walk velocity, and the robot turns toward a pull ahead at turn_gain [1/s] per\n"
+          "rad. The idle arms yield to the pull: each hand's target moves arm_compliance [m/N] per newton of the\n"
+          "horizontal wrist F/T force beyond arm_force_deadband [N], in arm_time_constant [s], at most max_arm_offset\n"
+          "[m] (arm_compliance 0: stiff arms). ValueError naming a bad argument.")
       .def_property_readonly("walk_command_mode", [](const GraspController& c) {
         check_not_in_use(&c, "GraspController");
         return std::string(to_string(c.data().walk_command.mode));
@@ -718,6 +726,7 @@ void bind_control(py::module_& m) {
             d["walk_arrived"] = i.walk_command.arrived;
             d["walk_target_distance"] = i.walk_command.distance;
             d["hand_displacement"] = arr(i.walk_command.hand_displacement);
+            d["arm_offset"] = pair(i.arm_offset[0], i.arm_offset[1]);
             d["seconds"] = i.seconds;
             py::dict stages;
             for (int k = 0; k < kStageCount; ++k) stages[to_string(static_cast<Stage>(k))] = i.stage_seconds[k];

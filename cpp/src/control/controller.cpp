@@ -293,6 +293,7 @@ void GraspController::reset() {
   stand_foot_q_ = standing_foot_q_;
   stand_com_ = standing_com_;
   walked_yaw_ = 0.0;
+  arm_offset_ = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   walked_mid_ = standing_mid_;
   ik_->set_orientation_target(*ik_data_, task_pelvis_, standing_orientation_[0]);
   ik_->set_orientation_target(*ik_data_, task_torso_, standing_orientation_[1]);
@@ -451,12 +452,14 @@ void GraspController::walk_task_targets(const WalkOutput& w) {
 // Idle hands go along with the robot: their standing targets moved and turned as the walk moved it
 // (identity until the first walk).
 void GraspController::locomotion_frame_hands() {
-  if (data_.manipulation != Manipulation::Idle || (walked_yaw_ == 0.0 && walked_mid_ == standing_mid_)) return;
+  if (data_.manipulation != Manipulation::Idle) return;
+  if (walked_yaw_ == 0.0 && walked_mid_ == standing_mid_ && arm_offset_[kLeft].isZero() && arm_offset_[kRight].isZero())
+    return;
   const Eigen::Matrix3d R = quat_to_matrix(yaw_quat(walked_yaw_));
   const Quat turn = yaw_quat(walked_yaw_);
   const int tasks[2] = {task_left_, task_right_};
   for (int h = 0; h < 2; ++h) {
-    Eigen::Vector3d p = walked_mid_ + R * (data_.grasp.hand_target[h] - standing_mid_);
+    Eigen::Vector3d p = walked_mid_ + R * (data_.grasp.hand_target[h] - standing_mid_) + arm_offset_[h];
     p.z() = data_.grasp.hand_target[h].z();
     ik_->set_target(*ik_data_, tasks[h], p, quat_normalize(quat_multiply(turn, data_.grasp.desired_hand[h].q)));
   }
@@ -539,8 +542,10 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       force_bias_ = F_world;  // the hands' own weight as the sensors see it standing
       grasp_->reset(data_.object);
       initialised_ = true;
-    } else if (data_.manipulation == Manipulation::Idle && data_.grasp.tau_x < kFreeHandsTau) {
-      // hands free at the standing pose: the bias follows the sensors' drift and the posture
+    } else if (data_.manipulation == Manipulation::Idle && data_.grasp.tau_x < kFreeHandsTau &&
+               walk_command_->mode() != WalkCommandMode::Guided) {
+      // hands free at the standing pose: the bias follows the sensors' drift and the posture (not while a
+      // person leads the robot by them: the pull would become the bias within kForceBiasTime)
       const double a = dt / (kForceBiasTime + dt);
       for (int h = 0; h < 2; ++h) force_bias_[h] += a * (F_world[h] - force_bias_[h]);
     }
@@ -551,6 +556,7 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       data_.measured_hand[h].q = quat_from_matrix(R_w_ * T.linear());
     }
     data_.forward = heading(q_cmd_, description_.base_forward);
+    update_arm_admittance();
     if (walk_command_->mode() != WalkCommandMode::Manual) apply_walk_command();
     lap(kEstimate);
 

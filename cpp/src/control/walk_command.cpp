@@ -59,6 +59,14 @@ void GuidedWalkSettings::check() const {
   require(deadband >= 0.0 && std::isfinite(deadband), w, "deadband", deadband, ">= 0 and finite");
   require(turn_gain >= 0.0 && std::isfinite(turn_gain), w, "turn_gain", turn_gain, ">= 0 and finite");
   require(average_time >= 0.0 && std::isfinite(average_time), w, "average_time", average_time, ">= 0 and finite");
+  require(arm_compliance >= 0.0 && std::isfinite(arm_compliance), w, "arm_compliance", arm_compliance,
+          ">= 0 and finite");
+  require(arm_force_deadband >= 0.0 && std::isfinite(arm_force_deadband), w, "arm_force_deadband",
+          arm_force_deadband, ">= 0 and finite");
+  require(arm_time_constant > 0.0 && std::isfinite(arm_time_constant), w, "arm_time_constant", arm_time_constant,
+          "positive and finite");
+  require(max_arm_offset >= 0.0 && std::isfinite(max_arm_offset), w, "max_arm_offset", max_arm_offset,
+          ">= 0 and finite");
 }
 
 WalkCommandSource::WalkCommandSource(const Eigen::Vector3d& limits, double dt)
@@ -122,7 +130,8 @@ const WalkCommandOutput& WalkCommandSource::update(const WalkCommandInput& in) {
       hold_taken_ = true;
     }
     Eigen::Vector2d sample = Eigen::Vector2d::Zero();
-    for (int h = 0; h < 2; ++h) sample += 0.5 * (in.measured_hand[h] - in.commanded_hand[h] - hold_offset_[h]).head<2>();
+    for (int h = 0; h < 2; ++h)
+      sample += 0.5 * (in.measured_hand[h] - in.commanded_hand[h] - hold_offset_[h] + in.arm_offset[h]).head<2>();
     // running mean over the window (world axes)
     if (window_count_ == window_size_) window_sum_ -= window_[window_next_];
     else ++window_count_;
@@ -154,6 +163,7 @@ namespace dshumanoid {
 
 void GraspController::apply_walk_command() {
   WalkCommandInput in;
+  in.arm_offset = arm_offset_;
   in.com = data_.measured_com.head<2>();
   Eigen::Vector3d f = R_w_ * (quat_to_matrix(quat_normalize(data_.estimate.q.segment<4>(3))) * description_.base_forward);
   in.heading = std::atan2(f.y(), f.x());
@@ -182,5 +192,27 @@ void GraspController::apply_walk_command() {
 void GraspController::request_walk_to(const WalkToSettings& settings) { walk_command_->walk_to(settings); }
 
 void GraspController::request_guided_walk(const GuidedWalkSettings& settings) { walk_command_->guide(settings); }
+
+// Guided walking's arm admittance: the idle hands' targets yield to the horizontal force on each hand (its
+// wrist F/T, bias-free: the bias is held while guided); anything else (a grasp, no guidance) lets them
+// settle back to the standing targets at the same rate.
+void GraspController::update_arm_admittance() {
+  const double dt = s_.dt;
+  const bool guided = walk_command_->mode() == WalkCommandMode::Guided && data_.manipulation == Manipulation::Idle;
+  const GuidedWalkSettings& g = walk_command_->guided_settings();
+  const double a = dt / (g.arm_time_constant + dt);
+  for (int h = 0; h < 2; ++h) {
+    Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+    if (guided) {
+      Eigen::Vector3d pull = -data_.hand_force[h];   // hand_force: the hand's force on the world; this: on the hand
+      pull.z() = 0.0;
+      const double n = pull.norm();
+      if (n > g.arm_force_deadband) goal = g.arm_compliance * (n - g.arm_force_deadband) / n * pull;
+      if (goal.norm() > g.max_arm_offset) goal *= g.max_arm_offset / goal.norm();
+    }
+    arm_offset_[h] += a * (goal - arm_offset_[h]);
+  }
+  data_.arm_offset = arm_offset_;
+}
 
 }  // namespace dshumanoid

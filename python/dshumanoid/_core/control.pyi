@@ -338,9 +338,12 @@ class GraspController:
         """Walk the CoM to (x, y) [m] (controller world) and turn to `heading` [rad] through the walk-DS; stops
         there. request_walk / request_stop end it. ValueError naming a bad argument."""
     def request_guided_walk(self, *, gain: float = 3.0, deadband: float = 0.01, turn_gain: float = 1.0,
-                            average_time: float = 0.8) -> None:
+                            average_time: float = 0.8, arm_compliance: float = 0.008, arm_force_deadband: float = 1.0,
+                            arm_time_constant: float = 0.3, max_arm_offset: float = 0.08) -> None:
         """Guided walking: the hands' displacement from their hold pose beyond `deadband` [m] times `gain` [1/s]
-        is the walk velocity; the robot turns toward a pull ahead. ValueError naming a bad argument."""
+        is the walk velocity; the robot turns toward a pull ahead. The idle arms yield to the pull:
+        arm_compliance [m/N] of hand offset per newton of horizontal wrist force beyond arm_force_deadband [N],
+        first order in arm_time_constant [s], at most max_arm_offset [m]. ValueError naming a bad argument."""
     @property
     def walk_command_mode(self) -> str:
         """what drives the walk: manual (request_walk), walk_to, guided"""

@@ -1,8 +1,9 @@
 """`dshumanoid run guided-walk` (issue 14 parts 4-5): a simulated person leads the iCub by its hands along
 a path (3 m with two turns: 1 m ahead, 1 m to the left, 1 m ahead again), and the controller's guided
-walking (request_guided_walk: the hands' displacement from their hold pose, measured from the joint
-encoders' FK against the commanded hands, times a gain is the walk velocity; it turns toward a pull ahead)
-follows. The person is two force-limited spring-dampers (sim.actors.SpringPull) from the hands to points
+walking (request_guided_walk: the idle arms yield to the wrist F/T force, and the hands' displacement
+from their hold pose, the admittance's offset plus the servos' deflection measured from the joint
+encoders' FK against the commanded hands, times a gain is the walk velocity; it turns toward a pull
+ahead) follows. The person is two force-limited spring-dampers (sim.actors.SpringPull) from the hands to points
 that move along the path with it (their offsets turned with the path's heading), not welds.
 
 Metrics from MuJoCo (the robot's CoM projected on the path): `progress_m` (arc length reached), `lag_s`
@@ -28,10 +29,12 @@ START_S = 3.0             # the person starts walking (the robot steps in place 
 TURN_BLEND_M = 0.2        # the person's heading turns over +-this around a corner [m]
 # each hand [N/m, N.s/m, N]: 15-20 N per hand tipped the robot over (tilt 0.2-0.3 rad within 3 s) before it moved
 SPRING = dict(stiffness=150.0, damping=20.0, max_force=10.0)
-# the arms' own deflection under a pull is small (position servos: ~0.2-0.4 mm per N at the hands, measured):
-# a high gain, a deadband above the unpulled noise (<= 1 mm averaged over two steps), a gentle turn
-GUIDANCE = dict(gain=60.0, deadband=0.002, turn_gain=0.5)
-SETTINGS = dict(walk_speed_limits=(0.15, 0.05, 0.5))
+# the arms yield to the pull (arm admittance 8 mm/N: a 5 N pull moves the hands 3 cm; with stiff arms the servos
+# deflect 0.2-0.4 mm/N and the whole robot leaned instead of walking): velocity 6/s per metre beyond 5 mm
+GUIDANCE = dict(gain=6.0, deadband=0.005, turn_gain=1.0, arm_compliance=0.008)
+# the walk's velocity follows a request within ~1 s (rate 1/s; the default 0.5/s lagged the person by 1.3 s on
+# average); faster limits (0.2 m/s, 0.08 m/s sideways) fell at the first corner, measured (docs/walking.md)
+SETTINGS = dict(walk_speed_limits=(0.15, 0.05, 0.5), walk_velocity_rate=(1.0, 1.0, 2.0))
 FOLLOW_SHARE = 0.8
 MAX_LAG_S = 1.0
 LAG_FROM_S = 8.0
@@ -93,7 +96,8 @@ def run(*, path: PersonPath | None = None, duration: float | None = None, guidan
     guidance = {**GUIDANCE, **(guidance or {})}
     spring = {**SPRING, **(spring or {})}
     settings = {**SETTINGS, **settings}
-    settings["walk_speed_limits"] = np.asarray(settings["walk_speed_limits"], float)
+    for k in ("walk_speed_limits", "walk_velocity_rate"):
+        settings[k] = np.asarray(settings[k], float)
     frame = {}
 
     def begin(ctrl, backend):   # at t=0: the person takes both hands where they are

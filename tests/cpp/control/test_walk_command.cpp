@@ -106,6 +106,26 @@ TEST(WalkCommand, GuidedFollowsTheHandsBeyondTheirHoldOffset) {
   EXPECT_EQ(src.update(in).velocity.norm(), 0.0);
 }
 
+TEST(WalkCommand, GuidedCountsTheArmAdmittancesOffsetAsDisplacement) {
+  // the yielding arms move the commanded hands with the pull, so measured - commanded misses it: the
+  // admittance's offset is added back
+  WalkCommandSource src(kLimits, kDt);
+  GuidedWalkSettings g;
+  g.gain = 2.0;
+  g.deadband = 0.01;
+  g.average_time = 0.0;
+  src.guide(g);
+  WalkCommandInput in = at(0.0, 0.0, 0.0);  // facing +x
+  for (int h = 0; h < 2; ++h) in.measured_hand[h] = in.commanded_hand[h] = Eigen::Vector3d(0.2, 0.1 - 0.2 * h, 0.8);
+  EXPECT_EQ(src.update(in).velocity.norm(), 0.0);
+  in.arm_offset[0] = Eigen::Vector3d(0.04, 0.0, 0.5);  // z is not a walk direction
+  in.arm_offset[1] = Eigen::Vector3d(0.06, 0.0, 0.0);
+  const WalkCommandOutput& o = src.update(in);
+  EXPECT_NEAR(o.hand_displacement.x(), 0.05, 1e-12);
+  EXPECT_NEAR(o.hand_displacement.y(), 0.0, 1e-12);
+  EXPECT_NEAR(o.velocity.x(), 2.0 * (0.05 - 0.01), 1e-12);
+}
+
 TEST(WalkCommand, GuidedAveragesTheStepsSwayOut) {
   WalkCommandSource src(kLimits, kDt);
   GuidedWalkSettings g;
@@ -174,6 +194,15 @@ TEST(WalkCommand, BadSettingsNameTheField) {
   g = GuidedWalkSettings{};
   g.deadband = INFINITY;
   expect_error([&] { src.guide(g); }, {"guided walk: deadband must be >= 0 and finite, got inf"});
+  g = GuidedWalkSettings{};
+  g.arm_compliance = -0.001;
+  expect_error([&] { src.guide(g); }, {"guided walk: arm_compliance must be >= 0 and finite, got -0.001"});
+  g = GuidedWalkSettings{};
+  g.arm_time_constant = 0.0;
+  expect_error([&] { src.guide(g); }, {"guided walk: arm_time_constant must be positive and finite, got 0"});
+  g = GuidedWalkSettings{};
+  g.max_arm_offset = NAN;
+  expect_error([&] { src.guide(g); }, {"guided walk: max_arm_offset must be >= 0 and finite, got nan"});
   expect_error([&] { WalkCommandSource(Eigen::Vector3d(0.1, -0.1, 1.0), kDt); },
                {"walk command source: limits must be finite and >= 0"});
 }

@@ -332,3 +332,33 @@ print("ok")
 """
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0 and proc.stdout.strip() == "ok", (proc.returncode, proc.stderr[-2000:])
+
+
+def test_guided_walking_arms_yield_to_the_wrist_force_and_settle_back(setup):
+    """The arm admittance of guided walking: the idle hands' targets move with the wrist force (bounded by
+    max_arm_offset), not without guidance, and settle back to standing when the guidance ends."""
+    model, q0, _ = setup
+    c = make(setup, auto_grasp=False, collision_check=False)
+    pulled = dict(sensors(model, q0), l_wrist_wrench=np.array([0.0, 60.0, 60.0, 0, 0, 0]),
+                  r_wrist_wrench=np.array([0.0, 60.0, 60.0, 0, 0, 0]))
+    t = 0.0
+    c.step(sensors(model, q0, t))                   # the bias: no force
+    for _ in range(200):                            # a pull without guidance: the arms stay stiff
+        t += 0.005
+        c.step({**pulled, "time": np.array(t)})
+    assert np.abs(c.info()["arm_offset"]).max() == 0.0
+    for _ in range(400):                            # let go: the bias (which took the pull) back to no force
+        t += 0.005
+        c.step(sensors(model, q0, t))
+    c.request_guided_walk(max_arm_offset=0.05)      # the bias is held from now on
+    for _ in range(600):                            # 3 s = 10 time constants
+        t += 0.005
+        c.step({**pulled, "time": np.array(t)})
+    off = c.info()["arm_offset"]
+    assert off.shape == (2, 3) and np.all(off[:, 2] == 0.0)            # horizontal only
+    assert np.linalg.norm(off, axis=1) == pytest.approx([0.05, 0.05], abs=1e-4)   # the bound, reached
+    c.request_stop()
+    for _ in range(600):
+        t += 0.005
+        c.step({**sensors(model, q0, t)})
+    assert np.linalg.norm(c.info()["arm_offset"], axis=1).max() < 1e-5

@@ -43,23 +43,36 @@ SHORT_PATH = guided_walk.PersonPath(points=((0.0, 0.0), (0.6, 0.0), (0.6, 0.4)),
 
 
 @functools.lru_cache(maxsize=None)
-def guided(gain):
-    return guided_walk.run(path=SHORT_PATH, guidance={"gain": gain})[1]
+def guided(gain, arm_compliance=guided_walk.GUIDANCE["arm_compliance"]):
+    return guided_walk.run(path=SHORT_PATH, guidance={"gain": gain, "arm_compliance": arm_compliance})[1]
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the robot does not follow (0.06 m of the 1 m path in 17 s, no fall, "
-                                       "tilted 0.12 rad by the pull): the arms' deflection under a 10 N pull is 1-3 mm, "
-                                       "the whole robot leans instead (docs/walking.md, guided walking)")
 def test_guided_walk_follows_the_person():
     m = guided(guided_walk.GUIDANCE["gain"])
     assert {"success", "failure_mode", "mean_speed_mps", "rms_speed_error_mps", "steps", "fell"} <= set(m)
     assert not m["fell"], m
     assert m["progress_m"] >= guided_walk.FOLLOW_SHARE * SHORT_PATH.length, m
+    assert m["lag_s"] <= guided_walk.MAX_LAG_S and m["success"], m
+
+
+@pytest.mark.xfail(strict=True, reason="measured: the issue's path (3 m, two turns) is followed up to the first turn "
+                                       "and the robot falls after it (progress 1.28 m of 3 m, tilt > 0.3 rad); other "
+                                       "gains fell at either turn (docs/walking.md, guided walking)")
+def test_guided_walk_follows_the_person_along_the_issues_path():
+    m = guided_walk.run()[1]
+    assert not m["fell"] and m["success"] and m["lag_s"] <= guided_walk.MAX_LAG_S, m
 
 
 def test_guided_walk_with_gain_zero_does_not_follow():
     # the behaviour broken: guidance gain 0 (the hands' displacement is ignored)
     m = guided(0.0)
+    assert m["fell"] or m["progress_m"] < guided_walk.FOLLOW_SHARE * SHORT_PATH.length, m
+
+
+def test_guided_walk_with_stiff_arms_does_not_follow():
+    # the behaviour broken: no arm admittance, the servos' own deflection (0.2-0.4 mm/N) is all the
+    # displacement there is; the robot leans into the pull instead of walking (as before the admittance)
+    m = guided(guided_walk.GUIDANCE["gain"], 0.0)
     assert m["fell"] or m["progress_m"] < guided_walk.FOLLOW_SHARE * SHORT_PATH.length, m
 
 

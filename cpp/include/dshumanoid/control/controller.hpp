@@ -230,6 +230,7 @@ struct ControllerData {
   GraspBehaviourOutput grasp;                      // hand targets and the DS state
   WalkOutput walk;                                 // walk state, phase, stance, foot and CoM targets, feedback
   WalkCommandOutput walk_command;                  // the walk-DS / guided source's last request (estimate stage)
+  std::array<Eigen::Vector3d, 2> arm_offset{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // guided arms' yield [m]
   // 6 IK, 7 gate
   bool ik_failed = false;                          // the IK failed or broke hard tasks (command kept)
   bool collision = false;                          // the IK result was in self-collision (command kept)
@@ -313,6 +314,7 @@ class GraspController {
   void walk_task_targets(const WalkOutput& w);
   void locomotion_frame_hands();
   void apply_walk_command();  // walk_command.cpp
+  void update_arm_admittance();  // walk_command.cpp: guided walking's yielding hands
 
   const RobotModel& model_;
   const CollisionModel* collision_;
@@ -361,6 +363,7 @@ class GraspController {
   double last_check_ = -1e9;
   bool check_pending_ = false;  // a reachability IK ran last tick; its evaluation runs this one
   std::array<Eigen::Vector3d, 2> force_bias_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  std::array<Eigen::Vector3d, 2> arm_offset_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // guided [m], world
   ControllerData data_;
 };
 

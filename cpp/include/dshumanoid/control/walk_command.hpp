@@ -10,7 +10,9 @@
 //     the controller carries the measured hands to the commanded base), less their offset when the
 //     guidance began (the servos' residual sag), averaged over a window (two steps: the walk's own sway
 //     of the hands cancels); their mean displacement beyond a deadband times a gain is the velocity, and
-//     the robot turns toward the pull.
+//     the robot turns toward the pull. The arms yield to the pull (the controller's arm admittance,
+//     arm_compliance below: the idle hands' targets move along the wrist F/T force), so the hands move
+//     by centimetres, not by the position servos' millimetres, and the robot walks instead of leaning.
 // Allocates nothing per update.
 #include <Eigen/Core>
 #include <array>
@@ -41,6 +43,12 @@ struct GuidedWalkSettings {
   // the displacement is averaged over this window [s]: two steps (0.8 s) take out the hands' own sway
   // with the steps (+-3-5 cm laterally, measured, stepping in place unpulled)
   double average_time = 0.8;
+  // the idle hands' admittance to the pull (the wrist F/T force on each hand, horizontal), first order:
+  // offset -> arm_compliance (|F| - arm_force_deadband) along F, in arm_time_constant, at most max_arm_offset
+  double arm_compliance = 0.008;      // [m/N]; 0: stiff arms (the displacement is the servos' deflection)
+  double arm_force_deadband = 1.0;    // [N]: the sensors' noise and the walk's own arm inertia below it
+  double arm_time_constant = 0.3;     // [s]
+  double max_arm_offset = 0.08;       // [m] per hand
   void check() const;            // std::invalid_argument naming the field
 };
 
@@ -50,6 +58,8 @@ struct WalkCommandInput {
   double heading = 0.0;                           // measured facing [rad]
   std::array<Eigen::Vector3d, 2> measured_hand{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};   // encoders' FK [m]
   std::array<Eigen::Vector3d, 2> commanded_hand{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // the command's [m]
+  // guided: how far the arm admittance moved each commanded hand from its hold target (in the command) [m]
+  std::array<Eigen::Vector3d, 2> arm_offset{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
 };
 
 struct WalkCommandOutput {
@@ -72,6 +82,7 @@ class WalkCommandSource {
   WalkCommandMode mode() const { return out_.mode; }
   const WalkCommandOutput& update(const WalkCommandInput& in);
   const WalkCommandOutput& output() const { return out_; }
+  const GuidedWalkSettings& guided_settings() const { return guided_; }
 
  private:
   Eigen::Vector3d saturate(const Eigen::Vector3d& v) const;
