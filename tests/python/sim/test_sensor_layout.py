@@ -64,6 +64,24 @@ def test_the_run_loop_ticks_a_grasp_controller_flat_with_the_same_trajectory(icu
     np.testing.assert_array_equal(finals[0], finals[1])
 
 
+def test_port_step_controller_is_the_dict_tick_written_to_ctrl(icub):
+    # the one-call convenience, with its own per-call layout and with one built once: both equal to
+    # write_joint_targets(controller.step(read_sensors())) on a twin world
+    worlds = [MujocoBackend(grasp.make_scene()) for _ in range(3)]
+    ctrls = [_controller(icub, w) for w in worlds]
+    layout = worlds[2].port.sensor_layout(ctrls[2].model, ctrls[2].description)
+    for _ in range(300):                                  # 1.5 s: idle, approach, into the grasp
+        command = ctrls[0].step(worlds[0].port.read_sensors())
+        worlds[0].write_joint_targets(command.position)
+        assert worlds[1].port.step_controller(ctrls[1]) == command.status
+        assert worlds[2].port.step_controller(ctrls[2], layout) == command.status
+        for w in worlds:
+            w.step(5)
+    assert ctrls[0].phase in ("approach", "grasp")        # the hands moved
+    for w in worlds[1:]:
+        np.testing.assert_array_equal(w.data.qpos, worlds[0].data.qpos)
+
+
 def test_bad_layouts_and_command_arrays_are_named(icub):
     backend = MujocoBackend(grasp.make_scene())
     c = _controller(icub, backend)
