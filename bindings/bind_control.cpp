@@ -274,6 +274,8 @@ void bind_control(py::module_& m) {
   def_nested(grasp_settings, "approach_offset", &GraspControllerSettings::box, &BoxGraspParameters::approach_offset, "[m]");
   def_nested(grasp_settings, "hand_drop", &GraspControllerSettings::box, &BoxGraspParameters::hand_drop,
              "the hand frames this far below the grasped faces' centres (where the palm touches) [m]");
+  def_nested(grasp_settings, "support_clearance", &GraspControllerSettings::box, &BoxGraspParameters::support_clearance,
+             "the hand frames at least this far above the object's lowest point (caps hand_drop) [m]");
   def_nested(grasp_settings, "closing_rate", &GraspControllerSettings::box, &BoxGraspParameters::closing_rate, "[1/s]");
   def_nested(grasp_settings, "sync_rate", &GraspControllerSettings::grasp_ds, &GraspDsParameters::sync_rate, "[1/s]");
   def_nested(grasp_settings, "F_max", &GraspControllerSettings::force, &ForceTrackingParameters::F_max, "[N]");
@@ -343,6 +345,7 @@ void bind_control(py::module_& m) {
       grasp_settings, {"dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
                        "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
                        "release_time", "auto_grasp", "auto_lift", "collision_check", "box_size", "approach_offset", "hand_drop",
+                       "support_clearance",
                        "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
                        "hold_deadband", "max_pull", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
                        "lost_distance", "lost_angle", "servo_stiffness", "servo_damping", "step_time", "swing_height",

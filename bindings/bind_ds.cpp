@@ -244,7 +244,8 @@ void bind_ds(py::module_& m) {
   py::class_<BoxGraspParameters>(m, "BoxGraspParameters",
                                  "Grasp points on the two faces of a box (virtual object) best aligned with the hands.")
       .def(py::init([](const Eigen::Vector3d& size, double approach_offset, double closing_rate, double axis_hysteresis,
-                       std::optional<Eigen::Matrix3d> left_R, std::optional<Eigen::Matrix3d> right_R, double hand_drop) {
+                       std::optional<Eigen::Matrix3d> left_R, std::optional<Eigen::Matrix3d> right_R, double hand_drop,
+                       double support_clearance) {
              BoxGraspParameters p;
              p.size = size;
              p.approach_offset = approach_offset;
@@ -252,6 +253,9 @@ void bind_ds(py::module_& m) {
              p.axis_hysteresis = axis_hysteresis;
              p.hand_drop = hand_drop;
              if (!std::isfinite(hand_drop)) throw std::invalid_argument("hand_drop must be finite");
+             p.support_clearance = support_clearance;
+             if (!(support_clearance >= 0.0) || !std::isfinite(support_clearance))
+               throw std::invalid_argument("support_clearance must be finite and >= 0, got " + std::to_string(support_clearance));
              if (left_R) p.grasp_R_hand[0] = *left_R;
              if (right_R) p.grasp_R_hand[1] = *right_R;
              if (!(size.minCoeff() > 0.0) || !size.allFinite()) throw std::invalid_argument("box size must be positive and finite");
@@ -260,15 +264,18 @@ void bind_ds(py::module_& m) {
            }),
            py::arg("size"), py::kw_only(), py::arg("approach_offset") = 0.05, py::arg("closing_rate") = 5.0,
            py::arg("axis_hysteresis") = 0.1, py::arg("grasp_R_left_hand") = py::none(), py::arg("grasp_R_right_hand") = py::none(),
-           py::arg("hand_drop") = 0.0,
+           py::arg("hand_drop") = 0.0, py::arg("support_clearance") = 0.0,
            "size (3,) box edges [m]; approach_offset [m] shrinks at closing_rate [1/s] while closing;\n"
            "grasp_R_*_hand: hand frame orientation in the grasp frame (z into the object, x forward);\n"
-           "hand_drop: the hand frames this far below the faces' centres (where the palm touches) [m].")
+           "hand_drop: the hand frames this far below the faces' centres (where the palm touches) [m];\n"
+           "support_clearance: but at least this far above the box's lowest point (its support) [m].")
       .def_readonly("size", &BoxGraspParameters::size, "box edge lengths along the object axes (3,) [m]")
       .def_readonly("approach_offset", &BoxGraspParameters::approach_offset, "extra face distance while approaching [m]")
       .def_readonly("closing_rate", &BoxGraspParameters::closing_rate, "decay rate of approach_offset while closing [1/s]")
       .def_readonly("axis_hysteresis", &BoxGraspParameters::axis_hysteresis, "|cos| margin before the grasp axis changes [-]")
       .def_readonly("hand_drop", &BoxGraspParameters::hand_drop, "the hand frames this far below the faces' centres [m]")
+      .def_readonly("support_clearance", &BoxGraspParameters::support_clearance,
+                    "the hand frames at least this far above the box's lowest point [m]")
       .def_property_readonly("grasp_R_left_hand", [](const BoxGraspParameters& p) { return p.grasp_R_hand[0]; },
                              "left hand frame orientation in its grasp frame (3, 3) (z into the object, x forward)")
       .def_property_readonly("grasp_R_right_hand", [](const BoxGraspParameters& p) { return p.grasp_R_hand[1]; },
@@ -440,7 +447,7 @@ void bind_ds(py::module_& m) {
   def_pickle_by_attributes(box_state, {"axis", "expansion"});
   auto box = bound<BoxGraspParameters>(m, "BoxGraspParameters");
   def_pickle_by_constructor(box, {"size", "approach_offset", "closing_rate", "axis_hysteresis", "grasp_R_left_hand",
-                                  "grasp_R_right_hand", "hand_drop"});
+                                  "grasp_R_right_hand", "hand_drop", "support_clearance"});
   auto virtual_object = bound<VirtualObjectDs>(m, "VirtualObjectDs");
   def_pickle_by_constructor(virtual_object, {"A_x", "A_q"});
   auto grasp = bound<GraspDs>(m, "GraspDs");

@@ -35,7 +35,7 @@ def changed_instances():
                             reach_orientation_tolerance=0.4, approach_tolerance=0.04, grasp_time=1.5, lift_height=0.2,
                             lift_duration=3.0, release_time=0.5, auto_grasp=False, auto_lift=False,
                             collision_check=False, box_size=np.array([0.1, 0.3, 0.2]), approach_offset=0.07,
-                            hand_drop=0.03, closing_rate=4.0, sync_rate=3.0, F_max=12.0, k_F=0.004, k_G=1.5, max_offset=0.1,
+                            hand_drop=0.03, support_clearance=0.02, closing_rate=4.0, sync_rate=3.0, F_max=12.0, k_F=0.004, k_G=1.5, max_offset=0.1,
                             hold_admittance=0.01, hold_deadband=2.0, max_pull=20.0, max_speed=0.2, max_bow=0.3, servo_stiffness=250.0, slip_distance=0.02, slip_gain=1.5,
                             max_squeeze=30.0, slip_angle=0.1, lost_distance=0.06, lost_angle=0.4,
                             servo_damping=20.0, step_time=0.5, swing_height=0.04,
@@ -54,7 +54,8 @@ def changed_instances():
     return [
         g, e, sync, box_state,
         BoxGraspParameters([0.2, 0.1, 0.3], approach_offset=0.02, closing_rate=3.0, axis_hysteresis=0.2,
-                           grasp_R_left_hand=rot, grasp_R_right_hand=rot.T, hand_drop=0.02),
+                           grasp_R_left_hand=rot, grasp_R_right_hand=rot.T, hand_drop=0.02,
+                           support_clearance=0.01),
         VirtualObjectDs(A_x=-3.0 * np.eye(3), A_q=-5.0 * np.eye(3)),
         GraspDs(A_x=-0.7 * np.eye(3), A_q=-2.0 * np.eye(3), sync_rate=5.0),
         WalkDs(A=np.diag([-0.7, -0.4]), target=[1.0, 2.0], heading_gain=3.0, max_speed=0.2, max_turn_rate=0.5),

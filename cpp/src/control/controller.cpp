@@ -749,6 +749,7 @@ const std::vector<SettingField>& setting_fields() {
       vec3("box_size", [](S& s) { return &s.box.size; }, 0.0, 10.0, open, "[m]"),
       num("approach_offset", [](S& s) { return &s.box.approach_offset; }, 0.0, 1.0, closed, "[m]"),
       num("hand_drop", [](S& s) { return &s.box.hand_drop; }, -0.5, 0.5, closed, "[m]"),
+      num("support_clearance", [](S& s) { return &s.box.support_clearance; }, 0.0, 0.5, closed, "[m]"),
       num("closing_rate", [](S& s) { return &s.box.closing_rate; }, 0.0, 1000.0, open, "[1/s]"),
       num("sync_rate", [](S& s) { return &s.grasp_ds.sync_rate; }, 0.0, 1000.0, open, "[1/s]"),
       num("F_max", [](S& s) { return &s.force.F_max; }, 0.0, 1000.0, closed, "[N]"),

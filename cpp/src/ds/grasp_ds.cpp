@@ -108,6 +108,7 @@ GraspPoints box_grasp_points(const BoxGraspParameters& parameters, BoxGraspState
   require_finite(forward, "forward direction");
   if (!(parameters.size.minCoeff() > 0.0)) throw std::invalid_argument("box size must be positive");
   if (!std::isfinite(parameters.hand_drop)) throw std::invalid_argument("box hand_drop must be finite");
+  if (!std::isfinite(parameters.support_clearance)) throw std::invalid_argument("box support_clearance must be finite");
   if (forward.norm() < 1e-9) throw std::invalid_argument("forward direction must be non-zero");
   const Eigen::Matrix3d R = quat_to_matrix(virtual_object.q);
   const Eigen::Vector3d fwd = forward.normalized();
@@ -149,7 +150,14 @@ GraspPoints box_grasp_points(const BoxGraspParameters& parameters, BoxGraspState
     R_grasp.col(1) = z_axis.cross(x_axis);
     R_grasp.col(2) = z_axis;
     // the grasp frames' y: up for the left hand, down for the right (a box upright): "below" is -side y
-    const Eigen::Vector3d r = side * half * n - parameters.hand_drop * side * R_grasp.col(1);
+    const Eigen::Vector3d face = side * half * n, down = -side * R_grasp.col(1);
+    double drop = parameters.hand_drop;
+    if (drop > 0.0 && down.z() < -1e-6) {
+      // no lower than support_clearance above the object's lowest point: the hand must not land on its support
+      const double bottom = -0.5 * (R.row(2).transpose().cwiseAbs().dot(parameters.size));
+      drop = std::min(drop, std::max(0.0, (face.z() - bottom - parameters.support_clearance) / -down.z()));
+    }
+    const Eigen::Vector3d r = face + drop * down;
     out.pose[h].x = virtual_object.x + r;
     out.twist[h].v = virtual_object_twist.v + virtual_object_twist.w.cross(r) + side * half_dot * n;
     out.twist[h].w = virtual_object_twist.w;

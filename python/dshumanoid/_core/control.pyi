@@ -46,6 +46,8 @@ class GraspControllerSettings:
     """[m] (0.05)"""
     hand_drop: float
     """the hand frames this far below the grasped faces' centres (where the palm touches) [m] (0)"""
+    support_clearance: float
+    """the hand frames at least this far above the object's lowest point (caps hand_drop) [m] (0)"""
     closing_rate: float
     """[1/s] (5)"""
     sync_rate: float

@@ -77,7 +77,8 @@ class BoxGraspState:
 class BoxGraspParameters:
     def __init__(self, size: ArrayLike, *, approach_offset: float = 0.05, closing_rate: float = 5.0,
                  axis_hysteresis: float = 0.1, grasp_R_left_hand: ArrayLike | None = None,
-                 grasp_R_right_hand: ArrayLike | None = None, hand_drop: float = 0.0) -> None: ...
+                 grasp_R_right_hand: ArrayLike | None = None, hand_drop: float = 0.0,
+                 support_clearance: float = 0.0) -> None: ...
     size: NDArray[np.float64]
     """box edge lengths along the object axes (3,) [m]"""
     approach_offset: float
@@ -88,6 +89,8 @@ class BoxGraspParameters:
     """|cos| margin before the grasp axis changes [-]"""
     hand_drop: float
     """the hand frames this far below the faces' centres (where the palm touches) [m]"""
+    support_clearance: float
+    """the hand frames at least this far above the box's lowest point (its support) [m]"""
     grasp_R_left_hand: NDArray[np.float64]
     """left hand frame orientation in its grasp frame (3, 3) (z into the object, x forward)"""
     grasp_R_right_hand: NDArray[np.float64]

@@ -94,6 +94,9 @@ def make_controller(model, q_standing, *, dt=0.005, collision=True, cache_dir=No
     # the iCub's palm touches ~4 cm above its hand frame: at 0 the hands held a 12 cm box by its top
     # edges (the contact normals tilted 8-10 deg on a shorter one, which a low friction cannot carry)
     s.hand_drop = 0.04
+    # but not onto the table: the iCub's hand reaches 3.3-3.7 cm below its frame (dropped 4 cm, an
+    # 8 cm box's hand rested on the table and the wrist read the table's friction as a 13 N squeeze)
+    s.support_clearance = 0.04
     for name, value in settings.items():
         setattr(s, name, value)
     cm = None

@@ -322,20 +322,22 @@ TEST_F(GraspHoldTest, SlipRaisesTheSqueezeAndALostObjectIsReported) {
 
 // Raising the hands before a raised squeeze has built up only slides them up the object: the lift
 // waits (its progress frozen) while a hand's squeeze is short of 0.9 F_d, at most lift_duration.
+// Lifting, the grip's load only grows until lift-off: a slip raises F_d to max_squeeze at once (x1.25
+// per cm from F_max reached it only at the 5th cm, lost_distance: a 2.2 kg box at friction 0.29 slid out).
 TEST_F(GraspHoldTest, LiftWaitsForASqueezeASlipRaisedThenGoesOn) {
   to_lift();
   const int half = static_cast<int>(0.5 * s.lift_duration / dt);
   for (int k = 0; k < half; ++k) tick(Manipulation::Lift, load());
   EXPECT_NEAR(g.output().lift_progress, 0.5, 0.01) << "on time while the squeeze holds";
-  // 1.5 cm of slip raises F_d x1.25; the hands still squeeze F_max: the lift waits
+  // 1.5 cm of slip raises F_d to its limit; the hands still squeeze F_max: the lift waits
   tick(Manipulation::Lift, load(), 0.015);
-  ASSERT_NEAR(g.output().squeeze_limit, s.force.F_max * s.hold.slip_gain, 1e-9);
+  ASSERT_NEAR(g.output().squeeze_limit, s.hold.max_squeeze, 1e-9) << "one slip while lifting: F_d at max_squeeze";
   tick(Manipulation::Lift, load(), 0.015);
   const double waiting_at = g.output().lift_progress;
   for (int k = 0; k < 100; ++k) tick(Manipulation::Lift, load(), 0.015);
   EXPECT_NEAR(g.output().lift_progress, waiting_at, 1e-12) << "no progress while the squeeze is short";
   // the squeeze reaches the raised F_d: the lift goes on
-  for (int k = 0; k < 100; ++k) tick(Manipulation::Lift, load(Eigen::Vector3d::Zero(), s.force.F_max * s.hold.slip_gain), 0.015);
+  for (int k = 0; k < 100; ++k) tick(Manipulation::Lift, load(Eigen::Vector3d::Zero(), s.hold.max_squeeze), 0.015);
   // (the first of these ticks still reads the last tick's short squeeze: 99 ticks of progress)
   EXPECT_NEAR(g.output().lift_progress - waiting_at, 99 * dt / s.lift_duration, 1e-9);
   // a squeeze that never catches up: the lift waits one lift_duration in all (the 101 ticks above

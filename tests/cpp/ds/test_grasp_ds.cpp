@@ -256,6 +256,39 @@ TEST(BoxGrasp, HandDropLowersBothHandsAlongTheFaces) {
                std::invalid_argument);
 }
 
+// support_clearance caps hand_drop so the hand frames stay that far above the box's lowest point
+// (the iCub's hand reaches ~3.5 cm below its frame: dropped 4 cm on a short box it lands on the table)
+TEST(BoxGrasp, SupportClearanceKeepsTheHandsAboveTheSupport) {
+  BoxGraspParameters p;
+  p.approach_offset = 0.0;
+  p.hand_drop = 0.04;
+  p.support_clearance = 0.04;
+  Pose object;
+  object.x = Eigen::Vector3d(0.3, 0.0, 0.5);
+  auto hand_z = [&](double height, double pitch) {
+    p.size = Eigen::Vector3d(0.12, 0.16, height);
+    object.q = quat_from_matrix(Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()).toRotationMatrix());
+    BoxGraspState st;
+    const GraspPoints g = box_grasp_points(p, st, object, Twist{}, Eigen::Vector3d(0.3, 0.2, 0.5),
+                                           Eigen::Vector3d(0.3, -0.2, 0.5), Eigen::Vector3d::UnitX(), false, 0.01);
+    EXPECT_NEAR(g.pose[0].x.z(), g.pose[1].x.z(), 1e-12);
+    return g.pose[0].x.z() - object.x.z();
+  };
+  EXPECT_NEAR(hand_z(0.20, 0.0), -0.04, 1e-12) << "a tall box: the full drop";
+  EXPECT_NEAR(hand_z(0.12, 0.0), -0.02, 1e-12) << "12 cm: 4 cm above its bottom";
+  EXPECT_NEAR(hand_z(0.08, 0.0), 0.0, 1e-12) << "8 cm: no drop (never raised)";
+  // pitched 0.2 rad about the squeeze axis, its lowest edge is lower: 0.5 (0.12 sin + 0.12 cos) below the centre
+  const double low = 0.5 * (0.12 * std::sin(0.2) + 0.12 * std::cos(0.2));
+  EXPECT_NEAR(hand_z(0.12, 0.2), -(low - 0.04), 1e-9) << "4 cm above the lowest edge";
+  p.support_clearance = 0.0;
+  EXPECT_NEAR(hand_z(0.12, 0.0), -0.04, 1e-12) << "no clearance set: hand_drop as given";
+  BoxGraspState s;
+  p.support_clearance = std::nan("");
+  EXPECT_THROW(box_grasp_points(p, s, object, Twist{}, Eigen::Vector3d(0, 0.2, 0), Eigen::Vector3d(0, -0.2, 0),
+                                Eigen::Vector3d::UnitX(), false, 0.01),
+               std::invalid_argument);
+}
+
 TEST(WalkDs, ConvergesAndSaturates) {
   WalkDsParameters p;
   p.A << -1.0, 0.3, 0.3, -0.5;

@@ -84,6 +84,10 @@ struct BoxGraspParameters {
   // robot's forward axis (robot-specific: where the palm's contact patch sits relative to the hand
   // frame; the iCub's touches ~4 cm above it, at a 12 cm box's top edge with 0) [m]
   double hand_drop = 0.0;
+  // The hand frames stay at least this far above the object's lowest point (its support), which
+  // caps hand_drop (robot-specific: how far the hand reaches below its frame, plus a margin; the
+  // iCub's reaches 3.3-3.7 cm: dropped 4 cm on a 8-12 cm box it pressed on the table, not the box) [m]
+  double support_clearance = 0.0;
   // Orientation of each hand frame in its grasp frame (robot-specific). The grasp frame has z
   // along the inward face normal (into the object) and x along the object axis nearest to the
   // robot's forward direction.

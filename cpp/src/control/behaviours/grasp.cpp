@@ -182,8 +182,11 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     out_.slip_angle = rotation_log(grip_rotation_.transpose() * rel_R).norm();
     if ((rel - slip_anchor_).norm() > s_.hold.slip_distance ||
         rotation_log(slip_rotation_.transpose() * rel_R).norm() > s_.hold.slip_angle) {
+      // lifting, the load on the grip only grows until the object leaves its support: a slip there
+      // asks for the limit at once (x slip_gain per slip_distance reaches it only at lost_distance)
+      const double limit = std::max(1.0, s_.hold.max_squeeze / s_.force.F_max);
       force_state_.force_scale =
-          std::min(force_state_.force_scale * s_.hold.slip_gain, std::max(1.0, s_.hold.max_squeeze / s_.force.F_max));
+          mode == Manipulation::Lift ? limit : std::min(force_state_.force_scale * s_.hold.slip_gain, limit);
       slip_anchor_ = rel;
       slip_rotation_ = rel_R;
     }

@@ -28,7 +28,7 @@ struct HoldParameters {
   double max_speed = 0.25;      // the hold pose's speed limit: a faster pull grows until max_pull [m/s]
   double max_bow = 0.2;         // led so far that the command bows the pelvis forward this much: taken away [rad]
   double slip_distance = 0.01;  // object motion relative to the hands that raises the squeeze [m]
-  double slip_gain = 1.25;      // F_d multiplier per slip_distance slipped
+  double slip_gain = 1.25;      // F_d multiplier per slip_distance slipped (Hold; a slip in Lift raises F_d to max_squeeze)
   double max_squeeze = 40.0;    // the squeeze a slip may raise F_d to [N]
   double slip_angle = 0.05;     // object rotation relative to the hands that raises the squeeze [rad]
   double lost_distance = 0.05;  // object this far from where it was gripped at max_squeeze (twice: at any): lost [m]

@@ -1,0 +1,48 @@
+"""Heavy and slippery boxes, read from the physics: the hands squeeze the box, not the table it
+stands on (a short box's hands rested on the table and the wrists read its friction as the
+squeeze); a slip while lifting raises the squeeze to its limit before the box slides out."""
+import functools
+
+import numpy as np
+
+from dshumanoid.scenarios import grasp
+
+# campaign seed 7 trial 84's box (8.1 cm tall, yawed): its right hand lay on the table for all of Grasp
+SHORT_BOX = dict(box_size=(0.124, 0.165, 0.081), box_mass=2.94, box_friction=0.6, box_yaw=-0.164,
+                 box_pos=(0.313, 0.010, grasp.TABLE_HEIGHT + 0.081 / 2))
+
+
+def without_clearance(monkeypatch):
+    make = grasp.make_controller
+    monkeypatch.setattr(grasp, "make_controller", lambda *a, **k: make(*a, **{"support_clearance": 0.0, **k}))
+
+
+def grasp_end_squeeze(log) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Over the last 0.3 s of Grasp: hand-box contact (ticks, 2), contact squeeze [N] (ticks, 2), |F_d| [N]."""
+    t, phase = np.array(log.t), np.array(log.phase)
+    in_grasp = np.flatnonzero(phase == "grasp")
+    assert in_grasp.size, "never grasped"
+    last = in_grasp[t[in_grasp] >= t[in_grasp[-1]] - 0.3]
+    return (np.array(log.hand_contact, bool)[last], np.array(log.squeeze_contact)[last], np.array(log.f_des)[last])
+
+
+@functools.lru_cache(maxsize=None)
+def short_box_run():
+    return grasp.run(4.0, script=False, **SHORT_BOX)
+
+
+def test_a_short_box_is_squeezed_by_both_hands_not_the_table():
+    log, _ = short_box_run()
+    contact, squeeze, desired = grasp_end_squeeze(log)
+    assert contact.all(), f"hand-box contact {contact.mean(axis=0)} of the last 0.3 s of Grasp"
+    ratio = squeeze.mean(axis=0) / desired.mean(axis=0)
+    assert (ratio > 0.7).all(), f"contact squeeze / F_d {ratio} (the rest pressed on the table)"
+
+
+def test_without_the_support_clearance_a_hand_squeezes_the_table(monkeypatch):
+    # the behaviour broken: the hands dropped 4 cm whatever the box's height; the check above must say so
+    without_clearance(monkeypatch)
+    log, _ = grasp.run(4.0, script=False, **SHORT_BOX)
+    contact, squeeze, desired = grasp_end_squeeze(log)
+    ratio = squeeze.mean(axis=0) / desired.mean(axis=0)
+    assert not contact.all() or (ratio < 0.7).any(), ratio
