@@ -12,6 +12,15 @@ SHORT_BOX = dict(box_size=(0.124, 0.165, 0.081), box_mass=2.94, box_friction=0.6
                  box_pos=(0.313, 0.010, grasp.TABLE_HEIGHT + 0.081 / 2))
 
 
+def test_a_heavy_slippery_box_is_lifted_to_the_lift_height():
+    # 2 kg at friction 0.3: 2 x 0.3 x 40 N = 24 N of its 19.6 N. F_d x1.25 per cm of slip reached only
+    # 36.6 N after ~4 cm of the hands sliding up it: lifted 6.6 cm, not_lifted (main at 151e290)
+    log, m = grasp.run(10.0, script=False, box_mass=2.0, box_friction=0.3)
+    assert m["success"] is True, m
+    assert m["box_lift_while_held_m"] >= grasp.LIFT_MIN_M, m["box_lift_while_held_m"]
+    assert np.max(np.array(log.f_des)) > 0.99 * 40.0, "F_d raised to max_squeeze"
+
+
 def without_clearance(monkeypatch):
     make = grasp.make_controller
     monkeypatch.setattr(grasp, "make_controller", lambda *a, **k: make(*a, **{"support_clearance": 0.0, **k}))
