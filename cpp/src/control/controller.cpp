@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <stdexcept>
 
 #include <yaml-cpp/yaml.h>
@@ -49,6 +50,8 @@ using Controller = GraspController;
 constexpr double kFreeHandsTau = 0.05, kForceBiasTime = 0.2;
 // sag feed-forward: gravity [m/s^2], its low-pass time constant [s], its bound per joint [rad]
 constexpr double kGravity = 9.81, kSagFilterTime = 0.05, kMaxSagFeedforward = 0.15;
+// an approach whose error has not fallen by kApproachProgress [m] for kApproachStallTime [s] has stalled
+constexpr double kApproachProgress = 1e-3, kApproachStallTime = 0.5;
 constexpr int kIdle = static_cast<int>(Manipulation::Idle), kApproach = static_cast<int>(Manipulation::Approach),
               kGrasp = static_cast<int>(Manipulation::Grasp), kLift = static_cast<int>(Manipulation::Lift),
               kHold = static_cast<int>(Manipulation::Hold), kRelease = static_cast<int>(Manipulation::Release);
@@ -62,8 +65,12 @@ bool start_grasp(const Controller& c) {
   return c.data().locomotion == Locomotion::Stand && c.data().reachable && (armed || c.data().grasp_requested);
 }
 bool lost_or_released(const Controller& c) { return !c.data().reachable || c.data().release_requested; }
+// at the grasp points, or as close as the IK brings the hands: no progress for kApproachStallTime within
+// twice the tolerance (a box at the edge of reach: the far hand stood 3.2 cm short for 8 s, never closing)
 bool hands_at_grasp_points(const Controller& c) {
-  return c.data().grasp.tau_x > 0.95 && c.approach_error() < c.settings().approach_tolerance;
+  const double err = c.approach_error(), tol = c.settings().approach_tolerance;
+  return c.data().grasp.tau_x > 0.95 &&
+         (err < tol || (err < 2.0 * tol && c.data().approach_stalled >= kApproachStallTime));
 }
 bool squeezed_long_enough(const Controller& c) {
   return c.manipulation_time() >= c.settings().grasp_time && (c.settings().auto_lift || c.data().lift_requested);
@@ -402,7 +409,11 @@ void GraspController::on_transition(int region, int /*from*/, int to) {
   const bool was_holding = data_.manipulation == Manipulation::Lift || data_.manipulation == Manipulation::Hold;
   data_.manipulation = static_cast<Manipulation>(to);
   data_.manipulation_since = data_.time;
-  if (to == kApproach) data_.grasp_requested = false;
+  if (to == kApproach) {
+    data_.grasp_requested = false;
+    data_.approach_stalled = 0.0;
+    approach_best_ = std::numeric_limits<double>::infinity();
+  }
   if (to == kRelease && data_.grasp.object_lost) data_.grasp_failed = true;
   // let go while holding, unasked: taken (pulled, led, out of reach) or not holdable (slipped out, the
   // hands could not follow it); either way no auto re-grasp (it reached for a box the person now held)
@@ -564,14 +575,21 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       const bool hands = std::max(r.hand_position_error[0], r.hand_position_error[1]) <= k * s_.reach_tolerance &&
                          std::max(r.hand_orientation_error[0], r.hand_orientation_error[1]) <=
                              k * s_.reach_orientation_tolerance;
-      // holding, the tick's own gate keeps every command collision-free: the check's posture in
-      // collision is the checker's, not the hold's (a box pulled against the chest was let go of)
-      const bool holding = data_.manipulation == Manipulation::Lift || data_.manipulation == Manipulation::Hold;
-      data_.reachable = hands && r.balanced && (r.collision_free || holding);
+      // hands on the object (squeezing, lifting, holding), the tick's own gate keeps every command
+      // collision-free: the check's posture in collision is the checker's, not the grasp's (a box
+      // pulled against the chest was let go of; a squeezed one released for one check's collision)
+      const Manipulation m = data_.manipulation;
+      const bool hands_on = m == Manipulation::Grasp || m == Manipulation::Lift || m == Manipulation::Hold;
+      data_.reachable = hands && r.balanced && (r.collision_free || hands_on);
     } else if (t - last_check_ >= s_.check_period - 1e-9 || t < last_check_) {
       last_check_ = t;
       const std::array<Pose, 2> gp = grasp_->grasp_poses(data_.object, data_.forward, dt);
-      checker_->solve(*feas_data_, feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x, gp[kRight].q);
+      // hands on the object, the check starts from the command (which holds it): its own posture,
+      // one iteration per check, lagged a box a person moved and called it out of reach (6 cm behind)
+      const Manipulation m = data_.manipulation;
+      const bool hands_on = m == Manipulation::Grasp || m == Manipulation::Lift || m == Manipulation::Hold;
+      checker_->solve(*feas_data_, hands_on ? q_cmd_ : feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x,
+                      gp[kRight].q);
       check_pending_ = true;
     }
     lap(kFeasibility);
@@ -641,6 +659,15 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       data_.commanded_hand[h].q = quat_from_matrix(T.linear());
     }
     data_.com = at_cmd->com;
+    if (data_.manipulation == Manipulation::Approach) {
+      const double err = approach_error();
+      if (err < approach_best_ - kApproachProgress) {
+        approach_best_ = err;
+        data_.approach_stalled = 0.0;
+      } else {
+        data_.approach_stalled += dt;
+      }
+    }
     if (s_.servo_stiffness > 0.0) update_sag_feedforward(*at_cmd, est.contact);
     {
       // forward pitch of the base's z axis (a sideways lean to reach across is not a bow)

@@ -223,6 +223,7 @@ struct ControllerData {
   double manipulation_since = 0.0;                 // time the manipulation state was entered [s]
   bool grasp_requested = false, lift_requested = false, release_requested = false;  // user requests
   double commanded_bow = 0.0;  // the command's forward pitch of the pelvis from the standing one [rad]
+  double approach_stalled = 0.0;  // Approach: time its error has not fallen (by 1 mm) [s] (command stage)
   bool grasp_failed = false;  // the object slipped out, or the hands could not follow it (released); auto_grasp waits for request_grasp()
   bool handed_over = false;   // a person took the held object (pulled, led so the robot bowed, out of reach); as grasp_failed
   bool walk_requested = false;  // request_walk() since the last stop (taken in Stand x Idle)
@@ -359,6 +360,7 @@ class GraspController {
   Eigen::Matrix3d R_w_ = Eigen::Matrix3d::Identity();  // controller world <- sensor world
   Eigen::Vector3d p_w_ = Eigen::Vector3d::Zero();
   double last_check_ = -1e9;
+  double approach_best_ = 0.0;  // the approach's least error so far [m]
   bool check_pending_ = false;  // a reachability IK ran last tick; its evaluation runs this one
   std::array<Eigen::Vector3d, 2> force_bias_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   ControllerData data_;
