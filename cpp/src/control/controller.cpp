@@ -584,11 +584,14 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
     } else if (t - last_check_ >= s_.check_period - 1e-9 || t < last_check_) {
       last_check_ = t;
       const std::array<Pose, 2> gp = grasp_->grasp_poses(data_.object, data_.forward, dt);
-      // hands on the object, the check starts from the command (which holds it): its own posture,
-      // one iteration per check, lagged a box a person moved and called it out of reach (6 cm behind)
+      // the command's hands on the object (Grasp, Lift, Hold, at its grasp poses), the check starts from
+      // the command: its own posture, one iteration per check, lagged a box a person moved and called it
+      // out of reach (6 cm behind); hands that slid off the object do not say where it is
       const Manipulation m = data_.manipulation;
-      const bool hands_on = m == Manipulation::Grasp || m == Manipulation::Lift || m == Manipulation::Hold;
-      checker_->solve(*feas_data_, hands_on ? q_cmd_ : feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x,
+      bool from_command = m == Manipulation::Grasp || m == Manipulation::Lift || m == Manipulation::Hold;
+      for (int h = 0; h < 2; ++h)
+        from_command = from_command && (data_.commanded_hand[h].x - gp[h].x).norm() <= 2.0 * s_.reach_tolerance;
+      checker_->solve(*feas_data_, from_command ? q_cmd_ : feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x,
                       gp[kRight].q);
       check_pending_ = true;
     }
