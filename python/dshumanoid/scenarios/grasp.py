@@ -98,8 +98,10 @@ def make_controller(model, q_standing, *, dt=0.005, collision=True, cache_dir=No
     # edges (the contact normals tilted 8-10 deg on a shorter one, which a low friction cannot carry)
     s.hand_drop = 0.04
     # but not onto the table: the iCub's hand reaches 3.3-3.7 cm below its frame (dropped 4 cm, an
-    # 8 cm box's hand rested on the table and the wrist read the table's friction as a 13 N squeeze)
-    s.support_clearance = 0.04
+    # 8 cm box's hand rested on the table and the wrist read the table's friction as a 13 N squeeze);
+    # 2.5 cm, not 4: with 4 cm the palms met 11-12 cm boxes 2.5 cm above their centre and the squeeze
+    # tipped them 0.4-0.5 rad (campaign seed 7, trials 5, 7, 8), and an 8 cm box is dropped either way
+    s.support_clearance = 0.025
     for name, value in settings.items():
         setattr(s, name, value)
     cm = None
