@@ -92,11 +92,12 @@ def test_a_slippery_box_falls_without_the_slip_detection(blind_squeeze):
     assert m["success"] is False, m
 
 
-# 3 kg at friction 0.3: 2 x 0.3 x 40 N = 24 N < 29.4 N; friction 0.05: 2 x 0.05 x 40 N = 4 N < 4.9 N (5 kg
-# at friction 1, 80 N of 49 N, was here: lifted 7.3 cm as the hands slid up it before F_d reached 40 N;
-# a slip while lifting now raises F_d to 40 N at once and it is lifted and held)
-@pytest.mark.parametrize("box", [{"box_mass": 3.0, "box_friction": 0.3}, {"box_friction": 0.05}],
-                         ids=["3-kg-friction-0.3", "friction-0.05"])
+# 3 kg at friction 0.3: 2 x 0.3 x 40 N = 24 N < 29.4 N; 3 kg at friction 0.05: 4 N of 29.4 N (5 kg at
+# friction 1, 80 N of 49 N, was here: lifted 7.3 cm as the hands slid up it before F_d reached 40 N; a
+# slip while lifting now raises F_d to 40 N at once and it is lifted and held; and the 0.5 kg box at
+# friction 0.05, 4 N of 4.9 N, is now held wedged between the lower palms, tilted 0.23 rad, lifted 8.9 cm)
+@pytest.mark.parametrize("box", [{"box_mass": 3.0, "box_friction": 0.3}, {"box_mass": 3.0, "box_friction": 0.05}],
+                         ids=["3-kg-friction-0.3", "3-kg-friction-0.05"])
 def test_a_box_that_cannot_be_held_is_a_reported_failure_and_the_robot_stands(box):
     log, m = grasp.run(14.0, script=False, **box)
     assert m["success"] is False and m["failure_mode"] in ("not_lifted", "dropped", "hold_too_short", "tilted"), m
