@@ -174,10 +174,15 @@ void bind_ds_lpv(py::module_& m) {
           "Load ds-opt's YAML export (name, K, M, Priors, Mu, Sigma, A column-major, attractor, x0_all, dt).\n"
           "Priors normalised as in from_text_folder; x0_all becomes starts, dt becomes dt.")
       .def_static(
-          "load", [](const std::filesystem::path& path, bool check) { return load_lpv_ds(path.string(), check); },
-          py::arg("path"), py::kw_only(), py::arg("check_stability") = true,
+          "load",
+          [](const std::filesystem::path& path, bool check, const std::optional<Eigen::MatrixXd>& P) {
+            return load_lpv_ds(path.string(), check, P ? &*P : nullptr);
+          },
+          py::arg("path"), py::kw_only(), py::arg("check_stability") = true, py::arg("P") = py::none(),
           "Load any model file: a folder is read as lpvDS-lib text; a .yml/.yaml file as our format when it\n"
-          "has the 'format' tag (see save), otherwise as a ds-opt export.")
+          "has the 'format' tag (see save), otherwise as a ds-opt export (its optional P field: M rows of M\n"
+          "numbers or M*M column-major). P (M, M) SPD given: the Lyapunov matrix the model was learned with,\n"
+          "replacing the stored one (the stability check uses it). ValueError naming the file.")
       .def("save", [](const LpvDS& ds, const std::filesystem::path& path) { save_lpv_ds_yaml(ds, path.string()); },
            py::arg("path"),
            "Write our YAML format (17 significant digits: load(path) gives back the same numbers).")

@@ -315,6 +315,20 @@ LpvDsParameters ds_opt_from_yaml(const YAML::Node& root, const std::string& path
     if (!(p.dt > 0.0)) throw std::invalid_argument(yaml_where(source, "dt", root["dt"]) + " is " +
                                                    format_number(p.dt) + ", expected > 0");
   }
+  // ds-opt learns P but its exports of the original's models leave it out: optional, as M rows of M numbers
+  // or M*M numbers column-major (as its Sigma and A)
+  const YAML::Node P = root["P"];
+  if (P && !P.IsNull()) {
+    if (P.IsSequence() && P.size() > 0 && P[0].IsSequence()) {
+      p.P = yaml_matrix(P, source, "P", M, M);
+    } else {
+      const std::vector<double> v = yaml_numbers(P, source, "P", static_cast<long>(M) * M,
+                                                 "M*M = " + std::to_string(M * M) + " (column-major)");
+      p.P = Eigen::Map<const Eigen::MatrixXd>(v.data(), M, M);
+    }
+  } else {
+    p.P = Eigen::MatrixXd::Identity(M, M);
+  }
   normalise_priors(p, source + ": field 'Priors'");
   return p;
 }
@@ -380,8 +394,16 @@ LpvDsParameters ours_from_yaml(const YAML::Node& root, const std::string& source
   return p;
 }
 
-// Adds the source to errors of the LpvDS constructor.
-LpvDS construct(LpvDsParameters p, bool check_stability, const std::string& source) {
+// Adds the source to errors of the LpvDS constructor; P given replaces the stored one.
+LpvDS construct(LpvDsParameters p, bool check_stability, const std::string& source,
+                const Eigen::MatrixXd* P = nullptr) {
+  if (P != nullptr) {
+    const Eigen::Index M = p.attractor.size();
+    if (P->rows() != M || P->cols() != M)
+      throw std::invalid_argument(source + ": P must be M x M = " + std::to_string(M) + " x " + std::to_string(M) +
+                                  ", got " + std::to_string(P->rows()) + " x " + std::to_string(P->cols()));
+    p.P = *P;
+  }
   try {
     return LpvDS(std::move(p), check_stability);
   } catch (const std::invalid_argument& e) {
@@ -521,9 +543,9 @@ LpvDS load_lpv_ds_yaml(const std::string& path, bool check_stability) {
   return construct(read_lpv_ds_yaml(path), check_stability, ours_source(path));
 }
 
-LpvDS load_lpv_ds(const std::string& path, bool check_stability) {
+LpvDS load_lpv_ds(const std::string& path, bool check_stability, const Eigen::MatrixXd* P) {
   std::error_code ec;
-  if (fs::is_directory(path, ec)) return load_lpv_ds_text_folder(path, check_stability);
+  if (fs::is_directory(path, ec)) return construct(read_lpv_ds_text_folder(path), check_stability, text_source(path), P);
   std::string ext = fs::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   if (!fs::exists(path, ec))
@@ -534,9 +556,9 @@ LpvDS load_lpv_ds(const std::string& path, bool check_stability) {
                                 in_quotes(ext));
   const std::string generic = "LPV-DS YAML " + in_quotes(path);
   const YAML::Node root = load_yaml_file(path, generic);
-  if (root["format"]) return construct(ours_from_yaml(root, ours_source(path)), check_stability, ours_source(path));
+  if (root["format"]) return construct(ours_from_yaml(root, ours_source(path)), check_stability, ours_source(path), P);
   if (root["Priors"])
-    return construct(ds_opt_from_yaml(root, path, ds_opt_source(path)), check_stability, ds_opt_source(path));
+    return construct(ds_opt_from_yaml(root, path, ds_opt_source(path)), check_stability, ds_opt_source(path), P);
   throw std::invalid_argument(generic + ": neither our format (field 'format: " + std::string(kLpvDsYamlFormat) +
                               "') nor a ds-opt export (field 'Priors')");
 }

@@ -170,8 +170,9 @@ class LpvDS:
     def from_ds_opt_yaml(path: _Path, *, check_stability: bool = True) -> LpvDS:
         """ds-opt YAML export (Sigma, A column-major; x0_all -> starts; dt); priors normalised."""
     @staticmethod
-    def load(path: _Path, *, check_stability: bool = True) -> LpvDS:
-        """Folder -> text format; .yml/.yaml -> our format (has 'format') or ds-opt's."""
+    def load(path: _Path, *, check_stability: bool = True, P: ArrayLike | None = None) -> LpvDS:
+        """Folder -> text format; .yml/.yaml -> our format (has 'format') or ds-opt's (its optional P
+        field read). P (M, M) SPD: the Lyapunov matrix the model was learned with, replacing the stored one."""
     def save(self, path: _Path) -> None:
         """Our YAML format, 17 significant digits (exact round trip through load)."""
     def export_text_folder(self, path: _Path) -> None:

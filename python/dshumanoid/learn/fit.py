@@ -385,7 +385,7 @@ def with_model_fields(ds: LpvDS, *, P=None, dt: float | None = None, check_stabi
 
 
 def load_lpvds(path, *, P=None, check_stability: bool = True) -> LpvDS:
-    """LpvDS.load(path) with the Lyapunov matrix P the model was learned with.
+    """LpvDS.load(path, P=P): the model with the Lyapunov matrix P it was learned with.
 
     P: an (M, M) SPD array, or None: the stored one (our YAML's P, a text folder's P file, or a `P`
     field of a ds-opt YAML export, (M, M) rows or M*M numbers column-major as its other matrices),
@@ -393,29 +393,5 @@ def load_lpvds(path, *, P=None, check_stability: bool = True) -> LpvDS:
     store it: nav-target1-left fails the P = I check and loads certified with its P given.
     The stability check (check_stability) uses that P; errors name the file.
     """
-    path = os.fspath(path)
-    ds = LpvDS.load(path, check_stability=False)
-    if P is None and os.path.isfile(path):
-        P = _ds_opt_stored_P(path, ds.M)
-    if P is None:
-        return LpvDS.load(path, check_stability=check_stability) if check_stability else ds
-    try:
-        return with_model_fields(ds, P=P, check_stability=check_stability)
-    except ValueError as err:
-        raise ValueError(f"{path}: {err}") from None
-
-
-def _ds_opt_stored_P(path: str, M: int):
-    """The `P` field of a ds-opt YAML export, None when absent (our own format is read by LpvDS.load)."""
-    import yaml
-
-    with open(path, encoding="utf-8") as f:
-        root = yaml.safe_load(f)
-    if not isinstance(root, dict) or "format" in root or root.get("P") is None:
-        return None
-    values = np.asarray(root["P"], dtype=float)
-    if values.shape == (M, M):
-        return values
-    if values.size != M * M:
-        raise ValueError(f"{path}: field 'P' holds {values.size} numbers, expected M*M = {M * M} (column-major)")
-    return values.reshape(M, M, order="F")
+    return LpvDS.load(os.fspath(path), check_stability=check_stability,
+                      P=None if P is None else np.asarray(P, dtype=float))

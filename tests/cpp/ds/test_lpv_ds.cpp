@@ -804,6 +804,27 @@ TEST_F(LpvModels, OriginalModelsViolatingTheIdentityConditionAreRefused) {
   EXPECT_NO_THROW(dshumanoid::load_lpv_ds(model_path("nav-target1-left.yml"), false));
 }
 
+TEST_F(LpvModels, TheLeftModelLoadsCertifiedWithTheLyapunovMatrixItWasLearnedWith) {
+  // a P under which every A_k' P + P A_k < 0 (found by a search over 2 x 2 SPD matrices)
+  Eigen::MatrixXd P(2, 2);
+  P << 1.0, -0.21, -0.21, 0.157;
+  for (const char* name : {"nav-target1-left", "nav-target1-left.yml"}) {
+    const LpvDS ds = dshumanoid::load_lpv_ds(model_path(name), true, &P);
+    EXPECT_TRUE(ds.parameters().P.isApprox(P, 0.0)) << name;
+  }
+  const Eigen::MatrixXd wrong = Eigen::MatrixXd::Identity(3, 3);
+  expect_error([&] { dshumanoid::load_lpv_ds(model_path("nav-target1-left"), true, &wrong); },
+               {"nav-target1-left", "P must be M x M = 2 x 2, got 3 x 3"});
+  // a ds-opt export that stores its P (M*M numbers column-major, as its A), and one with a short P
+  TempDir tmp;
+  const std::string text = read_file(model_path("nav-target1-left.yml"));
+  write_file(tmp.path() / "with-P.yml", text + "P: [1.0, -0.21, -0.21, 0.157]\n");
+  EXPECT_TRUE(dshumanoid::load_lpv_ds((tmp.path() / "with-P.yml").string()).parameters().P.isApprox(P, 0.0));
+  write_file(tmp.path() / "bad-P.yml", text + "P: [1.0, 0.0, 1.0]\n");
+  expect_error([&] { dshumanoid::load_lpv_ds((tmp.path() / "bad-P.yml").string()); },
+               {"bad-P.yml", "'P'", "holds 3 numbers, expected M*M = 4 (column-major)"});
+}
+
 TEST_F(LpvModels, DsOptYamlAgreesWithTextFolder) {
   for (const char* name : {"nav-target1-left", "nav-target1-right"}) {
     const LpvDS text = dshumanoid::load_lpv_ds_text_folder(model_path(name), false);
@@ -861,7 +882,7 @@ TEST_F(LpvModels, OriginalModelsRoundTripThroughOurYaml) {
   int i = 0;
   for (const LpvDS& ds : models) {
     expect_yaml_round_trip(ds, (tmp.path() / ("model" + std::to_string(i++) + ".yml")).string(),
-                           dshumanoid::load_lpv_ds);
+                           [](const std::string& path, bool check) { return dshumanoid::load_lpv_ds(path, check); });
   }
 }
 

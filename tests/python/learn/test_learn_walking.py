@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from dshumanoid import learn
+from dshumanoid.ds import LpvDS
 from shared_data import require_shared_data
 from walking_demos import WALKING, original_model, walking_demos
 
@@ -62,6 +63,9 @@ def test_the_original_left_model_loads_certified_with_its_p(models_dir):
     P = [[1.0, -0.21], [-0.21, 0.157]]
     ds = learn.load_lpvds(path, P=P)
     assert ds.stable and np.all(ds.stability_margins < 0)
+    np.testing.assert_array_equal(LpvDS.load(path, P=P).P, P)    # the same through the core's load
+    with pytest.raises(ValueError, match=r"nav-target1-left.yml': P must be M x M = 2 x 2, got 3 x 3"):
+        LpvDS.load(path, P=np.eye(3))
     np.testing.assert_array_equal(ds.P, P)
     unchecked = original_model(models_dir, "nav-target1-left")
     np.testing.assert_array_equal(ds.A, unchecked.A)
@@ -80,5 +84,5 @@ def test_a_stored_p_of_a_ds_opt_export_is_read(models_dir, tmp_path):
     np.testing.assert_array_equal(ds.P, [[1.0, -0.21], [-0.21, 0.157]])
     bad = tmp_path / "left-bad-P.yml"
     bad.write_text(text + "P: [1.0, 0.0, 1.0]\n")
-    with pytest.raises(ValueError, match=r"left-bad-P.yml: field 'P' holds 3 numbers, expected M\*M = 4"):
+    with pytest.raises(ValueError, match=r"left-bad-P.yml': field 'P' \(line \d+\): holds 3 numbers, expected M\*M = 4"):
         learn.load_lpvds(bad)

@@ -16,7 +16,7 @@
 //     of M), Sigma and A (K*M*M: each M x M block flattened COLUMN-major, MATLAB's A(:); checked
 //     against the text files of the same model, whose A_k rows are the matrix rows), attractor (M),
 //     optional x0_all (demonstration start points, M numbers each, i.e. MATLAB's M x n matrix
-//     flattened column-major) and dt.
+//     flattened column-major), dt and P (M rows of M numbers, or M*M numbers column-major).
 // (c) our YAML: format tag kLpvDsYamlFormat, version, name, M, K, attractor, P, priors, prior_scale,
 //     dt, components [{mu, sigma, A}] (nested lists, matrices as lists of rows), starts (list of
 //     points). Numbers are written with 17 significant digits, so a model round-trips exactly.
@@ -50,8 +50,9 @@ LpvDS load_lpv_ds_text_folder(const std::string& folder, bool check_stability = 
 LpvDS load_lpv_ds_ds_opt_yaml(const std::string& path, bool check_stability = true);
 LpvDS load_lpv_ds_yaml(const std::string& path, bool check_stability = true);
 /// A folder -> text format; a .yml/.yaml file -> our format when it has the `format` tag, else
-/// ds-opt's (recognised by its `Priors` field).
-LpvDS load_lpv_ds(const std::string& path, bool check_stability = true);
+/// ds-opt's (recognised by its `Priors` field). P (M x M, SPD) given: the Lyapunov matrix the model
+/// was learned with, replacing the stored one (ds-opt's exports of the original's models leave it out).
+LpvDS load_lpv_ds(const std::string& path, bool check_stability = true, const Eigen::MatrixXd* P = nullptr);
 
 // ---- writers
 /// Our YAML format (c); parent folders are created.
