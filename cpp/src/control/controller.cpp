@@ -626,7 +626,7 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
     }
     const GraspBehaviourOutput& g = grasp_->update(data_.manipulation, t, dt, data_.object, data_.object_twist,
                                                    data_.reachable, data_.hand_force, data_.forward,
-                                                   &data_.measured_hand);
+                                                   &data_.measured_hand, &data_.commanded_hand);
     data_.grasp = g;
     ik_->set_target(*ik_data_, task_left_, g.hand_target[kLeft], g.desired_hand[kLeft].q);
     ik_->set_target(*ik_data_, task_right_, g.hand_target[kRight], g.desired_hand[kRight].q);
@@ -795,6 +795,7 @@ const std::vector<SettingField>& setting_fields() {
       num("hold_admittance", [](S& s) { return &s.hold.admittance; }, 0.0, 10.0, closed, "[m/(N s)]"),
       num("hold_deadband", [](S& s) { return &s.hold.deadband; }, 0.0, 1000.0, closed, "[N]"),
       num("max_pull", [](S& s) { return &s.hold.max_pull; }, 0.0, 10000.0, open, "[N]"),
+      num("follow_lag", [](S& s) { return &s.hold.follow_lag; }, 0.0, 1.0, open, "[m]"),
       num("max_speed", [](S& s) { return &s.hold.max_speed; }, 0.0, 100.0, open, "[m/s]"),
       num("max_bow", [](S& s) { return &s.hold.max_bow; }, 0.0, 3.14159265358979, open, "[rad]"),
       num("slip_distance", [](S& s) { return &s.hold.slip_distance; }, 0.0, 1.0, open, "[m]"),

@@ -285,7 +285,8 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     it by `delta` (a min-jerk path over `duration` through the Grip spring-damper), then lets go,
     or with keep True keeps gripping it there (takes it away); keep "if_unreachable" (a move
     during "hold"): takes it away when the move ends outside the reach set (ReachCheck of the
-    start pose lifted and moved; a person does not hand a robot back a box beyond its reach), lets
+    start pose lifted and moved; a person does not hand a robot back a box beyond its reach) and
+    carries it off, CARRY_OFF_M farther from the robot's base (horizontally) in CARRY_OFF_S, lets
     go otherwise; independent of `script`. Every let-go is an event ("person lets go of the box"). video: MP4
     path (None: no rendering) seen from `camera` (dshumanoid.sim.CAMERAS). viewer: True shows the
     run in MuJoCo's viewer at real time (needs a display), or a factory (model, data) -> viewer;
@@ -307,12 +308,14 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     lifted = np.array([0.0, 0.0, ctrl.settings.lift_height])
     move_reach = []
     for n, mv in enumerate(pending_moves):
+        keep, carry_off = mv[4] is True, False
         if mv[0] == "hold" and mv[4] is not True:
             move_reach.append(checker({**sensors0, "object_pos": np.asarray(sensors0["object_pos"]) + lifted + mv[2]})
                               ["reachable"])
             if mv[4] == KEEP_IF_UNREACHABLE:
-                pending_moves[n] = mv[:4] + (not move_reach[-1],)
-    pending_moves = [mv[:4] + (mv[4] is True,) for mv in pending_moves]   # "if_unreachable" outside "hold": lets go
+                keep = carry_off = not move_reach[-1]
+        pending_moves[n] = mv[:4] + (keep, carry_off)   # "if_unreachable" outside "hold": lets go
+    carry_offs: list[tuple[float, str]] = []   # (when, phase) a take-away's carry-off starts
     taken_away = False              # a person took the box away (a move with keep, the demo's last stage)
     let_go_at: list[float] = []     # when the person lets go after a move (unless the robot let go first)
     probe = PhysicalProbe(backend)
@@ -404,8 +407,19 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
             log.squeeze_contact.append(ph["squeeze"])
             log.sim_com_margin.append(ph["com_margin"])
             phase_first.setdefault(info["phase"], t)
+            for when, p_ in list(carry_offs):
+                if t >= when:
+                    # a person taking a box away carries it off, away from the robot: a pose the robot can
+                    # still hold (the reach set from standing is not the holding robot's) is no handover cue
+                    box = np.array(sensors["object_pos"])
+                    away = box[:2] - np.array(sensors["base_pos"])[:2]
+                    away = away / max(np.linalg.norm(away), 1e-9)
+                    backend.move_object(BOX, box + CARRY_OFF_M * np.array([away[0], away[1], 0.0]), CARRY_OFF_S,
+                                        hold=True)
+                    events.append((t, f"person carries the box off by {CARRY_OFF_M} m during {p_}"))
+                    carry_offs.remove((when, p_))
             for mv in list(pending_moves):
-                p_, d_, dx_, T_, keep_ = mv
+                p_, d_, dx_, T_, keep_, carry_off_ = mv
                 if p_ in phase_first and t - phase_first[p_] >= d_:
                     # a held box the robot let go of during the move the person keeps (its weight carried,
                     # a box slid on the table may not touch it: that keep_if_free rule is for held ones)
@@ -414,6 +428,8 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
                                                keep_if_free=handing)
                     if handing:
                         let_go_at.append(path.t_end)
+                    if carry_off_:
+                        carry_offs.append((path.t_end, p_))
                     taken_away = taken_away or keep_
                     what = "takes the box away" if keep_ else "moves the box"
                     events.append((t, f"person {what} by {np.round(dx_, 3).tolist()} m during {p_}"))
@@ -464,6 +480,8 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
 
 
 KEEP_IF_UNREACHABLE = "if_unreachable"   # a move's keep: take the box away if the move ends out of reach
+CARRY_OFF_M = 0.30   # a take-away ("if_unreachable", out of reach): then carried this far from the robot [m]
+CARRY_OFF_S = 1.5    # ... in this long [s]
 
 
 def _move(mv) -> tuple[str, float, np.ndarray, float, bool | str]:

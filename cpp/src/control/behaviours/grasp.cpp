@@ -76,7 +76,8 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
                                                    const Twist& object_twist, bool reachable,
                                                    const std::array<Eigen::Vector3d, 2>& measured_force,
                                                    const Eigen::Vector3d& forward,
-                                                   const std::array<Pose, 2>* measured_hand) {
+                                                   const std::array<Pose, 2>* measured_hand,
+                                                   const std::array<Pose, 2>* commanded_hand) {
   (void)t;  // the lift runs on its own clock (it waits for the squeeze)
   // the virtual object's target: the object, or the lifted / held / released pose
   Pose target = object;
@@ -113,11 +114,26 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     }
     out_.external_force = hold_load_ - net;
     const double n = out_.external_force.norm();
-    if (n > s_.hold.max_pull) out_.object_taken = true;
+    // a push toward the robot (within 60 deg of -forward: a box pressed against the chest) is nobody
+    // taking it; the robot holds it as close as its hands go
+    const bool pushed_in = out_.external_force.dot(forward) < -0.5 * n;
+    if (n > s_.hold.max_pull && !pushed_in) out_.object_taken = true;
     target_twist = Twist{};
     if (n > s_.hold.deadband) target_twist.v = s_.hold.admittance * (1.0 - s_.hold.deadband / n) * out_.external_force;
     const double speed = target_twist.v.norm();
     if (speed > s_.hold.max_speed) target_twist.v *= s_.hold.max_speed / speed;
+    if (commanded_hand) {
+      // anti-windup: the IK leaves the hands behind the targets (joint limits, the body, balance):
+      // the hold pose yields no further that way, else it runs off and the lag reads as a lost hold
+      const Eigen::Vector3d ahead = 0.5 * (out_.hand_target[kLeft] + out_.hand_target[kRight]) -
+                                    0.5 * ((*commanded_hand)[kLeft].x + (*commanded_hand)[kRight].x);
+      const double a = ahead.norm();
+      if (a > s_.hold.follow_lag) {
+        const Eigen::Vector3d u = ahead / a;
+        const double along = target_twist.v.dot(u);
+        if (along > 0.0) target_twist.v -= along * u;
+      }
+    }
     hold_pose_.x += target_twist.v * dt;
     target = hold_pose_;  // its velocity fed forward (eq. 13): the hands do not lag it and overshoot at a let-go
   }

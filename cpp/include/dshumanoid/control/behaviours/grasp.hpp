@@ -25,6 +25,7 @@ struct HoldParameters {
   double admittance = 0.02;     // Hold: the hold pose moves at this rate per newton of external pull [m/(N s)]
   double deadband = 3.0;        // external pull below this is not a pull (dynamics, sensor noise) [N]
   double max_pull = 25.0;       // a pull beyond this takes the object: let go rather than be pulled over [N]
+  double follow_lag = 0.02;     // the commanded hands this far behind the hold's targets: it yields no further that way [m]
   double max_speed = 0.25;      // the hold pose's speed limit: a faster pull grows until max_pull [m/s]
   double max_bow = 0.2;         // led so far that the command bows the pelvis forward this much: taken away [rad]
   double slip_distance = 0.01;  // object motion relative to the hands that raises the squeeze [m]
@@ -64,7 +65,7 @@ struct GraspBehaviourOutput {
   // Lift: how far the lift has come (0-1); it waits while the squeeze catches up with an F_d a slip raised
   double lift_progress = 0.0;
   bool object_lost = false;    // slipped lost_distance or turned lost_angle (at max_squeeze): the grasp failed
-  bool object_taken = false;   // pulled beyond max_pull: someone takes the object
+  bool object_taken = false;   // pulled (not pushed toward the robot) beyond max_pull: someone takes the object
 };
 
 class GraspBehaviour {
@@ -80,11 +81,13 @@ class GraspBehaviour {
   void enter(Manipulation mode, double t);
   /// One tick of length dt [s] in `mode`: object pose and twist (linear and angular), whether it is
   /// reachable (the feasibility check), the hands' measured forces on the object [N], the robot's
-  /// forward direction (horizontal unit vector) and the hands' measured poses (from the encoders;
-  /// null: no slip detection), all in the controller world. Allocates nothing.
+  /// forward direction (horizontal unit vector), the hands' measured poses (from the encoders;
+  /// null: no slip detection) and the last tick's commanded hands (the IK's result; null: the hold
+  /// pose yields without looking at them), all in the controller world. Allocates nothing.
   const GraspBehaviourOutput& update(Manipulation mode, double t, double dt, const Pose& object, const Twist& object_twist,
                                      bool reachable, const std::array<Eigen::Vector3d, 2>& measured_force,
-                                     const Eigen::Vector3d& forward, const std::array<Pose, 2>* measured_hand = nullptr);
+                                     const Eigen::Vector3d& forward, const std::array<Pose, 2>* measured_hand = nullptr,
+                                     const std::array<Pose, 2>* commanded_hand = nullptr);
   /// The IK refused this tick's command (failure or collision): the desired hands restart from the
   /// commanded ones (less the force offsets), so the hand targets go on from where the command
   /// is and nothing jumps when motion resumes.
