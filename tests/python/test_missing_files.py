@@ -5,7 +5,7 @@ import pytest
 
 import dshumanoid as dsh
 from dshumanoid._core.control import GraspControllerSettings, RobotDescription
-from dshumanoid.learn import lasa_shape_names, load_lasa_shape
+from dshumanoid.learn import lasa_shape_names, load_demonstrations, load_lasa_shape
 
 LOADERS = {
     "RobotModel.from_urdf": lambda p: dsh.RobotModel.from_urdf(p / "robot.urdf"),
@@ -17,6 +17,7 @@ LOADERS = {
     "GraspControllerSettings.from_yaml": lambda p: GraspControllerSettings.from_yaml(str(p / "settings.yaml")),
     "load_lasa_shape": lambda p: load_lasa_shape("Angle", p / "lasa"),
     "lasa_shape_names": lambda p: lasa_shape_names(p / "lasa"),
+    "load_demonstrations": lambda p: load_demonstrations([p / "demo.csv"]),
 }
 
 

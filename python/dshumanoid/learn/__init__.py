@@ -10,6 +10,8 @@ and the metrics of the reference literature; the C++ stages of the pipeline are 
 - fit: fit_lpvds, the whole pipeline (PC-GMM clustering, a merge pass, Lyapunov matrix,
   stability-constrained A_k); load_lpvds (a model file with its Lyapunov matrix P).
 - plots: plot_lpvds, Fig. 6-style figures (clusters, Gaussians, streamlines, rollouts).
+- demo_files: load_demonstrations, recorded demos from CSV / NPZ files (x, y[, heading][, demo]), as
+  ``dshumanoid learn`` reads them.
 """
 from .lasa import (
     LASA_MULTI_MODEL_NAMES,
@@ -33,6 +35,7 @@ from .metrics import (
     velocity_errors,
     velocity_rmse,
 )
+from .demo_files import Demonstrations, load_demonstrations
 from .fit import LpvDsFit, fit_lpvds, load_lpvds, with_model_fields
 from .plots import plot_lpvds
 from .preprocess import (DemonstrationWarning, align_to_attractor, check_jumps, estimate_velocities, still_bounds,
@@ -46,6 +49,7 @@ _STAGES = _reexport(_core_learn, __name__, ["estimate_lyapunov_matrix", "fit_lpv
 
 __all__ = [
     "DemonstrationWarning",
+    "Demonstrations",
     "LASA_MULTI_MODEL_NAMES",
     "LASA_SHAPE_NAMES",
     "LasaDemo",
@@ -61,6 +65,7 @@ __all__ = [
     "fit_lpvds",
     "lasa_directory",
     "lasa_shape_names",
+    "load_demonstrations",
     "load_lasa_shape",
     "load_lpvds",
     "moving_samples",
