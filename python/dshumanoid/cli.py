@@ -1,10 +1,11 @@
-"""Command line: `dshumanoid run <scenario>`, `dshumanoid bench <name>`, `dshumanoid campaign <name>`
-(also `python -m dshumanoid`)."""
+"""Command line: `dshumanoid run <scenario>`, `dshumanoid bench <name>`, `dshumanoid campaign <name>`,
+`dshumanoid learn --demos FILE ... --dt S --out DIR` (also `python -m dshumanoid`)."""
 from __future__ import annotations
 
 import argparse
 import importlib
 import inspect
+import math
 import os
 import sys
 
@@ -63,6 +64,40 @@ def _grasp_option(name: str):
         except ValueError as e:
             raise argparse.ArgumentTypeError(str(e)) from None
     return parse
+
+
+def _finite_float(text: str) -> float:
+    """An argparse type: a finite number."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return v
+
+
+def _seconds(text: str) -> float:
+    """An argparse type: a time > 0 [s]."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a number > 0 [s], got {text!r}")
+    return v
+
+
+LEARN_DESCRIPTION = """\
+Fit a stable LPV-DS (dshumanoid.learn.fit_lpvds: PC-GMM clustering, Lyapunov matrix, A_k under the
+stability constraint) from recorded demonstrations, and write:
+  OUT/model.yml   our YAML (dshumanoid.ds.LpvDS.load), with the Lyapunov matrix P and dt
+  OUT/lpvds/      the lpvDS-lib text folder (LpvDS.export_text_folder)
+  OUT/model.png   clusters, Gaussians, streamlines and rollouts in x, y (unless --no-plot)
+
+Files: .csv with a header line, or .npz (numpy.savez) of 1-D arrays. Columns x, y [L] and
+optionally heading [rad] (in every file or in none; unwrapped along each demo); a `demo`
+column labels the rows of several demos in one file. Other columns are ignored."""
 
 
 def _folder(text: str) -> str:
@@ -149,6 +184,23 @@ def build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--pushes", action="store_true", help="grasp: a sideways push on the pelvis while holding "
                                                             "(drawn per trial)")
     camp.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    learn = sub.add_parser("learn", help="fit a stable LPV-DS from recorded demonstrations (CSV / NPZ)",
+                           description=LEARN_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
+    learn.add_argument("--demos", metavar="FILE", nargs="+", required=True,
+                       help="demonstration files (.csv with a header line, or .npz): one demo per file, or a "
+                            "`demo` column labelling the rows; columns x, y [L] and optionally heading [rad]")
+    learn.add_argument("--dt", metavar="SECONDS", type=_seconds, required=True,
+                       help="sample time of the demonstrations [s], > 0 (velocities are estimated from it)")
+    learn.add_argument("--out", metavar="DIR", required=True,
+                       help="output folder (created): model.yml, lpvds/ (lpvDS-lib text folder), model.png")
+    learn.add_argument("--seed", type=_seed, default=0, help="seed of the clustering, >= 0 (default 0)")
+    learn.add_argument("--attractor", metavar="X", nargs="+", type=_finite_float, default=None,
+                       help="the attractor, one value per column (x y [heading]); default the mean of the demos' "
+                            "last samples")
+    learn.add_argument("--no-trim", dest="trim", action="store_false",
+                       help="keep each demo whole (default: its standing-still start and end are cut)")
+    learn.add_argument("--no-plot", dest="plot", action="store_false", help="no model.png")
+    learn.set_defaults(usage_error=learn.error)
     sub.add_parser("list", help="list scenarios, benchmarks and campaigns")
     return parser
 
@@ -185,6 +237,8 @@ def _main(argv: list[str] | None) -> int:
             parser.error("--workers is for the ray backend, not --backend local")
         call = lambda: _campaign(args)  # noqa: E731
         return _call(call, args)
+    if args.command == "learn":
+        return _learn(args)
     if args.command == "run":
         if args.model is not None:
             from .models import icub_names
@@ -247,6 +301,80 @@ def _campaign(args) -> int:
     print(f"{line}; failures: {modes}; fell: {s['fell']}; trials with a NaN: {s['trials_with_nan']}")
     print(f"results: {os.path.join(args.out, campaign.name + '.parquet')}\n"
           f"plot:    {os.path.join(args.out, campaign.name + '_success.png')}")
+    return 0
+
+
+def _learn(args) -> int:
+    """`dshumanoid learn`: read the demos (bad input: a usage error), fit, write, print a summary."""
+    from .learn.demo_files import load_demonstrations
+
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        args.usage_error(f"argument --out: {args.out!r} is a file, expected a folder")
+    try:
+        demos = load_demonstrations(args.demos)
+    except (ValueError, OSError) as e:
+        args.usage_error(str(e))
+    if args.attractor is not None and len(args.attractor) != demos.M:
+        args.usage_error(f"argument --attractor: {len(args.attractor)} value(s), the demos have {demos.M} columns "
+                         f"({', '.join(demos.columns)})")
+    return _call(lambda: _learn_fit(args, demos), args)
+
+
+def _learn_fit(args, demos) -> int:
+    import re
+    import warnings
+
+    import numpy as np
+
+    from .learn import fit_lpvds
+
+    def named(text: str) -> str:
+        """fit_lpvds's "demo i" (counted from 0) followed by that demo's file (and label)."""
+        def with_file(m):
+            i = int(m.group(1))
+            return f"demo {i} ({demos.names[i]})" if i < len(demos.names) else m.group(0)
+        return re.sub(r"\bdemo (\d+)\b", with_file, text)
+
+    name = os.path.basename(os.path.normpath(args.out)) or "lpvds"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            fit = fit_lpvds(demos.positions, args.attractor, dt=args.dt, seed=args.seed, trim=args.trim, name=name)
+        except ValueError as e:
+            raise ValueError(named(str(e))) from None
+    for w in caught:
+        print(f"dshumanoid learn: warning: {named(str(w.message))}", file=sys.stderr)
+    os.makedirs(args.out, exist_ok=True)
+    written = [os.path.join(args.out, "model.yml"), os.path.join(args.out, "lpvds") + os.sep]
+    fit.ds.save(written[0])
+    stale_p = os.path.join(args.out, "lpvds", "P")
+    if os.path.isfile(stale_p):  # export writes P only when it is not the identity: an old one would be read
+        os.remove(stale_p)
+    fit.ds.export_text_folder(written[1].rstrip(os.sep))
+    if args.plot:
+        import matplotlib
+        matplotlib.use("Agg")  # files only, no display needed
+        import matplotlib.pyplot as plt
+
+        from .learn import plot_lpvds
+
+        ax = plot_lpvds(fit)
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+        ax.figure.savefig(os.path.join(args.out, "model.png"), dpi=120)
+        plt.close(ax.figure)
+        written.append(os.path.join(args.out, "model.png"))
+    kept = sum(b - a + 1 for a, b in fit.trimmed)
+    shown = ", ".join(demos.names[:4]) + (f", ... ({len(demos.names) - 4} more)" if len(demos.names) > 4 else "")
+    margin = float(max(fit.ds.stability_margins))
+    print(f"demos: {len(demos.positions)} ({shown}); {demos.samples} samples"
+          + (f", {demos.samples - kept} cut as standing still" if args.trim else "")
+          + f"; M = {demos.M} ({', '.join(demos.columns)}), dt {args.dt:g} s")
+    attractor = np.array2string(fit.attractor, precision=4, separator=", ", suppress_small=True)
+    print(f"model: K = {fit.K}, attractor {attractor}, stability "
+          + ("certified" if fit.ds.stable else "NOT certified")
+          + f" (largest eigenvalue of A_k' P + P A_k: {margin:.3g}), fit {fit.timings['total']:.2f} s")
+    print("wrote: " + ", ".join(written))
     return 0
 
 
