@@ -289,6 +289,8 @@ void bind_control(py::module_& m) {
   def_nested(grasp_settings, "max_pull", &GraspControllerSettings::hold, &HoldParameters::max_pull,
              "Hold: a pull beyond this takes the object: release rather than be pulled over (a push toward the\n"
              "robot, within 60 deg of -forward, does not) [N]");
+  def_nested(grasp_settings, "pull_time", &GraspControllerSettings::hold, &HoldParameters::pull_time,
+             "Hold: the pull beyond max_pull must last this long to take the object (a knock is not a take) [s]");
   def_nested(grasp_settings, "follow_lag", &GraspControllerSettings::hold, &HoldParameters::follow_lag,
              "Hold: the commanded hands this far behind the hold's targets: the hold pose yields no further that way [m]");
   def_nested(grasp_settings, "max_speed", &GraspControllerSettings::hold, &HoldParameters::max_speed,
@@ -350,7 +352,7 @@ void bind_control(py::module_& m) {
                        "release_time", "auto_grasp", "auto_lift", "collision_check", "box_size", "approach_offset", "hand_drop",
                        "support_clearance",
                        "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
-                       "hold_deadband", "max_pull", "follow_lag", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
+                       "hold_deadband", "max_pull", "pull_time", "follow_lag", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
                        "lost_distance", "lost_angle", "servo_stiffness", "servo_damping", "step_time", "swing_height",
                        "walk_speed_limits", "walk_velocity_rate", "footstep_feedback", "max_footstep_adjustment",
                        "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate", "feedback_deadband",

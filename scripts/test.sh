@@ -8,5 +8,7 @@ status=0
 echo "[test] ctest"
 .venv/bin/ctest --test-dir build/py --output-on-failure -j2 || status=1
 echo "[test] pytest"
-.venv/bin/python -m pytest "$@" || status=1
+# both cores (pytest-xdist); a module's tests stay on one worker, so its module fixtures are built once;
+# DSH_TEST_WORKERS=0 runs them in this process
+.venv/bin/python -m pytest -n "${DSH_TEST_WORKERS:-2}" --dist loadscope "$@" || status=1
 exit $status

@@ -795,6 +795,7 @@ const std::vector<SettingField>& setting_fields() {
       num("hold_admittance", [](S& s) { return &s.hold.admittance; }, 0.0, 10.0, closed, "[m/(N s)]"),
       num("hold_deadband", [](S& s) { return &s.hold.deadband; }, 0.0, 1000.0, closed, "[N]"),
       num("max_pull", [](S& s) { return &s.hold.max_pull; }, 0.0, 10000.0, open, "[N]"),
+      num("pull_time", [](S& s) { return &s.hold.pull_time; }, 0.0, 100.0, closed, "[s]"),
       num("follow_lag", [](S& s) { return &s.hold.follow_lag; }, 0.0, 1.0, open, "[m]"),
       num("max_speed", [](S& s) { return &s.hold.max_speed; }, 0.0, 100.0, open, "[m/s]"),
       num("max_bow", [](S& s) { return &s.hold.max_bow; }, 0.0, 3.14159265358979, open, "[rad]"),

@@ -67,8 +67,10 @@ class GraspControllerSettings:
     max_pull: float
     """Hold: a pull beyond this takes the object: release rather than be pulled over (a push toward the
     robot, within 60 deg of -forward, does not) [N] (25)"""
+    pull_time: float
+    """Hold: the pull beyond max_pull must last this long to take the object (a knock is not a take) [s] (0.1)"""
     follow_lag: float
-    """Hold: the commanded hands this far behind the hold's targets: the hold pose yields no further that way [m] (0.02)"""
+    """Hold: the commanded hands this far behind the hold's targets: the hold pose yields no further that way [m] (0.04)"""
     max_speed: float
     """Hold: the hold pose's speed limit; a faster pull grows until max_pull [m/s] (0.25)"""
     max_bow: float

@@ -5,8 +5,9 @@ table's front edge to 0.50 m: within and beyond reach), mass [kg], friction, yaw
 size_y, size_z [m] (scenarios.grasp.draw_box), and the perturbations, off unless the campaign is
 made with them: person_move_x, person_move_y [m] (1 s into the hold a person grips the box,
 moves it by this much in 1.5 s and lets go, actors.Grip, or takes it away when the move ends
-outside the reach set: a person does not give a robot back a box beyond its reach, so the robot
-is asked to hand it over cleanly; 0: no move) and push_y_N [N] (a sideways push on the pelvis for
+outside the reach set and carries it off (scenarios.grasp.CARRY_OFF_M farther from the robot): a
+person does not give a robot back a box beyond its reach, so the robot is asked to hand it over
+cleanly; 0: no move) and push_y_N [N] (a sideways push on the pelvis for
 0.1 s at 8 s, ~2 s into the hold of a near box; 0: no push). Metrics: the run's
 (scenarios.grasp.compute_metrics), with `reachable` (the start reach check) and `move_reachable`
 (the person's target pose in the reach set too, so the person lets go there; False: a take-away,

@@ -195,7 +195,7 @@ class PhysicalProbe:
         m = backend.model
         self.backend, self.world, self.m, self.d, self.box = backend, backend.world, m, backend.data, box
         self.box_id = m.body(box).id
-        self.hand_ids = (m.body("l_hand").id, m.body("r_hand").id)
+        self.hand_ids = tuple(m.body(h).id for h in HANDS)
         self.support_ids = {m.body("table").id, 0}          # table and the world body (the floor)
         self.floor_geom = m.geom("floor").id
         self.soles = [m.geom(f"{side}_sole_collision").id for side in ("l", "r")]
@@ -425,7 +425,8 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
                     # a box slid on the table may not touch it: that keep_if_free rule is for held ones)
                     handing = p_ == "hold" and not keep_
                     path = backend.move_object(BOX, np.array(sensors["object_pos"]) + dx_, T_, hold=keep_,
-                                               keep_if_free=handing)
+                                               keep_if_free=handing,
+                                               watch_relative_to=CATCH_RELATIVE_TO if handing else ())
                     if handing:
                         let_go_at.append(path.t_end)
                     if carry_off_:
@@ -479,9 +480,11 @@ def run(duration: float = 40.0, *, script: bool = True, box_pos=BOX_START, box_s
     return log, metrics
 
 
+HANDS = ("l_hand", "r_hand")  # the robot's hand bodies in MuJoCo
+CATCH_RELATIVE_TO = HANDS     # a let-go box's fall is watched against them (a push jolts both down)
 KEEP_IF_UNREACHABLE = "if_unreachable"   # a move's keep: take the box away if the move ends out of reach
 CARRY_OFF_M = 0.30   # a take-away ("if_unreachable", out of reach): then carried this far from the robot [m]
-CARRY_OFF_S = 1.5    # ... in this long [s]
+CARRY_OFF_S = 3.0    # ... in this long [s] (1.5 s: pulled over max_pull, 2 of 10 robots let go and rocked over)
 
 
 def _move(mv) -> tuple[str, float, np.ndarray, float, bool | str]:

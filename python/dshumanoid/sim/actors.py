@@ -235,10 +235,12 @@ class FollowPath(Actor):
     hands as they take its weight), the person catches it and keeps gripping it as with `hold`;
     `kept` says so. A person handing an object over feels whether the other side took it; asking
     the contacts' geometry instead (a touch under an edge "supports" it) let boxes fall.
+    watch_relative_to: bodies (e.g. the robot's hands) whose mean height the fall is measured
+    against: a push that jolts the robot and the box in its hands down together is no fall.
     """
 
     def __init__(self, obj: str, path: ObjectPath, *, until: float | None = None, hold: bool = False,
-                 grip: Grip | None = None, keep_if_free: bool = False):
+                 grip: Grip | None = None, keep_if_free: bool = False, watch_relative_to: Sequence[str] = ()):
         """obj: object name; path: t [s] -> (position (3,) [m], quaternion (4,) or None); until [s] or None;
         grip: the hand's spring-damper (default Grip()). ValueError when path is not callable, until is not
         finite or a grip value is negative or not finite."""
@@ -253,6 +255,7 @@ class FollowPath(Actor):
         self.kept = False              # caught after until (keep_if_free): nothing else held the object
         self._watch_from: float | None = None   # keep_if_free: let go at this time, watching for a fall
         self._watch_z = 0.0
+        self.watch_relative_to = tuple(str(b) for b in watch_relative_to)
         self.grip = (Grip() if grip is None else grip).validated(f"path for {obj!r}")
         self.holding = False           # the person grips the object
         self.force, self.torque = np.zeros(3), np.zeros(3)
@@ -260,6 +263,15 @@ class FollowPath(Actor):
         self._weight = np.zeros(3)     # -m g: the hand carrying the object
         self._keep_quat: np.ndarray | None = None
         self.done = False
+
+    def _relative_height(self, world: "World") -> tuple[float, float]:
+        """The object's vertical velocity [m/s] and height [m], less the mean of watch_relative_to's."""
+        vz = float(world.body_velocity(self._bid)[0][2])
+        z = float(world.object_pose(self.obj)[0][2])
+        if self.watch_relative_to:
+            vz -= float(np.mean([world.body_velocity(b)[0][2] for b in self.watch_relative_to]))
+            z -= float(np.mean([world.data.xpos[world.body_id(b)][2] for b in self.watch_relative_to]))
+        return vz, z
 
     def _begin(self, world: "World", t: float) -> bool:
         """Called at every update before the grip is on: True when the person takes the object."""
@@ -288,8 +300,8 @@ class FollowPath(Actor):
         if self.done:
             return
         if self._watch_from is not None:               # let go (keep_if_free): catch it if it falls
-            sinking = float(world.body_velocity(self._bid)[0][2]) < -CATCH_SPEED_MPS
-            if sinking and self._watch_z - float(world.object_pose(self.obj)[0][2]) > CATCH_DROP_M:
+            vz, z = self._relative_height(world)
+            if vz < -CATCH_SPEED_MPS and self._watch_z - z > CATCH_DROP_M:
                 self._watch_from = None
                 self.hold = self.kept = True
                 world.grab_object(self.obj)
@@ -315,7 +327,7 @@ class FollowPath(Actor):
         if ended and not self.hold and self.keep_if_free:
             world.release_object(self.obj)             # hands open, watching (above)
             self.holding = False
-            self._watch_from, self._watch_z = t, float(world.object_pose(self.obj)[0][2])
+            self._watch_from, self._watch_z = t, self._relative_height(world)[1]
             return
         if ended and not self.hold:
             self.release(world)

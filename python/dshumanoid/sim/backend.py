@@ -165,17 +165,18 @@ class MujocoBackend(RobotBackend):
 
     def move_object(self, name: str, target_pos: Sequence[float], duration: float,
                     start: float | None = None, *, hold: bool = False, grip: Grip | None = None,
-                    keep_if_free: bool = False) -> MinJerkPath:
+                    keep_if_free: bool = False, watch_relative_to: Sequence[str] = ()) -> MinJerkPath:
         """A person grips object `name` where it is and moves it to `target_pos` in `duration` s
         (min-jerk, through the spring-damper `grip`, default actors.Grip()), then lets go (from then
         on only the robot, the table or the floor act on it), unless `hold`: then the person keeps
         gripping it at the target until `release_object` (e.g. takes it away). keep_if_free: the
         person lets go at the end but catches it and keeps it if it falls (the robot had let go;
-        actors.FollowPath). Returns the path."""
+        actors.FollowPath), watching its fall against the bodies `watch_relative_to` (e.g. the
+        robot's hands: a push jolting both down is no fall). Returns the path."""
         pos, quat = self.object_pose(name)
         path = MinJerkPath(pos, target_pos, self.time if start is None else start, duration, quat)
         actor = FollowPath(name, path, until=None if hold else path.t_end, hold=hold, grip=grip,
-                           keep_if_free=keep_if_free)
+                           keep_if_free=keep_if_free, watch_relative_to=watch_relative_to)
         self._drop_object_actors(name)
         self._add(actor)
         return path

@@ -4,6 +4,7 @@
 // bad input, no allocation).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 
@@ -277,9 +278,47 @@ TEST_F(GraspHoldTest, HoldYieldsToAPullAndSettlesWithout) {
   EXPECT_LT((hands_midpoint() - settled).norm(), 1e-3) << "no drift after the pull";
   EXPECT_FALSE(g.output().object_lost);
   EXPECT_FALSE(g.output().object_taken);
-  // a yank beyond max_pull: someone takes the object
+  // a knock beyond max_pull, one tick: no one takes it; a pull for pull_time: someone does
+  tick(Manipulation::Hold, load(Eigen::Vector3d(s.hold.max_pull + 1.0, 0, 0)));
+  EXPECT_FALSE(g.output().object_taken);
+  tick(Manipulation::Hold, load());
+  const int ticks = static_cast<int>(std::ceil(s.hold.pull_time / dt));
+  for (int k = 0; k < ticks - 1; ++k) tick(Manipulation::Hold, load(Eigen::Vector3d(s.hold.max_pull + 1.0, 0, 0)));
+  EXPECT_FALSE(g.output().object_taken) << "one tick short of pull_time";
   tick(Manipulation::Hold, load(Eigen::Vector3d(s.hold.max_pull + 1.0, 0, 0)));
   EXPECT_TRUE(g.output().object_taken);
+}
+
+// The IK leaves the hands behind (a box pulled against the body, an arm at its joint limits): the
+// hold pose yields no further that way, so the lag stays bounded instead of reading as a lost hold.
+TEST_F(GraspHoldTest, TheHoldPoseYieldsNoFurtherThanTheCommandedHandsGo) {
+  to_hold();
+  for (int k = 0; k < 600; ++k) tick(Manipulation::Hold, load());
+  const Eigen::Vector3d held = g.output().virtual_object.x;
+  std::array<Pose, 2> stuck;  // the commanded hands stay where the hold started
+  for (int i = 0; i < 2; ++i) stuck[i].x = g.output().hand_target[i];
+  for (int k = 0; k < 200; ++k) {  // a 13 N pull to the left for 1 s: 0.2 m of yield if the hands went along
+    std::array<Pose, 2> hands = stuck;
+    object.x = 0.5 * (hands[0].x + hands[1].x);
+    g.update(Manipulation::Hold, t, dt, object, Twist{}, true, load(Eigen::Vector3d(0, 13.0, 0)), forward, &hands, &stuck);
+    t += dt;
+  }
+  const double lag = (0.5 * (g.output().hand_target[0] + g.output().hand_target[1]) -
+                      0.5 * (stuck[0].x + stuck[1].x)).norm();
+  EXPECT_LT(lag, s.hold.follow_lag + 0.01) << "[m] the targets ahead of the stuck hands";
+  EXPECT_LT((g.output().virtual_object.x - held).norm(), s.hold.follow_lag + 0.02) << "[m] the hold pose's yield";
+  EXPECT_GT((g.output().virtual_object.x - held).y(), 0.5 * s.hold.follow_lag) << "it still yields up to the lag";
+}
+
+// A box pressed toward the robot beyond max_pull (a person pushing it against the chest) is not taken:
+// only a pull away from the robot, or to a side, is someone taking it.
+TEST_F(GraspHoldTest, APushTowardTheRobotDoesNotTakeTheObjectAPullAwayDoes) {
+  to_hold();
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load());
+  for (int k = 0; k < 100; ++k) tick(Manipulation::Hold, load(-(s.hold.max_pull + 5.0) * forward));
+  EXPECT_FALSE(g.output().object_taken) << "pushed in along -forward for 0.5 s";
+  for (int k = 0; k < 100; ++k) tick(Manipulation::Hold, load(Eigen::Vector3d(0, s.hold.max_pull + 5.0, 0)));
+  EXPECT_TRUE(g.output().object_taken) << "pulled sideways for 0.5 s";
 }
 
 // Eq. 18 per hand integrates a difference of the two readings into both hands moving one way:

@@ -13,7 +13,7 @@ ATTRS = ("dt", "ik_iterations", "feasibility_iterations", "check_period", "reach
          "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
          "release_time", "auto_grasp", "auto_lift", "collision_check",
          "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
-         "hold_deadband", "max_pull", "follow_lag", "max_speed", "max_bow", "servo_stiffness", "slip_distance", "slip_gain", "max_squeeze", "slip_angle", "lost_distance",
+         "hold_deadband", "max_pull", "pull_time", "follow_lag", "max_speed", "max_bow", "servo_stiffness", "slip_distance", "slip_gain", "max_squeeze", "slip_angle", "lost_distance",
          "lost_angle", "servo_damping", "step_time", "swing_height", "footstep_feedback", "max_footstep_adjustment",
          "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate",
          "feedback_deadband", "walk_compliance", "walk_compliance_deadband",

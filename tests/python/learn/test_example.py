@@ -45,4 +45,5 @@ def test_the_shipped_file_is_what_the_generator_writes(tmp_path):
     shipped = dsh.models.example_lpvds()
     assert regenerated.K == shipped.K
     x = np.vstack(example.example_demonstrations()[0])
-    np.testing.assert_allclose(regenerated.velocity(x), shipped.velocity(x), rtol=1e-9, atol=1e-12)
+    # the same model, not the same bits: NumPy releases move the fit's last digits (numpy 2.4: 1.3e-5 m/s)
+    np.testing.assert_allclose(regenerated.velocity(x), shipped.velocity(x), rtol=0, atol=1e-4)  # [m/s]

@@ -53,7 +53,10 @@ void GraspBehaviour::enter(Manipulation mode, double /*t: the lift keeps its own
     gripped_ = false;  // the grip is taken at the lift's first tick
     common_offset_ = 0.5 * (force_state_.offset[kLeft] + force_state_.offset[kRight]);
   }
-  if (mode == Manipulation::Hold) loaded_ = false;  // the load at Hold's first tick
+  if (mode == Manipulation::Hold) {
+    loaded_ = false;  // the load at Hold's first tick
+    pulled_for_ = 0.0;
+  }
   const Pose& vobj = grasp_state_.virtual_object;
   if (mode == Manipulation::Release) hold_pose_ = vobj;  // open the hands where they are
   if (mode == Manipulation::Lift) {
@@ -117,7 +120,8 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     // a push toward the robot (within 60 deg of -forward: a box pressed against the chest) is nobody
     // taking it; the robot holds it as close as its hands go
     const bool pushed_in = out_.external_force.dot(forward) < -0.5 * n;
-    if (n > s_.hold.max_pull && !pushed_in) out_.object_taken = true;
+    pulled_for_ = n > s_.hold.max_pull && !pushed_in ? pulled_for_ + dt : 0.0;
+    if (pulled_for_ >= s_.hold.pull_time - 1e-12) out_.object_taken = true;
     target_twist = Twist{};
     if (n > s_.hold.deadband) target_twist.v = s_.hold.admittance * (1.0 - s_.hold.deadband / n) * out_.external_force;
     const double speed = target_twist.v.norm();

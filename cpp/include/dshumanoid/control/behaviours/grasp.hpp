@@ -25,7 +25,8 @@ struct HoldParameters {
   double admittance = 0.02;     // Hold: the hold pose moves at this rate per newton of external pull [m/(N s)]
   double deadband = 3.0;        // external pull below this is not a pull (dynamics, sensor noise) [N]
   double max_pull = 25.0;       // a pull beyond this takes the object: let go rather than be pulled over [N]
-  double follow_lag = 0.02;     // the commanded hands this far behind the hold's targets: it yields no further that way [m]
+  double pull_time = 0.1;       // ... for this long (the box knocked on the body for a tick is no one taking it) [s]
+  double follow_lag = 0.04;     // the commanded hands this far behind the hold's targets: it yields no further that way (2 cm: the IK's normal lag on a 20 cm move, which then drifted 1.5 cm) [m]
   double max_speed = 0.25;      // the hold pose's speed limit: a faster pull grows until max_pull [m/s]
   double max_bow = 0.2;         // led so far that the command bows the pelvis forward this much: taken away [rad]
   double slip_distance = 0.01;  // object motion relative to the hands that raises the squeeze [m]
@@ -65,7 +66,7 @@ struct GraspBehaviourOutput {
   // Lift: how far the lift has come (0-1); it waits while the squeeze catches up with an F_d a slip raised
   double lift_progress = 0.0;
   bool object_lost = false;    // slipped lost_distance or turned lost_angle (at max_squeeze): the grasp failed
-  bool object_taken = false;   // pulled (not pushed toward the robot) beyond max_pull: someone takes the object
+  bool object_taken = false;   // pulled (not pushed toward the robot) beyond max_pull for pull_time: someone takes it
 };
 
 class GraspBehaviour {
@@ -111,6 +112,7 @@ class GraspBehaviour {
   // start; where the object sat in the hands at the grip and at the last slip
   Eigen::Vector3d common_offset_ = Eigen::Vector3d::Zero(), hold_load_ = Eigen::Vector3d::Zero();
   bool gripped_ = false, loaded_ = false;
+  double pulled_for_ = 0.0;  // how long the pull has been beyond max_pull [s]
   Eigen::Vector3d grip_offset_ = Eigen::Vector3d::Zero(), slip_anchor_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d grip_rotation_ = Eigen::Matrix3d::Identity(), slip_rotation_ = Eigen::Matrix3d::Identity();  // hand_R_object
 };
