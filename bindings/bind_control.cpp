@@ -287,8 +287,7 @@ void bind_control(py::module_& m) {
   def_nested(grasp_settings, "hold_deadband", &GraspControllerSettings::hold, &HoldParameters::deadband,
              "external pull below this is not a pull [N]");
   def_nested(grasp_settings, "max_pull", &GraspControllerSettings::hold, &HoldParameters::max_pull,
-             "Hold: a pull beyond this takes the object: release rather than be pulled over (a push toward the\n"
-             "robot, within 60 deg of -forward, does not) [N]");
+             "Hold: a pull (or push) beyond this for pull_time takes the object: release rather than be pulled over [N]");
   def_nested(grasp_settings, "pull_time", &GraspControllerSettings::hold, &HoldParameters::pull_time,
              "Hold: the pull beyond max_pull must last this long to take the object (a knock is not a take) [s]");
   def_nested(grasp_settings, "follow_lag", &GraspControllerSettings::hold, &HoldParameters::follow_lag,

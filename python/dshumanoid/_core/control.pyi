@@ -65,8 +65,7 @@ class GraspControllerSettings:
     hold_deadband: float
     """external pull below this is not a pull [N] (3)"""
     max_pull: float
-    """Hold: a pull beyond this takes the object: release rather than be pulled over (a push toward the
-    robot, within 60 deg of -forward, does not) [N] (25)"""
+    """Hold: a pull (or push) beyond this for pull_time takes the object: release rather than be pulled over [N] (25)"""
     pull_time: float
     """Hold: the pull beyond max_pull must last this long to take the object (a knock is not a take) [s] (0.1)"""
     follow_lag: float
@@ -391,7 +390,7 @@ class GraspController:
         reach_balanced, reach_collision_free, measured_hand_pos ((2, 3), from the encoders), in Lift and
         Hold: external_force (the pull on the object beyond its load [N], Hold), slip (the object's motion
         relative to the measured hands since the grip [m]), slip_angle (its rotation in the grip [rad]),
-        squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull, not pushed toward the robot); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
+        squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull for pull_time); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
         grasp_failed (the object slipped out and was released: auto_grasp waits for request_grasp()); seconds (the tick [s]), stage_seconds ({stage: [s]},
         each on its own clock), error."""
 

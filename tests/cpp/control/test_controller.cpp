@@ -310,17 +310,6 @@ TEST_F(GraspHoldTest, TheHoldPoseYieldsNoFurtherThanTheCommandedHandsGo) {
   EXPECT_GT((g.output().virtual_object.x - held).y(), 0.5 * s.hold.follow_lag) << "it still yields up to the lag";
 }
 
-// A box pressed toward the robot beyond max_pull (a person pushing it against the chest) is not taken:
-// only a pull away from the robot, or to a side, is someone taking it.
-TEST_F(GraspHoldTest, APushTowardTheRobotDoesNotTakeTheObjectAPullAwayDoes) {
-  to_hold();
-  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load());
-  for (int k = 0; k < 100; ++k) tick(Manipulation::Hold, load(-(s.hold.max_pull + 5.0) * forward));
-  EXPECT_FALSE(g.output().object_taken) << "pushed in along -forward for 0.5 s";
-  for (int k = 0; k < 100; ++k) tick(Manipulation::Hold, load(Eigen::Vector3d(0, s.hold.max_pull + 5.0, 0)));
-  EXPECT_TRUE(g.output().object_taken) << "pulled sideways for 0.5 s";
-}
-
 // Eq. 18 per hand integrates a difference of the two readings into both hands moving one way:
 // from Lift on only the squeeze is tracked, so a biased reading (inside the pull's deadband) does
 // not walk the hands, and the object, sideways.

@@ -71,3 +71,12 @@ def test_a_take_away_without_the_carry_off_is_a_tug_of_war(monkeypatch):
     monkeypatch.setattr(grasp, "CARRY_OFF_M", 0.0)   # the scenario broken: the person stops at the moved pose
     log, m = run(12.0, TRIAL_20, [MOVE_20])
     assert m["failure_mode"] == "not_released", m
+
+
+@pytest.mark.xfail(strict=True, reason="measured: pushed 20 cm straight back in 2 s, the held box leads the IK to lean the "
+                   "pelvis back 0.19 rad (0.30 measured) with the person's push holding the robot up; the reach check "
+                   "then lets go and the robot falls backward. At a196e06 the hold pose ran off, the lag let go at "
+                   "about 7.3 s before the lean, and the person kept the box (handed_over, no fall)")
+def test_a_box_pushed_20_cm_straight_back_is_held_or_handed_over_without_a_fall():
+    log, m = grasp.run(12.0, script=False, moves=[("hold", 1.0, (-0.20, 0.0, 0.0), 2.0)])
+    assert not m["fell"], m

@@ -112,7 +112,7 @@ struct GraspControllerSettings {
 ///   max_offset: 0.2                 # [m]
 ///   hold_admittance: 0.02           # Hold: hold-pose rate per newton of pull [m/(N s)]
 ///   hold_deadband: 3.0              # pull below this is no pull [N]
-///   max_pull: 25.0                  # a pull (not a push toward the robot) beyond this takes the object: release [N]
+///   max_pull: 25.0                  # a pull beyond this (for pull_time) takes the object: release [N]
 ///   pull_time: 0.1                  # ... for this long [s]
 ///   follow_lag: 0.04                # Hold: hands this far behind the targets: the hold pose yields no further that way [m]
 ///   max_speed: 0.25                 # the hold pose's speed limit [m/s]

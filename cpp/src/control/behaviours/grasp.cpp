@@ -117,10 +117,8 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     }
     out_.external_force = hold_load_ - net;
     const double n = out_.external_force.norm();
-    // a push toward the robot (within 60 deg of -forward: a box pressed against the chest) is nobody
-    // taking it; the robot holds it as close as its hands go
-    const bool pushed_in = out_.external_force.dot(forward) < -0.5 * n;
-    pulled_for_ = n > s_.hold.max_pull && !pushed_in ? pulled_for_ + dt : 0.0;
+    // any direction: a box pushed into the chest that hard pushes the robot over (20 cm back at 40 N: fell)
+    pulled_for_ = n > s_.hold.max_pull ? pulled_for_ + dt : 0.0;
     if (pulled_for_ >= s_.hold.pull_time - 1e-12) out_.object_taken = true;
     target_twist = Twist{};
     if (n > s_.hold.deadband) target_twist.v = s_.hold.admittance * (1.0 - s_.hold.deadband / n) * out_.external_force;

@@ -66,7 +66,7 @@ struct GraspBehaviourOutput {
   // Lift: how far the lift has come (0-1); it waits while the squeeze catches up with an F_d a slip raised
   double lift_progress = 0.0;
   bool object_lost = false;    // slipped lost_distance or turned lost_angle (at max_squeeze): the grasp failed
-  bool object_taken = false;   // pulled (not pushed toward the robot) beyond max_pull for pull_time: someone takes it
+  bool object_taken = false;   // pulled or pushed beyond max_pull for pull_time: someone takes it
 };
 
 class GraspBehaviour {
