@@ -21,7 +21,8 @@ def let_go_time(log) -> float:
 
 
 MOVES = {"left-10": (0.0, 0.10, 0.0), "right-10": (0.0, -0.10, 0.0), "up-10": (0.0, 0.0, 0.10),
-         "left-20": (0.0, 0.20, 0.0), "right-20": (0.0, -0.20, 0.0), "back-up-14": (-0.10, 0.0, 0.10)}
+         "left-20": (0.0, 0.20, 0.0), "right-20": (0.0, -0.20, 0.0), "up-20": (0.0, 0.0, 0.20),
+         "back-up-14": (-0.10, 0.0, 0.10)}
 # measured: pushing the box back and up, the person leans the robot back through its arms (pelvis tilt
 # 0.198 rad against 0.166 commanded); let go, it springs forward: a 3.1 cm swing (1.2 s period) settling
 # 2 cm from the let-go pose. Damping the stand's CoM with its measured velocity (tried 0.05 and 0.15 s:
