@@ -117,7 +117,7 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     }
     out_.external_force = hold_load_ - net;
     const double n = out_.external_force.norm();
-    // any direction: a box pushed into the chest that hard pushes the robot over (20 cm back at 40 N: fell)
+    // a pull or a push alike: exempting pushes toward the chest left the robot pushed as hard as it is pulled
     pulled_for_ = n > s_.hold.max_pull ? pulled_for_ + dt : 0.0;
     if (pulled_for_ >= s_.hold.pull_time - 1e-12) out_.object_taken = true;
     target_twist = Twist{};
