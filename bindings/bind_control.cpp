@@ -296,6 +296,12 @@ void bind_control(py::module_& m) {
              "Hold: the hold pose's speed limit; a faster pull grows until max_pull [m/s]");
   def_nested(grasp_settings, "max_bow", &GraspControllerSettings::hold, &HoldParameters::max_bow,
              "Hold: led so far that the command bows the pelvis forward this much: the object is taken, release [rad]");
+  def_nested(grasp_settings, "place_speed", &GraspControllerSettings::hold, &HoldParameters::place_speed,
+             "Place: the hold pose goes down this fast [m/s]");
+  def_nested(grasp_settings, "place_depth", &GraspControllerSettings::hold, &HoldParameters::place_depth,
+             "Place: at most this far below where it began, then it lets go [m]");
+  def_nested(grasp_settings, "place_share", &GraspControllerSettings::hold, &HoldParameters::place_share,
+             "Place: set down once a support carries this share of the held (vertical) load [-]");
   def_nested(grasp_settings, "slip_distance", &GraspControllerSettings::hold, &HoldParameters::slip_distance,
              "object motion relative to the measured hands that raises the squeeze [m]");
   def_nested(grasp_settings, "slip_gain", &GraspControllerSettings::hold, &HoldParameters::slip_gain,
@@ -352,7 +358,7 @@ void bind_control(py::module_& m) {
                        "support_clearance",
                        "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
                        "hold_deadband", "max_pull", "pull_time", "follow_lag", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
-                       "lost_distance", "lost_angle", "servo_stiffness", "servo_damping", "step_time", "swing_height",
+                       "lost_distance", "lost_angle", "place_speed", "place_depth", "place_share", "servo_stiffness", "servo_damping", "step_time", "swing_height",
                        "walk_speed_limits", "walk_velocity_rate", "footstep_feedback", "max_footstep_adjustment",
                        "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate", "feedback_deadband",
                        "walk_compliance", "walk_compliance_deadband",
@@ -557,12 +563,18 @@ void bind_control(py::module_& m) {
         c.request_release();
       }, "Ask to let go: approach returns to idle, grasp, lift and hold go to release (the hands open); "
           "cleared on entering idle or release.")
+      .def("request_place", [](GraspController& c) {
+        check_not_in_use(&c, "GraspController");
+        c.request_place();
+      }, "Set the held object down: from hold (standing) the hands go down at settings.place_speed until a\n"
+          "support carries settings.place_share of the load they held (or settings.place_depth), then release.\n"
+          "Cleared on entering release or idle.")
       .def("request_walk", [](GraspController& c, double vx, double vy, double yaw_rate) {
         check_not_in_use(&c, "GraspController");
         c.request_walk(vx, vy, yaw_rate);
       }, py::arg("vx"), py::arg("vy") = 0.0, py::arg("yaw_rate") = 0.0,
           "Walk at (vx, vy) [m/s] in the robot's axes (x forward, y left), turning at yaw_rate [rad/s], each\n"
-          "saturated at settings.walk_speed_limits. From stand (manipulation idle) the walk starts stepping in\n"
+          "saturated at settings.walk_speed_limits. From stand (manipulation idle or hold) the walk starts stepping in\n"
           "place, then approaches the velocity; while walking it sets a new velocity. ValueError when not finite.")
       .def("request_stop", [](GraspController& c) {
         check_not_in_use(&c, "GraspController");
@@ -616,7 +628,7 @@ void bind_control(py::module_& m) {
       .def_property_readonly("phase", [](const GraspController& c) {
         check_not_in_use(&c, "GraspController");
         return std::string(to_string(c.manipulation()));
-      }, "manipulation state: idle, approach, grasp, lift, hold, release")
+      }, "manipulation state: idle, approach, grasp, lift, hold, place, release")
       .def_property_readonly("locomotion", [](const GraspController& c) {
         check_not_in_use(&c, "GraspController");
         return std::string(to_string(c.locomotion()));
@@ -696,8 +708,11 @@ void bind_control(py::module_& m) {
             d["lift_progress"] = i.grasp.lift_progress;
             d["object_lost"] = i.grasp.object_lost;
             d["object_taken"] = i.grasp.object_taken;
+            d["place_descent"] = i.grasp.place_descent;
+            d["placed"] = i.grasp.placed;
             d["grasp_failed"] = i.grasp_failed;
             d["handed_over"] = i.handed_over;
+            d["set_down"] = i.set_down;
             d["commanded_bow"] = i.commanded_bow;
             d["static_torque"] = arr(c.static_torque());
             d["sag_feedforward"] = arr(c.sag_feedforward());

@@ -54,14 +54,17 @@ constexpr double kGravity = 9.81, kSagFilterTime = 0.05, kMaxSagFeedforward = 0.
 constexpr double kApproachProgress = 1e-3, kApproachStallTime = 0.5;
 constexpr int kIdle = static_cast<int>(Manipulation::Idle), kApproach = static_cast<int>(Manipulation::Approach),
               kGrasp = static_cast<int>(Manipulation::Grasp), kLift = static_cast<int>(Manipulation::Lift),
-              kHold = static_cast<int>(Manipulation::Hold), kRelease = static_cast<int>(Manipulation::Release);
+              kHold = static_cast<int>(Manipulation::Hold), kRelease = static_cast<int>(Manipulation::Release),
+              kPlace = static_cast<int>(Manipulation::Place);
+// the hands carry an object (Lift, Hold, Place)
+bool carrying(Manipulation m) { return m == Manipulation::Lift || m == Manipulation::Hold || m == Manipulation::Place; }
 
 // ---- guards of the manipulation region (functions of the last tick's data)
 // no wait: tau_x rises from the tick the object is reachable (Sec. II-A); after a failed grasp
 // or a handover auto_grasp waits for request_grasp() (no retry loop on an object it cannot hold, no
 // reaching after one a person took)
 bool start_grasp(const Controller& c) {
-  const bool armed = c.settings().auto_grasp && !c.data().grasp_failed && !c.data().handed_over;
+  const bool armed = c.settings().auto_grasp && !c.data().grasp_failed && !c.data().handed_over && !c.data().set_down;
   return c.data().locomotion == Locomotion::Stand && c.data().reachable && (armed || c.data().grasp_requested);
 }
 bool lost_or_released(const Controller& c) { return !c.data().reachable || c.data().release_requested; }
@@ -87,10 +90,16 @@ bool led_too_far(const Controller& c) {
 // the lift's own clock: it waits while a slip's raised squeeze builds up (behaviours/grasp.cpp)
 bool lifted(const Controller& c) { return c.data().grasp.lift_progress >= 1.0; }
 bool opened(const Controller& c) { return c.manipulation_time() >= c.settings().release_time; }
+// set down: asked, and standing (walking, the support would not be where the object is put)
+bool place_requested(const Controller& c) {
+  return c.data().place_requested && c.data().locomotion == Locomotion::Stand;
+}
+bool placed(const Controller& c) { return c.data().grasp.placed; }
 
-// ---- guards of the locomotion region: walking only with the hands idle
+// ---- guards of the locomotion region: walking with the hands idle or holding (the grasp is carried along)
 bool walk_requested(const Controller& c) {
-  return c.data().walk_requested && c.data().manipulation == Manipulation::Idle;
+  const Manipulation m = c.data().manipulation;
+  return c.data().walk_requested && (m == Manipulation::Idle || m == Manipulation::Hold);
 }
 bool walk_finished(const Controller& c) { return c.walk_state() == WalkState::Idle; }
 constexpr int kStand = static_cast<int>(Locomotion::Stand), kWalk = static_cast<int>(Locomotion::Walk);
@@ -110,6 +119,9 @@ std::array<Controller::Supervisor::Table, 2> transition_tables() {
       {kLift, lifted, kHold, "lifted"},
       {kHold, cannot_hold, kRelease, "object slipped out, taken away or released"},
       {kHold, led_too_far, kRelease, "led so far the robot bows: taken away"},
+      {kHold, place_requested, kPlace, "place requested"},
+      {kPlace, placed, kRelease, "set down on a support"},
+      {kPlace, cannot_hold, kRelease, "object slipped out, taken away or released"},
       {kRelease, opened, kIdle, "hands open"},
   };
   return {locomotion, manipulation};
@@ -348,11 +360,11 @@ double GraspController::hold_lag() const {
 // them (feet measured through the ankle F/T and fed back rocked the robot standing). All from the
 // command, so nothing measured but the hands' loads and the contacts feeds back.
 void GraspController::update_sag_feedforward(const RobotData& at, const std::array<bool, 2>& contact) {
-  const bool carrying = data_.manipulation == Manipulation::Lift || data_.manipulation == Manipulation::Hold;
+  const bool loaded = carrying(data_.manipulation);
   double weight = model_.total_mass * kGravity;   // [N]
   Eigen::Vector3d centroid = weight * at.com;      // weighted [N.m]
   int n = 0;
-  for (int h = 0; h < 2 && carrying; ++h) {
+  for (int h = 0; h < 2 && loaded; ++h) {
     ExternalWrench& w = wrenches_[n++];
     w.body = model_.frames[frame_hand_[h]].body;
     w.point = frame_position(model_, at, frame_hand_[h]);
@@ -387,7 +399,7 @@ void GraspController::update_sag_feedforward(const RobotData& at, const std::arr
   }
 }
 
-void GraspController::on_transition(int region, int /*from*/, int to) {
+void GraspController::on_transition(int region, int from, int to) {
   if (region == kLocomotion) {
     data_.locomotion = static_cast<Locomotion>(to);
     if (to == kWalk) {
@@ -403,11 +415,13 @@ void GraspController::on_transition(int region, int /*from*/, int to) {
       Eigen::Vector3d c = quat_to_matrix(yaw_quat(walked_yaw_)) * (standing_com_ - standing_mid_);
       stand_com_ = mid + c;
       stand_com_.z() = standing_com_.z();
+      feasibility_targets_from_stand();
     }
     return;
   }
   if (region != kManipulation) return;
-  const bool was_holding = data_.manipulation == Manipulation::Lift || data_.manipulation == Manipulation::Hold;
+  const bool was_holding = carrying(data_.manipulation);
+  const bool set_down = from == kPlace && data_.grasp.placed;
   data_.manipulation = static_cast<Manipulation>(to);
   data_.manipulation_since = data_.time;
   if (to == kApproach) {
@@ -418,14 +432,15 @@ void GraspController::on_transition(int region, int /*from*/, int to) {
   if (to == kRelease && data_.grasp.object_lost) data_.grasp_failed = true;
   // let go while holding, unasked: taken (pulled, led, out of reach) or not holdable (slipped out, the
   // hands could not follow it); either way no auto re-grasp (it reached for a box the person now held)
-  if (to == kRelease && was_holding && !data_.release_requested) {
+  if (set_down) data_.set_down = true;  // no auto re-grasp of what it just put down
+  if (to == kRelease && was_holding && !data_.release_requested && !set_down) {
     if (data_.grasp.object_taken || led_too_far(*this) || !data_.reachable)
       data_.handed_over = true;
     else
       data_.grasp_failed = true;
   }
   if (to == kLift) data_.lift_requested = false;
-  if (to == kIdle || to == kRelease) data_.release_requested = false;
+  if (to == kIdle || to == kRelease) data_.release_requested = data_.place_requested = false;
   grasp_->enter(data_.manipulation, data_.time);
 }
 
@@ -460,20 +475,30 @@ void GraspController::walk_task_targets(const WalkOutput& w) {
   ik_->set_orientation_target(*ik_data_, task_head_, quat_normalize(quat_multiply(turn, standing_orientation_[2])));
 }
 
-// Idle hands go along with the robot: their standing targets moved and turned as the walk moved it
-// (identity until the first walk).
+// Idle hands yield to a guide's pull (the arm admittance's offset; the grasp itself is carried by the walk).
 void GraspController::locomotion_frame_hands() {
   if (data_.manipulation != Manipulation::Idle) return;
-  if (walked_yaw_ == 0.0 && walked_mid_ == standing_mid_ && arm_offset_[kLeft].isZero() && arm_offset_[kRight].isZero())
-    return;
-  const Eigen::Matrix3d R = quat_to_matrix(yaw_quat(walked_yaw_));
-  const Quat turn = yaw_quat(walked_yaw_);
+  if (arm_offset_[kLeft].isZero() && arm_offset_[kRight].isZero()) return;
   const int tasks[2] = {task_left_, task_right_};
-  for (int h = 0; h < 2; ++h) {
-    Eigen::Vector3d p = walked_mid_ + R * (data_.grasp.hand_target[h] - standing_mid_) + arm_offset_[h];
-    p.z() = data_.grasp.hand_target[h].z();
-    ik_->set_target(*ik_data_, tasks[h], p, quat_normalize(quat_multiply(turn, data_.grasp.desired_hand[h].q)));
-  }
+  for (int h = 0; h < 2; ++h)
+    ik_->set_target(*ik_data_, tasks[h], data_.grasp.hand_target[h] + arm_offset_[h], data_.grasp.desired_hand[h].q);
+}
+
+// The reachability check's posture targets where the robot now stands (feet, CoM, the turned trunk),
+// from the command; the next check is due now and, with the hands free, nothing is reachable until it.
+void GraspController::feasibility_targets_from_stand() {
+  IkData& d = feas_data_->ik;
+  feas_ik_->set_target(d, task_left_foot_, stand_foot_[kLeft], stand_foot_q_[kLeft]);
+  feas_ik_->set_target(d, task_right_foot_, stand_foot_[kRight], stand_foot_q_[kRight]);
+  feas_ik_->set_position_target(d, task_com_, stand_com_);
+  const Quat turn = yaw_quat(walked_yaw_);
+  feas_ik_->set_orientation_target(d, task_pelvis_, quat_normalize(quat_multiply(turn, standing_orientation_[0])));
+  feas_ik_->set_orientation_target(d, task_torso_, quat_normalize(quat_multiply(turn, standing_orientation_[1])));
+  feas_ik_->set_orientation_target(d, task_head_, quat_normalize(quat_multiply(turn, standing_orientation_[2])));
+  feas_data_->q = q_cmd_;
+  check_pending_ = false;
+  last_check_ = -1e9;
+  if (data_.manipulation == Manipulation::Idle) data_.reachable = false;
 }
 
 const JointCommand& GraspController::step(const RobotSensors& in) {
@@ -573,7 +598,10 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
 
     // 3. reachability, amortised: every check_period a few IK iterations from the last check's
     // posture; that posture's hand errors, balance and self-collision on the next tick
-    if (check_pending_) {
+    if (data_.locomotion == Locomotion::Walk) {
+      // walking, the check's stance is not the robot's: none (a held object stays held, the hands free
+      // stay unreachable; on stopping the check restarts from the new stance)
+    } else if (check_pending_) {
       check_pending_ = false;
       const FeasibilityResult& r = checker_->evaluate(*feas_data_);
       data_.feasibility = r;
@@ -585,7 +613,7 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       // collision-free: the check's posture in collision is the checker's, not the grasp's (a box
       // pulled against the chest was let go of; a squeezed one released for one check's collision)
       const Manipulation m = data_.manipulation;
-      const bool hands_on = m == Manipulation::Grasp || m == Manipulation::Lift || m == Manipulation::Hold;
+      const bool hands_on = m == Manipulation::Grasp || carrying(m);
       data_.reachable = hands && r.balanced && (r.collision_free || hands_on);
     } else if (t - last_check_ >= s_.check_period - 1e-9 || t < last_check_) {
       last_check_ = t;
@@ -594,7 +622,7 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       // the command: its own posture, one iteration per check, lagged a box a person moved and called it
       // out of reach (6 cm behind); hands that slid off the object do not say where it is
       const Manipulation m = data_.manipulation;
-      bool from_command = m == Manipulation::Grasp || m == Manipulation::Lift || m == Manipulation::Hold;
+      bool from_command = m == Manipulation::Grasp || carrying(m);
       for (int h = 0; h < 2; ++h)
         from_command = from_command && (data_.commanded_hand[h].x - gp[h].x).norm() <= 2.0 * s_.reach_tolerance;
       checker_->solve(*feas_data_, from_command ? q_cmd_ : feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x,
@@ -619,7 +647,14 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
         wm.sole_rotation[f] = R_w_ * sole.linear();
       }
       data_.walk = walk_->update(t, wm);
+      const double yaw0 = walked_yaw_;
+      const Eigen::Vector3d mid0 = walked_mid_;
       walk_task_targets(data_.walk);
+      // the grasp (hands at rest or holding) moves with the walked frame: the feet's midpoint and the yaw
+      const Eigen::Matrix3d R = quat_to_matrix(yaw_quat(walked_yaw_ - yaw0));
+      Eigen::Vector3d shift = walked_mid_ - R * mid0;
+      shift.z() = 0.0;
+      grasp_->carry(R, shift);
     } else {
       data_.walk = walk_->output();
       stand_task_targets();
@@ -805,6 +840,9 @@ const std::vector<SettingField>& setting_fields() {
       num("slip_angle", [](S& s) { return &s.hold.slip_angle; }, 0.0, 3.14159265358979, open, "[rad]"),
       num("lost_distance", [](S& s) { return &s.hold.lost_distance; }, 0.0, 10.0, open, "[m]"),
       num("lost_angle", [](S& s) { return &s.hold.lost_angle; }, 0.0, 3.14159265358979, open, "[rad]"),
+      num("place_speed", [](S& s) { return &s.hold.place_speed; }, 0.0, 10.0, open, "[m/s]"),
+      num("place_depth", [](S& s) { return &s.hold.place_depth; }, 0.0, 2.0, closed, "[m]"),
+      num("place_share", [](S& s) { return &s.hold.place_share; }, 0.0, 1.0, open, "[-]"),
       num("servo_stiffness", [](S& s) { return &s.servo_stiffness; }, 0.0, 1e6, closed, "[N.m/rad]"),
       num("servo_damping", [](S& s) { return &s.servo_damping; }, 0.0, 1e6, closed, "[N.m.s/rad]"),
       num("step_time", [](S& s) { return &s.walk.step_time; }, 0.05, 5.0, closed, "[s]"),

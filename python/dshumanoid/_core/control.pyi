@@ -93,6 +93,12 @@ class GraspControllerSettings:
     """slip that loses the object at max_squeeze (twice that below it): release, stand [m] (0.05)"""
     lost_angle: float
     """rotation in the grip that loses the object at max_squeeze (twice that below it): release, stand [rad] (0.35)"""
+    place_speed: float
+    """Place: the hold pose goes down this fast [m/s] (0.05)"""
+    place_depth: float
+    """Place: at most this far below where it began, then it lets go [m] (0.25)"""
+    place_share: float
+    """Place: set down once a support carries this share of the held (vertical) load [-] (0.5)"""
     step_time: float
     """Walk: step period [s] (0.4)"""
     swing_height: float
@@ -333,9 +339,13 @@ class GraspController:
     def request_release(self) -> None:
         """Ask to let go: approach returns to idle, grasp, lift and hold go to release (the hands open); cleared
         on entering idle or release."""
+    def request_place(self) -> None:
+        """Set the held object down: from hold (standing) the hands go down at settings.place_speed until a
+        support carries settings.place_share of the load they held (or settings.place_depth), then release.
+        Cleared on entering release or idle."""
     def request_walk(self, vx: float, vy: float = 0.0, yaw_rate: float = 0.0) -> None:
         """Walk at (vx, vy) [m/s] in the robot's axes (x forward, y left), turning at yaw_rate [rad/s], each
-        saturated at settings.walk_speed_limits. From stand (manipulation idle) the walk starts stepping in
+        saturated at settings.walk_speed_limits. From stand (manipulation idle or hold) the walk starts stepping in
         place, then approaches the velocity; while walking it sets a new velocity. ValueError when not finite."""
     def request_stop(self) -> None:
         """Stop walking: the velocity decays, the steps ramp down, the feet come together, then stand."""
@@ -358,7 +368,7 @@ class GraspController:
         """walk behaviour state: idle, start, walk, stiff or stop"""
     @property
     def phase(self) -> str:
-        """manipulation state: idle, approach, grasp, lift, hold or release"""
+        """manipulation state: idle, approach, grasp, lift, hold, place or release"""
     @property
     def locomotion(self) -> str:
         """locomotion state: stand or walk"""
@@ -390,7 +400,7 @@ class GraspController:
         reach_balanced, reach_collision_free, measured_hand_pos ((2, 3), from the encoders), in Lift and
         Hold: external_force (the pull on the object beyond its load [N], Hold), slip (the object's motion
         relative to the measured hands since the grip [m]), slip_angle (its rotation in the grip [rad]),
-        squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull for pull_time); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
+        squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull for pull_time), place_descent (how far place went down [m]), placed (set down on a support); set_down (placed since the last request_grasp: auto_grasp waits for it); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
         grasp_failed (the object slipped out and was released: auto_grasp waits for request_grasp()); seconds (the tick [s]), stage_seconds ({stage: [s]},
         each on its own clock), error."""
 

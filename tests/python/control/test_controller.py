@@ -231,7 +231,7 @@ def test_supervisor_transitions_are_data(setup):
     c = make(setup)
     rows = c.transitions
     manip = [r for r in rows if r[0] == "manipulation"]
-    assert {r[1] for r in manip} == {"idle", "approach", "grasp", "lift", "hold", "release"}
+    assert {r[1] for r in manip} == {"idle", "approach", "grasp", "lift", "hold", "place", "release"}
     assert all(r[2] for r in manip)
     assert ("manipulation", "idle", "object reachable", "approach") in manip
 

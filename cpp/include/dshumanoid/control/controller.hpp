@@ -123,6 +123,9 @@ struct GraspControllerSettings {
 ///   slip_angle: 0.05                # rotation in the grip that raises the squeeze [rad]
 ///   lost_distance: 0.05             # slip that loses the object [m]
 ///   lost_angle: 0.35                # rotation in the grip that loses the object [rad]
+///   place_speed: 0.05               # Place: the hold pose goes down this fast [m/s]
+///   place_depth: 0.25               # ... at most this far [m]
+///   place_share: 0.5                # ... until a support carries this share of the held load [-]
 ///   servo_stiffness: 0.0            # joint servo stiffness [N.m/rad]: sag feed-forward (0: off)
 ///   servo_damping: 0.0              # joint servo damping on the velocity [N.m.s/rad]: velocity lead (0: off)
 ///   step_time: 0.4                  # Walk: step period [s]
@@ -224,10 +227,12 @@ struct ControllerData {
   Manipulation manipulation = Manipulation::Idle;
   double manipulation_since = 0.0;                 // time the manipulation state was entered [s]
   bool grasp_requested = false, lift_requested = false, release_requested = false;  // user requests
+  bool place_requested = false;  // request_place() (taken in Hold while standing)
   double commanded_bow = 0.0;  // the command's forward pitch of the pelvis from the standing one [rad]
   double approach_stalled = 0.0;  // Approach: time its error has not fallen (by 1 mm) [s] (command stage)
   bool grasp_failed = false;  // the object slipped out, or the hands could not follow it (released); auto_grasp waits for request_grasp()
   bool handed_over = false;   // a person took the held object (pulled, led so the robot bowed, out of reach); as grasp_failed
+  bool set_down = false;      // the object was placed (request_place); as grasp_failed
   bool walk_requested = false;  // request_walk() since the last stop (taken in Stand x Idle)
   // 5 behaviours
   GraspBehaviourOutput grasp;                      // hand targets and the DS state
@@ -272,11 +277,15 @@ class GraspController {
     data_.grasp_requested = true;
     data_.grasp_failed = false;
     data_.handed_over = false;
+    data_.set_down = false;
   }
   void request_lift() { data_.lift_requested = true; }
   void request_release() { data_.release_requested = true; }
+  /// Set the held object down: from Hold (standing) the hold pose goes down until a support carries
+  /// place_share of the load (or place_depth), then Release. Cleared on entering Release or Idle.
+  void request_place() { data_.place_requested = true; }
   /// Walk at (vx, vy) [m/s] in the robot's axes and turn at yaw_rate [rad/s], saturated at the walk
-  /// speed limits; from Stand it starts (stepping in place first) when manipulation is idle; while
+  /// speed limits; from Stand it starts (stepping in place first) when manipulation is idle or holding; while
   /// walking it changes the velocity. std::invalid_argument when not finite.
   void request_walk(double vx, double vy, double yaw_rate);
   /// Stop walking: the velocity decays, the steps ramp down and the feet come together, then Stand.
@@ -316,6 +325,7 @@ class GraspController {
   void stand_task_targets();
   void walk_task_targets(const WalkOutput& w);
   void locomotion_frame_hands();
+  void feasibility_targets_from_stand();
   void apply_walk_command();  // walk_command.cpp
   void update_arm_admittance();  // walk_command.cpp: guided walking's yielding hands
 

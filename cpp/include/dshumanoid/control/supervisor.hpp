@@ -1,6 +1,6 @@
 #pragma once
 // The supervisor (stage 3 of a tick): two orthogonal regions, Locomotion {Stand, Walk} and
-// Manipulation {Idle, Approach, Grasp, Lift, Hold, Release}, each a state machine whose
+// Manipulation {Idle, Approach, Grasp, Lift, Hold, Release, Place}, each a state machine whose
 // transitions are data: (from, guard, to, name) rows, tried in order; the first row leaving the
 // current state whose guard holds fires. A guard is a plain function of the tick's context, so a
 // step allocates nothing. Header-only: the context type is the controller's (or a test's).
@@ -10,7 +10,7 @@
 namespace dshumanoid {
 
 enum class Locomotion : int { Stand = 0, Walk };
-enum class Manipulation : int { Idle = 0, Approach, Grasp, Lift, Hold, Release };
+enum class Manipulation : int { Idle = 0, Approach, Grasp, Lift, Hold, Release, Place };  // Place: set down, then Release
 inline const char* to_string(Locomotion mode) {
   switch (mode) {
     case Locomotion::Stand: return "stand";
@@ -26,6 +26,7 @@ inline const char* to_string(Manipulation mode) {
     case Manipulation::Lift: return "lift";
     case Manipulation::Hold: return "hold";
     case Manipulation::Release: return "release";
+    case Manipulation::Place: return "place";
   }
   return "unknown";
 }

@@ -14,7 +14,9 @@ double smoothstep(double s) {
   return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
 }
 
-bool closing(Manipulation m) { return m == Manipulation::Grasp || m == Manipulation::Lift || m == Manipulation::Hold; }
+bool closing(Manipulation m) {
+  return m == Manipulation::Grasp || m == Manipulation::Lift || m == Manipulation::Hold || m == Manipulation::Place;
+}
 
 // The lift waits while either hand's squeeze is below this share of F_d (a slip raised F_d), at most
 // one lift_duration in all: raising the hands before the grip holds only slides them up the object.
@@ -23,11 +25,16 @@ constexpr double kLiftSqueezeShare = 0.9;
 }  // namespace
 
 GraspBehaviour::GraspBehaviour(const GraspBehaviourSettings& settings, const std::array<Pose, 2>& standing_hand)
-    : s_(settings), grasp_(s_.virtual_object, s_.grasp_ds, s_.box), force_(s_.force), standing_hand_(standing_hand) {
+    : s_(settings),
+      grasp_(s_.virtual_object, s_.grasp_ds, s_.box),
+      force_(s_.force),
+      standing_hand_(standing_hand),
+      standing_hand_origin_(standing_hand) {
   reset(Pose{});
 }
 
 void GraspBehaviour::reset(const Pose& object) {
+  standing_hand_ = standing_hand_origin_;
   grasp_.reset(grasp_state_, standing_hand_, object.q);
   hold_pose_ = object;
   force_.reset(force_state_);
@@ -59,12 +66,40 @@ void GraspBehaviour::enter(Manipulation mode, double /*t: the lift keeps its own
   }
   const Pose& vobj = grasp_state_.virtual_object;
   if (mode == Manipulation::Release) hold_pose_ = vobj;  // open the hands where they are
+  if (mode == Manipulation::Place) {
+    place_start_z_ = hold_pose_.x.z();
+    out_.place_descent = 0.0;
+    out_.placed = false;
+  }
   if (mode == Manipulation::Lift) {
     lift_start_ = vobj.x;
     lift_clock_ = lift_paused_ = 0.0;
     out_.lift_progress = 0.0;
     hold_pose_ = vobj;
   }
+}
+
+void GraspBehaviour::carry(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
+  const Quat q = quat_from_matrix(R);
+  auto pose = [&](Pose& p) {
+    p.x = R * p.x + t;
+    p.q = quat_normalize(quat_multiply(q, p.q));
+  };
+  for (int h = 0; h < 2; ++h) {
+    pose(standing_hand_[h]);
+    pose(grasp_state_.ds.hand[h]);
+    pose(out_.desired_hand[h]);
+    pose(out_.grasp_points[h]);
+    out_.hand_target[h] = R * out_.hand_target[h] + t;
+    force_state_.offset[h] = R * force_state_.offset[h];
+    force_state_.desired_force[h] = R * force_state_.desired_force[h];
+  }
+  pose(grasp_state_.virtual_object);
+  pose(out_.virtual_object);
+  pose(hold_pose_);
+  lift_start_ = R * lift_start_ + t;
+  common_offset_ = R * common_offset_;
+  hold_load_ = R * hold_load_;  // vertical in practice; a yaw leaves it
 }
 
 std::array<Pose, 2> GraspBehaviour::grasp_poses(const Pose& object, const Eigen::Vector3d& forward, double dt) const {
@@ -138,8 +173,23 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     }
     hold_pose_.x += target_twist.v * dt;
     target = hold_pose_;  // its velocity fed forward (eq. 13): the hands do not lag it and overshoot at a let-go
+  } else if (mode == Manipulation::Place) {
+    // down until a support takes place_share of the load held (the hands' net force falls by it)
+    const Eigen::Vector3d net = measured_force[kLeft] + measured_force[kRight];
+    out_.external_force = hold_load_ - net;
+    const double load = std::max(hold_load_.z(), 1e-9);
+    out_.placed = out_.placed || out_.external_force.z() >= s_.hold.place_share * load ||
+                  out_.place_descent >= s_.hold.place_depth - 1e-12;
+    target_twist = Twist{};
+    if (!out_.placed) {
+      const double step = std::min(s_.hold.place_speed * dt, s_.hold.place_depth - out_.place_descent);
+      hold_pose_.x.z() -= step;
+      out_.place_descent = place_start_z_ - hold_pose_.x.z();
+      target_twist.v.z() = -s_.hold.place_speed;
+    }
+    target = hold_pose_;
   }
-  if (mode != Manipulation::Hold) out_.external_force.setZero();
+  if (mode != Manipulation::Hold && mode != Manipulation::Place) out_.external_force.setZero();
   // the paper's tau_x, tau_q: up while the object is reachable, down at once when not (Idle: no grasp
   // under way); unreachable, the virtual object stays put, so the hands do not lunge after it
   const bool squeeze = closing(mode);

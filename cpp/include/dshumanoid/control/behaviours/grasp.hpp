@@ -35,6 +35,10 @@ struct HoldParameters {
   double slip_angle = 0.05;     // object rotation relative to the hands that raises the squeeze [rad]
   double lost_distance = 0.05;  // object this far from where it was gripped at max_squeeze (twice: at any): lost [m]
   double lost_angle = 0.35;     // object turned this far in the grip at max_squeeze (twice: at any): lost [rad]
+  // Place: the hold pose goes down until a support carries this share of the load it held
+  double place_speed = 0.05;    // [m/s]
+  double place_depth = 0.25;    // at most this far below where Place began (then it lets go there) [m]
+  double place_share = 0.5;     // of the held load (vertical) [-]
 };
 
 struct GraspBehaviourSettings {
@@ -67,6 +71,9 @@ struct GraspBehaviourOutput {
   double lift_progress = 0.0;
   bool object_lost = false;    // slipped lost_distance or turned lost_angle (at max_squeeze): the grasp failed
   bool object_taken = false;   // pulled or pushed beyond max_pull for pull_time: someone takes it
+  // Place: how far it went down [m]; set down (a support carries place_share of the load, or place_depth reached)
+  double place_descent = 0.0;
+  bool placed = false;
 };
 
 class GraspBehaviour {
@@ -93,6 +100,10 @@ class GraspBehaviour {
   /// commanded ones (less the force offsets), so the hand targets go on from where the command
   /// is and nothing jumps when motion resumes.
   void resync(const std::array<Pose, 2>& commanded_hand);
+  /// The robot walked: its frame moved by x -> R x + t (controller world, R a rotation). The whole
+  /// grasp moves with it (standing hands, desired hands, virtual object, hold pose, force offsets),
+  /// so hands at rest or holding an object are carried along without a lag. Allocates nothing.
+  void carry(const Eigen::Matrix3d& R, const Eigen::Vector3d& t);
   /// The grasp poses on the faces of `object` (no approach offset), for the reachability check.
   std::array<Pose, 2> grasp_poses(const Pose& object, const Eigen::Vector3d& forward, double dt) const;
   const GraspBehaviourOutput& output() const { return out_; }
@@ -101,8 +112,9 @@ class GraspBehaviour {
   GraspBehaviourSettings s_;
   CoordinatedGrasp grasp_;
   ForceTracking force_;
-  std::array<Pose, 2> standing_hand_;
+  std::array<Pose, 2> standing_hand_, standing_hand_origin_;  // now (carried by walking) and as constructed
   Pose hold_pose_;
+  double place_start_z_ = 0.0;  // the hold pose's height as Place began [m]
   Eigen::Vector3d lift_start_ = Eigen::Vector3d::Zero();
   double lift_clock_ = 0.0, lift_paused_ = 0.0;  // [s] of lift done, [s] it waited for the squeeze
   CoordinatedGraspState grasp_state_;  // virtual object, grasp axis, desired hands, tau_x, tau_q
