@@ -713,6 +713,7 @@ void bind_control(py::module_& m) {
             d["grasp_failed"] = i.grasp_failed;
             d["handed_over"] = i.handed_over;
             d["set_down"] = i.set_down;
+            d["relocalised"] = arr(i.relocalised);
             d["commanded_bow"] = i.commanded_bow;
             d["static_torque"] = arr(c.static_torque());
             d["sag_feedforward"] = arr(c.sag_feedforward());

@@ -282,6 +282,7 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
   foot_weight_ = Eigen::VectorXd::Constant(1, 1.0);
   q_cmd_ = q_standing_;
   q_new_ = q_standing_;
+  q_check_ = q_standing_;
   out_.position = q_standing_.tail(model_.njoints);
   reset();
 }
@@ -415,6 +416,7 @@ void GraspController::on_transition(int region, int from, int to) {
       Eigen::Vector3d c = quat_to_matrix(yaw_quat(walked_yaw_)) * (standing_com_ - standing_mid_);
       stand_com_ = mid + c;
       stand_com_.z() = standing_com_.z();
+      relocalise(w);
       feasibility_targets_from_stand();
     }
     return;
@@ -484,21 +486,45 @@ void GraspController::locomotion_frame_hands() {
     ik_->set_target(*ik_data_, tasks[h], data_.grasp.hand_target[h] + arm_offset_[h], data_.grasp.desired_hand[h].q);
 }
 
-// The reachability check's posture targets where the robot now stands (feet, CoM, the turned trunk),
-// from the command; the next check is due now and, with the hands free, nothing is reachable until it.
+// The walk's command drifts from where the feet really are (their landings differ by ~1-2 cm a step; 9 cm
+// over 0.5 m measured in MuJoCo): stopped, the controller world is moved (planar: yaw and shift) so the
+// measured feet sit on the commanded ones, and the object, measured, is seen where it is relative to the
+// command's robot; else the hands reach by the drift beside it.
+void GraspController::relocalise(const WalkOutput& w) {
+  Eigen::Vector3d mid_meas = Eigen::Vector3d::Zero(), mid_cmd = Eigen::Vector3d::Zero();
+  double dyaw = 0.0;
+  for (int f = 0; f < 2; ++f) {
+    const Eigen::Vector3d p = R_w_ * measured_sole_[f].translation() + p_w_;
+    const Eigen::Matrix3d Rm = R_w_ * measured_sole_[f].linear(), Rc = quat_to_matrix(w.foot_q[f]);
+    mid_meas += 0.5 * p;
+    mid_cmd += 0.5 * w.foot[f];
+    dyaw += 0.5 * std::remainder(std::atan2(Rc(1, 0), Rc(0, 0)) - std::atan2(Rm(1, 0), Rm(0, 0)), 6.283185307179586);  // 2 pi
+  }
+  const Eigen::Matrix3d D = quat_to_matrix(yaw_quat(dyaw));
+  Eigen::Vector3d shift = mid_cmd - D * mid_meas;
+  shift.z() = 0.0;
+  R_w_ = D * R_w_;
+  p_w_ = D * p_w_ + shift;
+  data_.relocalised = Eigen::Vector3d(shift.x(), shift.y(), dyaw);
+}
+
+// Stopped somewhere new: the next check is due now and, with the hands free, nothing is reachable until it.
 void GraspController::feasibility_targets_from_stand() {
-  IkData& d = feas_data_->ik;
-  feas_ik_->set_target(d, task_left_foot_, stand_foot_[kLeft], stand_foot_q_[kLeft]);
-  feas_ik_->set_target(d, task_right_foot_, stand_foot_[kRight], stand_foot_q_[kRight]);
-  feas_ik_->set_position_target(d, task_com_, stand_com_);
-  const Quat turn = yaw_quat(walked_yaw_);
-  feas_ik_->set_orientation_target(d, task_pelvis_, quat_normalize(quat_multiply(turn, standing_orientation_[0])));
-  feas_ik_->set_orientation_target(d, task_torso_, quat_normalize(quat_multiply(turn, standing_orientation_[1])));
-  feas_ik_->set_orientation_target(d, task_head_, quat_normalize(quat_multiply(turn, standing_orientation_[2])));
-  feas_data_->q = q_cmd_;
   check_pending_ = false;
   last_check_ = -1e9;
   if (data_.manipulation == Manipulation::Idle) data_.reachable = false;
+}
+
+// The reachability check asks in the standing frame (the robot's stance as it started): the walked frame's
+// planar motion (feet midpoint, yaw) taken off a world pose.
+Pose GraspController::to_standing_frame(const Pose& p) const {
+  const Eigen::Matrix3d R = quat_to_matrix(yaw_quat(walked_yaw_));
+  Pose out;
+  Eigen::Vector3d d = p.x - walked_mid_;
+  d.z() = p.x.z() - standing_mid_.z();
+  out.x = standing_mid_ + R.transpose() * d;
+  out.q = quat_normalize(quat_multiply(yaw_quat(-walked_yaw_), p.q));
+  return out;
 }
 
 const JointCommand& GraspController::step(const RobotSensors& in) {
@@ -617,15 +643,26 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       data_.reachable = hands && r.balanced && (r.collision_free || hands_on);
     } else if (t - last_check_ >= s_.check_period - 1e-9 || t < last_check_) {
       last_check_ = t;
-      const std::array<Pose, 2> gp = grasp_->grasp_poses(data_.object, data_.forward, dt);
+      std::array<Pose, 2> gp = grasp_->grasp_poses(data_.object, data_.forward, dt);
       // the command's hands on the object (Grasp, Lift, Hold, at its grasp poses), the check starts from
       // the command: its own posture, one iteration per check, lagged a box a person moved and called it
       // out of reach (6 cm behind); hands that slid off the object do not say where it is
       const Manipulation m = data_.manipulation;
       bool from_command = m == Manipulation::Grasp || carrying(m);
-      for (int h = 0; h < 2; ++h)
+      for (int h = 0; h < 2; ++h) {
         from_command = from_command && (data_.commanded_hand[h].x - gp[h].x).norm() <= 2.0 * s_.reach_tolerance;
-      checker_->solve(*feas_data_, from_command ? q_cmd_ : feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x,
+        gp[h] = to_standing_frame(gp[h]);
+      }
+      if (from_command) {  // the command's base carried back to the standing frame as well
+        q_check_ = q_cmd_;
+        Pose base;
+        base.x = q_cmd_.head<3>();
+        base.q = quat_normalize(q_cmd_.segment<4>(3));
+        base = to_standing_frame(base);
+        q_check_.head<3>() = base.x;
+        q_check_.segment<4>(3) = base.q;
+      }
+      checker_->solve(*feas_data_, from_command ? q_check_ : feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x,
                       gp[kRight].q);
       check_pending_ = true;
     }
@@ -645,6 +682,7 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
         const Eigen::Isometry3d sole = frame_placement(model_, estimator_.robot(), frame_sole_[f]);
         wm.sole[f] = R_w_ * sole.translation() + p_w_;
         wm.sole_rotation[f] = R_w_ * sole.linear();
+        measured_sole_[f] = sole;  // sensor world: where the walk really left the feet
       }
       data_.walk = walk_->update(t, wm);
       const double yaw0 = walked_yaw_;
@@ -659,6 +697,7 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       data_.walk = walk_->output();
       stand_task_targets();
     }
+    grasp_->set_walking(data_.locomotion == Locomotion::Walk);
     const GraspBehaviourOutput& g = grasp_->update(data_.manipulation, t, dt, data_.object, data_.object_twist,
                                                    data_.reachable, data_.hand_force, data_.forward,
                                                    &data_.measured_hand, &data_.commanded_hand);

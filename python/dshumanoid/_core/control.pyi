@@ -400,7 +400,7 @@ class GraspController:
         reach_balanced, reach_collision_free, measured_hand_pos ((2, 3), from the encoders), in Lift and
         Hold: external_force (the pull on the object beyond its load [N], Hold), slip (the object's motion
         relative to the measured hands since the grip [m]), slip_angle (its rotation in the grip [rad]),
-        squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull for pull_time), place_descent (how far place went down [m]), placed (set down on a support); set_down (placed since the last request_grasp: auto_grasp waits for it); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
+        squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull for pull_time), place_descent (how far place went down [m]), placed (set down on a support); set_down (placed since the last request_grasp: auto_grasp waits for it); relocalised (3,) (the last stop's correction of the controller world to the measured feet: x, y [m], yaw [rad]); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
         grasp_failed (the object slipped out and was released: auto_grasp waits for request_grasp()); seconds (the tick [s]), stage_seconds ({stage: [s]},
         each on its own clock), error."""
 

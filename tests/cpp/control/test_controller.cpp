@@ -310,6 +310,54 @@ TEST_F(GraspHoldTest, TheHoldPoseYieldsNoFurtherThanTheCommandedHandsGo) {
   EXPECT_GT((g.output().virtual_object.x - held).y(), 0.5 * s.hold.follow_lag) << "it still yields up to the lag";
 }
 
+// Walking while holding: the walked frame's motion carries the whole grasp, so the held object's targets
+// move and turn with the robot, the squeeze axis turns with them, and nothing lags.
+TEST_F(GraspHoldTest, CarryMovesAndTurnsTheHeldGraspWithTheRobot) {
+  to_hold();
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load());
+  const std::array<Eigen::Vector3d, 2> before = g.output().hand_target;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d shift(0.3, -0.1, 0.0);
+  g.carry(R, shift);
+  std::array<Pose, 2> hands;
+  for (int i = 0; i < 2; ++i) hands[i].x = R * before[i] + shift;
+  object.x = 0.5 * (hands[0].x + hands[1].x) - Eigen::Vector3d(0, 0, 0.0);
+  const Eigen::Vector3d axis = (before[1] - before[0]).normalized();
+  const std::array<Eigen::Vector3d, 2> f = {s.force.F_max * (R * axis) + Eigen::Vector3d(0, 0, 0.5 * 9.81),
+                                            -s.force.F_max * (R * axis) + Eigen::Vector3d(0, 0, 0.5 * 9.81)};
+  g.update(Manipulation::Hold, t, dt, object, Twist{}, true, f, R * forward, &hands);
+  for (int i = 0; i < 2; ++i)
+    EXPECT_LT((g.output().hand_target[i] - (R * before[i] + shift)).norm(), 2e-3) << "hand " << i << " [m]";
+  EXPECT_LT(g.output().slip, 0.01) << "[m] turning with the object in the hands is no slip";
+  EXPECT_FALSE(g.output().object_lost);
+}
+
+// Place: the hold pose goes down until a support carries place_share of the load, and no further.
+TEST_F(GraspHoldTest, PlaceLowersUntilTheSupportCarriesTheLoad) {
+  to_hold();
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load());
+  const double z0 = hands_midpoint().z();
+  g.enter(Manipulation::Place, t);
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Place, load());  // 1 s in the air
+  EXPECT_FALSE(g.output().placed);
+  EXPECT_NEAR(g.output().place_descent, s.hold.place_speed * 1.0, 0.01) << "[m] down at place_speed";
+  EXPECT_LT(hands_midpoint().z(), z0 - 0.5 * s.hold.place_speed);
+  // the table takes 60 % of the weight: placed, the descent stops
+  std::array<Eigen::Vector3d, 2> on_table = squeeze();
+  for (auto& fh : on_table) fh += Eigen::Vector3d(0, 0, 0.4 * 0.5 * 9.81);
+  tick(Manipulation::Place, on_table);
+  EXPECT_TRUE(g.output().placed);
+  const double d = g.output().place_descent;
+  for (int k = 0; k < 100; ++k) tick(Manipulation::Place, on_table);
+  EXPECT_NEAR(g.output().place_descent, d, 1e-9) << "no further down once placed";
+  // with no support at all it stops at place_depth
+  to_hold();
+  g.enter(Manipulation::Place, t);
+  for (int k = 0; k < 2000 && !g.output().placed; ++k) tick(Manipulation::Place, load());
+  EXPECT_TRUE(g.output().placed);
+  EXPECT_NEAR(g.output().place_descent, s.hold.place_depth, 1e-6);
+}
+
 // Eq. 18 per hand integrates a difference of the two readings into both hands moving one way:
 // from Lift on only the squeeze is tracked, so a biased reading (inside the pull's deadband) does
 // not walk the hands, and the object, sideways.

@@ -234,6 +234,7 @@ struct ControllerData {
   bool handed_over = false;   // a person took the held object (pulled, led so the robot bowed, out of reach); as grasp_failed
   bool set_down = false;      // the object was placed (request_place); as grasp_failed
   bool walk_requested = false;  // request_walk() since the last stop (taken in Stand x Idle)
+  Eigen::Vector3d relocalised = Eigen::Vector3d::Zero();  // the last stop's world correction (x, y [m], yaw [rad])
   // 5 behaviours
   GraspBehaviourOutput grasp;                      // hand targets and the DS state
   WalkOutput walk;                                 // walk state, phase, stance, foot and CoM targets, feedback
@@ -326,6 +327,8 @@ class GraspController {
   void walk_task_targets(const WalkOutput& w);
   void locomotion_frame_hands();
   void feasibility_targets_from_stand();
+  Pose to_standing_frame(const Pose& p) const;
+  void relocalise(const WalkOutput& w);  // at a stop: the controller world's correction to the measured feet  // a world pose in the stance the robot started in
   void apply_walk_command();  // walk_command.cpp
   void update_arm_admittance();  // walk_command.cpp: guided walking's yielding hands
 
@@ -333,7 +336,8 @@ class GraspController {
   const CollisionModel* collision_;
   GraspControllerSettings s_;
   RobotDescription description_;
-  Eigen::VectorXd q_standing_, q_cmd_, q_new_;
+  std::array<Eigen::Isometry3d, 2> measured_sole_{Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};  // sensor world, walking
+  Eigen::VectorXd q_standing_, q_cmd_, q_new_, q_check_;  // q_check_: the command in the standing frame
   JointCommand out_;
   std::unique_ptr<WholeBodyIk> ik_, feas_ik_;
   std::unique_ptr<IkData> ik_data_;

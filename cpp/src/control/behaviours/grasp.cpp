@@ -239,8 +239,10 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
   const bool carrying_load = mode == Manipulation::Hold || mode == Manipulation::Lift;
   if (carrying_load && measured_hand) {
     const std::array<Pose, 2>& hand = *measured_hand;
-    const Eigen::Vector3d rel = object.x - 0.5 * (hand[kLeft].x + hand[kRight].x);
-    const Eigen::Matrix3d rel_R = quat_to_matrix(hand[kLeft].q).transpose() * quat_to_matrix(object.q);
+    // in the left hand's frame: the robot turning with the object in its hands (walking) is no slip
+    const Eigen::Matrix3d R_hand = quat_to_matrix(hand[kLeft].q);
+    const Eigen::Vector3d rel = R_hand.transpose() * (object.x - 0.5 * (hand[kLeft].x + hand[kRight].x));
+    const Eigen::Matrix3d rel_R = R_hand.transpose() * quat_to_matrix(object.q);
     if (!gripped_) {
       grip_offset_ = slip_anchor_ = rel;
       grip_rotation_ = slip_rotation_ = rel_R;
@@ -261,7 +263,9 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     // lost: slipped that far with nothing left to squeeze harder, or twice that far in any case (a
     // slide the raised squeeze stopped is a grip, not a loss)
     const bool at_max_squeeze = s_.force.F_max * force_state_.force_scale >= s_.hold.max_squeeze - 1e-9;
-    const double over = at_max_squeeze ? 1.0 : 2.0;
+    // walking, the estimated base carries ~2 cm of odometry error into the measured hands (and the steps
+    // jolt the grip): only twice lost_distance is a loss (a 0.5 kg box read 4.9 cm, 2.9 cm in MuJoCo, in 3 m)
+    const double over = at_max_squeeze && !walking_ ? 1.0 : 2.0;
     if (out_.slip > over * s_.hold.lost_distance || out_.slip_angle > over * s_.hold.lost_angle) out_.object_lost = true;
   } else {
     out_.slip = out_.slip_angle = 0.0;

@@ -104,6 +104,8 @@ class GraspBehaviour {
   /// grasp moves with it (standing hands, desired hands, virtual object, hold pose, force offsets),
   /// so hands at rest or holding an object are carried along without a lag. Allocates nothing.
   void carry(const Eigen::Matrix3d& R, const Eigen::Vector3d& t);
+  /// The robot walks (slip beyond twice lost_distance only is a loss then: odometry error in the hands).
+  void set_walking(bool walking) { walking_ = walking; }
   /// The grasp poses on the faces of `object` (no approach offset), for the reachability check.
   std::array<Pose, 2> grasp_poses(const Pose& object, const Eigen::Vector3d& forward, double dt) const;
   const GraspBehaviourOutput& output() const { return out_; }
@@ -123,7 +125,7 @@ class GraspBehaviour {
   // Lift and Hold: the squeeze offsets' common shift frozen at Lift's start; the load at Hold's
   // start; where the object sat in the hands at the grip and at the last slip
   Eigen::Vector3d common_offset_ = Eigen::Vector3d::Zero(), hold_load_ = Eigen::Vector3d::Zero();
-  bool gripped_ = false, loaded_ = false;
+  bool gripped_ = false, loaded_ = false, walking_ = false;
   double pulled_for_ = 0.0;  // how long the pull has been beyond max_pull [s]
   Eigen::Vector3d grip_offset_ = Eigen::Vector3d::Zero(), slip_anchor_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d grip_rotation_ = Eigen::Matrix3d::Identity(), slip_rotation_ = Eigen::Matrix3d::Identity();  // hand_R_object

@@ -1,0 +1,451 @@
+"""`dshumanoid run walk-to-grasp` (issue 15 part 1, the paper's Fig. 4): a box on a table out of reach, at
+any bearing; the iCub walks (walk-DS) to a pre-grasp stance in front of it, facing it, stops, grasps and
+lifts it (the grasp behaviour, auto_grasp once the reach check says reachable), steps back, walks holding it
+to a second table, sets it down (Place: lowered until the table carries it), lets go and steps away. A person
+may move the box along its table once (MoveObject, a force-limited grip, no weld) while the robot walks or
+reaches: the stance is re-planned from the box as the robot senses it, a reach under way gives up (the
+controller's own reach check) and the robot walks again.
+
+The mission (`Mission`) is a sequencer over the controller's requests (request_walk_to, request_walk,
+request_place) that reads only what the controller senses (its info(): the object's pose, the estimated CoM
+and heading, its states). Success is read from MuJoCo: the box lifted clear of the pick table, at the end at
+rest on the drop table within PLACE_TOL_M of the drop point and touching no robot body, no fall.
+
+    log, m = run(draw_layout(seed))     # m["success"], m["failure_mode"], m["place_error_m"], m["grasped_s"]
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import models
+from .grasp import BOX_SIZE, TABLE_HEIGHT
+
+BOX = "box"
+PICK_TABLE, DROP_TABLE = "pick_table", "drop_table"
+BOX_MASS = 0.5
+REACH_X_M = 0.31          # the box's centre ahead of the base where the grasp scenario grasps it [m]
+TABLE_DEPTH_M = 0.34      # along the robot's approach [m]; the box 0.09 m in front of its centre (the grasp scenario's)
+PICK_TABLE_LENGTH_M = 2.4  # across: room for the person's move along it [m]
+DROP_TABLE_LENGTH_M = 0.8
+PLACE_TOL_M = 0.10        # the box's centre within this of the drop point (xy) [m]
+TILT_MAX_RAD = 0.3        # base tilt beyond this: fallen
+BASE_MIN_Z_M = 0.4
+LIFT_CLEAR_M = 0.03       # the box this far above its resting height, off the pick table: picked [m]
+REPLAN_M = 0.05           # the sensed box this far from where the stance was planned: plan again [m]
+UNREACHABLE_S = 1.5       # standing idle this long with the box out of reach: walk to a new stance [s]
+STANCE_BACK_M = 0.02      # the stance this much farther than the grasp scenario's (the walk stops within ~2 cm;
+                          # 2 cm closer, the reach check's posture was in self-collision) [m]
+RETREAT = (-0.1, 2.5)     # step back before walking with the box: (vx [m/s], duration [s])
+WALK_AWAY = (-0.1, 2.5)   # and after setting it down
+WALK_TO = dict(gain=0.5, heading_gain=1.0, heading_tolerance=0.08, max_speed=0.12)
+SETTINGS = dict(walk_velocity_rate=(2.0, 2.0, 2.0))
+DEMO_S = 70.0
+
+FAILURE_MODES = {
+    "fell": "the robot fell (base tilt > 0.3 rad or below 0.4 m)",
+    "not_picked": "the box never rose clear of the pick table",
+    "dropped": "the box fell to the floor",
+    "not_placed": "the box is not resting on the drop table at the end",
+    "missed_drop": f"the box rests on the drop table more than {PLACE_TOL_M} m from the drop point",
+    "still_held": "the box still touches the robot at the end",
+    "diverged": "the simulation diverged",
+}
+
+
+@dataclass
+class Layout:
+    """Where things are (MuJoCo world; the robot starts at the origin facing +x).
+
+    distance [m] and bearing [rad]: the box from the robot's start; the pick table faces the robot (its depth
+    along the bearing); drop_distance, drop_bearing: the drop point, the drop table facing the origin;
+    move_t [s] (None: no move), move_along [m]: a person slides the box along its table by that much in
+    move_s seconds.
+    """
+
+    distance: float = 1.2
+    bearing: float = 0.5
+    drop_distance: float = 1.2
+    drop_bearing: float = -1.6
+    move_t: float | None = None
+    move_along: float = 0.0
+    move_s: float = 3.0
+
+    def box_start(self) -> np.ndarray:
+        u = np.array([math.cos(self.bearing), math.sin(self.bearing)])
+        return np.array([*(self.distance * u), TABLE_HEIGHT + BOX_SIZE[2] / 2])
+
+    def move_target(self) -> np.ndarray:
+        across = np.array([-math.sin(self.bearing), math.cos(self.bearing), 0.0])
+        return self.box_start() + self.move_along * across
+
+    def drop_point(self) -> np.ndarray:
+        u = np.array([math.cos(self.drop_bearing), math.sin(self.drop_bearing)])
+        return np.array([*(self.drop_distance * u), TABLE_HEIGHT + BOX_SIZE[2] / 2])
+
+
+def draw_layout(seed: int, *, move: bool = True) -> Layout:
+    """Trial `seed`: the box 0.5-2.5 m away at any bearing; the drop point 1.0-2.0 m away on the other side
+    (bearing + 180 +- 60 deg); a move along the table by up to 1 m (either way) at 2-20 s (while the robot walks
+    or reaches), unless `move` is False."""
+    rng = np.random.default_rng(seed)
+    d = float(rng.uniform(0.5, 2.5))
+    b = float(rng.uniform(-math.pi, math.pi))
+    dd = float(rng.uniform(1.0, 2.0))
+    db = math.remainder(b + math.pi + float(rng.uniform(-math.pi / 3, math.pi / 3)), 2 * math.pi)
+    t = float(rng.uniform(2.0, 20.0))
+    along = float(rng.uniform(-1.0, 1.0))
+    return Layout(d, b, dd, db, t if move else None, along if move else 0.0)
+
+
+def make_world(layout: Layout):
+    """The World: the iCub (walking settings) at the origin, the pick table with the box and the drop table."""
+    from ..sim.icub_mujoco import IcubSimSettings
+    from ..sim.scene import BoxSpec, TableSpec
+    from ..sim.world import RobotPlacement, World, WorldSettings
+
+    def table(name, point, yaw, length):
+        u = np.array([math.cos(yaw), math.sin(yaw)])
+        c = point[:2] + (REACH_X_M - 0.22) * u     # the box 0.09 m before the centre, as in the grasp scenario
+        return TableSpec(center_xy=(float(c[0]), float(c[1])), top_size=(TABLE_DEPTH_M, length), height=TABLE_HEIGHT,
+                         yaw=float(yaw), name=name)
+
+    drop = layout.drop_point()
+    tables = (table(PICK_TABLE, layout.box_start(), layout.bearing, PICK_TABLE_LENGTH_M),
+              table(DROP_TABLE, drop, math.atan2(drop[1], drop[0]), DROP_TABLE_LENGTH_M))
+    b = layout.bearing
+    box = BoxSpec(BOX, tuple(float(v) for v in BOX_SIZE), BOX_MASS, tuple(float(v) for v in layout.box_start()),
+                  quat=(math.cos(b / 2), 0.0, 0.0, math.sin(b / 2)), rgba=(0.85, 0.45, 0.1, 1.0))
+    robot = RobotPlacement("icub", "", (0.0, 0.0), 0.0, settings=IcubSimSettings.walking(), target_object=BOX)
+    return World(WorldSettings(robots=(robot,), tables=tables, boxes=(box,), control_substeps=5))
+
+
+def _yaw_of(q) -> float:
+    w, x, y, z = (float(v) for v in q)
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+class Mission:
+    """The walk-to-grasp sequencer (module docstring), in the controller's world, on the controller's own
+    readings. States: to_pick (walk to the stance, re-planned as the box moves) -> pick (the controller's
+    approach, grasp, lift) -> retreat -> to_drop -> place -> walk_away -> done. `events`: (time, state)."""
+
+    def __init__(self, ctrl, layout: Layout, reach_com_m: float):
+        self.ctrl, self.layout = ctrl, layout
+        self.reach_com_m = reach_com_m        # the box's distance ahead of the CoM at a grasp [m]
+        self.state = "to_pick"
+        self.events: list[tuple[float, str]] = []
+        self.planned_for: np.ndarray | None = None   # the box position the stance was planned for
+        self.walking_to = False
+        self.since = 0.0
+        self.tries = 0
+        self.stood_at: float | None = None    # standing idle since [s]
+
+    def _enter(self, t, state):
+        self.state, self.since = state, t
+        self.events.append((t, state))
+
+    def _drop_point(self) -> np.ndarray:
+        """In the controller's world now (it moves it to the measured feet at every stop)."""
+        T = np.asarray(self.ctrl.world_transform)
+        p = self.layout.drop_point()
+        return T[:3, :3] @ p + T[:3, 3]
+
+    def _stance(self, box_x, box_q):
+        """The CoM target and heading to grasp the box at box_x (its x axis: the side facing the robot)."""
+        yaw = _yaw_of(box_q)
+        u = np.array([math.cos(yaw), math.sin(yaw)])
+        com = np.asarray(self.ctrl.info()["measured_com"])[:2]
+        if u @ (box_x[:2] - com) < 0:   # face the box's side nearer the robot
+            u = -u
+        return box_x[:2] - (self.reach_com_m + STANCE_BACK_M) * u, math.atan2(u[1], u[0])
+
+    def _walk_to(self, xy, heading):
+        self.ctrl.request_walk_to(float(xy[0]), float(xy[1]), float(heading), **WALK_TO)
+        self.walking_to = True
+
+    def update(self, t: float) -> None:
+        c = self.ctrl
+        i = c.info()
+        phase, loco = i["phase"], i["locomotion"]
+        box_x = np.asarray(i["object"]["pos"]) if isinstance(i["object"], dict) else np.asarray(i["object"][0])
+        box_q = np.asarray(i["object"]["quat"]) if isinstance(i["object"], dict) else np.asarray(i["object"][1])
+        if not self.events:
+            self._enter(t, self.state)
+        if self.state == "to_pick":
+            if phase in ("lift", "hold"):
+                self._enter(t, "pick")
+                return
+            reaching = phase in ("approach", "grasp")
+            # the box as its sensor reads it (a fixed world: the controller's moves at every stop)
+            T = np.asarray(c.world_transform)
+            sensed = T[:3, :3].T @ (box_x - T[:3, 3])
+            moved = self.planned_for is None or np.linalg.norm(sensed[:2] - self.planned_for[:2]) > REPLAN_M
+            if reaching and not moved:
+                return
+            if reaching and moved:
+                c.request_release()          # it moved away while reaching: walk again
+            if loco != "stand" or reaching:
+                self.stood_at = None
+            elif self.stood_at is None:
+                self.stood_at = t
+            if loco == "stand" and not self.walking_to and not reaching and phase == "idle":
+                # standing: not reachable from here (the checks since the stop said so), or the box moved
+                if moved or (self.stood_at is not None and t - self.stood_at > UNREACHABLE_S and not i["reachable"]):
+                    xy, h = self._stance(box_x, box_q)
+                    self.planned_for = sensed.copy()
+                    self.tries += 1
+                    self.since = t
+                    self._walk_to(xy, h)
+            elif loco == "walk" and moved and self.walking_to:
+                xy, h = self._stance(box_x, box_q)
+                self.planned_for = sensed.copy()
+                self._walk_to(xy, h)          # a new target while walking
+            if loco == "stand" and (i["walk_command_mode"] == "manual" or i["walk_arrived"]) and t - self.since > 1.0:
+                self.walking_to = False       # arrived: the reach check decides from here
+        elif self.state == "pick":
+            if phase == "hold" and t - self.since > 1.0:
+                c.request_walk(RETREAT[0], 0.0, 0.0)
+                self._enter(t, "retreat")
+            elif phase in ("idle", "release"):
+                self._enter(t, "to_pick")    # lost it: start over
+        elif self.state == "retreat":
+            if t - self.since >= RETREAT[1]:
+                p = self._drop_point()
+                com = np.asarray(i["measured_com"])
+                h = math.atan2(p[1] - com[1], p[0] - com[0])
+                # the held box's offset from the CoM, in the robot's axes, put over the drop point
+                yaw = math.atan2(i["forward"][1], i["forward"][0])
+                R = np.array([[math.cos(h - yaw), -math.sin(h - yaw)], [math.sin(h - yaw), math.cos(h - yaw)]])
+                off = R @ (box_x[:2] - com[:2])
+                self._walk_to(p[:2] - off, h)
+                self._enter(t, "to_drop")
+        elif self.state == "to_drop":
+            if loco == "stand" and (i["walk_command_mode"] == "manual" or i["walk_arrived"]) and t - self.since > 1.0:
+                c.request_place()
+                self._enter(t, "place")
+        elif self.state == "place":
+            if phase == "idle":
+                c.request_walk(WALK_AWAY[0], 0.0, 0.0)
+                self._enter(t, "walk_away")
+        elif self.state == "walk_away":
+            if t - self.since >= WALK_AWAY[1]:
+                c.request_stop()
+                self._enter(t, "done")
+
+
+@dataclass
+class Log:
+    t: list = field(default_factory=list)
+    box: list = field(default_factory=list)        # MuJoCo [m]
+    box_tilt: list = field(default_factory=list)   # [rad]
+    base: list = field(default_factory=list)
+    tilt: list = field(default_factory=list)
+    com: list = field(default_factory=list)
+    on_pick: list = field(default_factory=list)    # the pick table's vertical force on the box [N]
+    on_drop: list = field(default_factory=list)
+    touching_robot: list = field(default_factory=list)  # the box touches a robot body
+    box_in_hand: list = field(default_factory=list)     # the box's centre in the left hand's frame, MuJoCo [m]
+    phase: list = field(default_factory=list)      # the controller's, for the plots
+    locomotion: list = field(default_factory=list)
+    mission: list = field(default_factory=list)
+
+
+def _tilt(q) -> float:
+    w, x, y, z = (float(v) for v in q)
+    return math.acos(max(-1.0, min(1.0, 1 - 2 * (x * x + y * y))))
+
+
+def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | None = None, collision: bool = True,
+        **settings):
+    """Runs the mission for `layout` (default Layout()) up to `duration` [s] (it ends 2 s after the mission is
+    done); (Log, metrics). settings: GraspControllerSettings overrides."""
+    import time
+
+    from ..sim.actors import MoveObject
+    from ..sim.loop import run as run_loop
+    from . import walk
+
+    layout = layout or Layout()
+    world = make_world(layout)
+    model = models.load_icub()
+    q0 = models.standing_configuration(model)
+    port = world.robot("icub")
+    if tuple(port.joint_names) != tuple(model.joint_names):
+        raise RuntimeError("MuJoCo and controller joint orders differ")
+    s = {**SETTINGS, **settings}
+    s["walk_velocity_rate"] = np.asarray(s["walk_velocity_rate"], float)
+    ctrl = walk.make_controller(model, q0, dt=world.control_dt, collision=collision,
+                                sim=world.placement("icub").settings, **{**s, "auto_grasp": True})
+    actors = []
+    if layout.move_t is not None and layout.move_along != 0.0:
+        actors.append(MoveObject(BOX, layout.move_target(), layout.move_s, start=layout.move_t))
+    com0 = world.robot_com("icub")
+    reach_com = REACH_X_M - float(com0[0])     # the box ahead of the standing CoM at a grasp [m]
+    box_id = world.body_id(BOX)
+    robot_bodies = set(int(b) for b in world.robot_body_ids("icub"))
+    rec = None
+    if video:
+        from ..sim.render import VideoRecorder
+        rec = VideoRecorder(world.model, world.data, video, fps=15, width=480, height=360, camera="side")
+    log = Log()
+    mission: list[Mission] = []
+    wall0 = time.perf_counter()
+    state = {"fell": False, "done_at": None, "diverged": False}
+
+    def on_tick(w):
+        t = w.time
+        if not mission:
+            mission.append(Mission(ctrl, layout, reach_com))
+        m = mission[0]
+        m.update(t)
+        bx, bq = w.object_pose(BOX)
+        log.t.append(t)
+        log.box.append(np.array(bx))
+        log.box_tilt.append(_tilt(bq))
+        bp = w.base_pose("icub")[0]
+        log.base.append(np.array(bp))
+        log.tilt.append(w.base_tilt("icub"))
+        log.com.append(w.robot_com("icub"))
+        log.on_pick.append(float(w.contact_wrench(BOX, PICK_TABLE)[2]))
+        log.on_drop.append(float(w.contact_wrench(BOX, DROP_TABLE)[2]))
+        d = w.data
+        touching = False
+        for k in range(d.ncon):
+            g1, g2 = d.contact[k].geom1, d.contact[k].geom2
+            b1, b2 = int(w.model.geom_bodyid[g1]), int(w.model.geom_bodyid[g2])
+            if (b1 == box_id and b2 in robot_bodies) or (b2 == box_id and b1 in robot_bodies):
+                touching = True
+                break
+        log.touching_robot.append(touching)
+        hl, hr = w.body_id("l_hand"), w.body_id("r_hand")
+        mid = 0.5 * (d.xpos[hl] + d.xpos[hr])
+        log.box_in_hand.append(d.xmat[hl].reshape(3, 3).T @ (np.asarray(bx) - mid))
+        i = ctrl.info()
+        log.phase.append(i["phase"])
+        log.locomotion.append(i["locomotion"])
+        log.mission.append(m.state)
+        if rec is not None:
+            rec.capture()
+        if log.tilt[-1] > TILT_MAX_RAD or bp[2] < BASE_MIN_Z_M:
+            state["fell"] = True
+        if m.state == "done" and state["done_at"] is None:
+            state["done_at"] = t
+
+    chunk = 1.0
+    t_run = 0.0
+    try:
+        while t_run < duration - 1e-9 and not state["fell"]:
+            run_loop(world, {"icub": ctrl}, actors, chunk, callbacks=[on_tick])
+            t_run += chunk
+            if state["done_at"] is not None and world.time - state["done_at"] >= 2.0:
+                break
+    except Exception as e:  # MuJoCo's divergence (SimulationError) ends the trial, classified
+        from ..sim.world import SimulationError
+        if not isinstance(e, SimulationError):
+            raise
+        state["diverged"] = True
+    finally:
+        if rec is not None:
+            rec.close()
+    m = compute_metrics(log, layout, mission[0] if mission else None, state, time.perf_counter() - wall0)
+    return log, m
+
+
+def compute_metrics(log: Log, layout: Layout, mission, state, wall: float) -> dict:
+    """The trial's metrics from MuJoCo (module docstring)."""
+    t = np.asarray(log.t)
+    box = np.asarray(log.box).reshape(-1, 3)
+    rest_z = TABLE_HEIGHT + BOX_SIZE[2] / 2
+    on_pick = np.asarray(log.on_pick) > 0.5
+    lifted = (box[:, 2] > rest_z + LIFT_CLEAR_M) & ~on_pick if len(box) else np.zeros(0, bool)
+    grasped_s = float(t[np.argmax(lifted)]) if lifted.any() else math.nan
+    drop = layout.drop_point()
+    end = box[-1] if len(box) else np.full(3, math.nan)
+    on_drop_end = bool(log.on_drop) and log.on_drop[-1] > 0.5 * BOX_MASS * 9.81
+    place_err = float(np.linalg.norm(end[:2] - drop[:2]))
+    dropped = bool(len(box)) and bool(np.any(box[:, 2] < 0.2))
+    m = {
+        "layout": asdict(layout),
+        "success": False, "failure_mode": "",
+        "fell": bool(state["fell"]),
+        "picked": bool(lifted.any()), "grasped_s": grasped_s,
+        "placed": on_drop_end, "place_error_m": place_err,
+        "box_dropped": dropped,
+        "box_touches_robot_at_end": bool(log.touching_robot[-1]) if log.touching_robot else False,
+        "max_tilt_rad": float(np.max(log.tilt)) if log.tilt else math.nan,
+        "max_box_tilt_rad": float(np.max(log.box_tilt)) if log.box_tilt else math.nan,
+        "mission_events": [(float(a), b) for a, b in (mission.events if mission else [])],
+        "mission_state": mission.state if mission else None,
+        "stance_plans": mission.tries if mission else 0,
+        "duration_s": float(t[-1]) if len(t) else 0.0,
+        "wall_s": wall, "real_time_factor": (float(t[-1]) / wall) if len(t) and wall > 0 else math.nan,
+    }
+    if state["diverged"]:
+        m["failure_mode"] = "diverged"
+    elif m["fell"]:
+        m["failure_mode"] = "fell"
+    elif not m["picked"]:
+        m["failure_mode"] = "not_picked"
+    elif dropped:
+        m["failure_mode"] = "dropped"
+    elif not on_drop_end:
+        m["failure_mode"] = "not_placed"
+    elif place_err > PLACE_TOL_M:
+        m["failure_mode"] = "missed_drop"
+    elif m["box_touches_robot_at_end"]:
+        m["failure_mode"] = "still_held"
+    else:
+        m["success"] = True
+    return m
+
+
+def plot(log: Log, m: dict, path: Path) -> None:
+    """Top view (paths of the CoM and the box, tables' points) and the box's height with the phases."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
+    com, box = np.asarray(log.com).reshape(-1, 3), np.asarray(log.box).reshape(-1, 3)
+    L = Layout(**m["layout"])
+    ax[0].plot(com[:, 0], com[:, 1], label="robot CoM (MuJoCo)")
+    ax[0].plot(box[:, 0], box[:, 1], label="box")
+    ax[0].plot(*L.box_start()[:2], "o", label="box start")
+    ax[0].plot(*L.drop_point()[:2], "x", ms=10, label="drop point")
+    ax[0].set_aspect("equal")
+    ax[0].set_xlabel("x [m]")
+    ax[0].set_ylabel("y [m]")
+    ax[0].legend(fontsize=8)
+    ax[0].set_title(f"walk-to-grasp: {'success' if m['success'] else m['failure_mode']}")
+    t = np.asarray(log.t)
+    ax[1].plot(t, box[:, 2], label="box height [m]")
+    ax[1].set_xlabel("t [s]")
+    for a, b in m["mission_events"]:
+        ax[1].axvline(a, color="0.7", lw=0.8)
+        ax[1].text(a, float(np.nanmax(box[:, 2])) if len(box) else 0.0, b, rotation=90, fontsize=7, va="top")
+    ax[1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(out: str = "out/walk-to-grasp", model_name: str | None = None, video: bool = True, seed: int | None = None) -> int:
+    """`dshumanoid run walk-to-grasp`: walk_to_grasp.mp4 (unless video False), walk_to_grasp_plots.png and
+    walk_to_grasp_metrics.json in `out`; seed: a campaign trial's layout (default: Layout())."""
+    if model_name is not None and model_name != models.DEFAULT_ICUB:
+        raise ValueError(f"the walk-to-grasp scenario runs {models.DEFAULT_ICUB} only, not {model_name!r}")
+    d = Path(out)
+    d.mkdir(parents=True, exist_ok=True)
+    layout = Layout() if seed is None else draw_layout(seed)
+    log, m = run(layout, video=os.fspath(d / "walk_to_grasp.mp4") if video else None)
+    plot(log, m, d / "walk_to_grasp_plots.png")
+    (d / "walk_to_grasp_metrics.json").write_text(json.dumps(m, indent=2))
+    print(f"walk-to-grasp: success {m['success']} ({m['failure_mode'] or 'ok'}), picked at {m['grasped_s']:.1f} s, "
+          f"placed {m['place_error_m']:.3f} m from the drop point, max tilt {m['max_tilt_rad']:.3f} rad; wrote {os.fspath(d)}")
+    return 0 if m["success"] else 1
