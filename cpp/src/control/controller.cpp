@@ -282,7 +282,8 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
   foot_weight_ = Eigen::VectorXd::Constant(1, 1.0);
   q_cmd_ = q_standing_;
   q_new_ = q_standing_;
-  q_check_ = q_standing_;
+  q_fix_ = q_standing_;
+  fix_joints_ = q_standing_.tail(model_.njoints);
   out_.position = q_standing_.tail(model_.njoints);
   reset();
 }
@@ -298,6 +299,7 @@ void GraspController::reset() {
   out_.position = q_standing_.tail(model_.njoints);
   out_.status = CommandStatus::kTracking;
   feas_data_->q = q_standing_;
+  feas_ik_->set_targets_from_configuration(feas_data_->ik, q_standing_);  // a walk moved them
   supervisor_.reset(0.0);
   grasp_->reset(Pose{});
   data_ = ControllerData{};
@@ -418,6 +420,7 @@ void GraspController::on_transition(int region, int from, int to) {
       stand_com_.z() = standing_com_.z();
       relocalise(w);
       feasibility_targets_from_stand();
+      if (carrying(data_.manipulation)) grasp_->regrip();
     }
     return;
   }
@@ -491,6 +494,15 @@ void GraspController::locomotion_frame_hands() {
 // measured feet sit on the commanded ones, and the object, measured, is seen where it is relative to the
 // command's robot; else the hands reach by the drift beside it.
 void GraspController::relocalise(const WalkOutput& w) {
+  // the estimate's own drift first: a localisation fix (the base pose of the sensors, as at the first tick;
+  // leg odometry carried 6 cm into the measured hands over 3 m, and a held box read as slipped that far)
+  q_fix_.head<3>() = fix_base_pos_;
+  q_fix_.segment<4>(3) = quat_normalize(fix_base_quat_);
+  for (int j = 0; j < model_.njoints; ++j)
+    q_fix_[7 + j] = std::clamp(fix_joints_[j], model_.lower_limits[j], model_.upper_limits[j]);
+  estimator_.reset(q_fix_);
+  forward_kinematics(model_, *robot_, q_fix_);
+  for (int f = 0; f < 2; ++f) measured_sole_[f] = frame_placement(model_, *robot_, frame_sole_[f]);
   Eigen::Vector3d mid_meas = Eigen::Vector3d::Zero(), mid_cmd = Eigen::Vector3d::Zero();
   double dyaw = 0.0;
   for (int f = 0; f < 2; ++f) {
@@ -508,23 +520,23 @@ void GraspController::relocalise(const WalkOutput& w) {
   data_.relocalised = Eigen::Vector3d(shift.x(), shift.y(), dyaw);
 }
 
-// Stopped somewhere new: the next check is due now and, with the hands free, nothing is reachable until it.
+// Stopped somewhere new: the reachability check's posture targets where the robot now stands (feet, CoM,
+// the turned trunk: a walk's last steps leave the feet as they land, not in the standing stance, and a check
+// in the standing frame then read unbalanced and let a held box go), from the command; the next check is due
+// now and, with the hands free, nothing is reachable until it.
 void GraspController::feasibility_targets_from_stand() {
+  IkData& d = feas_data_->ik;
+  feas_ik_->set_target(d, task_left_foot_, stand_foot_[kLeft], stand_foot_q_[kLeft]);
+  feas_ik_->set_target(d, task_right_foot_, stand_foot_[kRight], stand_foot_q_[kRight]);
+  feas_ik_->set_position_target(d, task_com_, stand_com_);
+  const Quat turn = yaw_quat(walked_yaw_);
+  feas_ik_->set_orientation_target(d, task_pelvis_, quat_normalize(quat_multiply(turn, standing_orientation_[0])));
+  feas_ik_->set_orientation_target(d, task_torso_, quat_normalize(quat_multiply(turn, standing_orientation_[1])));
+  feas_ik_->set_orientation_target(d, task_head_, quat_normalize(quat_multiply(turn, standing_orientation_[2])));
+  feas_data_->q = q_cmd_;
   check_pending_ = false;
   last_check_ = -1e9;
   if (data_.manipulation == Manipulation::Idle) data_.reachable = false;
-}
-
-// The reachability check asks in the standing frame (the robot's stance as it started): the walked frame's
-// planar motion (feet midpoint, yaw) taken off a world pose.
-Pose GraspController::to_standing_frame(const Pose& p) const {
-  const Eigen::Matrix3d R = quat_to_matrix(yaw_quat(walked_yaw_));
-  Pose out;
-  Eigen::Vector3d d = p.x - walked_mid_;
-  d.z() = p.x.z() - standing_mid_.z();
-  out.x = standing_mid_ + R.transpose() * d;
-  out.q = quat_normalize(quat_multiply(yaw_quat(-walked_yaw_), p.q));
-  return out;
 }
 
 const JointCommand& GraspController::step(const RobotSensors& in) {
@@ -562,6 +574,9 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
   const double dt = s_.dt;
   const double t = in.time;
   data_.time = t;
+  fix_base_pos_ = in.base_pos;  // for a localisation fix at a stop (relocalise)
+  fix_base_quat_ = in.base_quat;
+  fix_joints_ = in.q;
   data_.error.clear();
   data_.stage_seconds.fill(0.0);
   lap(kValidate);
@@ -643,26 +658,15 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       data_.reachable = hands && r.balanced && (r.collision_free || hands_on);
     } else if (t - last_check_ >= s_.check_period - 1e-9 || t < last_check_) {
       last_check_ = t;
-      std::array<Pose, 2> gp = grasp_->grasp_poses(data_.object, data_.forward, dt);
+      const std::array<Pose, 2> gp = grasp_->grasp_poses(data_.object, data_.forward, dt);
       // the command's hands on the object (Grasp, Lift, Hold, at its grasp poses), the check starts from
       // the command: its own posture, one iteration per check, lagged a box a person moved and called it
       // out of reach (6 cm behind); hands that slid off the object do not say where it is
       const Manipulation m = data_.manipulation;
       bool from_command = m == Manipulation::Grasp || carrying(m);
-      for (int h = 0; h < 2; ++h) {
+      for (int h = 0; h < 2; ++h)
         from_command = from_command && (data_.commanded_hand[h].x - gp[h].x).norm() <= 2.0 * s_.reach_tolerance;
-        gp[h] = to_standing_frame(gp[h]);
-      }
-      if (from_command) {  // the command's base carried back to the standing frame as well
-        q_check_ = q_cmd_;
-        Pose base;
-        base.x = q_cmd_.head<3>();
-        base.q = quat_normalize(q_cmd_.segment<4>(3));
-        base = to_standing_frame(base);
-        q_check_.head<3>() = base.x;
-        q_check_.segment<4>(3) = base.q;
-      }
-      checker_->solve(*feas_data_, from_command ? q_check_ : feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x,
+      checker_->solve(*feas_data_, from_command ? q_cmd_ : feas_data_->q, gp[kLeft].x, gp[kLeft].q, gp[kRight].x,
                       gp[kRight].q);
       check_pending_ = true;
     }

@@ -9,7 +9,8 @@ controller's own reach check) and the robot walks again.
 The mission (`Mission`) is a sequencer over the controller's requests (request_walk_to, request_walk,
 request_place) that reads only what the controller senses (its info(): the object's pose, the estimated CoM
 and heading, its states). Success is read from MuJoCo: the box lifted clear of the pick table, at the end at
-rest on the drop table within PLACE_TOL_M of the drop point and touching no robot body, no fall.
+rest on the drop table within PLACE_TOL_M of the drop point and touching no robot body, set down (the drop table
+carried SET_DOWN_SHARE of its weight while the hands still touched it: not let fall onto it), no fall.
 
     log, m = run(draw_layout(seed))     # m["success"], m["failure_mode"], m["place_error_m"], m["grasped_s"]
 """
@@ -29,15 +30,21 @@ from .grasp import BOX_SIZE, TABLE_HEIGHT
 BOX = "box"
 PICK_TABLE, DROP_TABLE = "pick_table", "drop_table"
 BOX_MASS = 0.5
+BOX_CONTACT_S = 0.005     # the box's contact time constant (BoxSpec.contact_time_constant): at MuJoCo's 0.02 s
+                          # the squeezed box crept 5 cm forward-down through the hands in 8 s of walking and fell
 REACH_X_M = 0.31          # the box's centre ahead of the base where the grasp scenario grasps it [m]
 TABLE_DEPTH_M = 0.34      # along the robot's approach [m]; the box 0.09 m in front of its centre (the grasp scenario's)
 PICK_TABLE_LENGTH_M = 2.4  # across: room for the person's move along it [m]
 DROP_TABLE_LENGTH_M = 0.8
 PLACE_TOL_M = 0.10        # the box's centre within this of the drop point (xy) [m]
+SET_DOWN_SHARE = 0.3      # the drop table carrying this share of the box's weight while the hands touch it: set down
 TILT_MAX_RAD = 0.3        # base tilt beyond this: fallen
 BASE_MIN_Z_M = 0.4
 LIFT_CLEAR_M = 0.03       # the box this far above its resting height, off the pick table: picked [m]
 REPLAN_M = 0.05           # the sensed box this far from where the stance was planned: plan again [m]
+TURN_FIRST_M, TURN_FIRST_RAD = 0.15, 0.3   # a target this far and off the heading: turn in place first [m, rad]
+TURN_ARRIVE_M = 0.15      # ... within this of the spot [m]
+NEAR_TABLE_M = 0.6        # the box this near (from the CoM) when it has to be planned again: step back first [m]
 UNREACHABLE_S = 1.5       # standing idle this long with the box out of reach: walk to a new stance [s]
 STANCE_BACK_M = 0.02      # the stance this much farther than the grasp scenario's (the walk stops within ~2 cm;
                           # 2 cm closer, the reach check's posture was in self-collision) [m]
@@ -53,6 +60,7 @@ FAILURE_MODES = {
     "dropped": "the box fell to the floor",
     "not_placed": "the box is not resting on the drop table at the end",
     "missed_drop": f"the box rests on the drop table more than {PLACE_TOL_M} m from the drop point",
+    "not_set_down": "the box fell onto the drop table: the table never carried it while the hands still held it",
     "still_held": "the box still touches the robot at the end",
     "diverged": "the simulation diverged",
 }
@@ -120,7 +128,8 @@ def make_world(layout: Layout):
               table(DROP_TABLE, drop, math.atan2(drop[1], drop[0]), DROP_TABLE_LENGTH_M))
     b = layout.bearing
     box = BoxSpec(BOX, tuple(float(v) for v in BOX_SIZE), BOX_MASS, tuple(float(v) for v in layout.box_start()),
-                  quat=(math.cos(b / 2), 0.0, 0.0, math.sin(b / 2)), rgba=(0.85, 0.45, 0.1, 1.0))
+                  quat=(math.cos(b / 2), 0.0, 0.0, math.sin(b / 2)), rgba=(0.85, 0.45, 0.1, 1.0),
+                  contact_time_constant=BOX_CONTACT_S)
     robot = RobotPlacement("icub", "", (0.0, 0.0), 0.0, settings=IcubSimSettings.walking(), target_object=BOX)
     return World(WorldSettings(robots=(robot,), tables=tables, boxes=(box,), control_substeps=5))
 
@@ -142,6 +151,10 @@ class Mission:
         self.events: list[tuple[float, str]] = []
         self.planned_for: np.ndarray | None = None   # the box position the stance was planned for
         self.walking_to = False
+        self.pending = None                   # (xy, heading) after a turn in place
+        self.backing: float | None = None     # stepping back since [s]
+        self.backed = False
+        self.leg_since = 0.0
         self.since = 0.0
         self.tries = 0
         self.stood_at: float | None = None    # standing idle since [s]
@@ -165,9 +178,38 @@ class Mission:
             u = -u
         return box_x[:2] - (self.reach_com_m + STANCE_BACK_M) * u, math.atan2(u[1], u[0])
 
-    def _walk_to(self, xy, heading):
-        self.ctrl.request_walk_to(float(xy[0]), float(xy[1]), float(heading), **WALK_TO)
+    def _walk_to(self, t, xy, heading, turn_first: bool = True):
+        """Walk to xy, heading; facing away from xy (and turn_first), turn in place toward it first (a turn
+        while walking forward at the walk-DS's heading rate tipped the robot over with the box behind it at 4 s;
+        turning first it fell later, at 26-35 s). Not with the box in the hands: turning in place with it, it
+        sank 6 cm in the grip and was dragged onto the drop table."""
+        i = self.ctrl.info()
+        com = np.asarray(i["measured_com"])[:2]
+        yaw = math.atan2(i["forward"][1], i["forward"][0])
+        d = np.asarray(xy, float) - com
+        b = math.atan2(d[1], d[0])
+        self.pending = None
+        kw = WALK_TO
+        if turn_first and np.linalg.norm(d) > TURN_FIRST_M and abs(math.remainder(b - yaw, 2 * math.pi)) > TURN_FIRST_RAD:
+            self.pending = (np.asarray(xy, float), float(heading))
+            # turning in place, the CoM sways 3 cm: outside a 5 cm radius the walk-DS walked back to the spot,
+            # turning toward that motion, and the heading swung +-0.7 rad
+            xy, heading, kw = com, b, {**WALK_TO, "arrive_radius": TURN_ARRIVE_M}
+        self.ctrl.request_walk_to(float(xy[0]), float(xy[1]), float(heading), **kw)
         self.walking_to = True
+        self.leg_since = t
+
+    def _arrived(self, t, i) -> bool:
+        """The walk's leg is done (standing again); a pending leg is started instead."""
+        if not (self.walking_to and i["locomotion"] == "stand" and
+                (i["walk_command_mode"] == "manual" or i["walk_arrived"]) and t - self.leg_since > 1.0):
+            return False
+        if self.pending is not None:
+            xy, h = self.pending
+            self._walk_to(t, xy, h)
+            return False
+        self.walking_to = False
+        return True
 
     def update(self, t: float) -> None:
         c = self.ctrl
@@ -194,20 +236,31 @@ class Mission:
                 self.stood_at = None
             elif self.stood_at is None:
                 self.stood_at = t
+            if self.backing is not None:       # stepping back from the table before walking again
+                if t - self.backing < RETREAT[1]:
+                    return
+                self.backing = None
+                c.request_stop()
+                return
             if loco == "stand" and not self.walking_to and not reaching and phase == "idle":
                 # standing: not reachable from here (the checks since the stop said so), or the box moved
+                com = np.asarray(i["measured_com"])[:2]
+                if moved and self.tries and np.linalg.norm(box_x[:2] - com) < NEAR_TABLE_M and not self.backed:
+                    c.request_walk(RETREAT[0], 0.0, 0.0)   # the new stance may be along the table: not through it
+                    self.backing, self.backed = t, True
+                    return
                 if moved or (self.stood_at is not None and t - self.stood_at > UNREACHABLE_S and not i["reachable"]):
+                    self.backed = False
                     xy, h = self._stance(box_x, box_q)
                     self.planned_for = sensed.copy()
                     self.tries += 1
                     self.since = t
-                    self._walk_to(xy, h)
+                    self._walk_to(t, xy, h)
             elif loco == "walk" and moved and self.walking_to:
                 xy, h = self._stance(box_x, box_q)
                 self.planned_for = sensed.copy()
-                self._walk_to(xy, h)          # a new target while walking
-            if loco == "stand" and (i["walk_command_mode"] == "manual" or i["walk_arrived"]) and t - self.since > 1.0:
-                self.walking_to = False       # arrived: the reach check decides from here
+                self._walk_to(t, xy, h)       # a new target while walking
+            self._arrived(t, i)               # there: the reach check decides from here
         elif self.state == "pick":
             if phase == "hold" and t - self.since > 1.0:
                 c.request_walk(RETREAT[0], 0.0, 0.0)
@@ -223,10 +276,10 @@ class Mission:
                 yaw = math.atan2(i["forward"][1], i["forward"][0])
                 R = np.array([[math.cos(h - yaw), -math.sin(h - yaw)], [math.sin(h - yaw), math.cos(h - yaw)]])
                 off = R @ (box_x[:2] - com[:2])
-                self._walk_to(p[:2] - off, h)
+                self._walk_to(t, p[:2] - off, h, turn_first=False)
                 self._enter(t, "to_drop")
         elif self.state == "to_drop":
-            if loco == "stand" and (i["walk_command_mode"] == "manual" or i["walk_arrived"]) and t - self.since > 1.0:
+            if self._arrived(t, i):
                 c.request_place()
                 self._enter(t, "place")
         elif self.state == "place":
@@ -251,6 +304,8 @@ class Log:
     on_drop: list = field(default_factory=list)
     touching_robot: list = field(default_factory=list)  # the box touches a robot body
     box_in_hand: list = field(default_factory=list)     # the box's centre in the left hand's frame, MuJoCo [m]
+    box_from_hands: list = field(default_factory=list)  # ... from the hands' midpoint in the robot's facing axes [m]
+    hands_apart: list = field(default_factory=list)     # the hands' distance, MuJoCo [m]
     phase: list = field(default_factory=list)      # the controller's, for the plots
     locomotion: list = field(default_factory=list)
     mission: list = field(default_factory=list)
@@ -326,6 +381,11 @@ def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | 
         hl, hr = w.body_id("l_hand"), w.body_id("r_hand")
         mid = 0.5 * (d.xpos[hl] + d.xpos[hr])
         log.box_in_hand.append(d.xmat[hl].reshape(3, 3).T @ (np.asarray(bx) - mid))
+        f = w.facing("icub")
+        yaw = math.atan2(f[1], f[0])
+        Rz = np.array([[math.cos(yaw), math.sin(yaw), 0.0], [-math.sin(yaw), math.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+        log.box_from_hands.append(Rz @ (np.asarray(bx) - mid))
+        log.hands_apart.append(float(np.linalg.norm(d.xpos[hl] - d.xpos[hr])))
         i = ctrl.info()
         log.phase.append(i["phase"])
         log.locomotion.append(i["locomotion"])
@@ -370,12 +430,15 @@ def compute_metrics(log: Log, layout: Layout, mission, state, wall: float) -> di
     on_drop_end = bool(log.on_drop) and log.on_drop[-1] > 0.5 * BOX_MASS * 9.81
     place_err = float(np.linalg.norm(end[:2] - drop[:2]))
     dropped = bool(len(box)) and bool(np.any(box[:, 2] < 0.2))
+    # set down: the drop table carried a share of it while it still touched the robot (not let fall onto it)
+    set_down = bool(np.any((np.asarray(log.on_drop) > SET_DOWN_SHARE * BOX_MASS * 9.81) &
+                           np.asarray(log.touching_robot, bool))) if log.on_drop else False
     m = {
         "layout": asdict(layout),
         "success": False, "failure_mode": "",
         "fell": bool(state["fell"]),
         "picked": bool(lifted.any()), "grasped_s": grasped_s,
-        "placed": on_drop_end, "place_error_m": place_err,
+        "placed": on_drop_end, "place_error_m": place_err, "set_down": set_down,
         "box_dropped": dropped,
         "box_touches_robot_at_end": bool(log.touching_robot[-1]) if log.touching_robot else False,
         "max_tilt_rad": float(np.max(log.tilt)) if log.tilt else math.nan,
@@ -398,6 +461,8 @@ def compute_metrics(log: Log, layout: Layout, mission, state, wall: float) -> di
         m["failure_mode"] = "not_placed"
     elif place_err > PLACE_TOL_M:
         m["failure_mode"] = "missed_drop"
+    elif not set_down:
+        m["failure_mode"] = "not_set_down"
     elif m["box_touches_robot_at_end"]:
         m["failure_mode"] = "still_held"
     else:

@@ -43,7 +43,10 @@ class BoxSpec:
 
     Fields: name (its MuJoCo body and geom), size (full edge lengths x, y, z [m]), mass [kg], pos
     (initial centre in the world [m]), quat (initial orientation, w, x, y, z), friction (sliding
-    coefficient), torsional_friction [m], rgba (colour, 0-1).
+    coefficient), torsional_friction [m], rgba (colour, 0-1), contact_time_constant (the time constant of
+    its contacts' spring-damper, MuJoCo's solref [s]; None: MuJoCo's 0.02 s, soft enough that a box squeezed
+    between two hands creeps through them under a walk's jolts: 5 cm in 8 s measured at 0.02 s, 0.8 cm at
+    0.005 s; at least two physics time steps).
     """
 
     name: str
@@ -54,6 +57,7 @@ class BoxSpec:
     friction: float = 1.0
     torsional_friction: float = 0.02
     rgba: tuple[float, float, float, float] = (0.85, 0.45, 0.1, 1.0)
+    contact_time_constant: float | None = None     # [s]
 
     def validated(self) -> "BoxSpec":
         """This spec, after checking it: ValueError naming the box and the field otherwise."""
@@ -68,6 +72,9 @@ class BoxSpec:
         q = np.asarray(self.quat, dtype=float)
         if q.shape != (4,) or not np.all(np.isfinite(q)) or abs(np.linalg.norm(q) - 1) > 1e-6:
             raise ValueError(f"box {self.name!r}: quat must be a unit (w, x, y, z), got {self.quat!r}")
+        tc = self.contact_time_constant
+        if tc is not None and not (isinstance(tc, (int, float)) and math.isfinite(tc) and tc > 0):
+            raise ValueError(f"box {self.name!r}: contact_time_constant must be None or > 0 [s], got {tc!r}")
         return self
 
 

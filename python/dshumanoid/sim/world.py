@@ -341,9 +341,10 @@ def build_world_spec(settings: WorldSettings | None = None) -> tuple[mujoco.MjSp
         body = world.add_body(name=b.name, pos=list(b.pos), quat=list(b.quat))
         body.add_freejoint(name=f"{b.name}_free")
         half = np.asarray(b.size) / 2
+        stiff = {} if b.contact_time_constant is None else {"solref": [float(b.contact_time_constant), 1.0]}
         body.add_geom(name=f"{b.name}_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=half,
                       friction=[b.friction, b.torsional_friction, 0.0001], condim=4, rgba=list(b.rgba),
-                      priority=1, **_ENV)  # its friction, not the larger of the pair's: BoxSpec.friction counts
+                      priority=1, **stiff, **_ENV)  # its friction (and solref), not the pair's mix: BoxSpec's count
         # Inertia from the box geometry and its mass (inertiafromgeom is off for the robot).
         body.mass = b.mass
         body.ipos = [0.0, 0.0, 0.0]      # must be set explicitly (MjSpec's default NaN means "unset")

@@ -338,15 +338,19 @@ TEST_F(GraspHoldTest, PlaceLowersUntilTheSupportCarriesTheLoad) {
   for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load());
   const double z0 = hands_midpoint().z();
   g.enter(Manipulation::Place, t);
-  for (int k = 0; k < 200; ++k) tick(Manipulation::Place, load());  // 1 s in the air
+  // 1 s in the air, the wrists reading 3 N less than at Hold's start (a walk's drift): no support
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Place, load(Eigen::Vector3d(0, 0, 3.0)));
   EXPECT_FALSE(g.output().placed);
   EXPECT_NEAR(g.output().place_descent, s.hold.place_speed * 1.0, 0.01) << "[m] down at place_speed";
   EXPECT_LT(hands_midpoint().z(), z0 - 0.5 * s.hold.place_speed);
-  // the table takes 60 % of the weight: placed, the descent stops
+  // the table takes 80 % of the weight (the hands carry 2 N of the 6.8 N they carried as Place began):
+  // placed, the descent stops
   std::array<Eigen::Vector3d, 2> on_table = squeeze();
-  for (auto& fh : on_table) fh += Eigen::Vector3d(0, 0, 0.4 * 0.5 * 9.81);
-  tick(Manipulation::Place, on_table);
+  for (auto& fh : on_table) fh += Eigen::Vector3d(0, 0, 0.2 * 0.5 * 9.81);
+  int ticks = 0;
+  for (; ticks < 100 && !g.output().placed; ++ticks) tick(Manipulation::Place, on_table);
   EXPECT_TRUE(g.output().placed);
+  EXPECT_LE(ticks * dt, 0.2) << "[s] to read the support (the reading low-passed)";
   const double d = g.output().place_descent;
   for (int k = 0; k < 100; ++k) tick(Manipulation::Place, on_table);
   EXPECT_NEAR(g.output().place_descent, d, 1e-9) << "no further down once placed";

@@ -1,8 +1,7 @@
 """Walk-to-grasp (issue 15 part 1): the box out of reach, the robot walks to a stance in front of it (walk-DS),
-stops, grasps and lifts it, then carries it to a second table. Success read from MuJoCo only: the base's travel,
-the box's height and the pick table's force on it. The pick has a twin with the behaviour broken (no walking
-speed: it cannot get there) that fails the same check; carrying it to the drop table is not achieved yet (strict
-xfail with the measured reason)."""
+stops, grasps and lifts it, then carries it to a second table and sets it down. Success read from MuJoCo only:
+the base's travel, the box's height and the tables' forces on it. Each has a twin with the behaviour broken (no
+walking speed: it cannot get to the box; Place at 1 mm/s: the box is never set down) that fails the same check."""
 import functools
 
 import numpy as np
@@ -46,9 +45,29 @@ def test_without_walking_speed_it_does_not_get_to_the_box():
     assert not picked and travel < 0.1, (picked, travel)
 
 
-@pytest.mark.xfail(strict=True, reason="measured: picked at 11 s, then carried while walking the box slides out of "
-                   "the grip (6 cm in the left hand's frame in MuJoCo over ~8 s of walking at up to 0.12 m/s with a "
-                   "turn, at the 40 N squeeze limit) and is dropped before the drop table (docs/walking.md)")
+@functools.lru_cache(maxsize=None)
+def mission(place_speed=None):
+    settings = {} if place_speed is None else {"place_speed": place_speed}
+    return wtg.run(STRAIGHT, duration=45.0, **settings)
+
+
 def test_carries_the_box_to_the_drop_table_and_sets_it_down():
-    _, m = wtg.run(wtg.Layout(distance=0.8, bearing=0.0), duration=50.0)
-    assert m["success"] and m["place_error_m"] <= wtg.PLACE_TOL_M, m
+    log, m = mission()
+    assert m["success"] and m["failure_mode"] == "", m
+    # from MuJoCo: resting on the drop table near the drop point, out of the hands, the robot up
+    assert m["place_error_m"] <= wtg.PLACE_TOL_M and m["placed"] and not m["box_touches_robot_at_end"], m
+    assert m["set_down"], "let fall onto the table, not set down"
+    assert not m["fell"] and not m["box_dropped"], m
+    # carried: off both tables while the robot walked from the pick to the drop
+    box, base = np.asarray(log.box), np.asarray(log.base)
+    off = (np.asarray(log.on_pick) < 0.5) & (np.asarray(log.on_drop) < 0.5) & (box[:, 2] > 0.55)
+    k = np.flatnonzero(off)
+    assert len(k) and np.linalg.norm(base[k[-1], :2] - base[k[0], :2]) >= 0.5, "not carried 0.5 m"
+    assert [s for _, s in m["mission_events"]][-1] == "done", m["mission_events"]
+
+
+def test_without_setting_it_down_the_box_stays_in_the_hands():
+    # the behaviour broken: Place goes down at 1 mm/s, so the hands never bring the box to the table (it is let go
+    # above it, or kept)
+    log, m = mission(place_speed=0.001)
+    assert not m["success"] and m["failure_mode"] in ("not_placed", "still_held", "not_set_down"), m

@@ -172,3 +172,13 @@ def test_scene_settings_validation():
     assert s.robot.kp == 250.0 and s.table == TableSpec(height=0.5) and s.resolved_boxes()[0].name == "c"
     model, info = build_scene(s)
     assert info.target_object == "c" and model.geom("table_top").size[2] == pytest.approx(0.015)
+
+
+def test_a_box_contact_time_constant_reaches_mujoco_and_is_checked():
+    box = BoxSpec("a", (0.1, 0.1, 0.1), 0.3, (0.4, 0.0, 0.5), contact_time_constant=0.005)
+    model, _ = build_scene(SceneSettings(boxes=(box, BoxSpec("b", (0.1, 0.1, 0.1), 0.3, (0.4, 0.3, 0.5)))))
+    assert model.geom("a_geom").solref == pytest.approx([0.005, 1.0])
+    assert model.geom("b_geom").solref == pytest.approx([0.02, 1.0])  # None: MuJoCo's default
+    for bad in (0.0, -0.01, float("nan"), "stiff"):
+        with pytest.raises(ValueError, match="box 'a': contact_time_constant"):
+            BoxSpec("a", (0.1, 0.1, 0.1), 0.3, (0.4, 0.0, 0.5), contact_time_constant=bad).validated()

@@ -327,7 +327,6 @@ class GraspController {
   void walk_task_targets(const WalkOutput& w);
   void locomotion_frame_hands();
   void feasibility_targets_from_stand();
-  Pose to_standing_frame(const Pose& p) const;
   void relocalise(const WalkOutput& w);  // at a stop: the controller world's correction to the measured feet  // a world pose in the stance the robot started in
   void apply_walk_command();  // walk_command.cpp
   void update_arm_admittance();  // walk_command.cpp: guided walking's yielding hands
@@ -337,7 +336,10 @@ class GraspController {
   GraspControllerSettings s_;
   RobotDescription description_;
   std::array<Eigen::Isometry3d, 2> measured_sole_{Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};  // sensor world, walking
-  Eigen::VectorXd q_standing_, q_cmd_, q_new_, q_check_;  // q_check_: the command in the standing frame
+  Eigen::Vector3d fix_base_pos_ = Eigen::Vector3d::Zero();  // this tick's sensed base pose and joints (sensor world)
+  Quat fix_base_quat_ = Quat(1, 0, 0, 0);
+  Eigen::VectorXd fix_joints_, q_fix_;
+  Eigen::VectorXd q_standing_, q_cmd_, q_new_;
   JointCommand out_;
   std::unique_ptr<WholeBodyIk> ik_, feas_ik_;
   std::unique_ptr<IkData> ik_data_;

@@ -21,6 +21,10 @@ bool closing(Manipulation m) {
 // The lift waits while either hand's squeeze is below this share of F_d (a slip raised F_d), at most
 // one lift_duration in all: raising the hands before the grip holds only slides them up the object.
 constexpr double kLiftSqueezeShare = 0.9;
+// Place: the wrists' net force low-passed with this time constant [s] before it says "set down"
+constexpr double kPlaceFilterTime = 0.05;
+// ... and Hold's, the load Place starts from [s]
+constexpr double kHeldLoadTime = 0.5;
 
 }  // namespace
 
@@ -70,6 +74,7 @@ void GraspBehaviour::enter(Manipulation mode, double /*t: the lift keeps its own
     place_start_z_ = hold_pose_.x.z();
     out_.place_descent = 0.0;
     out_.placed = false;
+    place_loaded_ = false;  // the load the hands carry now, at Place's first tick
   }
   if (mode == Manipulation::Lift) {
     lift_start_ = vobj.x;
@@ -100,6 +105,9 @@ void GraspBehaviour::carry(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
   lift_start_ = R * lift_start_ + t;
   common_offset_ = R * common_offset_;
   hold_load_ = R * hold_load_;  // vertical in practice; a yaw leaves it
+  place_load_ = R * place_load_;
+  held_net_ = R * held_net_;
+  place_net_ = R * place_net_;
 }
 
 std::array<Pose, 2> GraspBehaviour::grasp_poses(const Pose& object, const Eigen::Vector3d& forward, double dt) const {
@@ -147,10 +155,11 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     // Hold's start: static, hands + pull + weight = 0) moves the hold pose along it; without one it stays
     const Eigen::Vector3d net = measured_force[kLeft] + measured_force[kRight];
     if (!loaded_) {
-      hold_load_ = net;
+      hold_load_ = held_net_ = net;
       loaded_ = true;
     }
     out_.external_force = hold_load_ - net;
+    held_net_ += (dt / (kHeldLoadTime + dt)) * (net - held_net_);
     const double n = out_.external_force.norm();
     // a pull or a push alike: exempting pushes toward the chest left the robot pushed as hard as it is pulled
     pulled_for_ = n > s_.hold.max_pull ? pulled_for_ + dt : 0.0;
@@ -174,10 +183,17 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     hold_pose_.x += target_twist.v * dt;
     target = hold_pose_;  // its velocity fed forward (eq. 13): the hands do not lag it and overshoot at a let-go
   } else if (mode == Manipulation::Place) {
-    // down until a support takes place_share of the load held (the hands' net force falls by it)
+    // down until a support takes place_share of the load the hands carry as Place begins (Hold's start is
+    // too old: after a walk the wrists read several newtons off it and the box was let go 10 cm up), on
+    // the reading low-passed over kPlaceFilterTime (the wrists ring after the robot stops)
     const Eigen::Vector3d net = measured_force[kLeft] + measured_force[kRight];
-    out_.external_force = hold_load_ - net;
-    const double load = std::max(hold_load_.z(), 1e-9);
+    if (!place_loaded_) {  // the load held: Hold's reading low-passed (one tick's read 10 N high)
+      place_load_ = place_net_ = held_net_;
+      place_loaded_ = true;
+    }
+    place_net_ += (dt / (kPlaceFilterTime + dt)) * (net - place_net_);
+    out_.external_force = place_load_ - place_net_;
+    const double load = std::max(place_load_.z(), 1e-9);
     out_.placed = out_.placed || out_.external_force.z() >= s_.hold.place_share * load ||
                   out_.place_descent >= s_.hold.place_depth - 1e-12;
     target_twist = Twist{};
