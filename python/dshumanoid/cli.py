@@ -20,7 +20,7 @@ SCENARIOS = {
                     "a simulated person leads the robot by its hands 3 m with two turns (MP4, plots, JSON)"),
     "walk-to-grasp": ("dshumanoid.scenarios.walk_to_grasp",
                       "walk to a box out of reach, grasp and lift it, carry it to a second table and set it down "
-                      "(MP4, plots, JSON; the carry drops it so far: docs/walking.md)"),
+                      "(MP4, plots, JSON)"),
 }
 BENCHMARKS = {
     "kinematics": ("dshumanoid.bench.kinematics", "FK / Jacobians / CoM: ours (Python and C++) against Pinocchio"),

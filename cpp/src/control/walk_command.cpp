@@ -103,6 +103,11 @@ void WalkCommandSource::guide(const GuidedWalkSettings& settings) {
   out_.mode = WalkCommandMode::Guided;
 }
 
+namespace {
+// within this many arrive radii of the target the walk-DS no longer turns the robot toward its motion
+constexpr double kNearTarget = 4.0;
+}  // namespace
+
 Eigen::Vector3d WalkCommandSource::saturate(const Eigen::Vector3d& v) const {
   return v.cwiseMax(-limits_).cwiseMin(limits_);
 }
@@ -113,14 +118,19 @@ const WalkCommandOutput& WalkCommandSource::update(const WalkCommandInput& in) {
     out_.distance = e.norm();
     const double heading_error = wrap_angle(in.heading - to_.heading);
     Eigen::Vector3d v = Eigen::Vector3d::Zero();
-    if (out_.distance > to_.arrive_radius) {
+    const double w_max = std::min(to_.max_turn_rate, limits_.z());
+    if (out_.distance > kNearTarget * to_.arrive_radius) {
       const Eigen::Vector2d vw = ds_.velocity(in.com);
       v.head<2>() = to_robot(vw, in.heading);
       v.z() = ds_.heading_rate(in.heading, vw);
+    } else if (out_.distance > to_.arrive_radius) {
+      // near it: the last few cm are stepped in any direction, facing the final heading (turned toward this
+      // motion, the CoM's sway about the target swung the heading +-0.7 rad and the robot fell at a table)
+      v.head<2>() = to_robot(ds_.velocity(in.com), in.heading);
+      v.z() = std::clamp(-to_.heading_gain * heading_error, -w_max, w_max);
     } else {
       // at the target: turn in place to the final heading
-      const double w = std::min(to_.max_turn_rate, limits_.z());
-      v.z() = std::clamp(-to_.heading_gain * heading_error, -w, w);
+      v.z() = std::clamp(-to_.heading_gain * heading_error, -w_max, w_max);
     }
     out_.arrived = out_.distance <= to_.arrive_radius && std::abs(heading_error) <= to_.heading_tolerance;
     out_.velocity = out_.arrived ? Eigen::Vector3d::Zero() : saturate(v);

@@ -3,8 +3,8 @@ any bearing; the iCub walks (walk-DS) to a pre-grasp stance in front of it, faci
 lifts it (the grasp behaviour, auto_grasp once the reach check says reachable), steps back, walks holding it
 to a second table, sets it down (Place: lowered until the table carries it), lets go and steps away. A person
 may move the box along its table once (MoveObject, a force-limited grip, no weld) while the robot walks or
-reaches: the stance is re-planned from the box as the robot senses it, a reach under way gives up (the
-controller's own reach check) and the robot walks again.
+reaches: the stance is re-planned from the box as the robot senses it; a reach under way follows the box or
+gives up (the controller's own reach check), and the robot walks again.
 
 The mission (`Mission`) is a sequencer over the controller's requests (request_walk_to, request_walk,
 request_place) that reads only what the controller senses (its info(): the object's pose, the estimated CoM
@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import models
+from ..sim.actors import MoveObject
 from .grasp import BOX_SIZE, TABLE_HEIGHT
 
 BOX = "box"
@@ -51,7 +52,9 @@ STANCE_BACK_M = 0.02      # the stance this much farther than the grasp scenario
 RETREAT = (-0.1, 2.5)     # step back before walking with the box: (vx [m/s], duration [s])
 WALK_AWAY = (-0.1, 2.5)   # and after setting it down
 WALK_TO = dict(gain=0.5, heading_gain=1.0, heading_tolerance=0.08, max_speed=0.12)
-SETTINGS = dict(walk_velocity_rate=(2.0, 2.0, 2.0))
+# sideways at most 0.05 m/s (as guided walking): the walk-DS's sideways share at the walk's 0.15 m/s limit, with a
+# 0.5 rad/s turn and the box in the hands, tipped the robot over (sideways 0.15 m/s falls alone: docs/walking.md)
+SETTINGS = dict(walk_velocity_rate=(2.0, 2.0, 2.0), walk_speed_limits=(0.15, 0.05, 0.5))
 DEMO_S = 70.0
 
 FAILURE_MODES = {
@@ -228,10 +231,10 @@ class Mission:
             T = np.asarray(c.world_transform)
             sensed = T[:3, :3].T @ (box_x - T[:3, 3])
             moved = self.planned_for is None or np.linalg.norm(sensed[:2] - self.planned_for[:2]) > REPLAN_M
-            if reaching and not moved:
+            if reaching:
+                # the grasp tracks a moving box itself and gives up when it leaves the reach set (asked to let go
+                # at a 5 cm move, the robot let go of boxes its own hands had pushed that far)
                 return
-            if reaching and moved:
-                c.request_release()          # it moved away while reaching: walk again
             if loco != "stand" or reaching:
                 self.stood_at = None
             elif self.stood_at is None:
@@ -322,7 +325,6 @@ def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | 
     done); (Log, metrics). settings: GraspControllerSettings overrides."""
     import time
 
-    from ..sim.actors import MoveObject
     from ..sim.loop import run as run_loop
     from . import walk
 
@@ -335,11 +337,14 @@ def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | 
         raise RuntimeError("MuJoCo and controller joint orders differ")
     s = {**SETTINGS, **settings}
     s["walk_velocity_rate"] = np.asarray(s["walk_velocity_rate"], float)
+    s["walk_speed_limits"] = np.asarray(s["walk_speed_limits"], float)
     ctrl = walk.make_controller(model, q0, dt=world.control_dt, collision=collision,
                                 sim=world.placement("icub").settings, **{**s, "auto_grasp": True})
     actors = []
+    mover = None
     if layout.move_t is not None and layout.move_along != 0.0:
-        actors.append(MoveObject(BOX, layout.move_target(), layout.move_s, start=layout.move_t))
+        mover = _MoveIfFree(BOX, layout.move_target(), layout.move_s, start=layout.move_t)
+        actors.append(mover)
     com0 = world.robot_com("icub")
     reach_com = REACH_X_M - float(com0[0])     # the box ahead of the standing CoM at a grasp [m]
     box_id = world.body_id(BOX)
@@ -414,7 +419,24 @@ def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | 
         if rec is not None:
             rec.close()
     m = compute_metrics(log, layout, mission[0] if mission else None, state, time.perf_counter() - wall0)
+    m["box_moved"] = bool(mover is not None and mover.path is not None)
+    m["move_skipped"] = bool(mover is not None and mover.skipped)
     return log, m
+
+
+class _MoveIfFree(MoveObject):
+    """MoveObject that skips the move when, at its start, the box touches the robot (a person slides a box
+    along the table while the robot walks or reaches, not one it is squeezing or holding): `skipped`."""
+
+    skipped = False
+
+    def _begin(self, world, t):
+        if self.skipped or (self.start is not None and t < self.start - 1e-9):
+            return False
+        if world.contacts("icub", self.obj):
+            self.skipped, self.done = True, True
+            return False
+        return super()._begin(world, t)
 
 
 def compute_metrics(log: Log, layout: Layout, mission, state, wall: float) -> dict:

@@ -62,6 +62,27 @@ TEST(WalkCommand, WalkToTurnsInPlaceAtTheTargetThenArrives) {
   EXPECT_EQ(o.velocity.norm(), 0.0);
 }
 
+// Within 4 arrive radii the last centimetres are stepped in any direction while the robot turns to the final
+// heading, not toward that motion (the CoM's sway about the target swung the heading +-0.7 rad).
+TEST(WalkCommand, NearTheTargetItFacesTheFinalHeadingNotTheMotion) {
+  WalkCommandSource src(kLimits, kDt);
+  WalkToSettings s;
+  s.target = Eigen::Vector2d(1.0, 1.0);
+  s.heading = 0.0;
+  src.walk_to(s);
+  // 0.1 m to the left of the target (2 radii), facing the final heading: steps right, no turn
+  WalkCommandOutput o = src.update(at(1.0, 1.1, 0.0));
+  EXPECT_FALSE(o.arrived);
+  EXPECT_LT(o.velocity.y(), -0.01);
+  EXPECT_NEAR(o.velocity.z(), 0.0, 1e-12);
+  // turned 0.1 rad off the heading there: turns back to it (toward -0.1 rad of motion it would turn right)
+  o = src.update(at(1.0, 1.1, -0.1));
+  EXPECT_NEAR(o.velocity.z(), s.heading_gain * 0.1, 1e-12);
+  // 0.5 m away (10 radii): it turns toward its motion as before
+  o = src.update(at(1.0, 1.5, 0.0));
+  EXPECT_LT(o.velocity.z(), -0.1);
+}
+
 TEST(WalkCommand, WalkToSaturatesAtTheWalkingLimits) {
   WalkCommandSource src(Eigen::Vector3d(0.05, 0.02, 0.3), kDt);
   WalkToSettings s;

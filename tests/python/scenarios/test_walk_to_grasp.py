@@ -15,7 +15,7 @@ STRAIGHT = wtg.Layout(distance=0.8, bearing=0.0)   # 0.8 m ahead: 0.5 m beyond t
 @functools.lru_cache(maxsize=None)
 def pick(speed_limits=None):
     settings = {} if speed_limits is None else {"walk_speed_limits": np.array(speed_limits)}
-    return wtg.run(STRAIGHT, duration=14.0, **settings)
+    return wtg.run(STRAIGHT, duration=18.0, **settings)
 
 
 def _picked_after_walking(log):
@@ -48,7 +48,7 @@ def test_without_walking_speed_it_does_not_get_to_the_box():
 @functools.lru_cache(maxsize=None)
 def mission(place_speed=None):
     settings = {} if place_speed is None else {"place_speed": place_speed}
-    return wtg.run(STRAIGHT, duration=45.0, **settings)
+    return wtg.run(STRAIGHT, duration=60.0, **settings)
 
 
 def test_carries_the_box_to_the_drop_table_and_sets_it_down():
