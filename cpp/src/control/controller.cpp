@@ -502,12 +502,12 @@ void GraspController::relocalise(const WalkOutput& w) {
     q_fix_[7 + j] = std::clamp(fix_joints_[j], model_.lower_limits[j], model_.upper_limits[j]);
   estimator_.reset(q_fix_);
   forward_kinematics(model_, *robot_, q_fix_);
-  for (int f = 0; f < 2; ++f) measured_sole_[f] = frame_placement(model_, *robot_, frame_sole_[f]);
   Eigen::Vector3d mid_meas = Eigen::Vector3d::Zero(), mid_cmd = Eigen::Vector3d::Zero();
   double dyaw = 0.0;
   for (int f = 0; f < 2; ++f) {
-    const Eigen::Vector3d p = R_w_ * measured_sole_[f].translation() + p_w_;
-    const Eigen::Matrix3d Rm = R_w_ * measured_sole_[f].linear(), Rc = quat_to_matrix(w.foot_q[f]);
+    const Eigen::Isometry3d sole = frame_placement(model_, *robot_, frame_sole_[f]);  // sensor world, fixed
+    const Eigen::Vector3d p = R_w_ * sole.translation() + p_w_;
+    const Eigen::Matrix3d Rm = R_w_ * sole.linear(), Rc = quat_to_matrix(w.foot_q[f]);
     mid_meas += 0.5 * p;
     mid_cmd += 0.5 * w.foot[f];
     dyaw += 0.5 * std::remainder(std::atan2(Rc(1, 0), Rc(0, 0)) - std::atan2(Rm(1, 0), Rm(0, 0)), 6.283185307179586);  // 2 pi
@@ -686,7 +686,6 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
         const Eigen::Isometry3d sole = frame_placement(model_, estimator_.robot(), frame_sole_[f]);
         wm.sole[f] = R_w_ * sole.translation() + p_w_;
         wm.sole_rotation[f] = R_w_ * sole.linear();
-        measured_sole_[f] = sole;  // sensor world: where the walk really left the feet
       }
       data_.walk = walk_->update(t, wm);
       const double yaw0 = walked_yaw_;

@@ -172,11 +172,11 @@ class Mission:
         p = self.layout.drop_point()
         return T[:3, :3] @ p + T[:3, 3]
 
-    def _stance(self, box_x, box_q):
-        """The CoM target and heading to grasp the box at box_x (its x axis: the side facing the robot)."""
+    def _stance(self, box_x, box_q, com):
+        """The CoM target and heading to grasp the box at box_x from a robot whose CoM is at com (xy): along the
+        box's x axis, from its side nearer the robot."""
         yaw = _yaw_of(box_q)
         u = np.array([math.cos(yaw), math.sin(yaw)])
-        com = np.asarray(self.ctrl.info()["measured_com"])[:2]
         if u @ (box_x[:2] - com) < 0:   # face the box's side nearer the robot
             u = -u
         return box_x[:2] - (self.reach_com_m + STANCE_BACK_M) * u, math.atan2(u[1], u[0])
@@ -214,12 +214,11 @@ class Mission:
         self.walking_to = False
         return True
 
-    def update(self, t: float) -> None:
+    def update(self, t: float, i: dict) -> None:
+        """One control period at t [s]; i: the controller's info() of this tick."""
         c = self.ctrl
-        i = c.info()
         phase, loco = i["phase"], i["locomotion"]
-        box_x = np.asarray(i["object"]["pos"]) if isinstance(i["object"], dict) else np.asarray(i["object"][0])
-        box_q = np.asarray(i["object"]["quat"]) if isinstance(i["object"], dict) else np.asarray(i["object"][1])
+        box_x, box_q = np.asarray(i["object"]["pos"]), np.asarray(i["object"]["quat"])
         if not self.events:
             self._enter(t, self.state)
         if self.state == "to_pick":
@@ -235,7 +234,7 @@ class Mission:
                 # the grasp tracks a moving box itself and gives up when it leaves the reach set (asked to let go
                 # at a 5 cm move, the robot let go of boxes its own hands had pushed that far)
                 return
-            if loco != "stand" or reaching:
+            if loco != "stand":
                 self.stood_at = None
             elif self.stood_at is None:
                 self.stood_at = t
@@ -245,7 +244,7 @@ class Mission:
                 self.backing = None
                 c.request_stop()
                 return
-            if loco == "stand" and not self.walking_to and not reaching and phase == "idle":
+            if loco == "stand" and not self.walking_to and phase == "idle":
                 # standing: not reachable from here (the checks since the stop said so), or the box moved
                 com = np.asarray(i["measured_com"])[:2]
                 if moved and self.tries and np.linalg.norm(box_x[:2] - com) < NEAR_TABLE_M and not self.backed:
@@ -254,13 +253,13 @@ class Mission:
                     return
                 if moved or (self.stood_at is not None and t - self.stood_at > UNREACHABLE_S and not i["reachable"]):
                     self.backed = False
-                    xy, h = self._stance(box_x, box_q)
+                    xy, h = self._stance(box_x, box_q, com)
                     self.planned_for = sensed.copy()
                     self.tries += 1
                     self.since = t
                     self._walk_to(t, xy, h)
             elif loco == "walk" and moved and self.walking_to:
-                xy, h = self._stance(box_x, box_q)
+                xy, h = self._stance(box_x, box_q, np.asarray(i["measured_com"])[:2])
                 self.planned_for = sensed.copy()
                 self._walk_to(t, xy, h)       # a new target while walking
             self._arrived(t, i)               # there: the reach check decides from here
@@ -306,9 +305,6 @@ class Log:
     on_pick: list = field(default_factory=list)    # the pick table's vertical force on the box [N]
     on_drop: list = field(default_factory=list)
     touching_robot: list = field(default_factory=list)  # the box touches a robot body
-    box_in_hand: list = field(default_factory=list)     # the box's centre in the left hand's frame, MuJoCo [m]
-    box_from_hands: list = field(default_factory=list)  # ... from the hands' midpoint in the robot's facing axes [m]
-    hands_apart: list = field(default_factory=list)     # the hands' distance, MuJoCo [m]
     phase: list = field(default_factory=list)      # the controller's, for the plots
     locomotion: list = field(default_factory=list)
     mission: list = field(default_factory=list)
@@ -347,8 +343,6 @@ def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | 
         actors.append(mover)
     com0 = world.robot_com("icub")
     reach_com = REACH_X_M - float(com0[0])     # the box ahead of the standing CoM at a grasp [m]
-    box_id = world.body_id(BOX)
-    robot_bodies = set(int(b) for b in world.robot_body_ids("icub"))
     rec = None
     if video:
         from ..sim.render import VideoRecorder
@@ -363,7 +357,8 @@ def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | 
         if not mission:
             mission.append(Mission(ctrl, layout, reach_com))
         m = mission[0]
-        m.update(t)
+        i = ctrl.info()
+        m.update(t, i)
         bx, bq = w.object_pose(BOX)
         log.t.append(t)
         log.box.append(np.array(bx))
@@ -374,24 +369,7 @@ def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | 
         log.com.append(w.robot_com("icub"))
         log.on_pick.append(float(w.contact_wrench(BOX, PICK_TABLE)[2]))
         log.on_drop.append(float(w.contact_wrench(BOX, DROP_TABLE)[2]))
-        d = w.data
-        touching = False
-        for k in range(d.ncon):
-            g1, g2 = d.contact[k].geom1, d.contact[k].geom2
-            b1, b2 = int(w.model.geom_bodyid[g1]), int(w.model.geom_bodyid[g2])
-            if (b1 == box_id and b2 in robot_bodies) or (b2 == box_id and b1 in robot_bodies):
-                touching = True
-                break
-        log.touching_robot.append(touching)
-        hl, hr = w.body_id("l_hand"), w.body_id("r_hand")
-        mid = 0.5 * (d.xpos[hl] + d.xpos[hr])
-        log.box_in_hand.append(d.xmat[hl].reshape(3, 3).T @ (np.asarray(bx) - mid))
-        f = w.facing("icub")
-        yaw = math.atan2(f[1], f[0])
-        Rz = np.array([[math.cos(yaw), math.sin(yaw), 0.0], [-math.sin(yaw), math.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
-        log.box_from_hands.append(Rz @ (np.asarray(bx) - mid))
-        log.hands_apart.append(float(np.linalg.norm(d.xpos[hl] - d.xpos[hr])))
-        i = ctrl.info()
+        log.touching_robot.append(bool(w.contacts("icub", BOX)))
         log.phase.append(i["phase"])
         log.locomotion.append(i["locomotion"])
         log.mission.append(m.state)

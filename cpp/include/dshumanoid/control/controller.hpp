@@ -335,7 +335,6 @@ class GraspController {
   const CollisionModel* collision_;
   GraspControllerSettings s_;
   RobotDescription description_;
-  std::array<Eigen::Isometry3d, 2> measured_sole_{Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};  // sensor world, walking
   Eigen::Vector3d fix_base_pos_ = Eigen::Vector3d::Zero();  // this tick's sensed base pose and joints (sensor world)
   Quat fix_base_quat_ = Quat(1, 0, 0, 0);
   Eigen::VectorXd fix_joints_, q_fix_;
