@@ -18,6 +18,9 @@ SCENARIOS = {
              "walk to a target through the walk-DS, take a push, turn, stop; success from MuJoCo (MP4, plots, JSON)"),
     "guided-walk": ("dshumanoid.scenarios.guided_walk",
                     "a simulated person leads the robot by its hands 3 m with two turns (MP4, plots, JSON)"),
+    "follow-person": ("dshumanoid.scenarios.follow_person",
+                      "a person hands the robot a box and leads it by the box 3 m with two turns; it follows "
+                      "holding it (MP4, plots, JSON)"),
     "walk-to-grasp": ("dshumanoid.scenarios.walk_to_grasp",
                       "walk to a box out of reach, grasp and lift it, carry it to a second table and set it down "
                       "(MP4, plots, JSON)"),
@@ -250,7 +253,7 @@ def _main(argv: list[str] | None) -> int:
         module = _lookup(parser, "scenario", SCENARIOS, args.scenario)
         options = {"out": args.out or f"out/{args.scenario}", "model_name": args.model}
         given = {k: getattr(args, k) for k in GRASP_OPTIONS if getattr(args, k) is not None}
-        if args.scenario in ("walk", "guided-walk", "walk-to-grasp") and "video" in given:
+        if args.scenario in ("walk", "guided-walk", "walk-to-grasp", "follow-person") and "video" in given:
             options["video"] = given.pop("video")  # the one grasp option the walk scenario has too
         if args.scenario != "grasp":
             extra = [f"--{k.replace('_', '-')}" for k in given] + (["--config"] if args.config else [])

@@ -352,7 +352,12 @@ double GraspController::approach_error() const {
 
 double GraspController::hold_lag() const {
   double lag = 0.0;
-  for (int h = 0; h < 2; ++h) lag = std::max(lag, (data_.commanded_hand[h].x - data_.grasp.hand_target[h]).norm());
+  // against the IK's targets: the hold's plus a guide's arm offset where it is applied (locomotion_frame_hands)
+  const bool offset = data_.manipulation == Manipulation::Idle || data_.manipulation == Manipulation::Hold;
+  for (int h = 0; h < 2; ++h) {
+    const Eigen::Vector3d target = data_.grasp.hand_target[h] + (offset ? arm_offset_[h] : Eigen::Vector3d::Zero());
+    lag = std::max(lag, (data_.commanded_hand[h].x - target).norm());
+  }
   return lag;
 }
 
@@ -480,9 +485,10 @@ void GraspController::walk_task_targets(const WalkOutput& w) {
   ik_->set_orientation_target(*ik_data_, task_head_, quat_normalize(quat_multiply(turn, standing_orientation_[2])));
 }
 
-// Idle hands yield to a guide's pull (the arm admittance's offset; the grasp itself is carried by the walk).
+// Idle or holding hands yield to a guide's pull (the arm admittance's offset; the grasp itself is carried
+// by the walk).
 void GraspController::locomotion_frame_hands() {
-  if (data_.manipulation != Manipulation::Idle) return;
+  if (data_.manipulation != Manipulation::Idle && data_.manipulation != Manipulation::Hold) return;
   if (arm_offset_[kLeft].isZero() && arm_offset_[kRight].isZero()) return;
   const int tasks[2] = {task_left_, task_right_};
   for (int h = 0; h < 2; ++h)
@@ -632,6 +638,20 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       data_.measured_hand[h].x = R_w_ * T.translation() + p_w_;
       data_.measured_hand[h].q = quat_from_matrix(R_w_ * T.linear());
     }
+    // the hands for the slip check: relative to the base, placed on the sensors' base pose (the frame the
+    // object's pose is measured in): the leg odometry's drift (10 cm in 14 s led around a corner, MuJoCo)
+    // is no slip
+    {
+      const Eigen::Matrix3d R_est = quat_to_matrix(quat_normalize(est.q.segment<4>(3)));
+      const Eigen::Matrix3d R_fix = quat_to_matrix(quat_normalize(fix_base_quat_));
+      const Eigen::Matrix3d R = R_w_ * R_fix * R_est.transpose();
+      const Eigen::Vector3d p = R_w_ * (fix_base_pos_ - R_fix * R_est.transpose() * est.q.head<3>()) + p_w_;
+      for (int h = 0; h < 2; ++h) {
+        const Eigen::Isometry3d T = frame_placement(model_, estimator_.robot(), frame_hand_[h]);
+        slip_hand_[h].x = R * T.translation() + p;
+        slip_hand_[h].q = quat_from_matrix(R * T.linear());
+      }
+    }
     data_.forward = heading(q_cmd_, description_.base_forward);
     update_arm_admittance();
     if (walk_command_->mode() != WalkCommandMode::Manual) apply_walk_command();
@@ -701,9 +721,10 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       stand_task_targets();
     }
     grasp_->set_walking(data_.locomotion == Locomotion::Walk);
+    grasp_->set_led(walk_command_->mode() == WalkCommandMode::Guided);
     const GraspBehaviourOutput& g = grasp_->update(data_.manipulation, t, dt, data_.object, data_.object_twist,
                                                    data_.reachable, data_.hand_force, data_.forward,
-                                                   &data_.measured_hand, &data_.commanded_hand);
+                                                   &slip_hand_, &data_.commanded_hand);
     data_.grasp = g;
     ik_->set_target(*ik_data_, task_left_, g.hand_target[kLeft], g.desired_hand[kLeft].q);
     ik_->set_target(*ik_data_, task_right_, g.hand_target[kRight], g.desired_hand[kRight].q);

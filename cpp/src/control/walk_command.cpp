@@ -204,17 +204,21 @@ void GraspController::request_walk_to(const WalkToSettings& settings) { walk_com
 void GraspController::request_guided_walk(const GuidedWalkSettings& settings) { walk_command_->guide(settings); }
 
 // Guided walking's arm admittance: the idle hands' targets yield to the horizontal force on each hand (its
-// wrist F/T, bias-free: the bias is held while guided); anything else (a grasp, no guidance) lets them
-// settle back to the standing targets at the same rate.
+// wrist F/T, bias-free: the bias is held while guided); holding an object, both yield alike to the pull on
+// the object (Hold's external force: the hands' net force beyond the load they took, the squeeze cancels);
+// anything else (another grasp phase, no guidance) lets them settle back at the same rate.
 void GraspController::update_arm_admittance() {
   const double dt = s_.dt;
-  const bool guided = walk_command_->mode() == WalkCommandMode::Guided && data_.manipulation == Manipulation::Idle;
+  const bool guided = walk_command_->mode() == WalkCommandMode::Guided;
+  const bool idle = data_.manipulation == Manipulation::Idle, holding = data_.manipulation == Manipulation::Hold;
   const GuidedWalkSettings& g = walk_command_->guided_settings();
   const double a = dt / (g.arm_time_constant + dt);
   for (int h = 0; h < 2; ++h) {
     Eigen::Vector3d goal = Eigen::Vector3d::Zero();
-    if (guided) {
-      Eigen::Vector3d pull = -data_.hand_force[h];   // hand_force: the hand's force on the world; this: on the hand
+    if (guided && (idle || holding)) {
+      // hand_force: the hand's force on the world (the pull on it is its opposite); external_force: on the
+      // held object, last tick's
+      Eigen::Vector3d pull = idle ? Eigen::Vector3d(-data_.hand_force[h]) : data_.grasp.external_force;
       pull.z() = 0.0;
       const double n = pull.norm();
       if (n > g.arm_force_deadband) goal = g.arm_compliance * (n - g.arm_force_deadband) / n * pull;

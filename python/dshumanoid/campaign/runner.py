@@ -20,6 +20,8 @@ CAMPAIGNS = {
     "push": ("dshumanoid.campaign.push", "make_campaign",
              "pelvis pushes (8 directions x 4 phases, standing and walking): largest impulse survived, stepping "
              "against stance-only and the 3LP model (push.parquet, push_polar.png)"),
+    "follow-person": ("dshumanoid.campaign.follow_person", "make_campaign",
+                      "follow-person over the person's 3 m path (two 90-degree turns either way, leg lengths, speed)"),
     "walk-to-grasp": ("dshumanoid.campaign.walk_to_grasp", "make_campaign",
                       "walk-to-grasp over box distance (0.5-2.5 m) and bearing, drop point, a person's move of the box"),
 }

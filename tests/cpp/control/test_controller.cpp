@@ -289,6 +289,23 @@ TEST_F(GraspHoldTest, HoldYieldsToAPullAndSettlesWithout) {
   EXPECT_TRUE(g.output().object_taken);
 }
 
+// Led by a person (guided walking), the hold pose stays put under a pull and reports it (the arms' admittance
+// yields instead, springing back as the robot walks along); unled, the same pull moves it.
+TEST_F(GraspHoldTest, LedTheHoldPoseReportsAPullWithoutYieldingToIt) {
+  to_hold();
+  for (int k = 0; k < 600; ++k) tick(Manipulation::Hold, load());
+  const Eigen::Vector3d held = g.output().virtual_object.x;
+  GraspBehaviour unled = g;
+  g.set_led(true);
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load(Eigen::Vector3d(13.0, 0, 0)));
+  EXPECT_LT((g.output().virtual_object.x - held).norm(), 1e-3) << "[m] led: no yield";
+  EXPECT_NEAR(g.output().external_force.x(), 13.0, 1e-9) << "the pull is reported for the arms' admittance";
+  EXPECT_FALSE(g.output().object_lost);
+  std::swap(g, unled);
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load(Eigen::Vector3d(13.0, 0, 0)));
+  EXPECT_GT(g.output().virtual_object.x.x() - held.x(), 0.15) << "unled: the same pull moves the hold pose";
+}
+
 // The IK leaves the hands behind (a box pulled against the body, an arm at its joint limits): the
 // hold pose yields no further that way, so the lag stays bounded instead of reading as a lost hold.
 TEST_F(GraspHoldTest, TheHoldPoseYieldsNoFurtherThanTheCommandedHandsGo) {

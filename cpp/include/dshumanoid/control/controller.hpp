@@ -337,6 +337,7 @@ class GraspController {
   RobotDescription description_;
   Eigen::Vector3d fix_base_pos_ = Eigen::Vector3d::Zero();  // this tick's sensed base pose and joints (sensor world)
   Quat fix_base_quat_ = Quat(1, 0, 0, 0);
+  std::array<Pose, 2> slip_hand_;  // the measured hands on the sensors' base pose (the slip check's), controller world
   Eigen::VectorXd fix_joints_, q_fix_;
   Eigen::VectorXd q_standing_, q_cmd_, q_new_;
   JointCommand out_;

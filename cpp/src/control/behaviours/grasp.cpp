@@ -165,7 +165,7 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     pulled_for_ = n > s_.hold.max_pull ? pulled_for_ + dt : 0.0;
     if (pulled_for_ >= s_.hold.pull_time - 1e-12) out_.object_taken = true;
     target_twist = Twist{};
-    if (n > s_.hold.deadband) target_twist.v = s_.hold.admittance * (1.0 - s_.hold.deadband / n) * out_.external_force;
+    if (n > s_.hold.deadband && !led_) target_twist.v = s_.hold.admittance * (1.0 - s_.hold.deadband / n) * out_.external_force;
     const double speed = target_twist.v.norm();
     if (speed > s_.hold.max_speed) target_twist.v *= s_.hold.max_speed / speed;
     if (commanded_hand) {

@@ -106,6 +106,9 @@ class GraspBehaviour {
   void carry(const Eigen::Matrix3d& R, const Eigen::Vector3d& t);
   /// The robot walks (slip beyond twice lost_distance only is a loss then: odometry error in the hands).
   void set_walking(bool walking) { walking_ = walking; }
+  /// Led by a person (guided walking): Hold's pose does not yield to a pull, the arms' admittance does
+  /// (its offset springs back as the robot walks along; the hold pose's drift would not).
+  void set_led(bool led) { led_ = led; }
   /// The grip is taken again at the next tick (where the object now sits in the measured hands), the
   /// squeeze kept: after a walk, whose odometry error the measured hands carry (6.5 cm read, 0.8 cm in MuJoCo).
   void regrip() { gripped_ = false; }
@@ -128,7 +131,7 @@ class GraspBehaviour {
   // Lift and Hold: the squeeze offsets' common shift frozen at Lift's start; the load at Hold's
   // start; where the object sat in the hands at the grip and at the last slip
   Eigen::Vector3d common_offset_ = Eigen::Vector3d::Zero(), hold_load_ = Eigen::Vector3d::Zero();
-  bool gripped_ = false, loaded_ = false, walking_ = false, place_loaded_ = false;
+  bool gripped_ = false, loaded_ = false, walking_ = false, place_loaded_ = false, led_ = false;
   Eigen::Vector3d place_load_ = Eigen::Vector3d::Zero(), place_net_ = Eigen::Vector3d::Zero();  // Place's reference, filtered reading [N]
   Eigen::Vector3d held_net_ = Eigen::Vector3d::Zero();  // Hold's net force on the object, low-passed [N]
   double pulled_for_ = 0.0;  // how long the pull has been beyond max_pull [s]
