@@ -581,21 +581,24 @@ void bind_control(py::module_& m) {
         c.request_stop();
       }, "Stop walking: the velocity decays, the steps ramp down, the feet come together, then stand.")
       .def("request_walk_to", [](GraspController& c, double x, double y, double heading, double gain, double max_speed,
-                                 double heading_gain, double max_turn_rate, double arrive_radius, double heading_tolerance) {
+                                 double heading_gain, double max_turn_rate, double arrive_radius, double heading_tolerance,
+                                 bool face_motion) {
         check_not_in_use(&c, "GraspController");
         WalkToSettings s;
         s.target = Eigen::Vector2d(x, y);
         s.heading = heading, s.gain = gain, s.max_speed = max_speed, s.heading_gain = heading_gain;
         s.max_turn_rate = max_turn_rate;
         s.arrive_radius = arrive_radius, s.heading_tolerance = heading_tolerance;
+        s.face_motion = face_motion;
         c.request_walk_to(s);
       }, py::arg("x"), py::arg("y"), py::arg("heading") = 0.0, py::kw_only(), py::arg("gain") = 1.0,
           py::arg("max_speed") = 0.1, py::arg("heading_gain") = 2.0, py::arg("max_turn_rate") = 0.5,
           py::arg("arrive_radius") = 0.05,
-          py::arg("heading_tolerance") = 0.1,
+          py::arg("heading_tolerance") = 0.1, py::arg("face_motion") = true,
           "Walk the CoM to (x, y) [m] (controller world) and turn to `heading` [rad] through the walk-DS: each tick\n"
           "x_dot = -gain (x - x*) saturated at max_speed and the walking limits, the heading turned toward the\n"
-          "motion at up to max_turn_rate [rad/s]; within arrive_radius [m] it turns in place; within it and heading_tolerance [rad] it stops.\n"
+          "motion at up to max_turn_rate [rad/s] (face_motion False: it faces `heading` all the way, stepping in any\n"
+          "direction); within arrive_radius [m] it turns in place; within it and heading_tolerance [rad] it stops.\n"
           "request_walk / request_stop end it. ValueError naming a bad argument.")
       .def("request_guided_walk", [](GraspController& c, double gain, double deadband, double turn_gain,
                                      double average_time, double arm_compliance, double arm_force_deadband,
@@ -714,6 +717,7 @@ void bind_control(py::module_& m) {
             d["handed_over"] = i.handed_over;
             d["set_down"] = i.set_down;
             d["relocalised"] = arr(i.relocalised);
+            d["settled_for"] = i.settled_for;
             d["commanded_bow"] = i.commanded_bow;
             d["static_torque"] = arr(c.static_torque());
             d["sag_feedforward"] = arr(c.sag_feedforward());

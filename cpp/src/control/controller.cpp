@@ -52,6 +52,8 @@ constexpr double kFreeHandsTau = 0.05, kForceBiasTime = 0.2;
 constexpr double kGravity = 9.81, kSagFilterTime = 0.05, kMaxSagFeedforward = 0.15;
 // an approach whose error has not fallen by kApproachProgress [m] for kApproachStallTime [s] has stalled
 constexpr double kApproachProgress = 1e-3, kApproachStallTime = 0.5;
+// settled: the measured CoM slower than kSettledSpeed [m/s] (horizontal) for kSettledTime [s]
+constexpr double kSettledSpeed = 0.03, kSettledTime = 0.3;
 constexpr int kIdle = static_cast<int>(Manipulation::Idle), kApproach = static_cast<int>(Manipulation::Approach),
               kGrasp = static_cast<int>(Manipulation::Grasp), kLift = static_cast<int>(Manipulation::Lift),
               kHold = static_cast<int>(Manipulation::Hold), kRelease = static_cast<int>(Manipulation::Release),
@@ -63,9 +65,12 @@ bool carrying(Manipulation m) { return m == Manipulation::Lift || m == Manipulat
 // no wait: tau_x rises from the tick the object is reachable (Sec. II-A); after a failed grasp
 // or a handover auto_grasp waits for request_grasp() (no retry loop on an object it cannot hold, no
 // reaching after one a person took)
+// and from a settled stance, as a walk (kSettledTime): a reach started as a walk's stop still rocked the robot
+// forward (tilt 0.13 rad) tipped it over (walk-to-grasp campaign seed 7, trial 5)
 bool start_grasp(const Controller& c) {
   const bool armed = c.settings().auto_grasp && !c.data().grasp_failed && !c.data().handed_over && !c.data().set_down;
-  return c.data().locomotion == Locomotion::Stand && c.data().reachable && (armed || c.data().grasp_requested);
+  return c.data().locomotion == Locomotion::Stand && c.data().reachable && (armed || c.data().grasp_requested) &&
+         c.data().settled_for >= kSettledTime - 1e-9;
 }
 bool lost_or_released(const Controller& c) { return !c.data().reachable || c.data().release_requested; }
 // at the grasp points, or as close as the IK brings the hands: no progress for kApproachStallTime within
@@ -97,9 +102,12 @@ bool place_requested(const Controller& c) {
 bool placed(const Controller& c) { return c.data().grasp.placed; }
 
 // ---- guards of the locomotion region: walking with the hands idle or holding (the grasp is carried along)
+// a walk starts from a settled stance: started while the body still swayed from a reach given up (the CoM
+// at ~0.1 m/s, the base tilted 0.15 rad), the first steps tipped the robot over (walk-to-grasp campaign)
 bool walk_requested(const Controller& c) {
   const Manipulation m = c.data().manipulation;
-  return c.data().walk_requested && (m == Manipulation::Idle || m == Manipulation::Hold);
+  return c.data().walk_requested && (m == Manipulation::Idle || m == Manipulation::Hold) &&
+         c.data().settled_for >= kSettledTime - 1e-9;
 }
 bool walk_finished(const Controller& c) { return c.walk_state() == WalkState::Idle; }
 constexpr int kStand = static_cast<int>(Locomotion::Stand), kWalk = static_cast<int>(Locomotion::Walk);
@@ -303,6 +311,7 @@ void GraspController::reset() {
   supervisor_.reset(0.0);
   grasp_->reset(Pose{});
   data_ = ControllerData{};
+  data_.settled_for = kSettledTime;  // the first stance is taken as settled (no wait for a reachable object)
   data_.estimate.q = q_standing_;  // sized before the first tick: info() reads the base from it
   data_.estimate.v = Eigen::VectorXd::Zero(model_.nv);
   static_torque_.setZero();
@@ -653,6 +662,7 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       }
     }
     data_.forward = heading(q_cmd_, description_.base_forward);
+    data_.settled_for = (R_w_ * est.com_velocity).head<2>().norm() < kSettledSpeed ? data_.settled_for + dt : 0.0;
     update_arm_admittance();
     if (walk_command_->mode() != WalkCommandMode::Manual) apply_walk_command();
     lap(kEstimate);

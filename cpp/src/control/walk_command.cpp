@@ -119,13 +119,13 @@ const WalkCommandOutput& WalkCommandSource::update(const WalkCommandInput& in) {
     const double heading_error = wrap_angle(in.heading - to_.heading);
     Eigen::Vector3d v = Eigen::Vector3d::Zero();
     const double w_max = std::min(to_.max_turn_rate, limits_.z());
-    if (out_.distance > kNearTarget * to_.arrive_radius) {
+    if (out_.distance > kNearTarget * to_.arrive_radius && to_.face_motion) {
       const Eigen::Vector2d vw = ds_.velocity(in.com);
       v.head<2>() = to_robot(vw, in.heading);
       v.z() = ds_.heading_rate(in.heading, vw);
     } else if (out_.distance > to_.arrive_radius) {
-      // near it: the last few cm are stepped in any direction, facing the final heading (turned toward this
-      // motion, the CoM's sway about the target swung the heading +-0.7 rad and the robot fell at a table)
+      // near it (or not facing the motion): stepped in any direction, facing the final heading (turned toward
+      // this motion near it, the CoM's sway about the target swung the heading +-0.7 rad and the robot fell)
       v.head<2>() = to_robot(ds_.velocity(in.com), in.heading);
       v.z() = std::clamp(-to_.heading_gain * heading_error, -w_max, w_max);
     } else {

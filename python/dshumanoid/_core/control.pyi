@@ -350,9 +350,10 @@ class GraspController:
     def request_stop(self) -> None:
         """Stop walking: the velocity decays, the steps ramp down, the feet come together, then stand."""
     def request_walk_to(self, x: float, y: float, heading: float = 0.0, *, gain: float = 1.0, max_speed: float = 0.1,
-                        heading_gain: float = 2.0, max_turn_rate: float = 0.5, arrive_radius: float = 0.05, heading_tolerance: float = 0.1) -> None:
-        """Walk the CoM to (x, y) [m] (controller world) and turn to `heading` [rad] through the walk-DS; stops
-        there. request_walk / request_stop end it. ValueError naming a bad argument."""
+                        heading_gain: float = 2.0, max_turn_rate: float = 0.5, arrive_radius: float = 0.05, heading_tolerance: float = 0.1,
+                        face_motion: bool = True) -> None:
+        """Walk the CoM to (x, y) [m] (controller world) and turn to `heading` [rad] through the walk-DS (facing its
+        motion on the way, or `heading` all the way when face_motion is False); stops there. request_walk / request_stop end it. ValueError naming a bad argument."""
     def request_guided_walk(self, *, gain: float = 3.0, deadband: float = 0.01, turn_gain: float = 1.0,
                             average_time: float = 0.8, arm_compliance: float = 0.008, arm_force_deadband: float = 1.0,
                             arm_time_constant: float = 0.3, max_arm_offset: float = 0.08) -> None:
@@ -400,7 +401,7 @@ class GraspController:
         reach_balanced, reach_collision_free, measured_hand_pos ((2, 3), from the encoders), in Lift and
         Hold: external_force (the pull on the object beyond its load [N], Hold), slip (the object's motion
         relative to the measured hands since the grip [m]), slip_angle (its rotation in the grip [rad]),
-        squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull for pull_time), place_descent (how far place went down [m]), placed (set down on a support); set_down (placed since the last request_grasp: auto_grasp waits for it); relocalised (3,) (the last stop's correction of the controller world to the measured feet: x, y [m], yaw [rad]); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
+        squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull for pull_time), place_descent (how far place went down [m]), placed (set down on a support); set_down (placed since the last request_grasp: auto_grasp waits for it); relocalised (3,) (the last stop's correction of the controller world to the measured feet: x, y [m], yaw [rad]); settled_for (how long the measured CoM has moved slower than 0.03 m/s: a walk starts after 0.3 s of it [s]); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
         grasp_failed (the object slipped out and was released: auto_grasp waits for request_grasp()); seconds (the tick [s]), stage_seconds ({stage: [s]},
         each on its own clock), error."""
 

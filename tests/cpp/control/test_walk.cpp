@@ -339,6 +339,40 @@ void sensors_at(const RobotModel& model, RobotData& d, const Eigen::VectorXd& q,
 
 }  // namespace
 
+// A walk requested while the body sways (the ankles rocking, the CoM at ~0.2 m/s) waits until it has settled.
+TEST(WalkInTheController, AWalkWaitsForTheSwayingBodyToSettle) {
+  const RobotModel& model = dsh_test::icub_model();
+  const Eigen::VectorXd q0 = standing(model);
+  GraspControllerSettings s;
+  s.auto_grasp = false;
+  GraspController c(model, nullptr, feet(), q0, s);
+  RobotData d = model.create_data();
+  RobotSensors in;
+  const int ankles[2] = {7 + model.joint_id("l_ankle_pitch"), 7 + model.joint_id("r_ankle_pitch")};
+  double t = 0.0;
+  auto tick = [&](double sway) {
+    Eigen::VectorXd q = q0;
+    for (int a : ankles) q[a] += sway * std::sin(2.0 * M_PI * 2.0 * t);   // 2 Hz
+    sensors_at(model, d, q, t, {160.0, 160.0}, in);
+    for (int a : ankles) in.dq[a - 7] = sway * 2.0 * M_PI * 2.0 * std::cos(2.0 * M_PI * 2.0 * t);
+    c.step(in);
+    t += s.dt;
+  };
+  for (int k = 0; k < 100; ++k) tick(0.0);
+  c.request_walk(0.1, 0.0, 0.0);
+  for (int k = 0; k < 100; ++k) tick(0.05);   // 0.5 s swaying
+  EXPECT_EQ(c.locomotion(), Locomotion::Stand) << "no walk from a swaying stance";
+  EXPECT_LT(c.data().settled_for, 0.3);
+  int ticks = 0;
+  while (c.locomotion() == Locomotion::Stand && ticks < 400) {
+    tick(0.0);
+    ++ticks;
+  }
+  EXPECT_EQ(c.locomotion(), Locomotion::Walk) << "still: it walks";
+  EXPECT_GE(ticks * s.dt, 0.3 - 1e-9);
+  EXPECT_LE(ticks * s.dt, 0.6) << "[s] once still, within the settle time and the estimate's lag";
+}
+
 TEST(WalkInTheController, StandWalkStandThroughTheLocomotionRegionWithoutAllocating) {
   const RobotModel& model = dsh_test::icub_model();
   const Eigen::VectorXd q0 = standing(model);
@@ -360,7 +394,7 @@ TEST(WalkInTheController, StandWalkStandThroughTheLocomotionRegionWithoutAllocat
       q = c.command();  // a robot that tracks its command
     }
   };
-  run(10);
+  run(70);  // settled (a walk starts from a still CoM: its own test)
   EXPECT_EQ(c.locomotion(), Locomotion::Stand);
   c.request_walk(0.1, 0.0, 0.0);
   run(1);

@@ -83,6 +83,25 @@ TEST(WalkCommand, NearTheTargetItFacesTheFinalHeadingNotTheMotion) {
   EXPECT_LT(o.velocity.z(), -0.1);
 }
 
+// Not facing the motion (carrying with another robot): far from the target it walks backward facing the final
+// heading, no turn; facing the motion, the same start turns the robot around.
+TEST(WalkCommand, NotFacingTheMotionItWalksBackwardWithoutTurning) {
+  WalkCommandSource src(kLimits, kDt);
+  WalkToSettings s;
+  s.target = Eigen::Vector2d(-1.0, 0.0);  // 1 m behind a robot facing +x
+  s.heading = 0.0;
+  s.face_motion = false;
+  src.walk_to(s);
+  WalkCommandOutput o = src.update(at(0.0, 0.0, 0.0));
+  EXPECT_LT(o.velocity.x(), -0.05) << "backward";
+  EXPECT_NEAR(o.velocity.y(), 0.0, 1e-12);
+  EXPECT_NEAR(o.velocity.z(), 0.0, 1e-12);
+  s.face_motion = true;
+  src.walk_to(s);
+  o = src.update(at(0.0, 0.0, 0.0));
+  EXPECT_GT(std::abs(o.velocity.z()), 0.1) << "facing the motion it turns around";
+}
+
 TEST(WalkCommand, WalkToSaturatesAtTheWalkingLimits) {
   WalkCommandSource src(Eigen::Vector3d(0.05, 0.02, 0.3), kDt);
   WalkToSettings s;

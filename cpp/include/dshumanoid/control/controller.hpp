@@ -234,6 +234,7 @@ struct ControllerData {
   bool handed_over = false;   // a person took the held object (pulled, led so the robot bowed, out of reach); as grasp_failed
   bool set_down = false;      // the object was placed (request_place); as grasp_failed
   bool walk_requested = false;  // request_walk() since the last stop (taken in Stand x Idle)
+  double settled_for = 0.0;     // how long the measured CoM has moved slower than kSettledSpeed (a walk waits) [s]
   Eigen::Vector3d relocalised = Eigen::Vector3d::Zero();  // the last stop's world correction (x, y [m], yaw [rad])
   // 5 behaviours
   GraspBehaviourOutput grasp;                      // hand targets and the DS state

@@ -33,6 +33,9 @@ struct WalkToSettings {
   double max_turn_rate = 0.5;    // [rad/s] (also at the walking limit)
   double arrive_radius = 0.05;   // [m]: within it, turn in place to the final heading
   double heading_tolerance = 0.1;  // [rad]: within it (and the radius) arrived
+  // true: the heading turns toward the motion on the way (the walk-DS's heading law); false: the robot faces
+  // the final heading all the way and steps in any direction (carrying an object with another robot)
+  bool face_motion = true;
   void check() const;            // std::invalid_argument naming the field
 };
 
