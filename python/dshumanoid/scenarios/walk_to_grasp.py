@@ -399,14 +399,25 @@ def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | 
     m = compute_metrics(log, layout, mission[0] if mission else None, state, time.perf_counter() - wall0)
     m["box_moved"] = bool(mover is not None and mover.path is not None)
     m["move_skipped"] = bool(mover is not None and mover.skipped)
+    m["move_stopped"] = bool(mover is not None and mover.stopped)
     return log, m
 
 
 class _MoveIfFree(MoveObject):
     """MoveObject that skips the move when, at its start, the box touches the robot (a person slides a box
-    along the table while the robot walks or reaches, not one it is squeezing or holding): `skipped`."""
+    along the table while the robot walks or reaches, not one it is squeezing or holding): `skipped`; and lets
+    go when the box meets the robot during the move (`stopped`: a person does not shove it on into the robot;
+    pushed on into an idle hand at up to the grip's 40 N, the robot was tipped over, campaign seed 7 trial 5)."""
 
     skipped = False
+    stopped = False
+
+    def update(self, world, t):
+        if self.holding and world.contacts("icub", self.obj):
+            self.stopped = True
+            self.release(world)
+            return
+        super().update(world, t)
 
     def _begin(self, world, t):
         if self.skipped or (self.start is not None and t < self.start - 1e-9):
