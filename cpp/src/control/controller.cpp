@@ -65,12 +65,9 @@ bool carrying(Manipulation m) { return m == Manipulation::Lift || m == Manipulat
 // no wait: tau_x rises from the tick the object is reachable (Sec. II-A); after a failed grasp
 // or a handover auto_grasp waits for request_grasp() (no retry loop on an object it cannot hold, no
 // reaching after one a person took)
-// and from a settled stance, as a walk (kSettledTime): a reach started as a walk's stop still rocked the robot
-// forward (tilt 0.13 rad) tipped it over (walk-to-grasp campaign seed 7, trial 5)
 bool start_grasp(const Controller& c) {
   const bool armed = c.settings().auto_grasp && !c.data().grasp_failed && !c.data().handed_over && !c.data().set_down;
-  return c.data().locomotion == Locomotion::Stand && c.data().reachable && (armed || c.data().grasp_requested) &&
-         c.data().settled_for >= kSettledTime - 1e-9;
+  return c.data().locomotion == Locomotion::Stand && c.data().reachable && (armed || c.data().grasp_requested);
 }
 bool lost_or_released(const Controller& c) { return !c.data().reachable || c.data().release_requested; }
 // at the grasp points, or as close as the IK brings the hands: no progress for kApproachStallTime within
@@ -311,7 +308,7 @@ void GraspController::reset() {
   supervisor_.reset(0.0);
   grasp_->reset(Pose{});
   data_ = ControllerData{};
-  data_.settled_for = kSettledTime;  // the first stance is taken as settled (no wait for a reachable object)
+  data_.settled_for = kSettledTime;  // the first stance is taken as settled (a walk asked at once starts at once)
   data_.estimate.q = q_standing_;  // sized before the first tick: info() reads the base from it
   data_.estimate.v = Eigen::VectorXd::Zero(model_.nv);
   static_torque_.setZero();
@@ -641,25 +638,20 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       const double a = dt / (kForceBiasTime + dt);
       for (int h = 0; h < 2; ++h) force_bias_[h] += a * (F_world[h] - force_bias_[h]);
     }
+    // the hands for the slip check: relative to the base, placed on the sensors' base pose (the frame the
+    // object's pose is measured in): the leg odometry's drift (10 cm in 14 s led around a corner, MuJoCo)
+    // is no slip
+    const Eigen::Matrix3d R_est = quat_to_matrix(quat_normalize(est.q.segment<4>(3)));
+    const Eigen::Matrix3d R_fix = quat_to_matrix(quat_normalize(fix_base_quat_));
+    const Eigen::Matrix3d R_slip = R_w_ * R_fix * R_est.transpose();
+    const Eigen::Vector3d p_slip = R_w_ * (fix_base_pos_ - R_fix * R_est.transpose() * est.q.head<3>()) + p_w_;
     for (int h = 0; h < 2; ++h) {
       data_.hand_force[h] = -(R_w_ * (F_world[h] - force_bias_[h]));
       const Eigen::Isometry3d T = frame_placement(model_, estimator_.robot(), frame_hand_[h]);
       data_.measured_hand[h].x = R_w_ * T.translation() + p_w_;
       data_.measured_hand[h].q = quat_from_matrix(R_w_ * T.linear());
-    }
-    // the hands for the slip check: relative to the base, placed on the sensors' base pose (the frame the
-    // object's pose is measured in): the leg odometry's drift (10 cm in 14 s led around a corner, MuJoCo)
-    // is no slip
-    {
-      const Eigen::Matrix3d R_est = quat_to_matrix(quat_normalize(est.q.segment<4>(3)));
-      const Eigen::Matrix3d R_fix = quat_to_matrix(quat_normalize(fix_base_quat_));
-      const Eigen::Matrix3d R = R_w_ * R_fix * R_est.transpose();
-      const Eigen::Vector3d p = R_w_ * (fix_base_pos_ - R_fix * R_est.transpose() * est.q.head<3>()) + p_w_;
-      for (int h = 0; h < 2; ++h) {
-        const Eigen::Isometry3d T = frame_placement(model_, estimator_.robot(), frame_hand_[h]);
-        slip_hand_[h].x = R * T.translation() + p;
-        slip_hand_[h].q = quat_from_matrix(R * T.linear());
-      }
+      slip_hand_[h].x = R_slip * T.translation() + p_slip;
+      slip_hand_[h].q = quat_from_matrix(R_slip * T.linear());
     }
     data_.forward = heading(q_cmd_, description_.base_forward);
     data_.settled_for = (R_w_ * est.com_velocity).head<2>().norm() < kSettledSpeed ? data_.settled_for + dt : 0.0;

@@ -8,8 +8,8 @@ robot has lifted it LIFTED_M out of the hand; LEAD_AFTER_S later takes the box a
 horizontal: the robot carries the weight) whose anchor walks the path at the person's speed, turned with its
 heading about the robot's CoM as guided_walk's hands are.
 
-The robot (the controller alone): auto_grasp takes the box once reachable, lifts and holds it; after
-LEAD_HOLD_S of Hold the scenario requests guided walking (`request_guided_walk`): led, the hold pose keeps
+The robot (the controller alone): auto_grasp takes the box once reachable, lifts and holds it; in
+Hold (LEAD_HOLD_S into it) the scenario requests guided walking (`request_guided_walk`): led, the hold pose keeps
 still and both arms yield alike to the pull on the box (Hold's external force, the arm admittance), and the
 hands' displacement times the gain is the walking velocity, turning toward a pull ahead.
 
@@ -34,7 +34,7 @@ import numpy as np
 from .. import models
 from ..sim.actors import Actor, FollowPath, Grip, SpringPull
 from .grasp import BOX_SIZE, TABLE_HEIGHT
-from .guided_walk import GUIDANCE, PATH, SETTINGS, PersonPath
+from .guided_walk import GUIDANCE, PATH, SETTINGS, PersonPath, follow_trace, plot_progress
 
 BOX = "box"
 BOX_MASS = 0.5
@@ -143,6 +143,7 @@ class Log:
     walk_velocity: list = field(default_factory=list)  # the guided request (vx, vy, wz)
     contact: list = field(default_factory=list)    # each foot on the floor (MuJoCo)
     walk_state: list = field(default_factory=list)  # the controller's, for speed_metrics' windows
+    tick_s: list = field(default_factory=list)     # the controller's tick on its own clock [s] (bench walk-grasp)
 
 
 def make_world():
@@ -210,6 +211,7 @@ def run(*, points=PATH, speed: float = SPEED, duration: float | None = None, gui
         log.walk_velocity.append(np.asarray(i["walk_command_velocity"], float).copy())
         log.contact.append(feet.read() > walk.CONTACT_N)
         log.walk_state.append(i["walk_state"])
+        log.tick_s.append(float(ctrl.tick_seconds[0]))
         if rec is not None:
             rec.capture()
         if log.tilt[-1] > TILT_MAX_RAD or w.base_pose("icub")[0][2] < BASE_MIN_Z_M:
@@ -258,21 +260,15 @@ def compute_metrics(log: Log, person: Person, state: dict, wall: float) -> dict:
     trace = {"t": [], "progress": [], "person": []}
     if p is not None and len(t):
         com = np.asarray(log.com)[:, :2] - person.origin
-        ts, sigma = t[::10], np.array([p.progress(c) for c in com[::10]])
-        s_person = np.array([p.s(x) for x in ts])
-        led = ts >= p.start
-        lag = (s_person - sigma) / p.speed
-        sel = ts >= p.start + LAG_FROM_S
+        tr = follow_trace(p, t, com, p.start + LAG_FROM_S)
         end = p.start + p.length / p.speed
         mean, rms = speed_metrics(log, p.start, lambda i, j: p.speed if p.start <= t[i] and t[j] <= end else 0.0)
         m.update({
-            "progress_m": float(sigma[led][-1]) if led.any() else 0.0,
-            "lag_s": float(np.mean(lag[sel])) if sel.any() else math.nan,
-            "lag_max_s": float(np.max(lag[sel])) if sel.any() else math.nan,
+            "progress_m": tr["progress_m"], "lag_s": tr["lag_s"], "lag_max_s": tr["lag_max_s"],
             "mean_speed_mps": mean, "rms_speed_error_mps": rms,
             "final_path_error_m": float(np.linalg.norm(com[-1] - p.position(p.length))),
         })
-        trace = {"t": ts.tolist(), "progress": sigma.tolist(), "person": s_person.tolist()}
+        trace = {k: tr[k] for k in ("t", "progress", "person")}
     m["_trace"] = trace
     if state["diverged"]:
         m["failure_mode"] = "diverged"
@@ -299,13 +295,8 @@ def plot(log: Log, m: dict, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    tr = m["_trace"]
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
-    ax[0].plot(tr["t"], tr["person"], label="person (arc length)")
-    ax[0].plot(tr["t"], tr["progress"], label="robot's CoM (projected)")
-    ax[0].set_xlabel("t [s]")
-    ax[0].set_ylabel("along the path [m]")
-    ax[0].legend()
+    plot_progress(ax[0], m["_trace"])
     com, box = np.asarray(log.com), np.asarray(log.box)
     ax[1].plot(com[:, 0], com[:, 1], label="CoM (MuJoCo)")
     ax[1].plot(box[:, 0], box[:, 1], label="box")

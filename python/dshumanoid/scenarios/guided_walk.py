@@ -85,6 +85,31 @@ class PersonPath:
         return arg
 
 
+def follow_trace(path: PersonPath, t: np.ndarray, com: np.ndarray, lag_from: float, every: int = 10) -> dict:
+    """How a robot follows a person along `path`: its CoM xy (T, 2) (relative to the path's origin) projected on
+    the path against the person's arc length, every `every`-th sample of t [s]: {"t", "progress", "person"}
+    (lists) and progress_m (the last projection), lag_s / lag_max_s (mean / largest of (person - robot) / speed
+    from lag_from [s] on, nan before)."""
+    ts = np.asarray(t)[::every]
+    sigma = np.array([path.progress(c) for c in np.asarray(com)[::every]])
+    s_person = np.array([path.s(x) for x in ts])
+    lag = (s_person - sigma) / path.speed
+    sel = ts >= lag_from
+    return {"t": ts.tolist(), "progress": sigma.tolist(), "person": s_person.tolist(),
+            "progress_m": float(sigma[-1]) if len(sigma) else 0.0,
+            "lag_s": float(np.mean(lag[sel])) if sel.any() else math.nan,
+            "lag_max_s": float(np.max(lag[sel])) if sel.any() else math.nan}
+
+
+def plot_progress(ax, trace: dict) -> None:
+    """The person's arc length and the robot's projected progress against time (follow_trace's)."""
+    ax.plot(trace["t"], trace["person"], label="person (arc length)")
+    ax.plot(trace["t"], trace["progress"], label="robot's CoM (projected)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("along the path [m]")
+    ax.legend()
+
+
 def run(*, path: PersonPath | None = None, duration: float | None = None, guidance: dict | None = None,
         spring: dict | None = None, video: str | None = None, **settings):
     """The guided walk; (walk.Log, metrics). guidance: request_guided_walk's keywords (gain 0: the break);
@@ -124,19 +149,13 @@ def run(*, path: PersonPath | None = None, duration: float | None = None, guidan
                       **settings)
     t = np.asarray(log.t)
     com = np.asarray(log.com)[:, :2] - frame["c0"]
-    sigma = np.array([path.progress(c) for c in com[:: 10]])
-    ts = t[:: 10]
-    s_person = np.array([path.s(x) for x in ts])
-    lag = (s_person - sigma) / path.speed
-    sel = ts >= LAG_FROM_S
+    tr = follow_trace(path, t, com, LAG_FROM_S)
     person_speed = lambda i, j: path.speed if path.start <= t[i] and t[j] <= path.start + path.length / path.speed \
         else 0.0  # noqa: E731
     mean, rms = speed_metrics(log, path.start, person_speed)
     m.update({
         "path_length_m": path.length, "person_speed_mps": path.speed, "guidance_gain": float(guidance["gain"]),
-        "progress_m": float(sigma[-1]) if len(sigma) else 0.0,
-        "lag_s": float(np.mean(lag[sel])) if sel.any() else math.nan,
-        "lag_max_s": float(np.max(lag[sel])) if sel.any() else math.nan,
+        "progress_m": tr["progress_m"], "lag_s": tr["lag_s"], "lag_max_s": tr["lag_max_s"],
         "mean_speed_mps": mean, "rms_speed_error_mps": rms,
         "final_path_error_m": float(np.linalg.norm(com[-1] - path.position(path.length))) if len(com) else math.nan,
     })
@@ -145,7 +164,7 @@ def run(*, path: PersonPath | None = None, duration: float | None = None, guidan
             m["success"], m["failure_mode"] = False, "did_not_follow"
         elif not m["lag_s"] <= MAX_LAG_S:
             m["success"], m["failure_mode"] = False, "lagged"
-    m["_trace"] = {"t": ts.tolist(), "progress": sigma.tolist(), "person": s_person.tolist()}
+    m["_trace"] = {k: tr[k] for k in ("t", "progress", "person")}
     return log, m
 
 
@@ -157,11 +176,7 @@ def plot(log, m, out: Path) -> None:
 
     tr = m["_trace"]
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
-    ax[0].plot(tr["t"], tr["person"], label="person (arc length)")
-    ax[0].plot(tr["t"], tr["progress"], label="robot's CoM (projected)")
-    ax[0].set_xlabel("t [s]")
-    ax[0].set_ylabel("along the path [m]")
-    ax[0].legend()
+    plot_progress(ax[0], tr)
     com = np.asarray(log.com)
     ax[1].plot(np.asarray(PATH)[:, 0] + com[0, 0], np.asarray(PATH)[:, 1] + com[0, 1], "k--", label="path")
     ax[1].plot(com[:, 0], com[:, 1], label="CoM (MuJoCo)")
