@@ -31,6 +31,8 @@ BENCHMARKS = {
     "collision": ("dshumanoid.bench.collision", "self-collision: ours (C++, Python) against FCL C++ and python-fcl"),
     "scenario-grasp": ("dshumanoid.bench.scenario_grasp",
                        "grasp scenario without video: real-time factor, controller tick (estimate / DS / feasibility / IK / collision / rest)"),
+    "two-robots": ("dshumanoid.bench.two_robots",
+                   "a world of two iCubs stepping in place, each on its own controller: real-time factor against one"),
     "walk-grasp": ("dshumanoid.bench.walk_grasp",
                    "follow-person without video: the controller tick walking while holding a box, against standing"),
     "walking": ("dshumanoid.bench.walking",
@@ -162,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     bench.add_argument("--samples", type=_positive_int, default=None,
                        help="size of the run, >= 1: random configurations (kinematics 1000, ik 100, collision "
-                            "1000), evaluation points (ds 1000), simulated seconds (scenario-grasp 15, walking 12, walk-grasp 30), the "
+                            "1000), evaluation points (ds 1000), simulated seconds (scenario-grasp 15, walking 12, walk-grasp 30, two-robots 10), the "
                             "first n LASA shapes (lpvds 26)")
     bench.add_argument("--seed", type=_seed, default=0, help="random seed, >= 0 (default 0)")
     bench.add_argument("--data", type=_folder, default=None,

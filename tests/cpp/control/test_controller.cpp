@@ -282,7 +282,7 @@ TEST_F(GraspHoldTest, HoldYieldsToAPullAndSettlesWithout) {
   tick(Manipulation::Hold, load(Eigen::Vector3d(s.hold.max_pull + 1.0, 0, 0)));
   EXPECT_FALSE(g.output().object_taken);
   tick(Manipulation::Hold, load());
-  const int ticks = static_cast<int>(std::ceil(s.hold.pull_time / dt));
+  const int ticks = static_cast<int>(std::lround(s.hold.pull_time / dt));
   for (int k = 0; k < ticks - 1; ++k) tick(Manipulation::Hold, load(Eigen::Vector3d(s.hold.max_pull + 1.0, 0, 0)));
   EXPECT_FALSE(g.output().object_taken) << "one tick short of pull_time";
   tick(Manipulation::Hold, load(Eigen::Vector3d(s.hold.max_pull + 1.0, 0, 0)));
