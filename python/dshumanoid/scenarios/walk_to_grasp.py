@@ -53,7 +53,8 @@ RETREAT = (-0.1, 2.5)     # step back before walking with the box: (vx [m/s], du
 WALK_AWAY = (-0.1, 2.5)   # and after setting it down
 WALK_TO = dict(gain=0.5, heading_gain=1.0, heading_tolerance=0.08, max_speed=0.12)
 # sideways at most 0.05 m/s (as guided walking): the walk-DS's sideways share at the walk's 0.15 m/s limit, with a
-# 0.5 rad/s turn and the box in the hands, tipped the robot over (sideways 0.15 m/s falls alone: docs/walking.md)
+# 0.5 rad/s turn and the box in the hands, tipped the robot over (sideways 0.15 m/s falls alone: docs/walking.md);
+# turns at most 0.3 rad/s: at 0.5 rad/s the test's carry fell in its turn (with the slip check on the sensors' base)
 SETTINGS = dict(walk_velocity_rate=(2.0, 2.0, 2.0), walk_speed_limits=(0.15, 0.05, 0.3))
 DEMO_S = 70.0
 
