@@ -60,6 +60,8 @@ constexpr int kIdle = static_cast<int>(Manipulation::Idle), kApproach = static_c
               kPlace = static_cast<int>(Manipulation::Place);
 // the hands carry an object (Lift, Hold, Place)
 bool carrying(Manipulation m) { return m == Manipulation::Lift || m == Manipulation::Hold || m == Manipulation::Place; }
+// a guide's arm offset moves the IK's hand targets (locomotion_frame_hands): idle hands, or an object held
+bool arm_offset_applies(Manipulation m) { return m == Manipulation::Idle || m == Manipulation::Hold; }
 
 // ---- guards of the manipulation region (functions of the last tick's data)
 // no wait: tau_x rises from the tick the object is reachable (Sec. II-A); after a failed grasp
@@ -359,7 +361,7 @@ double GraspController::approach_error() const {
 double GraspController::hold_lag() const {
   double lag = 0.0;
   // against the IK's targets: the hold's plus a guide's arm offset where it is applied (locomotion_frame_hands)
-  const bool offset = data_.manipulation == Manipulation::Idle || data_.manipulation == Manipulation::Hold;
+  const bool offset = arm_offset_applies(data_.manipulation);
   for (int h = 0; h < 2; ++h) {
     const Eigen::Vector3d target = data_.grasp.hand_target[h] + (offset ? arm_offset_[h] : Eigen::Vector3d::Zero());
     lag = std::max(lag, (data_.commanded_hand[h].x - target).norm());
@@ -494,7 +496,7 @@ void GraspController::walk_task_targets(const WalkOutput& w) {
 // Idle or holding hands yield to a guide's pull (the arm admittance's offset; the grasp itself is carried
 // by the walk).
 void GraspController::locomotion_frame_hands() {
-  if (data_.manipulation != Manipulation::Idle && data_.manipulation != Manipulation::Hold) return;
+  if (!arm_offset_applies(data_.manipulation)) return;
   if (arm_offset_[kLeft].isZero() && arm_offset_[kRight].isZero()) return;
   const int tasks[2] = {task_left_, task_right_};
   for (int h = 0; h < 2; ++h)

@@ -123,13 +123,11 @@ const WalkCommandOutput& WalkCommandSource::update(const WalkCommandInput& in) {
       const Eigen::Vector2d vw = ds_.velocity(in.com);
       v.head<2>() = to_robot(vw, in.heading);
       v.z() = ds_.heading_rate(in.heading, vw);
-    } else if (out_.distance > to_.arrive_radius) {
-      // near it (or not facing the motion): stepped in any direction, facing the final heading (turned toward
-      // this motion near it, the CoM's sway about the target swung the heading +-0.7 rad and the robot fell)
-      v.head<2>() = to_robot(ds_.velocity(in.com), in.heading);
-      v.z() = std::clamp(-to_.heading_gain * heading_error, -w_max, w_max);
     } else {
-      // at the target: turn in place to the final heading
+      // near it (or not facing the motion): stepped in any direction, facing the final heading (turned toward
+      // this motion near it, the CoM's sway about the target swung the heading +-0.7 rad and the robot fell);
+      // at the target: turned in place to it
+      if (out_.distance > to_.arrive_radius) v.head<2>() = to_robot(ds_.velocity(in.com), in.heading);
       v.z() = std::clamp(-to_.heading_gain * heading_error, -w_max, w_max);
     }
     out_.arrived = out_.distance <= to_.arrive_radius && std::abs(heading_error) <= to_.heading_tolerance;

@@ -35,6 +35,7 @@ from .. import models
 from ..sim.actors import Actor, FollowPath, Grip, SpringPull
 from .grasp import BOX_SIZE, TABLE_HEIGHT
 from .guided_walk import GUIDANCE, PATH, SETTINGS, PersonPath, follow_trace, plot_progress
+from .walk import BASE_MIN_Z_M, TILT_MAX_RAD   # fallen: base tilt beyond, or root_link below
 
 BOX = "box"
 BOX_MASS = 0.5
@@ -53,8 +54,6 @@ GUIDANCE = {**GUIDANCE, "arm_compliance": 0.012}
 FOLLOW_SHARE = 0.8
 MAX_LAG_S = 1.0
 LAG_FROM_S = 5.0           # lag counted from this long after the person starts [s]
-TILT_MAX_RAD = 0.3         # base tilt beyond this: fallen
-BASE_MIN_Z_M = 0.4
 DROPPED_Z_M = 0.3          # the box's centre below this: on the floor [m]
 DEMO_S = 60.0
 

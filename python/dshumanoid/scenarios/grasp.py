@@ -216,9 +216,9 @@ class PhysicalProbe:
         on_support = bool(np.any(on_box & np.isin(other, list(self.support_ids))))
         person = self.world.object_held(self.box)
         attached = person or self.world.object_attached(self.box)
-        pos, quat = self.backend.object_pose(self.box)
+        pos = self.backend.object_pose(self.box)[0]
         lift = float(pos[2] - self.start_z)
-        tilt = float(math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (quat[1] ** 2 + quat[2] ** 2)))))
+        tilt = self.world.object_tilt(self.box)
         held = hands[0] and hands[1] and not on_support and not attached and lift >= HELD_CLEARANCE_M
         push = np.zeros((2, 3))
         if hands[0] and hands[1]:

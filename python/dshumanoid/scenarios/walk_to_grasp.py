@@ -27,6 +27,7 @@ import numpy as np
 from .. import models
 from ..sim.actors import MoveObject
 from .grasp import BOX_SIZE, TABLE_HEIGHT
+from .walk import BASE_MIN_Z_M, TILT_MAX_RAD   # fallen: base tilt beyond, or root_link below
 
 BOX = "box"
 PICK_TABLE, DROP_TABLE = "pick_table", "drop_table"
@@ -39,8 +40,6 @@ PICK_TABLE_LENGTH_M = 2.4  # across: room for the person's move along it [m]
 DROP_TABLE_LENGTH_M = 0.8
 PLACE_TOL_M = 0.10        # the box's centre within this of the drop point (xy) [m]
 SET_DOWN_SHARE = 0.3      # the drop table carrying this share of the box's weight while the hands touch it: set down
-TILT_MAX_RAD = 0.3        # base tilt beyond this: fallen
-BASE_MIN_Z_M = 0.4
 LIFT_CLEAR_M = 0.03       # the box this far above its resting height, off the pick table: picked [m]
 REPLAN_M = 0.05           # the sensed box this far from where the stance was planned: plan again [m]
 TURN_FIRST_M, TURN_FIRST_RAD = 0.15, 0.3   # a target this far and off the heading: turn in place first [m, rad]
@@ -311,11 +310,6 @@ class Log:
     mission: list = field(default_factory=list)
 
 
-def _tilt(q) -> float:
-    w, x, y, z = (float(v) for v in q)
-    return math.acos(max(-1.0, min(1.0, 1 - 2 * (x * x + y * y))))
-
-
 def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | None = None, collision: bool = True,
         **settings):
     """Runs the mission for `layout` (default Layout()) up to `duration` [s] (it ends 2 s after the mission is
@@ -360,10 +354,10 @@ def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | 
         m = mission[0]
         i = ctrl.info()
         m.update(t, i)
-        bx, bq = w.object_pose(BOX)
+        bx = w.object_pose(BOX)[0]
         log.t.append(t)
         log.box.append(np.array(bx))
-        log.box_tilt.append(_tilt(bq))
+        log.box_tilt.append(w.object_tilt(BOX))
         bp = w.base_pose("icub")[0]
         log.base.append(np.array(bp))
         log.tilt.append(w.base_tilt("icub"))

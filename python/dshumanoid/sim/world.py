@@ -690,6 +690,11 @@ class World:
         qa = self._object(name)[1]
         return self.data.qpos[qa:qa + 3].copy(), self.data.qpos[qa + 3:qa + 7].copy()
 
+    def object_tilt(self, name: str) -> float:
+        """Angle between the object's z axis and the world's z axis [rad] (0 as it was built upright)."""
+        w, x, y, z = (float(v) for v in self.object_pose(name)[1])
+        return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
+
     def set_object_pose(self, name: str, pos: Sequence[float], quat: Sequence[float] | None = None) -> None:
         """Teleport object `name` (velocity zeroed), e.g. to place a box before a run."""
         bid, qa, va, mocap = self._object(name)

@@ -346,3 +346,20 @@ def test_an_active_weld_on_a_box_counts_as_attached(backend):
         assert w.object_attached("box_large") is False             # the welds bind the other box
     finally:
         w.model, w.data = model, data
+
+
+def test_object_tilt_is_the_angle_of_its_z_axis_from_the_vertical(world):
+    # set turned 0.3 rad about x and 0.5 rad about z: the tilt is the 0.3 rad (a turn about the vertical is none)
+    qx = np.array([math.cos(0.15), math.sin(0.15), 0.0, 0.0])
+    qz = np.array([math.cos(0.25), 0.0, 0.0, math.sin(0.25)])
+    q = np.zeros(4)
+    mujoco.mju_mulQuat(q, qz, qx)
+    pos0, quat0 = world.object_pose("box_a")
+    try:
+        world.set_object_pose("box_a", pos0, q)
+        assert world.object_tilt("box_a") == pytest.approx(0.3, abs=1e-12)
+        assert quat_matrix(world.object_pose("box_a")[1])[2, 2] == pytest.approx(math.cos(0.3), abs=1e-12)
+        world.set_object_pose("box_a", pos0, qz)
+        assert world.object_tilt("box_a") == pytest.approx(0.0, abs=1e-7)
+    finally:
+        world.set_object_pose("box_a", pos0, quat0)
