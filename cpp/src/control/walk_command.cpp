@@ -19,9 +19,18 @@ WalkDsParameters ds_parameters(const WalkToSettings& s, const Eigen::Vector3d& l
   p.A = -s.gain * Eigen::Matrix2d::Identity();
   p.target = s.target;
   p.heading_gain = s.heading_gain;
-  p.max_speed = std::min({s.max_speed, limits.x(), limits.y()});
+  p.max_speed = std::min(s.max_speed, std::max(limits.x(), limits.y()));  // each axis's limit: within_limits
   p.max_turn_rate = std::min(s.max_turn_rate, limits.z());
   return p;
+}
+
+// v (robot axes) shortened along itself into the per-axis limits: the walk-DS's direction kept (a slower sideways
+// limit capped the speed in every direction before: 0.05 m/s forward with walk-to-grasp's limits)
+Eigen::Vector2d within_limits(const Eigen::Vector2d& v, const Eigen::Vector3d& limits) {
+  double scale = 1.0;
+  for (int a = 0; a < 2; ++a)
+    if (std::abs(v[a]) > limits[a]) scale = std::min(scale, limits[a] / std::abs(v[a]));
+  return scale * v;
 }
 
 Eigen::Vector2d to_robot(const Eigen::Vector2d& v, double heading) {
@@ -121,13 +130,14 @@ const WalkCommandOutput& WalkCommandSource::update(const WalkCommandInput& in) {
     const double w_max = std::min(to_.max_turn_rate, limits_.z());
     if (out_.distance > kNearTarget * to_.arrive_radius && to_.face_motion) {
       const Eigen::Vector2d vw = ds_.velocity(in.com);
-      v.head<2>() = to_robot(vw, in.heading);
+      v.head<2>() = within_limits(to_robot(vw, in.heading), limits_);
       v.z() = ds_.heading_rate(in.heading, vw);
     } else {
       // near it (or not facing the motion): stepped in any direction, facing the final heading (turned toward
       // this motion near it, the CoM's sway about the target swung the heading +-0.7 rad and the robot fell);
       // at the target: turned in place to it
-      if (out_.distance > to_.arrive_radius) v.head<2>() = to_robot(ds_.velocity(in.com), in.heading);
+      if (out_.distance > to_.arrive_radius)
+        v.head<2>() = within_limits(to_robot(ds_.velocity(in.com), in.heading), limits_);
       v.z() = std::clamp(-to_.heading_gain * heading_error, -w_max, w_max);
     }
     out_.arrived = out_.distance <= to_.arrive_radius && std::abs(heading_error) <= to_.heading_tolerance;

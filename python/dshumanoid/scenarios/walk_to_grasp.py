@@ -172,6 +172,16 @@ class Mission:
         p = self.layout.drop_point()
         return T[:3, :3] @ p + T[:3, 3]
 
+    def _fixed(self, xy, heading):
+        """A planar target (xy [m], heading [rad]) from the controller's world to the sensors' fixed one."""
+        T = np.asarray(self.ctrl.world_transform)
+        return T[:2, :2].T @ (xy - T[:2, 3]), heading - math.atan2(T[1, 0], T[0, 0])
+
+    def _controller(self, xy, heading):
+        """The inverse of _fixed, with the controller's world as it is now."""
+        T = np.asarray(self.ctrl.world_transform)
+        return T[:2, :2] @ xy + T[:2, 3], heading + math.atan2(T[1, 0], T[0, 0])
+
     def _stance(self, box_x, box_q, com):
         """The CoM target and heading to grasp the box at box_x from a robot whose CoM is at com (xy): along the
         box's x axis, from its side nearer the robot."""
@@ -194,7 +204,9 @@ class Mission:
         self.pending = None
         kw = WALK_TO
         if turn_first and np.linalg.norm(d) > TURN_FIRST_M and abs(math.remainder(b - yaw, 2 * math.pi)) > TURN_FIRST_RAD:
-            self.pending = (np.asarray(xy, float), float(heading))
+            # kept in the sensors' fixed world: the stop after the turn moves the controller's world
+            # (relocalisation; 0.45 m after a 50 s walk) and a target kept in it then lies elsewhere
+            self.pending = self._fixed(np.asarray(xy, float), float(heading))
             # turning in place, the CoM sways 3 cm: outside a 5 cm radius the walk-DS walked back to the spot,
             # turning toward that motion, and the heading swung +-0.7 rad
             xy, heading, kw = com, b, {**WALK_TO, "arrive_radius": TURN_ARRIVE_M}
@@ -208,7 +220,7 @@ class Mission:
                 (i["walk_command_mode"] == "manual" or i["walk_arrived"]) and t - self.leg_since > 1.0):
             return False
         if self.pending is not None:
-            xy, h = self.pending
+            xy, h = self._controller(*self.pending)
             self._walk_to(t, xy, h)
             return False
         self.walking_to = False

@@ -115,6 +115,30 @@ TEST(WalkCommand, WalkToSaturatesAtTheWalkingLimits) {
   EXPECT_NEAR(o.velocity.z(), 0.3, 1e-12);
 }
 
+TEST(WalkCommand, WalkToKeepsItsForwardSpeedWhenTheSidewaysLimitIsLower) {
+  // walk-to-grasp's limits: sideways 0.05 m/s capped the walk-DS at 0.05 m/s forward too
+  WalkCommandSource src(Eigen::Vector3d(0.15, 0.05, 0.3), kDt);
+  WalkToSettings s;
+  s.target = Eigen::Vector2d(2.0, 0.0);
+  s.max_speed = 0.12;
+  src.walk_to(s);
+  WalkCommandOutput o = src.update(at(0.0, 0.0, 0.0));
+  EXPECT_NEAR(o.velocity.x(), 0.12, 1e-12);
+  EXPECT_NEAR(o.velocity.y(), 0.0, 1e-12);
+  // the target 60 deg to the left: shortened along the DS's direction until vy is at its limit
+  o = src.update(at(0.0, 0.0, -M_PI / 3));
+  EXPECT_NEAR(o.velocity.y(), 0.05, 1e-12);
+  EXPECT_NEAR(o.velocity.x() / o.velocity.y(), std::cos(M_PI / 3) / std::sin(M_PI / 3), 1e-9) << "direction kept";
+  // not facing the motion: the same shortening, stepping backward and to the side
+  s.face_motion = false;
+  s.heading = 0.0;
+  s.target = Eigen::Vector2d(-1.0, -1.0);
+  src.walk_to(s);
+  o = src.update(at(0.0, 0.0, 0.0));
+  EXPECT_NEAR(o.velocity.x(), -0.05, 1e-12);
+  EXPECT_NEAR(o.velocity.y(), -0.05, 1e-12);
+}
+
 TEST(WalkCommand, GuidedFollowsTheHandsBeyondTheirHoldOffset) {
   WalkCommandSource src(kLimits, kDt);
   GuidedWalkSettings g;

@@ -71,3 +71,35 @@ def test_without_setting_it_down_the_box_stays_in_the_hands():
     # above it, or kept)
     log, m = mission(place_speed=0.001)
     assert not m["success"] and m["failure_mode"] in ("not_placed", "still_held", "not_set_down"), m
+
+
+class _FakeController:
+    """What the mission reads and requests: info(), world_transform, request_walk_to."""
+
+    def __init__(self):
+        self.world_transform = np.eye(4)
+        self.walks = []
+        self.heading = 0.0      # the robot's [rad], controller world
+        self.com = np.zeros(3)  # [m], controller world
+
+    def info(self):
+        return {"measured_com": self.com, "forward": np.array([np.cos(self.heading), np.sin(self.heading), 0.0])}
+
+    def request_walk_to(self, x, y, heading, **kw):
+        self.walks.append((x, y, heading))
+
+
+def test_a_leg_after_a_turn_in_place_keeps_its_place_when_the_stop_moves_the_controllers_world():
+    ctrl = _FakeController()
+    mission = wtg.Mission(ctrl, STRAIGHT, reach_com_m=0.3)
+    mission._walk_to(0.0, np.array([0.0, 1.0]), 1.0)      # to the left: turned to first, the leg kept
+    assert len(ctrl.walks) == 1 and ctrl.walks[0][:2] == (0.0, 0.0)
+    # the stop after the turn relocalises: the controller's world turned 0.2 rad and shifted
+    c, s = np.cos(0.2), np.sin(0.2)
+    ctrl.world_transform = np.array([[c, -s, 0, 0.3], [s, c, 0, -0.1], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+    ctrl.heading, ctrl.com = np.pi / 2 + 0.2, np.array([0.3, -0.1, 0.0])   # turned toward the leg, in place
+    stood = {"locomotion": "stand", "walk_command_mode": "walk_to", "walk_arrived": True}
+    assert not mission._arrived(2.0, stood)                 # the kept leg starts instead
+    x, y, h = ctrl.walks[1]
+    np.testing.assert_allclose([x, y], [0.3 - s, -0.1 + c], atol=1e-12)   # the same place, in the moved world
+    assert h == pytest.approx(1.2)

@@ -28,7 +28,7 @@ struct WalkToSettings {
   Eigen::Vector2d target = Eigen::Vector2d::Zero();  // x* of the CoM, controller world [m]
   double heading = 0.0;          // final heading [rad]
   double gain = 1.0;             // A = -gain I [1/s]
-  double max_speed = 0.1;        // the walk-DS's saturation [m/s] (also at the walking limits)
+  double max_speed = 0.1;        // the walk-DS's saturation [m/s]; in the robot's axes shortened into the walking limits
   double heading_gain = 2.0;     // k_b [1/s]
   double max_turn_rate = 0.5;    // [rad/s] (also at the walking limit)
   double arrive_radius = 0.05;   // [m]: within it, turn in place to the final heading
