@@ -44,6 +44,8 @@ LIFT_CLEAR_M = 0.03       # the box this far above its resting height, off the p
 REPLAN_M = 0.05           # the sensed box this far from where the stance was planned: plan again [m]
 TURN_FIRST_M, TURN_FIRST_RAD = 0.15, 0.3   # a target this far and off the heading: turn in place first [m, rad]
 TURN_ARRIVE_M = 0.15      # ... within this of the spot [m]
+PRE_STANCE_M = 0.35       # the approach's first point this far behind the stance (the CoM 0.6 m from the table) [m]
+CORRIDOR_SIDE_M, CORRIDOR_SLOPE = 0.10, 0.5   # the approach corridor: beside the stance at most max(0.1 m, 0.5 x behind)
 NEAR_TABLE_M = 0.6        # the box this near (from the CoM) when it has to be planned again: step back first [m]
 UNREACHABLE_S = 1.5       # standing idle this long with the box out of reach: walk to a new stance [s]
 STANCE_BACK_M = 0.02      # the stance this much farther than the grasp scenario's (the walk stops within ~2 cm;
@@ -154,7 +156,7 @@ class Mission:
         self.events: list[tuple[float, str]] = []
         self.planned_for: np.ndarray | None = None   # the box position the stance was planned for
         self.walking_to = False
-        self.pending = None                   # (xy, heading) after a turn in place
+        self.pending: list = []               # the legs after this one: (xy, heading), the sensors' fixed world
         self.backing: float | None = None     # stepping back since [s]
         self.backed = False
         self.leg_since = 0.0
@@ -191,22 +193,37 @@ class Mission:
             u = -u
         return box_x[:2] - (self.reach_com_m + STANCE_BACK_M) * u, math.atan2(u[1], u[0])
 
-    def _walk_to(self, t, xy, heading, turn_first: bool = True):
-        """Walk to xy, heading; facing away from xy (and turn_first), turn in place toward it first (a turn
-        while walking forward at the walk-DS's heading rate tipped the robot over with the box behind it at 4 s;
-        turning first it fell later, at 26-35 s). Not with the box in the hands: turning in place with it, it
-        sank 6 cm in the grip and was dragged onto the drop table."""
+    def _approach(self, t, box_x, box_q, com):
+        """Walk to the stance for the box at box_x from com (xy); from outside its approach corridor (beside the
+        stance, or nearer the table than it) by a point PRE_STANCE_M farther back first: walked straight at the
+        stance along the table (after the person's move), the hand and then the thigh met the table's edge and the
+        robot fell (campaign seed 7, trials 2 and 8)."""
+        xy, h = self._stance(box_x, box_q, com)
+        u = np.array([math.cos(h), math.sin(h)])
+        back = float(-(com - xy) @ u)                              # behind the stance, along the approach [m]
+        side = abs(float((com - xy) @ np.array([-u[1], u[0]])))    # beside it [m]
+        if back < -CORRIDOR_SIDE_M or side > max(CORRIDOR_SIDE_M, CORRIDOR_SLOPE * back):
+            self._walk_to(t, xy - PRE_STANCE_M * u, h, then=[(xy, h)])
+        else:
+            self._walk_to(t, xy, h)
+
+    def _walk_to(self, t, xy, heading, turn_first: bool = True, then=()):
+        """Walk to xy, heading, then to each (xy, heading) of `then`, all in the controller's world now; facing
+        away from xy (and turn_first), turn in place toward it first (a turn while walking forward at the
+        walk-DS's heading rate tipped the robot over with the box behind it at 4 s; turning first it fell later,
+        at 26-35 s). Not with the box in the hands: turning in place with it, it sank 6 cm in the grip and was
+        dragged onto the drop table."""
         i = self.ctrl.info()
         com = np.asarray(i["measured_com"])[:2]
         yaw = math.atan2(i["forward"][1], i["forward"][0])
         d = np.asarray(xy, float) - com
         b = math.atan2(d[1], d[0])
-        self.pending = None
+        # the later legs kept in the sensors' fixed world: each stop moves the controller's world
+        # (relocalisation; 0.45 m after a 50 s walk) and a target kept in it then lies elsewhere
+        self.pending = [self._fixed(np.asarray(p, float), float(h)) for p, h in then]
         kw = WALK_TO
         if turn_first and np.linalg.norm(d) > TURN_FIRST_M and abs(math.remainder(b - yaw, 2 * math.pi)) > TURN_FIRST_RAD:
-            # kept in the sensors' fixed world: the stop after the turn moves the controller's world
-            # (relocalisation; 0.45 m after a 50 s walk) and a target kept in it then lies elsewhere
-            self.pending = self._fixed(np.asarray(xy, float), float(heading))
+            self.pending.insert(0, self._fixed(np.asarray(xy, float), float(heading)))
             # turning in place, the CoM sways 3 cm: outside a 5 cm radius the walk-DS walked back to the spot,
             # turning toward that motion, and the heading swung +-0.7 rad
             xy, heading, kw = com, b, {**WALK_TO, "arrive_radius": TURN_ARRIVE_M}
@@ -219,9 +236,9 @@ class Mission:
         if not (self.walking_to and i["locomotion"] == "stand" and
                 (i["walk_command_mode"] == "manual" or i["walk_arrived"]) and t - self.leg_since > 1.0):
             return False
-        if self.pending is not None:
-            xy, h = self._controller(*self.pending)
-            self._walk_to(t, xy, h)
+        if self.pending:
+            legs = [self._controller(*leg) for leg in self.pending]
+            self._walk_to(t, *legs[0], then=legs[1:])
             return False
         self.walking_to = False
         return True
@@ -265,15 +282,13 @@ class Mission:
                     return
                 if moved or (self.stood_at is not None and t - self.stood_at > UNREACHABLE_S and not i["reachable"]):
                     self.backed = False
-                    xy, h = self._stance(box_x, box_q, com)
                     self.planned_for = sensed.copy()
                     self.tries += 1
                     self.since = t
-                    self._walk_to(t, xy, h)
+                    self._approach(t, box_x, box_q, com)
             elif loco == "walk" and moved and self.walking_to:
-                xy, h = self._stance(box_x, box_q, np.asarray(i["measured_com"])[:2])
                 self.planned_for = sensed.copy()
-                self._walk_to(t, xy, h)       # a new target while walking
+                self._approach(t, box_x, box_q, np.asarray(i["measured_com"])[:2])   # a new target while walking
             self._arrived(t, i)               # there: the reach check decides from here
         elif self.state == "pick":
             if phase == "hold" and t - self.since > 1.0:

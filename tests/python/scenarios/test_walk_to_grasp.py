@@ -103,3 +103,23 @@ def test_a_leg_after_a_turn_in_place_keeps_its_place_when_the_stop_moves_the_con
     x, y, h = ctrl.walks[1]
     np.testing.assert_allclose([x, y], [0.3 - s, -0.1 + c], atol=1e-12)   # the same place, in the moved world
     assert h == pytest.approx(1.2)
+
+
+def test_a_box_moved_along_its_table_is_approached_from_in_front_of_the_table():
+    ctrl = _FakeController()
+    mission = wtg.Mission(ctrl, STRAIGHT, reach_com_m=0.3)
+    ahead = np.array([1.0, 0.0, 0.0, 0.0])          # the box's axis along +x (w, x, y, z)
+    stance_x = 0.8 - (0.3 + wtg.STANCE_BACK_M)
+    # the box straight ahead: walked to its stance directly
+    mission._approach(0.0, np.array([0.8, 0.0, 0.8]), ahead, np.zeros(2))
+    assert ctrl.walks[-1][:2] == pytest.approx((stance_x, 0.0)) and mission.pending == []
+    # moved 0.6 m along its table while the robot stood 0.1 m behind the old stance: a turn in place toward a
+    # point PRE_STANCE_M behind the new stance, a walk there (clear of the table's edge), then the walk in
+    ctrl.com = np.array([stance_x - 0.1, 0.0, 0.0])
+    mission._approach(1.0, np.array([0.8, 0.6, 0.8]), ahead, ctrl.com[:2])
+    pre = np.array([stance_x - wtg.PRE_STANCE_M, 0.6])
+    assert ctrl.walks[-1][:2] == pytest.approx(tuple(ctrl.com[:2]))
+    assert ctrl.walks[-1][2] == pytest.approx(np.arctan2(*(pre - ctrl.com[:2])[::-1]))
+    legs = [mission._controller(*leg) for leg in mission.pending]
+    assert [tuple(p) for p, _ in legs] == [pytest.approx(tuple(pre)), pytest.approx((stance_x, 0.6))]
+    assert [h for _, h in legs] == [pytest.approx(0.0), pytest.approx(0.0)]   # both facing the table
