@@ -162,8 +162,11 @@ const WalkCommandOutput& WalkCommandSource::update(const WalkCommandInput& in) {
     Eigen::Vector3d v = Eigen::Vector3d::Zero();
     if (n > guided_.deadband && guided_.gain > 0.0) {
       v.head<2>() = guided_.gain * (n - guided_.deadband) / n * d;
-      // turn toward a pull ahead (a pull backwards is walked backwards, not turned around)
-      if (d.x() > 0.0) v.z() = guided_.turn_gain * std::atan2(d.y(), d.x());
+      // turn toward a pull ahead (a pull backwards is walked backwards, not turned around), as strongly as the
+      // pull asks to walk: just past the deadband the direction of a few millimetres is the sway's noise (the
+      // yaw rate switched between +-0.5 rad/s every second while a person led the robot holding a box)
+      const double share = limits_.x() > 0.0 ? std::min(1.0, v.head<2>().norm() / limits_.x()) : 0.0;
+      if (d.x() > 0.0) v.z() = share * guided_.turn_gain * std::atan2(d.y(), d.x());
     }
     out_.velocity = saturate(v);
   }

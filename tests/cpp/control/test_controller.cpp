@@ -396,6 +396,31 @@ TEST_F(GraspHoldTest, ABiasedWristReadingDoesNotWalkTheHandsSideways) {
   EXPECT_LT((hands_midpoint() - before).norm(), 2e-3) << "[m] common shift (eq. 18 per hand: 5 s x k_F x 1 N = 2.5 cm)";
 }
 
+TEST_F(GraspHoldTest, ASqueezeReadingAlternatingTickByTickBarelyMovesTheHands) {
+  // the chatter a foot's touch-down started in MuJoCo (12 / 62 N on alternate ticks): read raw, the force
+  // tracking moved each hand back and forth every tick by half of k_F x 25 N x dt (0.31 mm; this test with the
+  // filter off), which the servos' velocity lead amplifies about 40 times; low-passed (0.02 s) under a fifth of it
+  to_hold();
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load());
+  const Eigen::Vector3d axis = (g.output().hand_target[1] - g.output().hand_target[0]).normalized();
+  double previous_step = 0.0, alternation = 0.0;
+  Eigen::Vector3d previous = g.output().hand_target[0];
+  for (int k = 0; k < 200; ++k) {
+    tick(Manipulation::Hold, load(Eigen::Vector3d::Zero(), s.force.F_max + (k % 2 ? 25.0 : -25.0)));
+    const double step = (g.output().hand_target[0] - previous).dot(axis);
+    if (k >= 100) alternation = std::max(alternation, 0.5 * std::abs(step - previous_step));
+    previous_step = step;
+    previous = g.output().hand_target[0];
+  }
+  const double raw = s.force.k_F * 25.0 * dt;
+  EXPECT_LT(alternation, 0.2 * raw) << "[m] per tick";
+  // a sustained squeeze error still moves the hands at k_F per newton
+  const Eigen::Vector3d before = g.output().hand_target[0];
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load(Eigen::Vector3d::Zero(), s.force.F_max + 5.0));
+  EXPECT_NEAR(std::abs((g.output().hand_target[0] - before).dot(axis)), s.force.k_F * 5.0 * 1.0, 0.25 * s.force.k_F * 5.0)
+      << "[m] after 1 s 5 N too high";
+}
+
 TEST_F(GraspHoldTest, SlipRaisesTheSqueezeAndALostObjectIsReported) {
   to_hold();
   for (int k = 0; k < 100; ++k) tick(Manipulation::Hold, load());

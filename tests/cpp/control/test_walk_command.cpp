@@ -160,11 +160,20 @@ TEST(WalkCommand, GuidedFollowsTheHandsBeyondTheirHoldOffset) {
   EXPECT_NEAR(o.velocity.x(), 0.12, 1e-12);
   EXPECT_NEAR(o.velocity.y(), 0.0, 1e-12);
   EXPECT_NEAR(o.velocity.z(), 0.0, 1e-12);
-  // pulled ahead and to the left (-x in the world): it turns left
+  // pulled ahead and to the left (-x in the world): it turns left, toward the pull's direction (pi/4) as strongly
+  // as the pull asks to walk (3 (0.0707 - 0.01) m/s of the 0.3 m/s limit)
   for (int h = 0; h < 2; ++h) in.measured_hand[h].x() -= 0.05;
   o = src.update(in);
-  EXPECT_GT(o.velocity.z(), 0.5);
+  EXPECT_NEAR(o.velocity.z(), 3.0 * (std::sqrt(2.0) * 0.05 - 0.01) / 0.3 * M_PI / 4, 1e-9);
   EXPECT_GT(o.velocity.y(), 0.0);
+  // the same direction just past the deadband: a few millimetres' direction is noise, barely a turn
+  for (int h = 0; h < 2; ++h) {
+    in.measured_hand[h] = in.commanded_hand[h] + Eigen::Vector3d(0.0, -0.01, -0.02);
+    in.measured_hand[h] += Eigen::Vector3d(-0.008, 0.008, 0.0);
+  }
+  o = src.update(in);
+  EXPECT_GT(o.velocity.z(), 0.0);
+  EXPECT_LT(o.velocity.z(), 0.1 * M_PI / 4);
   // inside the deadband: nothing
   for (int h = 0; h < 2; ++h) in.measured_hand[h] = in.commanded_hand[h] + Eigen::Vector3d(0.0, -0.01 + 0.008, -0.02);
   EXPECT_EQ(src.update(in).velocity.norm(), 0.0);

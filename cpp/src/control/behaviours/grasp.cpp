@@ -25,6 +25,11 @@ constexpr double kLiftSqueezeShare = 0.9;
 constexpr double kPlaceFilterTime = 0.05;
 // ... and Hold's, the load Place starts from [s]
 constexpr double kHeldLoadTime = 0.5;
+// The squeeze the force tracking reads, low-passed with this time constant [s]: read raw, a jolt at a foot's
+// touch-down started a chatter at half the control rate (the palm's contact force 12 / 62 N on alternate
+// ticks while carrying, MuJoCo): the servos' velocity lead (servo_damping) amplifies a command alternating
+// tick by tick about 40 times, which closed the loop through the stiff contact
+constexpr double kSqueezeFilterTime = 0.02;
 
 }  // namespace
 
@@ -47,6 +52,7 @@ void GraspBehaviour::reset(const Pose& object) {
   out_.virtual_object = grasp_state_.virtual_object;
   for (int h = 0; h < 2; ++h) out_.hand_target[h] = standing_hand_[h].x;
   gripped_ = loaded_ = false;
+  squeeze_read_ = false;
 }
 
 void GraspBehaviour::resync(const std::array<Pose, 2>& commanded_hand) {
@@ -58,7 +64,10 @@ void GraspBehaviour::resync(const std::array<Pose, 2>& commanded_hand) {
 
 void GraspBehaviour::enter(Manipulation mode, double /*t: the lift keeps its own clock*/) {
   // Release keeps the squeeze offsets: they decay at open_rate (a reset would jump the targets by them)
-  if (mode == Manipulation::Grasp) force_.reset(force_state_);
+  if (mode == Manipulation::Grasp) {
+    force_.reset(force_state_);
+    squeeze_read_ = false;
+  }
   if (mode == Manipulation::Approach || mode == Manipulation::Grasp) out_.object_lost = out_.object_taken = false;
   if (mode == Manipulation::Lift) {
     gripped_ = false;  // the grip is taken at the lift's first tick
@@ -231,7 +240,10 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     out_.measured_force[h] = measured_force[h].dot(u) * u;
   }
   if (squeeze) {
-    targets = force_.step(force_state_, desired, out_.measured_force, dt);
+    const double a = squeeze_read_ ? 1.0 - std::exp(-dt / kSqueezeFilterTime) : 1.0;
+    for (int h = 0; h < 2; ++h) squeeze_force_[h] += a * (out_.measured_force[h] - squeeze_force_[h]);
+    squeeze_read_ = true;
+    targets = force_.step(force_state_, desired, squeeze_force_, dt);
     if (mode != Manipulation::Grasp) {
       // the squeeze only: the offsets' common shift stays where Lift found it (a pull moves the hold pose)
       const Eigen::Vector3d drift = 0.5 * (force_state_.offset[kLeft] + force_state_.offset[kRight]) - common_offset_;

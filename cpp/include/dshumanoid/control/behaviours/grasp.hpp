@@ -134,6 +134,8 @@ class GraspBehaviour {
   bool gripped_ = false, loaded_ = false, walking_ = false, place_loaded_ = false, led_ = false;
   Eigen::Vector3d place_load_ = Eigen::Vector3d::Zero(), place_net_ = Eigen::Vector3d::Zero();  // Place's reference, filtered reading [N]
   Eigen::Vector3d held_net_ = Eigen::Vector3d::Zero();  // Hold's net force on the object, low-passed [N]
+  std::array<Eigen::Vector3d, 2> squeeze_force_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  // low-passed [N]
+  bool squeeze_read_ = false;  // squeeze_force_ holds a reading (else the next one is taken as it is)
   double pulled_for_ = 0.0;  // how long the pull has been beyond max_pull [s]
   Eigen::Vector3d grip_offset_ = Eigen::Vector3d::Zero(), slip_anchor_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d grip_rotation_ = Eigen::Matrix3d::Identity(), slip_rotation_ = Eigen::Matrix3d::Identity();  // hand_R_object
