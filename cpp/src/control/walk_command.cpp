@@ -115,6 +115,8 @@ void WalkCommandSource::guide(const GuidedWalkSettings& settings) {
 namespace {
 // within this many arrive radii of the target the walk-DS no longer turns the robot toward its motion
 constexpr double kNearTarget = 4.0;
+// guided: a pull beyond this off the heading is from behind (walked backwards) [rad]; pi/2 [rad]
+constexpr double kPullFromBehind = 0.75 * 3.141592653589793, kHalfPi = 0.5 * 3.141592653589793;
 }  // namespace
 
 Eigen::Vector3d WalkCommandSource::saturate(const Eigen::Vector3d& v) const {
@@ -162,11 +164,15 @@ const WalkCommandOutput& WalkCommandSource::update(const WalkCommandInput& in) {
     Eigen::Vector3d v = Eigen::Vector3d::Zero();
     if (n > guided_.deadband && guided_.gain > 0.0) {
       v.head<2>() = guided_.gain * (n - guided_.deadband) / n * d;
-      // turn toward a pull ahead (a pull backwards is walked backwards, not turned around), as strongly as the
-      // pull asks to walk: just past the deadband the direction of a few millimetres is the sway's noise (the
-      // yaw rate switched between +-0.5 rad/s every second while a person led the robot holding a box)
+      // turn toward the pull, as strongly as it asks to walk: just past the deadband the direction of a few
+      // millimetres is the sway's noise (the yaw rate switched between +-0.5 rad/s every second while a person
+      // led the robot holding a box). A pull from behind (beyond 135 deg) is walked backwards, not turned
+      // around; one from the side and behind turns the robot as one from the side: past a person's turn, the
+      // box pulled sideways and a little back, the robot walked backward and sideways for 6 s and fell
       const double share = limits_.x() > 0.0 ? std::min(1.0, v.head<2>().norm() / limits_.x()) : 0.0;
-      if (d.x() > 0.0) v.z() = share * guided_.turn_gain * std::atan2(d.y(), d.x());
+      const double direction = std::atan2(d.y(), d.x());
+      if (std::abs(direction) < kPullFromBehind)
+        v.z() = share * guided_.turn_gain * std::clamp(direction, -kHalfPi, kHalfPi);
     }
     out_.velocity = saturate(v);
   }

@@ -174,6 +174,22 @@ TEST(WalkCommand, GuidedFollowsTheHandsBeyondTheirHoldOffset) {
   o = src.update(in);
   EXPECT_GT(o.velocity.z(), 0.0);
   EXPECT_LT(o.velocity.z(), 0.1 * M_PI / 4);
+  // pulled from the left (-x in the world) and a little behind (-y): it turns left as for a pull from the side
+  // (pi/2, not the pull's 104 deg); pulled straight back it walks backward without turning
+  for (int h = 0; h < 2; ++h) {
+    in.measured_hand[h] = in.commanded_hand[h] + Eigen::Vector3d(0.0, -0.01, -0.02);
+    in.measured_hand[h] += Eigen::Vector3d(-0.04, -0.01, 0.0);
+  }
+  o = src.update(in);
+  EXPECT_LT(o.velocity.x(), 0.0);
+  EXPECT_NEAR(o.velocity.z(), 3.0 * (std::hypot(0.04, 0.01) - 0.01) / 0.3 * M_PI / 2, 1e-9);
+  for (int h = 0; h < 2; ++h) {
+    in.measured_hand[h] = in.commanded_hand[h] + Eigen::Vector3d(0.0, -0.01, -0.02);
+    in.measured_hand[h] += Eigen::Vector3d(-0.005, -0.06, 0.0);
+  }
+  o = src.update(in);
+  EXPECT_LT(o.velocity.x(), -0.1);
+  EXPECT_EQ(o.velocity.z(), 0.0);
   // inside the deadband: nothing
   for (int h = 0; h < 2; ++h) in.measured_hand[h] = in.commanded_hand[h] + Eigen::Vector3d(0.0, -0.01 + 0.008, -0.02);
   EXPECT_EQ(src.update(in).velocity.norm(), 0.0);

@@ -55,9 +55,9 @@ def test_guided_walk_follows_the_person():
     assert m["lag_s"] <= guided_walk.MAX_LAG_S and m["success"], m
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the issue's path (3 m, two turns) is followed up to the first turn "
-                                       "and the robot falls after it (progress 1.28 m of 3 m, tilt > 0.3 rad); other "
-                                       "gains fell at either turn (docs/walking.md, guided walking)")
+@pytest.mark.xfail(strict=True, reason="measured: the issue's path (3 m, two turns) is followed through both turns "
+                                       "(lag 0.82 s) and the robot falls at 32.9 s, 2.87 m along it (tilt > 0.3 rad) "
+                                       "(docs/walking.md, guided walking)")
 def test_guided_walk_follows_the_person_along_the_issues_path():
     m = guided_walk.run()[1]
     assert not m["fell"] and m["success"] and m["lag_s"] <= guided_walk.MAX_LAG_S, m
