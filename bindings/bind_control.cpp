@@ -616,8 +616,9 @@ void bind_control(py::module_& m) {
           py::arg("max_arm_offset") = GuidedWalkSettings{}.max_arm_offset,
           "Guided walking: the hands' mean displacement from their hold pose (encoders' FK against the command, less\n"
           "its offset at the start, plus the arm admittance's offset, averaged over average_time [s]) beyond `deadband`\n"
-          "[m] times `gain` [1/s] is the walk velocity, and the robot turns toward a pull ahead at turn_gain [1/s] per\n"
-          "rad. The idle arms yield to the pull: each hand's target moves arm_compliance [m/N] per newton of the\n"
+          "[m] times `gain` [1/s] is the walk velocity, and the robot turns toward the pull at turn_gain [1/s] per rad\n"
+          "(at most +-pi/2 rad; scaled by the requested speed's share of the forward limit; a pull from more than 135\n"
+          "deg behind is walked backwards without a turn). The idle arms yield to the pull: each hand's target moves arm_compliance [m/N] per newton of the\n"
           "horizontal wrist F/T force beyond arm_force_deadband [N], in arm_time_constant [s], at most max_arm_offset\n"
           "[m] (arm_compliance 0: stiff arms). ValueError naming a bad argument.")
       .def_property_readonly("walk_command_mode", [](const GraspController& c) {

@@ -115,7 +115,8 @@ void WalkCommandSource::guide(const GuidedWalkSettings& settings) {
 namespace {
 // within this many arrive radii of the target the walk-DS no longer turns the robot toward its motion
 constexpr double kNearTarget = 4.0;
-// guided: a pull beyond this off the heading is from behind (walked backwards) [rad]; pi/2 [rad]
+// guided: a pull beyond kPullFromBehind off the heading is from behind (walked backwards, no turn); the turn's
+// direction is clamped at +-kHalfPi (a pull from the side and behind turns the robot as one from the side) [rad]
 constexpr double kPullFromBehind = 0.75 * 3.141592653589793, kHalfPi = 0.5 * 3.141592653589793;
 }  // namespace
 

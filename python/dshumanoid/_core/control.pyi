@@ -358,7 +358,9 @@ class GraspController:
                             average_time: float = 0.8, arm_compliance: float = 0.008, arm_force_deadband: float = 1.0,
                             arm_time_constant: float = 0.3, max_arm_offset: float = 0.08) -> None:
         """Guided walking: the hands' displacement from their hold pose beyond `deadband` [m] times `gain` [1/s]
-        is the walk velocity; the robot turns toward a pull ahead. The idle arms yield to the pull:
+        is the walk velocity; the robot turns toward the pull at turn_gain [1/s] per rad (at most +-pi/2 rad, scaled
+        by the requested speed's share of the forward limit; a pull from more than 135 deg behind is walked backwards
+        without a turn). The idle arms yield to the pull:
         arm_compliance [m/N] of hand offset per newton of horizontal wrist force beyond arm_force_deadband [N],
         first order in arm_time_constant [s], at most max_arm_offset [m]. ValueError naming a bad argument."""
     @property

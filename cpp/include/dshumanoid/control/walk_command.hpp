@@ -10,8 +10,9 @@
 //     the controller carries the measured hands to the commanded base), less their offset when the
 //     guidance began (the servos' residual sag), averaged over a window (two steps: the walk's own sway
 //     of the hands cancels); their mean displacement beyond a deadband times a gain is the velocity, and
-//     the robot turns toward the pull. The arms yield to the pull (the controller's arm admittance,
-//     arm_compliance below: the idle hands' targets move along the wrist F/T force), so the hands move
+//     the robot turns toward the pull (as strongly as it asks to walk; from behind: walked backwards).
+//     The arms yield to the pull (the controller's arm admittance, arm_compliance below: the idle
+//     hands' targets move along the wrist F/T force), so the hands move
 //     by centimetres, not by the position servos' millimetres, and the robot walks instead of leaning.
 // Allocates nothing per update.
 #include <Eigen/Core>
