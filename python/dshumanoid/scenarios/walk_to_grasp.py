@@ -154,7 +154,7 @@ class Mission:
         self.reach_com_m = reach_com_m        # the box's distance ahead of the CoM at a grasp [m]
         self.state = "to_pick"
         self.events: list[tuple[float, str]] = []
-        self.planned_for: np.ndarray | None = None   # the box position the stance was planned for
+        self.planned_for: np.ndarray | None = None   # the box's xy the stance was planned for (the fixed world)
         self.walking_to = False
         self.pending: list = []               # the legs after this one: (xy, heading), the sensors' fixed world
         self.backing: float | None = None     # stepping back since [s]
@@ -168,18 +168,13 @@ class Mission:
         self.state, self.since = state, t
         self.events.append((t, state))
 
-    def _drop_point(self) -> np.ndarray:
-        """In the controller's world now (it moves it to the measured feet at every stop)."""
-        T = np.asarray(self.ctrl.world_transform)
-        p = self.layout.drop_point()
-        return T[:3, :3] @ p + T[:3, 3]
-
-    def _fixed(self, xy, heading):
-        """A planar target (xy [m], heading [rad]) from the controller's world to the sensors' fixed one."""
+    def _fixed(self, xy, heading=0.0):
+        """A planar target (xy [m], heading [rad]) from the controller's world to the sensors' fixed one (the
+        controller moves its world, planar, at every stop)."""
         T = np.asarray(self.ctrl.world_transform)
         return T[:2, :2].T @ (xy - T[:2, 3]), heading - math.atan2(T[1, 0], T[0, 0])
 
-    def _controller(self, xy, heading):
+    def _controller(self, xy, heading=0.0):
         """The inverse of _fixed, with the controller's world as it is now."""
         T = np.asarray(self.ctrl.world_transform)
         return T[:2, :2] @ xy + T[:2, 3], heading + math.atan2(T[1, 0], T[0, 0])
@@ -255,10 +250,9 @@ class Mission:
                 self._enter(t, "pick")
                 return
             reaching = phase in ("approach", "grasp")
-            # the box as its sensor reads it (a fixed world: the controller's moves at every stop)
-            T = np.asarray(c.world_transform)
-            sensed = T[:3, :3].T @ (box_x - T[:3, 3])
-            moved = self.planned_for is None or np.linalg.norm(sensed[:2] - self.planned_for[:2]) > REPLAN_M
+            # the box as its sensor reads it (xy, the fixed world)
+            sensed = self._fixed(box_x[:2])[0]
+            moved = self.planned_for is None or np.linalg.norm(sensed - self.planned_for) > REPLAN_M
             if reaching:
                 # the grasp tracks a moving box itself and gives up when it leaves the reach set (asked to let go
                 # at a 5 cm move, the robot let go of boxes its own hands had pushed that far)
@@ -298,7 +292,7 @@ class Mission:
                 self._enter(t, "to_pick")    # lost it: start over
         elif self.state == "retreat":
             if t - self.since >= RETREAT[1]:
-                p = self._drop_point()
+                p = self._controller(self.layout.drop_point()[:2])[0]   # where it is in the controller's world now
                 com = np.asarray(i["measured_com"])
                 h = math.atan2(p[1] - com[1], p[0] - com[0])
                 # the held box's offset from the CoM, in the robot's axes, put over the drop point
