@@ -19,6 +19,7 @@ METRICS = ("success", "failure_mode", "fell", "picked", "grasped_s", "placed", "
            "box_touches_robot_at_end", "max_tilt_rad", "max_box_tilt_rad", "stance_plans", "mission_state",
            "duration_s", "real_time_factor")
 TIMING = ("real_time_factor",)
+TRIAL_S = 120.0   # simulated seconds per trial: a 2.5 m walk, a 1 m move, two turns in place and a 3 m carry at 0.12 m/s
 
 
 def draw(seed: int, *, moves: bool = True) -> dict:
@@ -29,7 +30,7 @@ def draw(seed: int, *, moves: bool = True) -> dict:
             "move_along": lay.move_along}
 
 
-def trial(params: dict, *, duration: float = 90.0) -> dict:
+def trial(params: dict, *, duration: float = TRIAL_S) -> dict:
     """One walk-to-grasp run of at most `duration` simulated seconds -> the row's metrics."""
     from ..sim.world import SimulationError
 
@@ -44,7 +45,7 @@ def trial(params: dict, *, duration: float = 90.0) -> dict:
     return row
 
 
-def make_campaign(duration: float = 90.0, moves: bool = True) -> Campaign:
+def make_campaign(duration: float = TRIAL_S, moves: bool = True) -> Campaign:
     """The walk-to-grasp campaign, each trial at most `duration` simulated seconds; moves: draw the person's move."""
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be > 0 s, got {duration!r}")

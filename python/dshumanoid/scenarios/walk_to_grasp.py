@@ -51,6 +51,7 @@ UNREACHABLE_S = 1.5       # standing idle this long with the box out of reach: w
 STANCE_BACK_M = 0.02      # the stance this much farther than the grasp scenario's (the walk stops within ~2 cm;
                           # 2 cm closer, the reach check's posture was in self-collision) [m]
 RETREAT = (-0.1, 2.5)     # step back before walking with the box: (vx [m/s], duration [s])
+SETTLE_S = 1.5            # then stopped, at least this long before turning toward the drop table [s]
 WALK_AWAY = (-0.1, 2.5)   # and after setting it down
 WALK_TO = dict(gain=0.5, heading_gain=1.0, heading_tolerance=0.08, max_speed=0.12)
 # sideways at most 0.05 m/s (as guided walking): the walk-DS's sideways share at the walk's 0.15 m/s limit, with a
@@ -147,7 +148,8 @@ def _yaw_of(q) -> float:
 class Mission:
     """The walk-to-grasp sequencer (module docstring), in the controller's world, on the controller's own
     readings. States: to_pick (walk to the stance, re-planned as the box moves) -> pick (the controller's
-    approach, grasp, lift) -> retreat -> to_drop -> place -> walk_away -> done. `events`: (time, state)."""
+    approach, grasp, lift) -> retreat -> settle -> to_drop (a turn in place, then the walk) -> place -> walk_away
+    -> done. `events`: (time, state)."""
 
     def __init__(self, ctrl, layout: Layout, reach_com_m: float):
         self.ctrl, self.layout = ctrl, layout
@@ -206,8 +208,8 @@ class Mission:
         """Walk to xy, heading, then to each (xy, heading) of `then`, all in the controller's world now; facing
         away from xy (and turn_first), turn in place toward it first (a turn while walking forward at the
         walk-DS's heading rate tipped the robot over with the box behind it at 4 s; turning first it fell later,
-        at 26-35 s). Not with the box in the hands: turning in place with it, it sank 6 cm in the grip and was
-        dragged onto the drop table."""
+        at 26-35 s); with the box in the hands too (walking backward and sideways while turning toward the drop
+        table, the robot fell: Mission.update, "settle")."""
         i = self.ctrl.info()
         com = np.asarray(i["measured_com"])[:2]
         yaw = math.atan2(i["forward"][1], i["forward"][0])
@@ -292,6 +294,13 @@ class Mission:
                 self._enter(t, "to_pick")    # lost it: start over
         elif self.state == "retreat":
             if t - self.since >= RETREAT[1]:
+                c.request_stop()
+                self._enter(t, "settle")
+        elif self.state == "settle":
+            # standing again, then turned in place toward the drop table before walking there: walked backward,
+            # sideways and turning at once with the box (it is behind the robot), the robot fell in 15 of 100
+            # campaign trials (seed 7), 4-6 s into that walk; stopped and turned first, in none of those 15
+            if loco == "stand" and t - self.since >= SETTLE_S:
                 p = self._controller(self.layout.drop_point()[:2])[0]   # where it is in the controller's world now
                 com = np.asarray(i["measured_com"])
                 h = math.atan2(p[1] - com[1], p[0] - com[0])
@@ -299,7 +308,7 @@ class Mission:
                 yaw = math.atan2(i["forward"][1], i["forward"][0])
                 R = np.array([[math.cos(h - yaw), -math.sin(h - yaw)], [math.sin(h - yaw), math.cos(h - yaw)]])
                 off = R @ (box_x[:2] - com[:2])
-                self._walk_to(t, p[:2] - off, h, turn_first=False)
+                self._walk_to(t, p[:2] - off, h)
                 self._enter(t, "to_drop")
         elif self.state == "to_drop":
             if self._arrived(t, i):

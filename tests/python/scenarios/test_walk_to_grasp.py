@@ -123,3 +123,27 @@ def test_a_box_moved_along_its_table_is_approached_from_in_front_of_the_table():
     legs = [mission._controller(*leg) for leg in mission.pending]
     assert [tuple(p) for p, _ in legs] == [pytest.approx(tuple(pre)), pytest.approx((stance_x, 0.6))]
     assert [h for _, h in legs] == [pytest.approx(0.0), pytest.approx(0.0)]   # both facing the table
+
+
+def test_with_the_box_it_stops_and_turns_in_place_toward_the_drop_table_behind_it():
+    # walked backward, sideways and turning at once toward a drop table behind it, the robot fell carrying the box
+    ctrl = _FakeController()
+    ctrl.stops = 0
+    ctrl.request_stop = lambda: setattr(ctrl, "stops", ctrl.stops + 1)
+    layout = wtg.Layout(distance=0.8, bearing=0.0, drop_distance=1.2, drop_bearing=np.pi)   # drop point behind
+    mission = wtg.Mission(ctrl, layout, reach_com_m=0.3)
+    mission._enter(0.0, "retreat")
+    held = {**ctrl.info(), "phase": "hold", "locomotion": "walk",
+            "object": {"pos": np.array([0.3, 0.0, 0.8]), "quat": np.array([1.0, 0.0, 0.0, 0.0])}}
+    mission.update(wtg.RETREAT[1], held)
+    assert ctrl.stops == 1 and mission.state == "settle" and ctrl.walks == []
+    mission.update(wtg.RETREAT[1] + 0.5, {**held, "locomotion": "stop"})
+    assert ctrl.walks == [], "walked before standing again"
+    t = wtg.RETREAT[1] + wtg.SETTLE_S
+    mission.update(t, {**held, "locomotion": "stand"})
+    assert mission.state == "to_drop" and len(ctrl.walks) == 1
+    x, y, h = ctrl.walks[0]
+    assert (x, y) == pytest.approx((0.0, 0.0)) and abs(abs(h) - np.pi) < 0.05, "not a turn in place toward the table"
+    (leg, heading), = mission.pending
+    # the walk after the turn: the box (0.3 m ahead of the CoM) over the drop point, facing it
+    assert leg == pytest.approx((-1.2 + 0.3, 0.0), abs=1e-9) and abs(abs(heading) - np.pi) < 1e-9
