@@ -4,8 +4,9 @@ away on the other side, and (with moves, the default) a person sliding the box a
 once, at 2-20 s. Parameters (one Parquet column each): distance, bearing, drop_distance, drop_bearing, move_t
 (-1: no move), move_along. Metrics (from MuJoCo): success (picked, carried, resting on the drop table within
 0.1 m of the drop point, out of the hands, no fall), failure_mode, fell, picked, grasped_s (the time to grasp,
-reported against distance), placed, place_error_m, box_dropped, max_tilt_rad, stance_plans (the walks to a
-stance: more than one after a move), mission_state, real_time_factor.
+reported against distance), placed, place_error_m, place_depth_m (beyond the drop point, into the drop table),
+box_dropped, max_tilt_rad, stance_plans (the walks to a stance: more than one after a move), mission_state,
+real_time_factor. Each trial runs at most TRIAL_S simulated seconds.
 """
 from __future__ import annotations
 
@@ -15,9 +16,9 @@ import math
 from ..scenarios import walk_to_grasp as scenario
 from .runner import Campaign
 
-METRICS = ("success", "failure_mode", "fell", "picked", "grasped_s", "placed", "place_error_m", "set_down", "box_dropped",
-           "box_touches_robot_at_end", "max_tilt_rad", "max_box_tilt_rad", "stance_plans", "mission_state",
-           "duration_s", "real_time_factor")
+METRICS = ("success", "failure_mode", "fell", "picked", "grasped_s", "placed", "place_error_m", "place_depth_m",
+           "set_down", "box_dropped", "box_touches_robot_at_end", "max_tilt_rad", "max_box_tilt_rad", "stance_plans",
+           "mission_state", "duration_s", "real_time_factor")
 TIMING = ("real_time_factor",)
 TRIAL_S = 120.0   # simulated seconds per trial: a 2.5 m walk, a 1 m move, two turns in place and a 3 m carry at 0.12 m/s
 
