@@ -10,7 +10,9 @@ The mission (`Mission`) is a sequencer over the controller's requests (request_w
 request_place) that reads only what the controller senses (its info(): the object's pose, the estimated CoM
 and heading, its states). Success is read from MuJoCo: the box lifted clear of the pick table, at the end at
 rest on the drop table within PLACE_TOL_M of the drop point and touching no robot body, set down (the drop table
-carried SET_DOWN_SHARE of its weight while the hands still touched it: not let fall onto it), no fall.
+carried SET_DOWN_SHARE of its weight while the hands still touched it: not let fall onto it), no fall;
+place_depth_m: the box's end beyond the drop point along the drop table's depth (negative: toward its near edge,
+0.08 m from the drop point).
 
     log, m = run(draw_layout(seed))     # m["success"], m["failure_mode"], m["place_error_m"], m["grasped_s"]
 """
@@ -465,6 +467,8 @@ def compute_metrics(log: Log, layout: Layout, mission, state, wall: float) -> di
     end = box[-1] if len(box) else np.full(3, math.nan)
     on_drop_end = bool(log.on_drop) and log.on_drop[-1] > 0.5 * BOX_MASS * 9.81
     place_err = float(np.linalg.norm(end[:2] - drop[:2]))
+    into = drop[:2] / np.linalg.norm(drop[:2])   # the drop table's depth axis, away from its near edge (it faces the origin)
+    place_depth = float((end[:2] - drop[:2]) @ into)
     dropped = bool(len(box)) and bool(np.any(box[:, 2] < 0.2))
     # set down: the drop table carried a share of it while it still touched the robot (not let fall onto it)
     set_down = bool(np.any((np.asarray(log.on_drop) > SET_DOWN_SHARE * BOX_MASS * 9.81) &
@@ -474,7 +478,7 @@ def compute_metrics(log: Log, layout: Layout, mission, state, wall: float) -> di
         "success": False, "failure_mode": "",
         "fell": bool(state["fell"]),
         "picked": bool(lifted.any()), "grasped_s": grasped_s,
-        "placed": on_drop_end, "place_error_m": place_err, "set_down": set_down,
+        "placed": on_drop_end, "place_error_m": place_err, "place_depth_m": place_depth, "set_down": set_down,
         "box_dropped": dropped,
         "box_touches_robot_at_end": bool(log.touching_robot[-1]) if log.touching_robot else False,
         "max_tilt_rad": float(np.max(log.tilt)) if log.tilt else math.nan,
