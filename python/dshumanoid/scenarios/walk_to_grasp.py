@@ -54,8 +54,6 @@ STANCE_BACK_M = 0.02      # the stance this much farther than the grasp scenario
                           # 2 cm closer, the reach check's posture was in self-collision) [m]
 RETREAT = (-0.1, 2.5)     # step back before walking with the box: (vx [m/s], duration [s])
 SETTLE_S = 1.5            # then stopped, at least this long before turning toward the drop table [s]
-PLACE_AIM = (0.03, 2, 0.02)   # at the drop table, the sensed box farther than [0] from the drop point: step the rest,
-                              # at most [1] times, to within [2] (on the estimated CoM) [m, -, m]
 WALK_AWAY = (-0.1, 2.5)   # and after setting it down
 HANDS_CLEAR = (0.2, 4.0)  # ... once both hands are this far from the box's centre [m], or this long after letting go [s]
 WALK_TO = dict(gain=0.5, heading_gain=1.0, heading_tolerance=0.08, max_speed=0.12)
@@ -171,7 +169,6 @@ class Mission:
         self.tries = 0
         self.stood_at: float | None = None    # standing idle since [s]
         self.let_go: float | None = None      # the box let go at [s]
-        self.aims = 0                         # steps to put the box over the drop point
 
     def _enter(self, t, state):
         self.state, self.since = state, t
@@ -319,20 +316,8 @@ class Mission:
                 self._enter(t, "to_drop")
         elif self.state == "to_drop":
             if self._arrived(t, i):
-                # the box as sensed now (the stop relocalised) against the drop point: the leg odometry drifts over
-                # a 3 m walk, and the robot stopped with the box 7-8 cm short, on the table's edge, from which it
-                # toppled once set down (campaign seed 7, trials 1, 14): the rest stepped, facing the table
-                err = self._controller(self.layout.drop_point()[:2])[0] - box_x[:2]
-                if np.linalg.norm(err) > PLACE_AIM[0] and self.aims < PLACE_AIM[1]:
-                    self.aims += 1
-                    com = np.asarray(i["measured_com"])[:2] + err
-                    yaw = math.atan2(i["forward"][1], i["forward"][0])
-                    self.ctrl.request_walk_to(float(com[0]), float(com[1]), yaw,
-                                              **{**WALK_TO, "arrive_radius": PLACE_AIM[2], "face_motion": False})
-                    self.walking_to, self.leg_since = True, t
-                else:
-                    c.request_place()
-                    self._enter(t, "place")
+                c.request_place()
+                self._enter(t, "place")
         elif self.state == "place":
             # stepped away once the hands have drawn back from the box (or after HANDS_CLEAR[1]): stepping back at
             # once, the sway brought an opening hand back against the box's side, which dragged it off the table's

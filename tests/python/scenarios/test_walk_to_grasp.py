@@ -149,33 +149,6 @@ def test_with_the_box_it_stops_and_turns_in_place_toward_the_drop_table_behind_i
     assert leg == pytest.approx((-1.2 + 0.3, 0.0), abs=1e-9) and abs(abs(heading) - np.pi) < 1e-9
 
 
-def _stood_at_the_drop_table(ctrl, box_xy):
-    """A mission standing after its walk to the drop table (Layout's drop point at (1.2, 0)), holding the box at
-    box_xy (the controller's world, = the fixed one here); the info() it reads."""
-    ctrl.places = 0
-    ctrl.request_place = lambda: setattr(ctrl, "places", ctrl.places + 1)
-    mission = wtg.Mission(ctrl, wtg.Layout(drop_distance=1.2, drop_bearing=0.0), reach_com_m=0.3)
-    mission._enter(0.0, "to_drop")
-    mission.walking_to, mission.leg_since = True, 0.0
-    ctrl.com = np.array([box_xy[0] - 0.3, box_xy[1], 0.0])
-    return mission, {**ctrl.info(), "phase": "hold", "locomotion": "stand", "walk_command_mode": "walk_to",
-                     "walk_arrived": True, "object": {"pos": np.array([*box_xy, 0.8]), "quat": np.array([1.0, 0, 0, 0])}}
-
-
-def test_at_the_drop_table_it_steps_the_rest_until_the_sensed_box_is_over_the_drop_point():
-    # odometry drift: the walk arrived with the box 8 cm short of the drop point (on the table's edge)
-    ctrl = _FakeController()
-    mission, i = _stood_at_the_drop_table(ctrl, (1.12, 0.01))
-    mission.update(2.0, i)
-    assert ctrl.places == 0 and len(ctrl.walks) == 1, "set down short of the drop point"
-    x, y, h = ctrl.walks[0]
-    assert (x, y) == pytest.approx((1.2 - 0.3, 0.0)) and h == pytest.approx(0.0)   # the box's error, facing on
-    # there: set down
-    mission, i = _stood_at_the_drop_table(ctrl, (1.2 - 0.5 * wtg.PLACE_AIM[0], 0.0))
-    mission.update(2.0, i)
-    assert ctrl.places == 1 and mission.state == "place"
-
-
 def test_it_steps_away_from_the_drop_table_once_the_hands_have_drawn_back_from_the_box():
     ctrl = _FakeController()
     ctrl.backs = []
