@@ -303,7 +303,7 @@ class Mission:
         elif self.state == "settle":
             # standing again, then turned in place toward the drop table before walking there: walked backward,
             # sideways and turning at once with the box (it is behind the robot), the robot fell in 15 of 100
-            # campaign trials (seed 7), 4-6 s into that walk; stopped and turned first, in none of those 15
+            # campaign trials (seed 7), 4-6 s into that walk; stopped and turned first, none of 14 of them rerun
             if loco == "stand" and t - self.since >= SETTLE_S:
                 p = self._controller(self.layout.drop_point()[:2])[0]   # where it is in the controller's world now
                 com = np.asarray(i["measured_com"])
@@ -476,7 +476,9 @@ def compute_metrics(log: Log, layout: Layout, mission, state, wall: float) -> di
     end = box[-1] if len(box) else np.full(3, math.nan)
     on_drop_end = bool(log.on_drop) and log.on_drop[-1] > 0.5 * BOX_MASS * 9.81
     place_err = float(np.linalg.norm(end[:2] - drop[:2]))
-    into = drop[:2] / np.linalg.norm(drop[:2])   # the drop table's depth axis, away from its near edge (it faces the origin)
+    reach = float(np.linalg.norm(drop[:2]))
+    # the drop table's depth axis, away from its near edge (it faces the origin; a drop point there: no depth)
+    into = drop[:2] / reach if reach > 0 else np.zeros(2)
     place_depth = float((end[:2] - drop[:2]) @ into)
     dropped = bool(len(box)) and bool(np.any(box[:, 2] < 0.2))
     # set down: the drop table carried a share of it while it still touched the robot (not let fall onto it)
