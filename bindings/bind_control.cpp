@@ -318,6 +318,9 @@ void bind_control(py::module_& m) {
              "Walk: step period [s] (0.4)");
   def_nested(grasp_settings, "swing_height", &GraspControllerSettings::walk, &WalkParameters::swing_height,
              "Walk: foot lift [m] (0.03)");
+  def_nested(grasp_settings, "sideways_lift", &GraspControllerSettings::walk, &WalkParameters::sideways_lift,
+             "Walk: the feet lift at least this share of a step's sideways travel 2 |vy| T (walking sideways the "
+             "body rolls with the step) [m/m] (0.4)");
   def_nested(grasp_settings, "walk_speed_limits", &GraspControllerSettings::walk, &WalkParameters::speed_limits,
              "Walk: |vx|, |vy| [m/s] and |yaw rate| [rad/s] a request saturates at (3,) ((0.3, 0.3, 1.0))");
   def_nested(grasp_settings, "walk_velocity_rate", &GraspControllerSettings::walk, &WalkParameters::velocity_rate,
@@ -358,7 +361,7 @@ void bind_control(py::module_& m) {
                        "support_clearance",
                        "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
                        "hold_deadband", "max_pull", "pull_time", "follow_lag", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
-                       "lost_distance", "lost_angle", "place_speed", "place_depth", "place_share", "servo_stiffness", "servo_damping", "step_time", "swing_height",
+                       "lost_distance", "lost_angle", "place_speed", "place_depth", "place_share", "servo_stiffness", "servo_damping", "step_time", "swing_height", "sideways_lift",
                        "walk_speed_limits", "walk_velocity_rate", "footstep_feedback", "max_footstep_adjustment",
                        "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate", "feedback_deadband",
                        "walk_compliance", "walk_compliance_deadband",

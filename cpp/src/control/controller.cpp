@@ -914,6 +914,7 @@ const std::vector<SettingField>& setting_fields() {
       num("servo_damping", [](S& s) { return &s.servo_damping; }, 0.0, 1e6, closed, "[N.m.s/rad]"),
       num("step_time", [](S& s) { return &s.walk.step_time; }, 0.05, 5.0, closed, "[s]"),
       num("swing_height", [](S& s) { return &s.walk.swing_height; }, 0.0, 0.2, closed, "[m]"),
+      num("sideways_lift", [](S& s) { return &s.walk.sideways_lift; }, 0.0, 1.0, closed, "[m/m]"),
       vec3("walk_speed_limits", [](S& s) { return &s.walk.speed_limits; }, 0.0, 2.0, closed, "[m/s, m/s, rad/s]"),
       vec3("walk_velocity_rate", [](S& s) { return &s.walk.velocity_rate; }, 0.0, 1000.0, open, "[1/s]"),
       flag("footstep_feedback", [](S& s) { return &s.walk.footstep_feedback; }),

@@ -103,6 +103,8 @@ class GraspControllerSettings:
     """Walk: step period [s] (0.4)"""
     swing_height: float
     """Walk: foot lift [m] (0.03)"""
+    sideways_lift: float
+    """Walk: the feet lift at least this share of a step's sideways travel 2 |vy| T (walking sideways the body rolls with the step) [m/m] (0.4)"""
     walk_speed_limits: NDArray[np.float64]
     """Walk: |vx|, |vy| [m/s] and |yaw rate| [rad/s] a request saturates at (3,) ((0.3, 0.3, 1.0))"""
     walk_velocity_rate: NDArray[np.float64]

@@ -285,6 +285,23 @@ TEST(WalkBehaviour, SidewaysTheTrailingFootClosesToTheStepWidth) {
   EXPECT_NEAR(s.y(), -kWidth - 2.0 * v * T, 1e-9) << "it lifts off where the last step left it";
 }
 
+TEST(WalkBehaviour, SidewaysTheFeetLiftAShareOfTheStepsSidewaysTravel) {
+  WalkParameters p;
+  p.velocity_rate = Eigen::Vector3d(1000.0, 1000.0, 1000.0);  // the request at once
+  WalkBehaviour w(p, ThreeLpParameters::paper_icub(), kDt, kWidth);
+  const double vy = 0.15;
+  w.request(Eigen::Vector3d(0.0, vy, 0.0));
+  w.start(0.0, standing_feet(), kFlat, 0.0, Eigen::Vector3d::Zero());
+  Follower f;
+  WalkRun run;
+  tick(w, f, 0.0, 4.0, run, [](double) {});
+  double top = 0.0;
+  for (const WalkOutput& o : run.out)
+    if (o.state == WalkState::Walk && o.velocity.y() == vy) top = std::max(top, o.foot[o.stance == 0 ? 1 : 0].z());
+  EXPECT_NEAR(top, p.sideways_lift * 2.0 * vy * p.step_time, 1e-4);
+  EXPECT_GT(top, p.swing_height + 0.015) << "the default lifts a 0.15 m/s sideways step ~2 cm higher";
+}
+
 TEST(WalkBehaviour, RequestsSaturateAndBadInputIsRefused) {
   WalkBehaviour w(WalkParameters{}, ThreeLpParameters::paper_icub(), kDt, kWidth);
   w.request(Eigen::Vector3d(2.0, -2.0, 5.0));
@@ -294,6 +311,10 @@ TEST(WalkBehaviour, RequestsSaturateAndBadInputIsRefused) {
   bad.swing_height = -0.01;
   expect_error([&] { WalkBehaviour(bad, ThreeLpParameters::paper_icub(), kDt, kWidth); },
                {"WalkParameters.swing_height must be in [0, 0.2] [m], got -0.01"});
+  bad = WalkParameters{};
+  bad.sideways_lift = NAN;
+  expect_error([&] { WalkBehaviour(bad, ThreeLpParameters::paper_icub(), kDt, kWidth); },
+               {"WalkParameters.sideways_lift must be in [0, 1] [m/m], got nan"});
   bad = WalkParameters{};
   bad.compliance = 1.5;
   expect_error([&] { WalkBehaviour(bad, ThreeLpParameters::paper_icub(), kDt, kWidth); },

@@ -134,10 +134,39 @@ def test_walks_forward_at_0_3_mps_with_a_small_speed_error():
 
 
 def test_with_the_previous_gait_it_does_not_walk_at_0_3_mps():
-    # the behaviour broken: the previous gait, the swing foot lifted 2 cm (it scuffs and lands late) and no
-    # landing correction (the steps ~1 cm longer than planned); measured: RMS error 0.092 m/s, tilt 0.287 rad
-    m = fast(swing_height=0.02, walk_landing_correction_rate=0.0)
+    # the behaviour broken: the previous gait, the swing foot lifted 2 cm (it scuffs and lands late), no
+    # landing correction (the steps ~1 cm longer than planned) and no sideways lift; measured: RMS error
+    # 0.092 m/s, tilt 0.287 rad
+    m = fast(swing_height=0.02, walk_landing_correction_rate=0.0, sideways_lift=0.0)
     assert m["fell"] or m["rms_speed_error_mps"] > MAX_RMS_SPEED_ERROR or abs(m["mean_speed_mps"] - 0.3) >= 0.03, m
+
+
+# Sideways at 0.15 m/s (the issue's), to either side: 14 s, the speed read from MuJoCo's base over 6-12 s
+SIDEWAYS_MPS, SIDEWAYS_S = 0.15, 14.0
+MAX_SIDEWAYS_SPEED_ERROR = 0.03  # [m/s]
+
+
+@functools.lru_cache(maxsize=None)
+def sideways(vy: float, **settings):
+    log, m = walk.run(SIDEWAYS_S, commands=((0.5, (0.0, 0.0, 0.0)), (2.0, (0.0, vy, 0.0)), (12.0, None)), **settings)
+    t, base = np.asarray(log.t), np.asarray(log.base)
+    i, j = np.searchsorted(t, 6.0), min(np.searchsorted(t, 12.0), len(t) - 1)
+    return m, float((base[j, 1] - base[i, 1]) / (t[j] - t[i])) if j > i else float("nan")
+
+
+@pytest.mark.parametrize("vy", [SIDEWAYS_MPS, -SIDEWAYS_MPS], ids=["left", "right"])
+def test_walks_sideways_at_0_15_mps_to_either_side(vy):
+    # measured: 0.141 m/s to the left and 0.164 m/s to the right over 6-12 s, tilt <= 0.098 rad
+    m, speed = sideways(vy)
+    assert not m["fell"] and m["duration_s"] >= SIDEWAYS_S - 1e-6, m
+    assert abs(speed - vy) <= MAX_SIDEWAYS_SPEED_ERROR, (speed, m)
+
+
+def test_without_the_sideways_lift_it_does_not_walk_sideways_at_0_15_mps():
+    # the behaviour broken: the feet lifted 3 cm as walking forward; the body's roll with the step brings the
+    # swing sole down on the floor mid-swing (measured: falls at 5.6 s after 0.35 m)
+    m, speed = sideways(SIDEWAYS_MPS, sideways_lift=0.0)
+    assert m["fell"] or not abs(speed - SIDEWAYS_MPS) <= MAX_SIDEWAYS_SPEED_ERROR, (speed, m)
 
 
 # A constant 15 N pull forward at the pelvis for 3 s while stepping in place

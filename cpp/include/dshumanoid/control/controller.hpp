@@ -130,6 +130,7 @@ struct GraspControllerSettings {
 ///   servo_damping: 0.0              # joint servo damping on the velocity [N.m.s/rad]: velocity lead (0: off)
 ///   step_time: 0.4                  # Walk: step period [s]
 ///   swing_height: 0.03              # Walk: foot lift [m]
+///   sideways_lift: 0.4              # Walk: the feet lift at least this share of a step's sideways travel 2 |vy| T [m/m]
 ///   walk_speed_limits: [0.3, 0.3, 1.0]  # Walk: |vx|, |vy| [m/s], |yaw rate| [rad/s] the request saturates at
 ///   walk_velocity_rate: [0.5, 1.0, 2.0]  # Walk: first-order approach of the request [1/s]
 ///   footstep_feedback: true         # Walk: time-projection footstep feedback

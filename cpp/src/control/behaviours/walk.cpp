@@ -94,6 +94,8 @@ WalkBehaviour::WalkBehaviour(const WalkParameters& parameters, const ThreeLpPara
   require(std::isfinite(dt) && dt > 0.0, "dt", "> 0 [s]", dt);
   require(std::isfinite(p_.swing_height) && p_.swing_height >= 0.0 && p_.swing_height <= 0.2, "swing_height",
           "in [0, 0.2] [m]", p_.swing_height);
+  require(std::isfinite(p_.sideways_lift) && p_.sideways_lift >= 0.0 && p_.sideways_lift <= 1.0, "sideways_lift",
+          "in [0, 1] [m/m]", p_.sideways_lift);
   for (int i = 0; i < 3; ++i) {
     require(std::isfinite(p_.speed_limits[i]) && p_.speed_limits[i] >= 0.0 && p_.speed_limits[i] <= 2.0,
             "speed_limits[" + std::to_string(i) + "]", "in [0, 2] [m/s or rad/s]", p_.speed_limits[i]);
@@ -167,6 +169,7 @@ void WalkBehaviour::start(double t, const std::array<Eigen::Vector3d, 2>& foot, 
   stop_requested_ = false;
   state_start_ = t;
   amplitude_start_ = 0.0;
+  lift_height_ = p_.swing_height;
   side_ = 1;  // the left foot swings first: the right one is the stance foot
   out_.stance = 1;
   stance_ = foot[1];
@@ -291,6 +294,7 @@ void WalkBehaviour::begin_step(double t0, const WalkMeasurement& m) {
     if (target[i] == 0.0 && std::abs(out_.velocity[i]) < kStopSpeed) out_.velocity[i] = 0.0;
   }
   landing_yaw_ = yaw_ + out_.velocity.z() * p_.step_time;
+  lift_height_ = std::max(p_.swing_height, p_.sideways_lift * 2.0 * std::abs(out_.velocity.y()) * p_.step_time);
   liftoff_ = rot2(yaw_).transpose() * (old_stance - stance_).head<2>();
   swing_offset_ = liftoff_ - Eigen::Vector2d(0.0, side_ * width_);
   swing_offset_velocity_.setZero();
@@ -398,7 +402,7 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
   swing_offset_velocity_ = dw * (out_.landing_offset - (liftoff_ - path0));
   out_.landing_correction = out_.swing_lifted ? landing_correction_[swing] : Eigen::Vector2d::Zero();
   out_.foot[swing].head<2>() = stance_.head<2>() + R * (swing_rel - w * out_.landing_correction);
-  out_.foot[swing].z() = stance_.z() + (out_.swing_lifted ? p_.swing_height * lift(ph) : 0.0);
+  out_.foot[swing].z() = stance_.z() + (out_.swing_lifted ? lift_height_ * lift(ph) : 0.0);
   const double swing_yaw = liftoff_yaw_ + w * (landing_yaw_ - heading0_ - liftoff_yaw_);
   out_.foot_q[swing] = quat_normalize(quat_multiply(yaw_quat(swing_yaw), foot_q0_[swing]));
   out_.foot[stance] = stance_;

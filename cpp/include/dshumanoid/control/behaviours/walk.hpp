@@ -37,6 +37,10 @@ namespace dshumanoid {
 struct WalkParameters {
   double step_time = 0.4;        // T [s] (the reference's 2.5 Hz)
   double swing_height = 0.03;    // foot lift [m] (at 0.02 the feet scuffed and landed late above ~0.25 m/s)
+  // Walking sideways the body rolls with the step and a 3 cm lift brought the sole down on the floor
+  // mid-swing (from ~0.1 m/s; it fell at 0.15 m/s): the feet lift at least this share of the step's
+  // sideways travel 2 |vy| T [m/m] (0.4: 4.8 cm at 0.15 m/s; below 0.094 m/s swing_height is the larger).
+  double sideways_lift = 0.4;
   Eigen::Vector3d speed_limits{0.3, 0.3, 1.0};  // |vx|, |vy| [m/s], |yaw rate| [rad/s] (the reference's sim)
   Eigen::Vector3d velocity_rate{0.5, 1.0, 2.0};  // first-order approach of the request (vx, vy, yaw rate) [1/s]
   bool footstep_feedback = true;       // time-projection footstep feedback on
@@ -159,6 +163,7 @@ class WalkBehaviour {
   Eigen::Vector3d requested_ = Eigen::Vector3d::Zero();
   bool stop_requested_ = false;
   double step_start_ = 0.0, state_start_ = 0.0, ground_z_ = 0.0;
+  double lift_height_ = 0.0;  // this step's foot lift [m]
   double yaw_ = 0.0, landing_yaw_ = 0.0;  // the stance foot's and the swing foot's landing heading [rad]
   double heading0_ = 0.0;                  // the robot's heading at start() [rad]
   std::array<double, 2> foot_yaw_{0.0, 0.0};  // each foot's turn since start() [rad]
