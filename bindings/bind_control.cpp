@@ -321,6 +321,13 @@ void bind_control(py::module_& m) {
   def_nested(grasp_settings, "sideways_lift", &GraspControllerSettings::walk, &WalkParameters::sideways_lift,
              "Walk: the feet lift at least this share of a step's sideways travel 2 |vy| T (walking sideways the "
              "body rolls with the step) [m/m] (0.4)");
+  def_nested(grasp_settings, "com_lead", &GraspControllerSettings::walk, &WalkParameters::com_lead,
+             "Walk: the CoM target leads the 3LP's by this times the step's forward velocity [m per m/s = s] (0.05)");
+  def_nested(grasp_settings, "trunk_tilt_gain", &GraspControllerSettings::walk, &WalkParameters::trunk_tilt_gain,
+             "Walk: the pelvis and torso targets turn against the measured base tilt (roll, pitch) by this share [-] (1.0)");
+  def_nested(grasp_settings, "swing_level_gain", &GraspControllerSettings::walk, &WalkParameters::swing_level_gain,
+             "Walk: the swing foot's orientation target turns against the measured base tilt by this share, faded by "
+             "the lift, so its sole stays level [-] (1.0)");
   def_nested(grasp_settings, "walk_speed_limits", &GraspControllerSettings::walk, &WalkParameters::speed_limits,
              "Walk: |vx|, |vy| [m/s] and |yaw rate| [rad/s] a request saturates at (3,) ((0.3, 0.3, 1.0))");
   def_nested(grasp_settings, "walk_velocity_rate", &GraspControllerSettings::walk, &WalkParameters::velocity_rate,
@@ -361,7 +368,7 @@ void bind_control(py::module_& m) {
                        "support_clearance",
                        "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
                        "hold_deadband", "max_pull", "pull_time", "follow_lag", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
-                       "lost_distance", "lost_angle", "place_speed", "place_depth", "place_share", "servo_stiffness", "servo_damping", "step_time", "swing_height", "sideways_lift",
+                       "lost_distance", "lost_angle", "place_speed", "place_depth", "place_share", "servo_stiffness", "servo_damping", "step_time", "swing_height", "sideways_lift", "com_lead", "trunk_tilt_gain", "swing_level_gain",
                        "walk_speed_limits", "walk_velocity_rate", "footstep_feedback", "max_footstep_adjustment",
                        "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate", "feedback_deadband",
                        "walk_compliance", "walk_compliance_deadband",

@@ -474,22 +474,34 @@ void GraspController::stand_task_targets() {
 }
 
 // The Walk behaviour's targets: the stance foot hard, the swing foot soft (both hard once it
-// stopped), the CoM x/y on the 3LP gait, the pelvis, torso and head turned with the walk.
+// stopped), the CoM x/y on the 3LP gait, the pelvis, torso and head turned with the walk; the pelvis, torso
+// and swing foot also turned back against the measured base tilt (trunk_tilt_gain, swing_level_gain).
 void GraspController::walk_task_targets(const WalkOutput& w) {
+  // the measured base's tilt against the command's (controller world): the rotation vector taking the
+  // command's z axis onto the measured one [rad]
+  const Eigen::Matrix3d R_meas = R_w_ * quat_to_matrix(quat_normalize(data_.estimate.q.segment<4>(3)));
+  const Eigen::Matrix3d R_cmd = quat_to_matrix(quat_normalize(q_cmd_.segment<4>(3)));
+  const Eigen::Vector3d zc = R_cmd.col(2), zm = R_meas.col(2);
+  const Eigen::Vector3d axis = zc.cross(zm);
+  const double s = axis.norm();
+  const Eigen::Vector3d tilt = s > 1e-12 ? Eigen::Vector3d(axis / s * std::atan2(s, zc.dot(zm))) : Eigen::Vector3d::Zero();
   for (int f = 0; f < 2; ++f) {
     const int task = f == kLeft ? task_left_foot_ : task_right_foot_;
     const bool hard = !w.swing_lifted || f == w.stance;
     ik_->set_hard(*ik_data_, task, hard);
     ik_->set_weight(*ik_data_, task, hard ? foot_weight_ : swing_weight_);
-    ik_->set_target(*ik_data_, task, w.foot[f], w.foot_q[f]);
+    Quat q = w.foot_q[f];
+    if (!hard) q = quat_normalize(quat_multiply(quat_exp(-0.5 * s_.walk.swing_level_gain * WalkBehaviour::lift(w.phase) * tilt), q));
+    ik_->set_target(*ik_data_, task, w.foot[f], q);
   }
   ik_->set_position_target(*ik_data_, task_com_, Eigen::Vector3d(w.com.x(), w.com.y(), standing_com_.z()));
   const Eigen::Vector3d f0 = standing_forward_;
   walked_yaw_ = w.yaw - std::atan2(f0.y(), f0.x());
   walked_mid_ = 0.5 * (w.foot[kLeft] + w.foot[kRight]);
   const Quat turn = yaw_quat(walked_yaw_);
-  ik_->set_orientation_target(*ik_data_, task_pelvis_, quat_normalize(quat_multiply(turn, standing_orientation_[0])));
-  ik_->set_orientation_target(*ik_data_, task_torso_, quat_normalize(quat_multiply(turn, standing_orientation_[1])));
+  const Quat lean = quat_exp(-0.5 * s_.walk.trunk_tilt_gain * tilt);  // exp of half the rotation vector (eq. 26)
+  ik_->set_orientation_target(*ik_data_, task_pelvis_, quat_normalize(quat_multiply(lean, quat_multiply(turn, standing_orientation_[0]))));
+  ik_->set_orientation_target(*ik_data_, task_torso_, quat_normalize(quat_multiply(lean, quat_multiply(turn, standing_orientation_[1]))));
   ik_->set_orientation_target(*ik_data_, task_head_, quat_normalize(quat_multiply(turn, standing_orientation_[2])));
 }
 
@@ -915,6 +927,9 @@ const std::vector<SettingField>& setting_fields() {
       num("step_time", [](S& s) { return &s.walk.step_time; }, 0.05, 5.0, closed, "[s]"),
       num("swing_height", [](S& s) { return &s.walk.swing_height; }, 0.0, 0.2, closed, "[m]"),
       num("sideways_lift", [](S& s) { return &s.walk.sideways_lift; }, 0.0, 1.0, closed, "[m/m]"),
+      num("com_lead", [](S& s) { return &s.walk.com_lead; }, -1.0, 1.0, closed, "[s]"),
+      num("trunk_tilt_gain", [](S& s) { return &s.walk.trunk_tilt_gain; }, 0.0, 5.0, closed, "[-]"),
+      num("swing_level_gain", [](S& s) { return &s.walk.swing_level_gain; }, 0.0, 5.0, closed, "[-]"),
       vec3("walk_speed_limits", [](S& s) { return &s.walk.speed_limits; }, 0.0, 2.0, closed, "[m/s, m/s, rad/s]"),
       vec3("walk_velocity_rate", [](S& s) { return &s.walk.velocity_rate; }, 0.0, 1000.0, open, "[1/s]"),
       flag("footstep_feedback", [](S& s) { return &s.walk.footstep_feedback; }),

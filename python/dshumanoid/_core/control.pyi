@@ -105,6 +105,12 @@ class GraspControllerSettings:
     """Walk: foot lift [m] (0.03)"""
     sideways_lift: float
     """Walk: the feet lift at least this share of a step's sideways travel 2 |vy| T (walking sideways the body rolls with the step) [m/m] (0.4)"""
+    com_lead: float
+    """Walk: the CoM target leads the 3LP's by this times the step's forward velocity [m per m/s = s] (0.05)"""
+    trunk_tilt_gain: float
+    """Walk: the pelvis and torso targets turn against the measured base tilt (roll, pitch) by this share [-] (1.0)"""
+    swing_level_gain: float
+    """Walk: the swing foot's orientation target turns against the measured base tilt by this share, faded by the lift, so its sole stays level [-] (1.0)"""
     walk_speed_limits: NDArray[np.float64]
     """Walk: |vx|, |vy| [m/s] and |yaw rate| [rad/s] a request saturates at (3,) ((0.3, 0.3, 1.0))"""
     walk_velocity_rate: NDArray[np.float64]

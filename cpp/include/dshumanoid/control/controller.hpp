@@ -131,6 +131,9 @@ struct GraspControllerSettings {
 ///   step_time: 0.4                  # Walk: step period [s]
 ///   swing_height: 0.03              # Walk: foot lift [m]
 ///   sideways_lift: 0.4              # Walk: the feet lift at least this share of a step's sideways travel 2 |vy| T [m/m]
+///   com_lead: 0.05                  # Walk: the CoM target leads the 3LP's by this times the forward velocity [s]
+///   trunk_tilt_gain: 1.0            # Walk: pelvis and torso targets turn against the measured base tilt by this share [-]
+///   swing_level_gain: 1.0           # Walk: the swing foot's target turns against the measured base tilt by this share [-]
 ///   walk_speed_limits: [0.3, 0.3, 1.0]  # Walk: |vx|, |vy| [m/s], |yaw rate| [rad/s] the request saturates at
 ///   walk_velocity_rate: [0.5, 1.0, 2.0]  # Walk: first-order approach of the request [1/s]
 ///   footstep_feedback: true         # Walk: time-projection footstep feedback

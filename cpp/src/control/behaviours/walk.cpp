@@ -94,6 +94,11 @@ WalkBehaviour::WalkBehaviour(const WalkParameters& parameters, const ThreeLpPara
   require(std::isfinite(dt) && dt > 0.0, "dt", "> 0 [s]", dt);
   require(std::isfinite(p_.swing_height) && p_.swing_height >= 0.0 && p_.swing_height <= 0.2, "swing_height",
           "in [0, 0.2] [m]", p_.swing_height);
+  require(std::isfinite(p_.com_lead) && std::abs(p_.com_lead) <= 1.0, "com_lead", "in [-1, 1] [s]", p_.com_lead);
+  require(std::isfinite(p_.trunk_tilt_gain) && p_.trunk_tilt_gain >= 0.0 && p_.trunk_tilt_gain <= 5.0, "trunk_tilt_gain",
+          "in [0, 5]", p_.trunk_tilt_gain);
+  require(std::isfinite(p_.swing_level_gain) && p_.swing_level_gain >= 0.0 && p_.swing_level_gain <= 5.0, "swing_level_gain",
+          "in [0, 5]", p_.swing_level_gain);
   require(std::isfinite(p_.sideways_lift) && p_.sideways_lift >= 0.0 && p_.sideways_lift <= 1.0, "sideways_lift",
           "in [0, 1] [m/m]", p_.sideways_lift);
   for (int i = 0; i < 3; ++i) {
@@ -304,7 +309,7 @@ void WalkBehaviour::begin_step(double t0, const WalkMeasurement& m) {
   const double a = out_.state == WalkState::Stop ? amplitude_start_ * std::max(0.0, 1.0 - (t0 - state_start_) / (p_.stop_steps * p_.step_time))
                                                  : (out_.state == WalkState::Start ? out_.amplitude : 1.0);
   const Eigen::Vector2d c_static = Eigen::Vector2d(0.0, 0.5 * side_ * width_) + com_bias_;
-  com_offset_ = rot2(yaw_).transpose() * (out_.com - stance_.head<2>()) - (c_static + a * (c + com_bias_ - c_static));
+  com_offset_ = rot2(yaw_).transpose() * (out_.com - stance_.head<2>()) - (c_static + a * (c + com_bias_ + Eigen::Vector2d(p_.com_lead * out_.velocity.x(), 0.0) - c_static));
 }
 
 const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
@@ -332,7 +337,7 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
   nominal(ph, side_, v, c, s, cv, sv);
   nominal(0.0, side_, v, c0, s0, cv0, sv0);
   const Eigen::Vector2d c_static = Eigen::Vector2d(0.0, 0.5 * side_ * width_) + com_bias_, s_static(0.0, side_ * width_);
-  const Eigen::Vector2d com_nom = c_static + a * (c + com_bias_ - c_static), com_v_nom = a * cv;
+  const Eigen::Vector2d com_nom = c_static + a * (c + com_bias_ + Eigen::Vector2d(p_.com_lead * v.x(), 0.0) - c_static), com_v_nom = a * cv;
   const Eigen::Vector2d path = s_static + a * (s - s_static), path0 = s_static + a * (s0 - s_static);
 
   // footstep feedback from the measured CoM relative to the measured stance sole

@@ -41,6 +41,17 @@ struct WalkParameters {
   // mid-swing (from ~0.1 m/s; it fell at 0.15 m/s): the feet lift at least this share of the step's
   // sideways travel 2 |vy| T [m/m] (0.4: 4.8 cm at 0.15 m/s; below 0.094 m/s swing_height is the larger).
   double sideways_lift = 0.4;
+  // The CoM target leads the 3LP's by this times the step's forward velocity [m per m/s = s] (the original's
+  // CoM shift: 0.03 m per m/s). Without it, at 0.4 m/s the body fell 5 cm behind the plan and leaned back;
+  // sideways a lead hurt (0.15 m/s fell at 8 s with 0.04), so forward only.
+  double com_lead = 0.05;
+  // The body rocks on its compliant servos (base pitch +-0.1-0.2 rad at 0.4 m/s, MuJoCo) while the IK holds
+  // its own kinematics level. Walking, the controller turns the pelvis and torso targets against the
+  // measured base tilt (roll, pitch) by this share (the original's "damper" on the torso pitch error) ...
+  double trunk_tilt_gain = 1.0;
+  // ... and the swing foot's orientation target by this share, faded by the lift profile, so the swing sole
+  // stays level as the body tilts (the original counter-rotates the measured foot tilt).
+  double swing_level_gain = 1.0;
   Eigen::Vector3d speed_limits{0.3, 0.3, 1.0};  // |vx|, |vy| [m/s], |yaw rate| [rad/s] (the reference's sim)
   Eigen::Vector3d velocity_rate{0.5, 1.0, 2.0};  // first-order approach of the request (vx, vy, yaw rate) [1/s]
   bool footstep_feedback = true;       // time-projection footstep feedback on
