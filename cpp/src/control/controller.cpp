@@ -44,6 +44,9 @@ const char* to_string(CommandStatus status) {
 
 namespace {
 
+// a walking IK step whose hard tasks are this close to their targets is taken [m or rad]
+constexpr double kWalkRecovery = 0.05;
+
 using Controller = GraspController;
 // Wrist F/T bias: re-taken while idle with the hands this close to standing (tau_x), low-passed
 // with this time constant [s] so a brief touch does not become the new zero.
@@ -750,6 +753,13 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
     // 6. whole-body IK from the previous command
     const IkResult& res = ik_->solve(*ik_data_, q_cmd_, q_new_);
     bool ok = res.status != IkStatus::Failed && res.hard_residual < 1e-3 && q_new_.allFinite();
+    // walking, a held command (a collision) leaves the feet behind targets that went on, and one Gauss-Newton
+    // step does not close that to 1e-3: refusing every such step froze the swing foot in the air until the
+    // robot fell (a 5 N.s push, MuJoCo). A step within kWalkRecovery of the hard targets is taken (collision
+    // checked below), so the command catches up over a few ticks.
+    if (!ok && data_.locomotion == Locomotion::Walk && res.status != IkStatus::Failed && q_new_.allFinite() &&
+        res.hard_residual < kWalkRecovery)
+      ok = true;
     data_.ik_failed = !ok;
     lap(kIk);
     // 7. gate: self-collision of the result, on the kinematics the IK left at it (no second FK)

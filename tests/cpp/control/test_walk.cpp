@@ -302,6 +302,34 @@ TEST(WalkBehaviour, SidewaysTheFeetLiftAShareOfTheStepsSidewaysTravel) {
   EXPECT_GT(top, p.swing_height + 0.015) << "the default lifts a 0.15 m/s sideways step ~2 cm higher";
 }
 
+TEST(WalkBehaviour, TheComTargetLeadsThe3LpsByComLeadTimesTheForwardVelocity) {
+  WalkParameters lead, none;
+  for (WalkParameters* p : {&lead, &none}) {  // the plan alone: the request at once, nothing fed back
+    p->velocity_rate = Eigen::Vector3d(1000.0, 1000.0, 1000.0);
+    p->footstep_feedback = false;
+    p->compliance = 0.0;
+    p->landing_correction_rate = 0.0;
+  }
+  none.com_lead = 0.0;
+  ASSERT_GT(lead.com_lead, 0.0);
+  WalkBehaviour a(lead, ThreeLpParameters::paper_icub(), kDt, kWidth), b(none, ThreeLpParameters::paper_icub(), kDt, kWidth);
+  const double vx = 0.2;
+  Follower fa, fb;
+  WalkRun ra, rb;
+  for (WalkBehaviour* w : {&a, &b}) {
+    w->request(Eigen::Vector3d(vx, 0.0, 0.0));
+    w->start(0.0, standing_feet(), kFlat, 0.0, Eigen::Vector3d::Zero());
+  }
+  tick(a, fa, 0.0, 4.0, ra, [](double) {});
+  tick(b, fb, 0.0, 4.0, rb, [](double) {});
+  // the same steps; each step's CoM target ahead by the lead
+  const WalkOutput &oa = ra.out.back(), &ob = rb.out.back();
+  ASSERT_EQ(oa.steps, ob.steps);
+  EXPECT_NEAR((oa.foot[oa.stance] - ob.foot[ob.stance]).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(oa.com.x() - ob.com.x(), lead.com_lead * vx, 1e-9);
+  EXPECT_NEAR(oa.com.y() - ob.com.y(), 0.0, 1e-9) << "forward only";
+}
+
 TEST(WalkBehaviour, RequestsSaturateAndBadInputIsRefused) {
   WalkBehaviour w(WalkParameters{}, ThreeLpParameters::paper_icub(), kDt, kWidth);
   w.request(Eigen::Vector3d(2.0, -2.0, 5.0));
@@ -311,6 +339,10 @@ TEST(WalkBehaviour, RequestsSaturateAndBadInputIsRefused) {
   bad.swing_height = -0.01;
   expect_error([&] { WalkBehaviour(bad, ThreeLpParameters::paper_icub(), kDt, kWidth); },
                {"WalkParameters.swing_height must be in [0, 0.2] [m], got -0.01"});
+  bad = WalkParameters{};
+  bad.trunk_tilt_gain = -1.0;
+  expect_error([&] { WalkBehaviour(bad, ThreeLpParameters::paper_icub(), kDt, kWidth); },
+               {"WalkParameters.trunk_tilt_gain must be in [0, 5], got -1"});
   bad = WalkParameters{};
   bad.sideways_lift = NAN;
   expect_error([&] { WalkBehaviour(bad, ThreeLpParameters::paper_icub(), kDt, kWidth); },

@@ -88,11 +88,12 @@ def test_a_5_Ns_sideways_push_while_stepping_is_survived(case):
 
 def test_the_footstep_feedback_keeps_the_robot_upright_after_a_7_5_Ns_push():
     # 5 and 7.5 N.s sideways pushes are now survived with the feedback off too; what the feedback still
-    # does is to step under the push: the peak tilt after a 7.5 N.s push to the right at 5.0 s is 0.093 rad
-    # with it and 0.169 rad without (measured); the twin is the run without it
+    # does is to step under the push: the peak tilt after a 7.5 N.s push to the right at 5.0 s is 0.085 rad
+    # with it and 0.202 rad without (measured); the twin is the run without it. Both with the trunk upright
+    # against the tilt off (trunk_tilt_gain 0): it holds the base within 0.034 rad either way
     push = ((5.0, (0.0, -75.0, 0.0), 0.1),)
-    on = walk.run(10.0, commands=IN_PLACE, pushes=push)[1]
-    off = walk.run(10.0, commands=IN_PLACE, pushes=push, footstep_feedback=False)[1]
+    on = walk.run(10.0, commands=IN_PLACE, pushes=push, trunk_tilt_gain=0.0)[1]
+    off = walk.run(10.0, commands=IN_PLACE, pushes=push, footstep_feedback=False, trunk_tilt_gain=0.0)[1]
     assert not on["fell"] and on["duration_s"] >= 10.0 - 1e-6, on
     assert on["max_tilt_rad"] < 0.75 * off["max_tilt_rad"], (on["max_tilt_rad"], off["max_tilt_rad"])
 
@@ -133,11 +134,46 @@ def test_walks_forward_at_0_3_mps_with_a_small_speed_error():
     assert m["rms_speed_error_mps"] <= MAX_RMS_SPEED_ERROR and abs(m["mean_speed_mps"] - 0.3) < 0.03, m
 
 
+NO_TILT_ANSWERS = dict(com_lead=0.0, trunk_tilt_gain=0.0, swing_level_gain=0.0)
+
+
+def test_walking_at_0_3_mps_the_trunk_turned_against_the_tilt_keeps_the_base_upright():
+    # measured: tilt <= 0.030 rad; 0.057 rad without the trunk and swing foot answers (the twin)
+    on, off = fast(), fast(trunk_tilt_gain=0.0, swing_level_gain=0.0)
+    assert not on["fell"] and on["max_tilt_rad"] < 0.75 * off["max_tilt_rad"], (on["max_tilt_rad"], off["max_tilt_rad"])
+
+
+# Forward at 0.4 m/s for 30 s (9.3 m after the approach; the RMS speed error <= 0.05 m/s over 10 m is not
+# met: 0.081 m/s measured, `python scripts/walk_quality.py forward-0.4`)
+FASTER = ((0.5, (0.0, 0.0, 0.0)), (2.0, (0.4, 0.0, 0.0)))
+FASTER_S = 32.0
+MIN_FASTER_MPS = 0.33
+
+
+@functools.lru_cache(maxsize=None)
+def faster(**settings):
+    return walk.run(FASTER_S, commands=FASTER, walk_speed_limits=np.array([0.4, 0.3, 1.0]), **settings)[1]
+
+
+def test_walks_forward_at_0_4_mps_for_30_s_without_a_fall():
+    # measured: mean 0.358 m/s after the approach, RMS speed error 0.081 m/s, tilt <= 0.096 rad, 77 steps
+    m = faster()
+    assert not m["fell"] and m["duration_s"] >= FASTER_S - 1e-6, m
+    assert m["mean_speed_mps"] >= MIN_FASTER_MPS, m
+
+
+def test_without_the_com_lead_it_does_not_walk_at_0_4_mps():
+    # the behaviour broken: the CoM target on the 3LP's (com_lead 0); measured: the body lags the plan, leans
+    # and falls at 8 s
+    m = faster(com_lead=0.0)
+    assert m["fell"] or m["mean_speed_mps"] < MIN_FASTER_MPS, m
+
+
 def test_with_the_previous_gait_it_does_not_walk_at_0_3_mps():
     # the behaviour broken: the previous gait, the swing foot lifted 2 cm (it scuffs and lands late), no
-    # landing correction (the steps ~1 cm longer than planned) and no sideways lift; measured: RMS error
-    # 0.092 m/s, tilt 0.287 rad
-    m = fast(swing_height=0.02, walk_landing_correction_rate=0.0, sideways_lift=0.0)
+    # landing correction (the steps ~1 cm longer than planned), no sideways lift and none of the tilt answers;
+    # measured: RMS error 0.092 m/s, mean 0.227 m/s, tilt 0.287 rad
+    m = fast(swing_height=0.02, walk_landing_correction_rate=0.0, sideways_lift=0.0, **NO_TILT_ANSWERS)
     assert m["fell"] or m["rms_speed_error_mps"] > MAX_RMS_SPEED_ERROR or abs(m["mean_speed_mps"] - 0.3) >= 0.03, m
 
 

@@ -55,12 +55,17 @@ def test_guided_walk_follows_the_person():
     assert m["lag_s"] <= guided_walk.MAX_LAG_S and m["success"], m
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the issue's path (3 m, two turns) is followed through both turns "
-                                       "(lag 0.82 s) and the robot falls at 32.9 s, 2.87 m along it (tilt > 0.3 rad) "
-                                       "(docs/walking.md, guided walking)")
 def test_guided_walk_follows_the_person_along_the_issues_path():
+    # measured: 2.93 of 3 m through both turns, lag 0.70 s, tilt <= 0.172 rad, no fall
     m = guided_walk.run()[1]
     assert not m["fell"] and m["success"] and m["lag_s"] <= guided_walk.MAX_LAG_S, m
+
+
+def test_without_the_tilt_answers_it_falls_on_the_issues_path():
+    # the behaviour broken: no CoM lead and neither trunk nor swing foot turned against the measured tilt
+    # (session 15's walk); measured: falls at 32.9 s, 2.87 m along
+    m = guided_walk.run(com_lead=0.0, trunk_tilt_gain=0.0, swing_level_gain=0.0)[1]
+    assert m["fell"] or not m["success"], m
 
 
 def test_guided_walk_with_gain_zero_does_not_follow():
