@@ -487,7 +487,10 @@ void GraspController::walk_task_targets(const WalkOutput& w) {
   const Eigen::Vector3d zc = R_cmd.col(2), zm = R_meas.col(2);
   const Eigen::Vector3d axis = zc.cross(zm);
   const double s = axis.norm();
-  const Eigen::Vector3d tilt = s > 1e-12 ? Eigen::Vector3d(axis / s * std::atan2(s, zc.dot(zm))) : Eigen::Vector3d::Zero();
+  // not while carrying (Lift, Hold, Place): campaigns at seed 7 with them on while carrying: walk-to-grasp 21 of 40
+  // (25 with this rule), follow-person 17 of 20 (20 with it)
+  const bool answer = !carrying(data_.manipulation);
+  const Eigen::Vector3d tilt = answer && s > 1e-12 ? Eigen::Vector3d(axis / s * std::atan2(s, zc.dot(zm))) : Eigen::Vector3d::Zero();
   for (int f = 0; f < 2; ++f) {
     const int task = f == kLeft ? task_left_foot_ : task_right_foot_;
     const bool hard = !w.swing_lifted || f == w.stance;
