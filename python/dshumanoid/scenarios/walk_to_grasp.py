@@ -61,7 +61,7 @@ WALK_TO = dict(gain=0.5, heading_gain=1.0, heading_tolerance=0.08, max_speed=0.1
 # 0.5 rad/s turn and the box in the hands, tipped the robot over (sideways 0.15 m/s fell alone then: docs/walking.md);
 # turns at most 0.3 rad/s: at 0.5 rad/s the test's carry fell in its turn (with the slip check on the sensors' base);
 # the walk's tilt answers off (com_lead, trunk_tilt_gain, swing_level_gain: docs/walking.md, "The body's tilt
-# answered"): campaign seed 7, 40 trials: 21 of 40 with them, 25 with them off while carrying, 31 without
+# answered"): campaign seed 7, 40 trials: 21 of 40 with them, 25-27 with them off while carrying, 31 without
 SETTINGS = dict(walk_velocity_rate=(2.0, 2.0, 2.0), walk_speed_limits=(0.15, 0.05, 0.3), com_lead=0.0, trunk_tilt_gain=0.0,
                 swing_level_gain=0.0)
 DEMO_S = 70.0
