@@ -164,8 +164,15 @@ def test_walks_forward_at_0_4_mps_for_30_s_without_a_fall():
 
 def test_without_the_com_lead_it_does_not_walk_at_0_4_mps():
     # the behaviour broken: the CoM target on the 3LP's (com_lead 0); measured: the body lags the plan, leans
-    # and falls at 8 s
+    # and falls at 7.3 s
     m = faster(com_lead=0.0)
+    assert m["fell"] or m["mean_speed_mps"] < MIN_FASTER_MPS, m
+
+
+def test_without_the_swing_foot_levelled_it_does_not_keep_up_0_4_mps():
+    # the behaviour broken: the swing foot's target not turned against the base's tilt (swing_level_gain 0);
+    # measured: no fall, but 0.297 m/s and tilt 0.182 rad (the trunk answer alone off: 0.359 m/s, tilt 0.254 rad)
+    m = faster(swing_level_gain=0.0)
     assert m["fell"] or m["mean_speed_mps"] < MIN_FASTER_MPS, m
 
 
