@@ -481,16 +481,16 @@ void GraspController::stand_task_targets() {
 // and swing foot also turned back against the measured base tilt (trunk_tilt_gain, swing_level_gain).
 void GraspController::walk_task_targets(const WalkOutput& w) {
   // the measured base's tilt against the command's (controller world): the rotation vector taking the
-  // command's z axis onto the measured one [rad]
-  const Eigen::Matrix3d R_meas = R_w_ * quat_to_matrix(quat_normalize(data_.estimate.q.segment<4>(3)));
-  const Eigen::Matrix3d R_cmd = quat_to_matrix(quat_normalize(q_cmd_.segment<4>(3)));
-  const Eigen::Vector3d zc = R_cmd.col(2), zm = R_meas.col(2);
-  const Eigen::Vector3d axis = zc.cross(zm);
-  const double s = axis.norm();
-  // not while carrying (Lift, Hold, Place): campaigns at seed 7 with them on while carrying: walk-to-grasp 21 of 40
-  // (25 with this rule), follow-person 17 of 20 (20 with it)
-  const bool answer = !carrying(data_.manipulation);
-  const Eigen::Vector3d tilt = answer && s > 1e-12 ? Eigen::Vector3d(axis / s * std::atan2(s, zc.dot(zm))) : Eigen::Vector3d::Zero();
+  // command's z axis onto the measured one [rad]; zero while carrying (Lift, Hold, Place): campaigns at seed 7
+  // with it on while carrying: walk-to-grasp 21 of 40 (25 with this rule), follow-person 17 of 20 (20 with it)
+  Eigen::Vector3d tilt = Eigen::Vector3d::Zero();
+  if (!carrying(data_.manipulation)) {
+    const Eigen::Vector3d zc = quat_to_matrix(quat_normalize(q_cmd_.segment<4>(3))).col(2);
+    const Eigen::Vector3d zm = R_w_ * quat_to_matrix(quat_normalize(data_.estimate.q.segment<4>(3))).col(2);
+    const Eigen::Vector3d axis = zc.cross(zm);
+    const double s = axis.norm();
+    if (s > 1e-12) tilt = axis / s * std::atan2(s, zc.dot(zm));
+  }
   for (int f = 0; f < 2; ++f) {
     const int task = f == kLeft ? task_left_foot_ : task_right_foot_;
     const bool hard = !w.swing_lifted || f == w.stance;
@@ -755,14 +755,12 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
 
     // 6. whole-body IK from the previous command
     const IkResult& res = ik_->solve(*ik_data_, q_cmd_, q_new_);
-    bool ok = res.status != IkStatus::Failed && res.hard_residual < 1e-3 && q_new_.allFinite();
     // walking, a held command (a collision) leaves the feet behind targets that went on, and one Gauss-Newton
     // step does not close that to 1e-3: refusing every such step froze the swing foot in the air until the
     // robot fell (a 5 N.s push, MuJoCo). A step within kWalkRecovery of the hard targets is taken (collision
     // checked below), so the command catches up over a few ticks.
-    if (!ok && data_.locomotion == Locomotion::Walk && res.status != IkStatus::Failed && q_new_.allFinite() &&
-        res.hard_residual < kWalkRecovery)
-      ok = true;
+    const double hard_tolerance = data_.locomotion == Locomotion::Walk ? kWalkRecovery : 1e-3;
+    bool ok = res.status != IkStatus::Failed && res.hard_residual < hard_tolerance && q_new_.allFinite();
     data_.ik_failed = !ok;
     lap(kIk);
     // 7. gate: self-collision of the result, on the kinematics the IK left at it (no second FK)

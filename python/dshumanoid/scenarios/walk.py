@@ -49,7 +49,6 @@ class Log:
     com: list = field(default_factory=list)           # simulated CoM [m]
     contact: list = field(default_factory=list)       # (left, right) feet on the floor (MuJoCo)
     foot_force: list = field(default_factory=list)    # (left, right) floor normal force [N]
-    foot_tilt: list = field(default_factory=list)     # (left, right) soles' tilt from level, MuJoCo [rad]
     walk_state: list = field(default_factory=list)    # the controller's, for the plots only
     stance: list = field(default_factory=list)
     adjustment: list = field(default_factory=list)    # footstep feedback K e applied [m]
@@ -69,14 +68,6 @@ class FootContacts:
         self.floor = m.geom("floor").id
         self.feet = [{m.body(b).id for b in (f"{s}_foot", f"{s}_ankle_2") if _has_body(m, b)} for s in ("l", "r")]
         self._f6 = np.zeros(6)
-        # each sole's up direction in its foot body's frame, from the pose it stands in (the feet start level)
-        self.sole_body = [m.body(f"{s}_foot").id for s in ("l", "r")]
-        self._up = [self.d.xmat[b].reshape(3, 3).T @ np.array([0.0, 0.0, 1.0]) for b in self.sole_body]
-
-    def tilt(self) -> np.ndarray:
-        """Each sole's tilt from level [rad] (left, right): the angle between its up direction and the world's."""
-        return np.array([math.acos(max(-1.0, min(1.0, float((self.d.xmat[b].reshape(3, 3) @ u)[2]))))
-                         for b, u in zip(self.sole_body, self._up)])
 
     def read(self) -> np.ndarray:
         import mujoco
@@ -160,7 +151,6 @@ def run(duration: float = 10.0, *, commands: Sequence = ((0.5, (0.0, 0.0, 0.0)),
         log.heading.append(math.atan2(f_dir[1], f_dir[0]))
         log.com.append(backend.robot_com())
         log.foot_force.append(f)
-        log.foot_tilt.append(feet.tilt())
         log.contact.append(f > CONTACT_N)
         log.walk_state.append(info["walk_state"])
         log.stance.append(info["stance"])

@@ -325,13 +325,14 @@ class Mission:
             # stepped away once the hands have drawn back from the box (or after HANDS_CLEAR[1]): stepping back at
             # once, the sway brought an opening hand back against the box's side, which dragged it off the table's
             # edge (campaign seed 7, trial 10)
-            hands = np.asarray(i["measured_hand_pos"])
-            clear = bool(np.all(np.linalg.norm(hands - box_x, axis=1) > HANDS_CLEAR[0]))
-            if phase == "idle" and self.let_go is None:
-                self.let_go = t
-            if phase == "idle" and (clear or t - self.let_go >= HANDS_CLEAR[1]):
-                c.request_walk(WALK_AWAY[0], 0.0, 0.0)
-                self._enter(t, "walk_away")
+            if phase == "idle":
+                if self.let_go is None:
+                    self.let_go = t
+                hands = np.asarray(i["measured_hand_pos"])
+                clear = bool(np.all(np.linalg.norm(hands - box_x, axis=1) > HANDS_CLEAR[0]))
+                if clear or t - self.let_go >= HANDS_CLEAR[1]:
+                    c.request_walk(WALK_AWAY[0], 0.0, 0.0)
+                    self._enter(t, "walk_away")
         elif self.state == "walk_away":
             if t - self.since >= WALK_AWAY[1]:
                 c.request_stop()

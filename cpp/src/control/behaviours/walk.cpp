@@ -161,6 +161,11 @@ void WalkBehaviour::nominal(double phase, int side, const Eigen::Vector2d& v, Ei
   swing_velocity = r.segment<2>(6).transpose();
 }
 
+Eigen::Vector2d WalkBehaviour::com_target(const Eigen::Vector2d& c, double a) const {
+  const Eigen::Vector2d c_static = Eigen::Vector2d(0.0, 0.5 * side_ * width_) + com_bias_;
+  return c_static + a * (c + com_bias_ + Eigen::Vector2d(p_.com_lead * out_.velocity.x(), 0.0) - c_static);
+}
+
 void WalkBehaviour::start(double t, const std::array<Eigen::Vector3d, 2>& foot, const std::array<Quat, 2>& foot_q,
                           double heading, const Eigen::Vector3d& com) {
   out_ = WalkOutput{};
@@ -308,8 +313,7 @@ void WalkBehaviour::begin_step(double t0, const WalkMeasurement& m) {
   nominal(0.0, side_, out_.velocity.head<2>(), c, s, cv, sv);
   const double a = out_.state == WalkState::Stop ? amplitude_start_ * std::max(0.0, 1.0 - (t0 - state_start_) / (p_.stop_steps * p_.step_time))
                                                  : (out_.state == WalkState::Start ? out_.amplitude : 1.0);
-  const Eigen::Vector2d c_static = Eigen::Vector2d(0.0, 0.5 * side_ * width_) + com_bias_;
-  com_offset_ = rot2(yaw_).transpose() * (out_.com - stance_.head<2>()) - (c_static + a * (c + com_bias_ + Eigen::Vector2d(p_.com_lead * out_.velocity.x(), 0.0) - c_static));
+  com_offset_ = rot2(yaw_).transpose() * (out_.com - stance_.head<2>()) - com_target(c, a);
 }
 
 const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
@@ -336,8 +340,8 @@ const WalkOutput& WalkBehaviour::update(double t, const WalkMeasurement& m) {
   const Eigen::Vector2d v = out_.velocity.head<2>();
   nominal(ph, side_, v, c, s, cv, sv);
   nominal(0.0, side_, v, c0, s0, cv0, sv0);
-  const Eigen::Vector2d c_static = Eigen::Vector2d(0.0, 0.5 * side_ * width_) + com_bias_, s_static(0.0, side_ * width_);
-  const Eigen::Vector2d com_nom = c_static + a * (c + com_bias_ + Eigen::Vector2d(p_.com_lead * v.x(), 0.0) - c_static), com_v_nom = a * cv;
+  const Eigen::Vector2d s_static(0.0, side_ * width_);
+  const Eigen::Vector2d com_nom = com_target(c, a), com_v_nom = a * cv;
   const Eigen::Vector2d path = s_static + a * (s - s_static), path0 = s_static + a * (s0 - s_static);
 
   // footstep feedback from the measured CoM relative to the measured stance sole

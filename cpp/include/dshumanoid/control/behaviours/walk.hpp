@@ -162,6 +162,9 @@ class WalkBehaviour {
 
  private:
   void begin_step(double t, const WalkMeasurement& measured);
+  // The CoM target relative to the stance foot for the nominal 3LP CoM c at sway amplitude a: from standing
+  // (between the feet) toward c, with the standing offset and the forward lead (com_lead x this step's vx).
+  Eigen::Vector2d com_target(const Eigen::Vector2d& c, double a) const;
   WalkParameters p_;
   ThreeLp model_;
   TimeProjection projection_;
