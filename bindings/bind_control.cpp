@@ -302,6 +302,10 @@ void bind_control(py::module_& m) {
              "Place: at most this far below where it began, then it lets go [m]");
   def_nested(grasp_settings, "place_share", &GraspControllerSettings::hold, &HoldParameters::place_share,
              "Place: set down once a support carries this share of the held (vertical) load [-]");
+  def_nested(grasp_settings, "place_reach", &GraspControllerSettings::hold, &HoldParameters::place_reach,
+             "Place at a point (request_place(at)): the object moved level toward it at most this far [m]");
+  def_nested(grasp_settings, "place_level_rate", &GraspControllerSettings::hold, &HoldParameters::place_level_rate,
+             "Place turns the object's tilt (its axis nearest the vertical) back first, at this rate (0: not) [rad/s]");
   def_nested(grasp_settings, "slip_distance", &GraspControllerSettings::hold, &HoldParameters::slip_distance,
              "object motion relative to the measured hands that raises the squeeze [m]");
   def_nested(grasp_settings, "slip_gain", &GraspControllerSettings::hold, &HoldParameters::slip_gain,
@@ -368,7 +372,7 @@ void bind_control(py::module_& m) {
                        "support_clearance",
                        "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
                        "hold_deadband", "max_pull", "pull_time", "follow_lag", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
-                       "lost_distance", "lost_angle", "place_speed", "place_depth", "place_share", "servo_stiffness", "servo_damping", "step_time", "swing_height", "sideways_lift", "com_lead", "trunk_tilt_gain", "swing_level_gain",
+                       "lost_distance", "lost_angle", "place_speed", "place_depth", "place_share", "place_reach", "place_level_rate", "servo_stiffness", "servo_damping", "step_time", "swing_height", "sideways_lift", "com_lead", "trunk_tilt_gain", "swing_level_gain",
                        "walk_speed_limits", "walk_velocity_rate", "footstep_feedback", "max_footstep_adjustment",
                        "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate", "feedback_deadband",
                        "walk_compliance", "walk_compliance_deadband",
@@ -573,12 +577,15 @@ void bind_control(py::module_& m) {
         c.request_release();
       }, "Ask to let go: approach returns to idle, grasp, lift and hold go to release (the hands open); "
           "cleared on entering idle or release.")
-      .def("request_place", [](GraspController& c) {
+      .def("request_place", [](GraspController& c, std::optional<Eigen::Vector2d> at) {
         check_not_in_use(&c, "GraspController");
-        c.request_place();
-      }, "Set the held object down: from hold (standing) the hands go down at settings.place_speed until a\n"
+        if (at) c.request_place(Eigen::Vector3d(at->x(), at->y(), 0.0));
+        else c.request_place();
+      }, py::arg("at") = py::none(),
+          "Set the held object down: from hold (standing) the hands go down at settings.place_speed until a\n"
           "support carries settings.place_share of the load they held (or settings.place_depth), then release.\n"
-          "Cleared on entering release or idle.")
+          "at: (2,) x, y [m] in the sensors' world (as ControllerInput.object_pos): first the object moves level\n"
+          "toward it, at most settings.place_reach. ValueError when not finite. Cleared on entering release or idle.")
       .def("request_walk", [](GraspController& c, double vx, double vy, double yaw_rate) {
         check_not_in_use(&c, "GraspController");
         c.request_walk(vx, vy, yaw_rate);
@@ -724,6 +731,9 @@ void bind_control(py::module_& m) {
             d["object_taken"] = i.grasp.object_taken;
             d["place_descent"] = i.grasp.place_descent;
             d["placed"] = i.grasp.placed;
+            d["place_shift"] = arr(i.grasp.place_shift);
+            d["place_level"] = arr(i.grasp.place_level);
+            d["place_requested"] = i.place_requested;
             d["grasp_failed"] = i.grasp_failed;
             d["handed_over"] = i.handed_over;
             d["set_down"] = i.set_down;

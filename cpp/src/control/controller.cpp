@@ -303,6 +303,7 @@ GraspController::~GraspController() = default;
 void GraspController::reset() {
   initialised_ = false;
   last_check_ = -1e9;
+  carry_reach_ = CarryReachLatch{};
   check_pending_ = false;
   q_cmd_ = q_standing_;
   out_.time = 0.0;
@@ -338,6 +339,16 @@ void GraspController::request_walk(double vx, double vy, double yaw_rate) {
   walk_->request(Eigen::Vector3d(vx, vy, yaw_rate));  // checks finiteness first: nothing changes on error
   walk_command_->clear();
   data_.walk_requested = true;
+}
+
+void GraspController::request_place(const Eigen::Vector3d& at) {
+  for (int k = 0; k < 3; ++k)
+    if (!std::isfinite(at[k]))
+      throw std::invalid_argument("request_place: at[" + std::to_string(k) + "] = " + std::to_string(at[k]) +
+                                  " is not finite");
+  data_.place_requested = true;
+  data_.place_at_given = true;
+  data_.place_at = at;
 }
 
 void GraspController::request_stop() {
@@ -461,7 +472,11 @@ void GraspController::on_transition(int region, int from, int to) {
       data_.grasp_failed = true;
   }
   if (to == kLift) data_.lift_requested = false;
-  if (to == kIdle || to == kRelease) data_.release_requested = data_.place_requested = false;
+  if (to == kIdle || to == kRelease) data_.release_requested = data_.place_requested = data_.place_at_given = false;
+  if (to == kPlace) {  // the point in the controller's world now (standing: no relocalisation until Place ends)
+    const Eigen::Vector3d at = R_w_ * data_.place_at + p_w_;
+    grasp_->set_place_point(data_.place_at_given ? &at : nullptr);
+  }
   grasp_->enter(data_.manipulation, data_.time);
 }
 
@@ -697,7 +712,8 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       // pulled against the chest was let go of; a squeezed one released for one check's collision)
       const Manipulation m = data_.manipulation;
       const bool hands_on = m == Manipulation::Grasp || carrying(m);
-      data_.reachable = hands && r.balanced && (r.collision_free || hands_on);
+      data_.reachable = carry_reach_.update(hands && r.balanced && (r.collision_free || hands_on), carrying(m),
+                                            data_.reachable, t);
     } else if (t - last_check_ >= s_.check_period - 1e-9 || t < last_check_) {
       last_check_ = t;
       const std::array<Pose, 2> gp = grasp_->grasp_poses(data_.object, data_.forward, dt);
@@ -933,6 +949,8 @@ const std::vector<SettingField>& setting_fields() {
       num("place_speed", [](S& s) { return &s.hold.place_speed; }, 0.0, 10.0, open, "[m/s]"),
       num("place_depth", [](S& s) { return &s.hold.place_depth; }, 0.0, 2.0, closed, "[m]"),
       num("place_share", [](S& s) { return &s.hold.place_share; }, 0.0, 1.0, open, "[-]"),
+      num("place_reach", [](S& s) { return &s.hold.place_reach; }, 0.0, 0.5, closed, "[m]"),
+      num("place_level_rate", [](S& s) { return &s.hold.place_level_rate; }, 0.0, 10.0, closed, "[rad/s]"),
       num("servo_stiffness", [](S& s) { return &s.servo_stiffness; }, 0.0, 1e6, closed, "[N.m/rad]"),
       num("servo_damping", [](S& s) { return &s.servo_damping; }, 0.0, 1e6, closed, "[N.m.s/rad]"),
       num("step_time", [](S& s) { return &s.walk.step_time; }, 0.05, 5.0, closed, "[s]"),

@@ -99,6 +99,10 @@ class GraspControllerSettings:
     """Place: at most this far below where it began, then it lets go [m] (0.25)"""
     place_share: float
     """Place: set down once a support carries this share of the held (vertical) load [-] (0.5)"""
+    place_reach: float
+    """Place at a point (request_place(at)): the object moved level toward it at most this far [m] (0.08)"""
+    place_level_rate: float
+    """Place turns the object's tilt (its axis nearest the vertical) back first, at this rate (0: not) [rad/s] (0.5)"""
     step_time: float
     """Walk: step period [s] (0.4)"""
     swing_height: float
@@ -347,10 +351,12 @@ class GraspController:
     def request_release(self) -> None:
         """Ask to let go: approach returns to idle, grasp, lift and hold go to release (the hands open); cleared
         on entering idle or release."""
-    def request_place(self) -> None:
+    def request_place(self, at: NDArray[np.float64] | None = None) -> None:
         """Set the held object down: from hold (standing) the hands go down at settings.place_speed until a
         support carries settings.place_share of the load they held (or settings.place_depth), then release.
-        Cleared on entering release or idle."""
+        at: (2,) x, y [m] in the sensors' world (as ControllerInput.object_pos): first the object moves level
+        toward it, at most settings.place_reach. ValueError when not finite. Cleared on entering release or
+        idle."""
     def request_walk(self, vx: float, vy: float = 0.0, yaw_rate: float = 0.0) -> None:
         """Walk at (vx, vy) [m/s] in the robot's axes (x forward, y left), turning at yaw_rate [rad/s], each
         saturated at settings.walk_speed_limits. From stand (manipulation idle or hold) the walk starts stepping in
@@ -411,7 +417,7 @@ class GraspController:
         reach_balanced, reach_collision_free, measured_hand_pos ((2, 3), from the encoders), in Lift and
         Hold: external_force (the pull on the object beyond its load [N], Hold), slip (the object's motion
         relative to the measured hands since the grip [m]), slip_angle (its rotation in the grip [rad]),
-        squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull for pull_time), place_descent (how far place went down [m]), placed (set down on a support); set_down (placed since the last request_grasp: auto_grasp waits for it); relocalised (3,) (the last stop's correction of the controller world to the measured feet: x, y [m], yaw [rad]); settled_for (how long the measured CoM has moved slower than 0.03 m/s: a walk starts after 0.3 s of it [s]); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
+        squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull for pull_time), place_descent (how far place went down [m]), placed (set down on a support); place_shift (3,) (the level move toward request_place's point, clipped at place_reach [m]); place_level (3,) (the object's tilt Place turns back, a world rotation vector [rad]); place_requested (a request_place not yet taken or cleared); set_down (placed since the last request_grasp: auto_grasp waits for it); relocalised (3,) (the last stop's correction of the controller world to the measured feet: x, y [m], yaw [rad]); settled_for (how long the measured CoM has moved slower than 0.03 m/s: a walk starts after 0.3 s of it [s]); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
         grasp_failed (the object slipped out and was released: auto_grasp waits for request_grasp()); seconds (the tick [s]), stage_seconds ({stage: [s]},
         each on its own clock), error."""
 

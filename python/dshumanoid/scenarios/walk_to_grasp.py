@@ -54,6 +54,8 @@ STANCE_BACK_M = 0.02      # the stance this much farther than the grasp scenario
                           # 2 cm closer, the reach check's posture was in self-collision) [m]
 RETREAT = (-0.1, 2.5)     # step back before walking with the box: (vx [m/s], duration [s])
 SETTLE_S = 1.5            # then stopped, at least this long before turning toward the drop table [s]
+PLACE_SETTLE_S = 1.0      # at the drop table, stopped this long before setting the box down: asked at the stop, the
+                          # wrists still rang from it and read the table's support 5 cm above it (trial 87) [s]
 WALK_AWAY = (-0.1, 2.5)   # and after setting it down
 HANDS_CLEAR = (0.2, 4.0)  # ... once both hands are this far from the box's centre [m], or this long after letting go [s]
 WALK_TO = dict(gain=0.5, heading_gain=1.0, heading_tolerance=0.08, max_speed=0.12)
@@ -172,6 +174,7 @@ class Mission:
         self.tries = 0
         self.stood_at: float | None = None    # standing idle since [s]
         self.let_go: float | None = None      # the box let go at [s]
+        self.at_drop: float | None = None     # stopped at the drop table at [s]
 
     def _enter(self, t, state):
         self.state, self.since = state, t
@@ -318,8 +321,12 @@ class Mission:
                 self._walk_to(t, p[:2] - off, h)
                 self._enter(t, "to_drop")
         elif self.state == "to_drop":
-            if self._arrived(t, i):
-                c.request_place()
+            if self.at_drop is None and self._arrived(t, i):
+                self.at_drop = t
+            if self.at_drop is not None and t - self.at_drop >= PLACE_SETTLE_S:
+                # at the drop point: the walk stops within its 5 cm arrive radius, and a box set down 7 cm short
+                # of it hung off the table's near edge and tipped off (campaign seed 7, 9 of 100 trials)
+                c.request_place(np.asarray(self.layout.drop_point()[:2], float))
                 self._enter(t, "place")
         elif self.state == "place":
             # stepped away once the hands have drawn back from the box (or after HANDS_CLEAR[1]): stepping back at

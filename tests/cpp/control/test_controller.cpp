@@ -379,6 +379,82 @@ TEST_F(GraspHoldTest, PlaceLowersUntilTheSupportCarriesTheLoad) {
   EXPECT_NEAR(g.output().place_descent, s.hold.place_depth, 1e-6);
 }
 
+// Place turns a tilted object level first (at place_level_rate, about the hold pose), then goes down.
+TEST_F(GraspHoldTest, PlaceTurnsATiltedObjectLevelBeforeItGoesDown) {
+  to_hold();
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load());
+  const Quat held = g.output().virtual_object.q;
+  const Quat level = object.q;
+  object.q = quat_multiply(quat_exp(Eigen::Vector3d(0, 0.15, 0)), level);  // tilted 0.3 rad about y in the grip
+  g.set_place_point(nullptr);
+  g.enter(Manipulation::Place, t);
+  tick(Manipulation::Place, load());
+  EXPECT_LT((g.output().place_level - Eigen::Vector3d(0, -0.3, 0)).norm(), 1e-9) << "[rad] the tilt turned back";
+  const double turn_s = 0.3 / s.hold.place_level_rate;
+  for (int k = 0; k < static_cast<int>(0.9 * turn_s / dt); ++k) tick(Manipulation::Place, load());
+  EXPECT_NEAR(g.output().place_descent, 0.0, 1e-12) << "[m] not down while it turns";
+  for (int k = 0; k < static_cast<int>((0.1 * turn_s + 2.0) / dt); ++k) tick(Manipulation::Place, load());
+  EXPECT_GT(g.output().place_descent, 0.5 * s.hold.place_speed) << "[m] then down";
+  const Quat want = quat_multiply(quat_exp(Eigen::Vector3d(0, -0.15, 0)), held);
+  const Quat got = g.output().virtual_object.q;
+  EXPECT_GT(std::abs(want.dot(got)), std::cos(0.5 * 0.02)) << "the virtual object (the hands) turned 0.3 rad back";
+}
+
+// Carrying, one failed reachability check does not let go; failures lasting miss_time do; free hands at once.
+TEST(CarryReachLatch, CarryingOnlyAMissThatLastsLetsGo) {
+  CarryReachLatch latch;
+  const double dt = 0.02;
+  EXPECT_TRUE(latch.update(true, true, false, 0.0));
+  EXPECT_TRUE(latch.update(false, true, true, dt)) << "one check's miss while carrying";
+  EXPECT_TRUE(latch.update(true, true, true, 2 * dt));
+  bool reachable = true;
+  double t = 3 * dt, lost_at = -1.0;
+  for (int k = 0; k < 20 && lost_at < 0.0; ++k, t += dt) {
+    reachable = latch.update(false, true, reachable, t);
+    if (!reachable) lost_at = t;
+  }
+  EXPECT_NEAR(lost_at - 3 * dt, latch.miss_time, 1e-9) << "[s] of failed checks before letting go";
+  EXPECT_FALSE(latch.update(false, true, false, t)) << "stays unreachable";
+  EXPECT_TRUE(latch.update(true, true, false, t + dt));
+  CarryReachLatch free_hands;
+  EXPECT_FALSE(free_hands.update(false, false, true, 0.0)) << "free hands: unreachable at once";
+}
+
+// Place at a point: the object moves level toward it first (at most place_reach, at place_speed), then goes
+// down there; without a point it goes straight down.
+TEST_F(GraspHoldTest, PlaceAtAPointMovesTheObjectLevelThenDown) {
+  to_hold();
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load());
+  const Eigen::Vector3d start = hands_midpoint();
+  const Eigen::Vector3d near = start + Eigen::Vector3d(0.05, -0.02, -0.3);  // z unused
+  g.set_place_point(&near);
+  g.enter(Manipulation::Place, t);
+  const double level_s = std::hypot(0.05, 0.02) / s.hold.place_speed;
+  for (int k = 0; k < static_cast<int>(0.5 * level_s / dt); ++k) tick(Manipulation::Place, load());
+  EXPECT_NEAR(g.output().place_descent, 0.0, 1e-12) << "[m] level first: not down while it moves";
+  EXPECT_NEAR((g.output().place_shift - Eigen::Vector3d(0.05, -0.02, 0)).norm(), 0.0, 1e-9);
+  for (int k = 0; k < static_cast<int>((0.5 * level_s + 1.5) / dt); ++k) tick(Manipulation::Place, load());
+  const Eigen::Vector3d now = hands_midpoint();
+  EXPECT_LT((now.head<2>() - near.head<2>()).norm(), 3e-3) << "[m] over the point";
+  EXPECT_GT(g.output().place_descent, 0.5 * s.hold.place_speed) << "[m] then down";
+  // a point beyond place_reach: moved place_reach toward it
+  to_hold();
+  for (int k = 0; k < 200; ++k) tick(Manipulation::Hold, load());
+  const Eigen::Vector3d far = hands_midpoint() + Eigen::Vector3d(0.0, 0.5, 0.0);
+  g.set_place_point(&far);
+  g.enter(Manipulation::Place, t);
+  tick(Manipulation::Place, load());
+  EXPECT_NEAR(g.output().place_shift.norm(), s.hold.place_reach, 1e-9);
+  EXPECT_GT(g.output().place_shift.y(), 0.0);
+  // no point: straight down
+  to_hold();
+  g.set_place_point(nullptr);
+  g.enter(Manipulation::Place, t);
+  tick(Manipulation::Place, load());
+  EXPECT_EQ(g.output().place_shift.norm(), 0.0);
+  EXPECT_GT(g.output().place_descent, 0.0);
+}
+
 // Eq. 18 per hand integrates a difference of the two readings into both hands moving one way:
 // from Lift on only the squeeze is tracked, so a biased reading (inside the pull's deadband) does
 // not walk the hands, and the object, sideways.

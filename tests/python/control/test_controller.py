@@ -298,6 +298,20 @@ def test_bad_walk_request_raises_value_error_and_changes_nothing(setup, args):
     assert c.locomotion == "stand"
 
 
+@pytest.mark.parametrize("at", [(float("nan"), 0.0), (0.0, float("inf"))])
+def test_bad_place_point_raises_value_error_and_changes_nothing(setup, at):
+    model, q0, _ = setup
+    c = make(setup, auto_grasp=False)
+    c.step(sensors(model, q0, 0.0))
+    with pytest.raises(ValueError, match=r"request_place: at\[[01]\] = (nan|inf) is not finite"):
+        c.request_place(np.array(at))
+    c.step(sensors(model, q0, 0.005))
+    assert c.info()["place_requested"] is False
+    c.request_place(np.array([0.3, 0.0]))
+    c.step(sensors(model, q0, 0.01))
+    assert c.info()["place_requested"] is True, "a good point is taken (nothing held: it waits for Hold)"
+
+
 def test_bad_walk_settings_rejected(setup):
     for name, value, text in [("step_time", 0.0, "GraspControllerSettings.step_time must be in [0.05, 5] [s], got 0"),
                               ("swing_height", -0.01, "GraspControllerSettings.swing_height must be in [0, 0.2] [m]"),

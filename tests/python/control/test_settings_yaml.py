@@ -14,7 +14,7 @@ ATTRS = ("dt", "ik_iterations", "feasibility_iterations", "check_period", "reach
          "release_time", "auto_grasp", "auto_lift", "collision_check",
          "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
          "hold_deadband", "max_pull", "pull_time", "follow_lag", "max_speed", "max_bow", "servo_stiffness", "slip_distance", "slip_gain", "max_squeeze", "slip_angle", "lost_distance",
-         "lost_angle", "place_speed", "place_depth", "place_share", "servo_damping", "step_time", "swing_height", "sideways_lift", "com_lead", "trunk_tilt_gain", "swing_level_gain", "footstep_feedback", "max_footstep_adjustment",
+         "lost_angle", "place_speed", "place_depth", "place_share", "place_reach", "place_level_rate", "servo_damping", "step_time", "swing_height", "sideways_lift", "com_lead", "trunk_tilt_gain", "swing_level_gain", "footstep_feedback", "max_footstep_adjustment",
          "feedback_after_steps", "walk_start_steps", "walk_stop_steps", "step_width", "swing_weight", "error_bias_rate",
          "feedback_deadband", "walk_compliance", "walk_compliance_deadband",
          "walk_landing_correction_rate")

@@ -1,7 +1,9 @@
 """Walk-to-grasp (issue 15 part 1): the box out of reach, the robot walks to a stance in front of it (walk-DS),
 stops, grasps and lifts it, then carries it to a second table and sets it down. Success read from MuJoCo only:
 the base's travel, the box's height and the tables' forces on it. Each has a twin with the behaviour broken (no
-walking speed: it cannot get to the box; Place at 1 mm/s: the box is never set down) that fails the same check."""
+walking speed: it cannot get to the box; Place at 1 mm/s: the box is never set down; Place straight down where a
+walk stopped short: the box is left on the table's edge; Place without turning a box tilted in the grip level: it
+lands on its edge and falls) that fails the same check."""
 import functools
 
 import numpy as np
@@ -71,6 +73,57 @@ def test_without_setting_it_down_the_box_stays_in_the_hands():
     # above it, or kept)
     log, m = mission(place_speed=0.001)
     assert not m["success"] and m["failure_mode"] in ("not_placed", "still_held", "not_set_down"), m
+
+
+@functools.lru_cache(maxsize=None)
+def short_stop(place_reach=None):
+    # campaign seed 7 trial 14: after a 3 m carry the walk stops with the box short of the drop point (its 5 cm
+    # arrive radius, the stop and the odometry), its centre near the drop table's near edge (0.08 m short of the point)
+    from dshumanoid.campaign.runner import trial_seed
+    settings = {} if place_reach is None else {"place_reach": place_reach}
+    return wtg.run(wtg.draw_layout(trial_seed(7, 14)), duration=100.0, **settings)
+
+
+def test_a_walk_stopped_short_of_the_drop_point_sets_the_box_down_on_it():
+    log, m = short_stop()
+    assert m["success"], m
+    assert m["place_error_m"] <= 0.04, f"{m['place_error_m']:.3f} m from the drop point (MuJoCo)"
+    assert m["max_box_tilt_rad"] < 0.5 and not m["box_dropped"], m
+
+
+def test_set_down_straight_below_where_the_walk_stopped_the_box_is_left_on_the_tables_edge():
+    # the behaviour broken: place_reach 0, so Place goes straight down where the walk left the box
+    log, m = short_stop(place_reach=0.0)
+    assert not m["success"] and m["failure_mode"] in ("dropped", "not_placed", "missed_drop"), m
+
+
+@functools.lru_cache(maxsize=None)
+def tilted_in_the_grip(place_level_rate=None):
+    # campaign seed 7 trial 32: the carry's jolts leave the box tilted 0.75 rad in the grip at the drop table
+    from dshumanoid.campaign.runner import trial_seed
+    settings = {} if place_level_rate is None else {"place_level_rate": place_level_rate}
+    return wtg.run(wtg.draw_layout(trial_seed(7, 32)), duration=100.0, **settings)
+
+
+def test_a_box_tilted_in_the_grip_is_turned_level_and_set_down():
+    log, m = tilted_in_the_grip()
+    assert m["success"], m
+    # turned back: as the drop table first carries half its weight in Place, the box tilted less than half as much
+    # as when Place began (0.72 rad; measured 0.29: it tilts again in the descent); its low edge had rested on the
+    # table walking in, so the landing is read in Place only
+    mission = np.asarray(log.mission)
+    begin = int(np.argmax(mission == "place"))
+    on_table = (np.asarray(log.on_drop) > 0.5 * wtg.BOX_MASS * 9.81) & (mission == "place")
+    k = np.flatnonzero(on_table)
+    assert log.box_tilt[begin] > 0.5, f"tilted {log.box_tilt[begin]:.2f} rad in the grip as Place began: not the case"
+    assert len(k) and log.box_tilt[k[0]] < 0.5 * log.box_tilt[begin], \
+        f"set down {log.box_tilt[k[0]] if len(k) else np.nan:.2f} rad tilted (Place began at {log.box_tilt[begin]:.2f})"
+
+
+def test_set_down_tilted_the_box_lands_on_its_edge_and_falls():
+    # the behaviour broken: place_level_rate 0, so Place lowers the box as tilted as the carry left it
+    log, m = tilted_in_the_grip(place_level_rate=0.0)
+    assert not m["success"] and m["box_dropped"], m
 
 
 class _FakeController:

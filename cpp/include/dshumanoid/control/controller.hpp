@@ -126,6 +126,8 @@ struct GraspControllerSettings {
 ///   place_speed: 0.05               # Place: the hold pose goes down this fast [m/s]
 ///   place_depth: 0.25               # ... at most this far [m]
 ///   place_share: 0.5                # ... until a support carries this share of the held load [-]
+///   place_reach: 0.08               # request_place(at): the object moved level toward it at most this far [m]
+///   place_level_rate: 0.5           # Place turns the object's tilt back first at this rate (0: not) [rad/s]
 ///   servo_stiffness: 0.0            # joint servo stiffness [N.m/rad]: sag feed-forward (0: off)
 ///   servo_damping: 0.0              # joint servo damping on the velocity [N.m.s/rad]: velocity lead (0: off)
 ///   step_time: 0.4                  # Walk: step period [s]
@@ -212,6 +214,23 @@ const char* to_string(Stage stage);
 
 /// The controller's per-tick data (controller world unless said), field by field with the stage
 /// that writes it, as MuJoCo's mjData.
+/// Reachability while carrying: a failed check lets go of a held object only once the failures have
+/// lasted miss_time (the first checks after a stop read the new stance unbalanced for one check, and a
+/// held box was let go: walk-to-grasp campaign seed 7, trial 71); with the hands free, at once.
+struct CarryReachLatch {
+  double miss_time = 0.2;    // [s]
+  double miss_since = -1.0;  // the first failed check of the present run of them [s] (-1: none)
+  /// This check's verdict at t [s] -> reachable.
+  bool update(bool check_ok, bool carrying, bool was_reachable, double t) {
+    if (check_ok || !carrying || !was_reachable) {
+      miss_since = -1.0;
+      return check_ok;
+    }
+    if (miss_since < 0.0) miss_since = t;
+    return t - miss_since < miss_time - 1e-9;
+  }
+};
+
 struct ControllerData {
   // 1 validate
   double time = 0.0;                               // of the sensors [s]
@@ -232,6 +251,8 @@ struct ControllerData {
   double manipulation_since = 0.0;                 // time the manipulation state was entered [s]
   bool grasp_requested = false, lift_requested = false, release_requested = false;  // user requests
   bool place_requested = false;  // request_place() (taken in Hold while standing)
+  bool place_at_given = false;   // ... at place_at (the sensors' world) [m]
+  Eigen::Vector3d place_at = Eigen::Vector3d::Zero();
   double commanded_bow = 0.0;  // the command's forward pitch of the pelvis from the standing one [rad]
   double approach_stalled = 0.0;  // Approach: time its error has not fallen (by 1 mm) [s] (command stage)
   bool grasp_failed = false;  // the object slipped out, or the hands could not follow it (released); auto_grasp waits for request_grasp()
@@ -289,7 +310,14 @@ class GraspController {
   void request_release() { data_.release_requested = true; }
   /// Set the held object down: from Hold (standing) the hold pose goes down until a support carries
   /// place_share of the load (or place_depth), then Release. Cleared on entering Release or Idle.
-  void request_place() { data_.place_requested = true; }
+  void request_place() {
+    data_.place_requested = true;
+    data_.place_at_given = false;
+  }
+  /// The same, at a point: `at` (x, y [m]; z unused) in the sensors' world, as the object pose of the
+  /// input; at Place's first tick the object moves level toward it (at most place_reach), then down.
+  /// std::invalid_argument when not finite.
+  void request_place(const Eigen::Vector3d& at);
   /// Walk at (vx, vy) [m/s] in the robot's axes and turn at yaw_rate [rad/s], saturated at the walk
   /// speed limits; from Stand it starts (stepping in place first) when manipulation is idle or holding; while
   /// walking it changes the velocity. std::invalid_argument when not finite.
@@ -385,6 +413,7 @@ class GraspController {
   Eigen::Matrix3d R_w_ = Eigen::Matrix3d::Identity();  // controller world <- sensor world
   Eigen::Vector3d p_w_ = Eigen::Vector3d::Zero();
   double last_check_ = -1e9;
+  CarryReachLatch carry_reach_;
   double approach_best_ = 0.0;  // the approach's least error so far [m]
   bool check_pending_ = false;  // a reachability IK ran last tick; its evaluation runs this one
   std::array<Eigen::Vector3d, 2> force_bias_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};

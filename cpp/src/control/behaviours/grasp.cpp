@@ -83,6 +83,10 @@ void GraspBehaviour::enter(Manipulation mode, double /*t: the lift keeps its own
     place_start_z_ = hold_pose_.x.z();
     out_.place_descent = 0.0;
     out_.placed = false;
+    out_.place_shift.setZero();
+    out_.place_level.setZero();
+    place_turned_ = 0.0;
+    place_aimed_ = false;
     place_loaded_ = false;  // the load the hands carry now, at Place's first tick
   }
   if (mode == Manipulation::Lift) {
@@ -206,7 +210,42 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
     out_.placed = out_.placed || out_.external_force.z() >= s_.hold.place_share * load ||
                   out_.place_descent >= s_.hold.place_depth - 1e-12;
     target_twist = Twist{};
-    if (!out_.placed) {
+    if (!place_aimed_) {  // the level goal: the object's offset from the place point, clipped
+      place_aimed_ = true;
+      if (has_place_point_) {
+        Eigen::Vector3d d(place_point_.x() - object.x.x(), place_point_.y() - object.x.y(), 0.0);
+        const double n = d.norm();
+        if (n > s_.hold.place_reach) d *= s_.hold.place_reach / n;
+        out_.place_shift = d;
+      }
+      place_goal_ = hold_pose_.x + out_.place_shift;
+      if (s_.hold.place_level_rate > 0.0) {  // the object's axis nearest the vertical, turned onto it
+        const Eigen::Matrix3d R = quat_to_matrix(object.q);
+        int k = 0;
+        for (int i = 1; i < 3; ++i)
+          if (std::abs(R(2, i)) > std::abs(R(2, k))) k = i;
+        const Eigen::Vector3d up = R(2, k) >= 0.0 ? Eigen::Vector3d(R.col(k)) : Eigen::Vector3d(-R.col(k));
+        const Eigen::Vector3d axis = up.cross(Eigen::Vector3d::UnitZ());
+        const double n = axis.norm();
+        if (n > 1e-9) out_.place_level = std::atan2(n, up.z()) / n * axis;
+      }
+    }
+    const bool ready = !out_.placed;
+    const double angle = out_.place_level.norm(), to_turn = angle - place_turned_;
+    if (ready && to_turn > 1e-9) {  // turned back at place_level_rate, about the hold pose
+      const double a = std::min(to_turn, s_.hold.place_level_rate * dt);
+      const Eigen::Vector3d u = out_.place_level / angle;
+      hold_pose_.q = quat_normalize(quat_multiply(quat_exp(0.5 * a * u), hold_pose_.q));
+      place_turned_ += a;
+      target_twist.w = (to_turn > a ? s_.hold.place_level_rate : 0.0) * u;
+    }
+    Eigen::Vector3d level(place_goal_.x() - hold_pose_.x.x(), place_goal_.y() - hold_pose_.x.y(), 0.0);
+    const double to_go = level.norm(), level_step = s_.hold.place_speed * dt;
+    if (ready && to_go > 1e-9) {  // level first: lowered while moving, the box would be dragged on the support
+      const double a = std::min(to_go, level_step);
+      hold_pose_.x += (a / to_go) * level;
+      target_twist.v = (to_go > level_step ? s_.hold.place_speed / to_go : 0.0) * level;
+    } else if (ready && to_turn <= 1e-9) {
       const double step = std::min(s_.hold.place_speed * dt, s_.hold.place_depth - out_.place_descent);
       hold_pose_.x.z() -= step;
       out_.place_descent = place_start_z_ - hold_pose_.x.z();

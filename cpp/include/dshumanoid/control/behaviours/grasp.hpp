@@ -39,6 +39,12 @@ struct HoldParameters {
   double place_speed = 0.05;    // [m/s]
   double place_depth = 0.25;    // at most this far below where Place began (then it lets go there) [m]
   double place_share = 0.5;     // of the held load (vertical) [-]
+  // Place at a point (set_place_point): the object first moved level toward it, at place_speed, by at most this
+  // (a walk stops within its 5 cm arrive radius; a box 7 cm short of the drop point hung off the table's edge) [m]
+  double place_reach = 0.08;
+  // Place turns the object level first, at this rate (0: not): a box tilted 0.5-0.75 rad in the grip by a carry's
+  // jolts landed on its edge, righted itself toward the robot and fell off the table's edge [rad/s]
+  double place_level_rate = 0.5;
 };
 
 struct GraspBehaviourSettings {
@@ -74,6 +80,8 @@ struct GraspBehaviourOutput {
   // Place: how far it went down [m]; set down (a support carries place_share of the load, or place_depth reached)
   double place_descent = 0.0;
   bool placed = false;
+  Eigen::Vector3d place_shift = Eigen::Vector3d::Zero();  // the level move toward the place point (clipped) [m]
+  Eigen::Vector3d place_level = Eigen::Vector3d::Zero();  // the object's tilt turned back: rotation vector, world [rad]
 };
 
 class GraspBehaviour {
@@ -112,6 +120,13 @@ class GraspBehaviour {
   /// The grip is taken again at the next tick (where the object now sits in the measured hands), the
   /// squeeze kept: after a walk, whose odometry error the measured hands carry (6.5 cm read, 0.8 cm in MuJoCo).
   void regrip() { gripped_ = false; }
+  /// Where the next Place puts the object (xy [m], controller world; null: straight down where it is).
+  /// Taken at Place's first tick: the hold pose moves level by the object's offset from it (at most
+  /// place_reach) and turns the object's tilt back (place_level_rate), then goes down.
+  void set_place_point(const Eigen::Vector3d* at) {
+    has_place_point_ = at != nullptr;
+    if (at) place_point_ = *at;
+  }
   /// The grasp poses on the faces of `object` (no approach offset), for the reachability check.
   std::array<Pose, 2> grasp_poses(const Pose& object, const Eigen::Vector3d& forward, double dt) const;
   const GraspBehaviourOutput& output() const { return out_; }
@@ -123,6 +138,9 @@ class GraspBehaviour {
   std::array<Pose, 2> standing_hand_, standing_hand_origin_;  // now (carried by walking) and as constructed
   Pose hold_pose_;
   double place_start_z_ = 0.0;  // the hold pose's height as Place began [m]
+  Eigen::Vector3d place_point_ = Eigen::Vector3d::Zero(), place_goal_ = Eigen::Vector3d::Zero();  // [m]
+  bool has_place_point_ = false, place_aimed_ = false;  // a place point set; Place's level goal taken
+  double place_turned_ = 0.0;  // of out_.place_level's angle, turned so far [rad]
   Eigen::Vector3d lift_start_ = Eigen::Vector3d::Zero();
   double lift_clock_ = 0.0, lift_paused_ = 0.0;  // [s] of lift done, [s] it waited for the squeeze
   CoordinatedGraspState grasp_state_;  // virtual object, grasp axis, desired hands, tau_x, tau_q
