@@ -76,16 +76,21 @@ def test_without_setting_it_down_the_box_stays_in_the_hands():
 
 
 @functools.lru_cache(maxsize=None)
-def short_stop(place_reach=None):
-    # campaign seed 7 trial 14: after a 3 m carry the walk stops with the box short of the drop point (its 5 cm
-    # arrive radius, the stop and the odometry), its centre near the drop table's near edge (0.08 m short of the point)
+def campaign_trial(trial: int, **settings):
+    """Trial `trial` of the campaign at seed 7 (its layout and person's move), 100 s."""
     from dshumanoid.campaign.runner import trial_seed
-    settings = {} if place_reach is None else {"place_reach": place_reach}
-    return wtg.run(wtg.draw_layout(trial_seed(7, 14)), duration=100.0, **settings)
+    return wtg.run(wtg.draw_layout(trial_seed(7, trial)), duration=100.0, **settings)
+
+
+# trial 14: after a 3 m carry the walk stops with the box short of the drop point (its 5 cm arrive radius, the stop and
+# the odometry), its centre near the drop table's near edge (0.08 m short of the point)
+SHORT_STOP = 14
+# trial 32: the carry's jolts leave the box tilted 0.72 rad in the grip at the drop table
+TILTED_IN_THE_GRIP = 32
 
 
 def test_a_walk_stopped_short_of_the_drop_point_sets_the_box_down_on_it():
-    log, m = short_stop()
+    log, m = campaign_trial(SHORT_STOP)
     assert m["success"], m
     assert m["place_error_m"] <= 0.04, f"{m['place_error_m']:.3f} m from the drop point (MuJoCo)"
     assert m["max_box_tilt_rad"] < 0.5 and not m["box_dropped"], m
@@ -93,20 +98,12 @@ def test_a_walk_stopped_short_of_the_drop_point_sets_the_box_down_on_it():
 
 def test_set_down_straight_below_where_the_walk_stopped_the_box_is_left_on_the_tables_edge():
     # the behaviour broken: place_reach 0, so Place goes straight down where the walk left the box
-    log, m = short_stop(place_reach=0.0)
+    log, m = campaign_trial(SHORT_STOP, place_reach=0.0)
     assert not m["success"] and m["failure_mode"] in ("dropped", "not_placed", "missed_drop"), m
 
 
-@functools.lru_cache(maxsize=None)
-def tilted_in_the_grip(place_level_rate=None):
-    # campaign seed 7 trial 32: the carry's jolts leave the box tilted 0.75 rad in the grip at the drop table
-    from dshumanoid.campaign.runner import trial_seed
-    settings = {} if place_level_rate is None else {"place_level_rate": place_level_rate}
-    return wtg.run(wtg.draw_layout(trial_seed(7, 32)), duration=100.0, **settings)
-
-
 def test_a_box_tilted_in_the_grip_is_turned_level_and_set_down():
-    log, m = tilted_in_the_grip()
+    log, m = campaign_trial(TILTED_IN_THE_GRIP)
     assert m["success"], m
     # turned back: as the drop table first carries half its weight in Place, the box tilted less than half as much
     # as when Place began (0.72 rad; measured 0.29: it tilts again in the descent); its low edge had rested on the
@@ -122,7 +119,7 @@ def test_a_box_tilted_in_the_grip_is_turned_level_and_set_down():
 
 def test_set_down_tilted_the_box_lands_on_its_edge_and_falls():
     # the behaviour broken: place_level_rate 0, so Place lowers the box as tilted as the carry left it
-    log, m = tilted_in_the_grip(place_level_rate=0.0)
+    log, m = campaign_trial(TILTED_IN_THE_GRIP, place_level_rate=0.0)
     assert not m["success"] and m["box_dropped"], m
 
 
