@@ -259,6 +259,9 @@ void bind_control(py::module_& m) {
                      "leads by servo_damping / servo_stiffness times its own velocity, so the servos do not lag (0: off) (0)")
       .def_readwrite("collision_check", &GraspControllerSettings::collision_check,
                      "self-collision check of every command; needs the CollisionModel (True)")
+      .def_readwrite("collision_hold_chains", &GraspControllerSettings::collision_hold_chains,
+                     "walking, a result in collision: the joints between each colliding pair's bodies go back to the\n"
+                     "last command's and the rest (the legs) is taken; False: the whole command is held (True)")
       .def_property(
           "box_size", [](const GraspControllerSettings& s) { return Eigen::Vector3d(s.box.size); },
           [](GraspControllerSettings& s, const Eigen::Vector3d& v) { s.box.size = v; }, "[m]")
@@ -368,7 +371,7 @@ void bind_control(py::module_& m) {
   dshumanoid_bindings::def_pickle_by_attributes(
       grasp_settings, {"dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
                        "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
-                       "release_time", "auto_grasp", "auto_lift", "collision_check", "box_size", "approach_offset", "hand_drop",
+                       "release_time", "auto_grasp", "auto_lift", "collision_check", "collision_hold_chains", "box_size", "approach_offset", "hand_drop",
                        "support_clearance",
                        "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
                        "hold_deadband", "max_pull", "pull_time", "follow_lag", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",
@@ -425,7 +428,8 @@ void bind_control(py::module_& m) {
       .def_property_readonly("position", [](const JointCommand& c) { return arr(c.position); },
                              "joint targets (njoints, model order) [rad], never NaN (a copy)")
       .def_property_readonly("status", [](const JointCommand& c) { return std::string(to_string(c.status)); },
-                             "tracking (the IK's new posture), ik_failed, collision or error (the last safe command kept)")
+                             "tracking (the IK's new posture), ik_failed, collision or error (the last safe command kept), chains_held\n"
+                             "(walking, in self-collision: the colliding chains kept, the rest the IK's; collision_hold_chains)")
       .def_property_readonly("held", &JointCommand::held, "True when the last safe command was kept")
       .def("__array__", &command_array, py::arg("dtype") = py::none(), py::arg("copy") = py::none(),
            "The joint targets as a NumPy array (always a fresh one).")
@@ -706,6 +710,7 @@ void bind_control(py::module_& m) {
             d["reach_collision_free"] = i.feasibility.collision_free;
             d["collision"] = i.collision;
             d["ik_failed"] = i.ik_failed;
+            d["chains_held"] = i.chains_held;
             d["tau_x"] = i.grasp.tau_x;
             d["tau_x_dot"] = i.grasp.tau_x_dot;
             d["tau_q"] = i.grasp.tau_q;

@@ -38,6 +38,7 @@ const char* to_string(CommandStatus status) {
     case CommandStatus::kIkFailed: return "ik_failed";
     case CommandStatus::kCollision: return "collision";
     case CommandStatus::kError: return "error";
+    case CommandStatus::kChainsHeld: return "chains_held";
   }
   return "unknown";
 }
@@ -46,6 +47,7 @@ namespace {
 
 // a walking IK step whose hard tasks are this close to their targets is taken [m or rad]
 constexpr double kWalkRecovery = 0.05;
+constexpr int kCollisionHoldRounds = 3;  // hold_colliding_chains
 
 using Controller = GraspController;
 // Wrist F/T bias: re-taken while idle with the hands this close to standing (tau_x), low-passed
@@ -567,6 +569,31 @@ void GraspController::relocalise(const WalkOutput& w) {
   data_.relocalised = Eigen::Vector3d(shift.x(), shift.y(), dyaw);
 }
 
+// The IK's result in collision while walking: the joints between the bodies of each colliding pair (up to
+// their common ancestor) go back to the last command's, which was collision-free, so that pair's relative
+// pose is the last command's again; the rest (the walking legs) is taken. A few rounds (holding one chain may
+// bring another pair into contact); true when the result is then collision-free (kinematics in robot_).
+bool GraspController::hold_colliding_chains() {
+  for (int round = 0; round < kCollisionHoldRounds; ++round) {
+    forward_kinematics(model_, *robot_, q_new_);
+    if (collision_pairs(*collision_, *coll_data_, model_, *robot_) == 0) {
+      center_of_mass(model_, *robot_);
+      return true;
+    }
+    for (const auto& [a0, b0] : coll_data_->colliding) {
+      int a = a0, b = b0;
+      while (a != b) {  // topological order: the deeper body steps up to its parent
+        int& deeper = a > b ? a : b;
+        const int j = model_.body_joint[deeper];
+        if (j >= 0) q_new_[7 + j] = q_cmd_[7 + j];
+        deeper = model_.body_parent[deeper];
+        if (deeper < 0) break;
+      }
+    }
+  }
+  return false;
+}
+
 // Stopped somewhere new: the reachability check's posture targets where the robot now stands (feet, CoM,
 // the turned trunk: a walk's last steps leave the feet as they land, not in the standing stance, and a check
 // in the standing frame then read unbalanced and let a held box go), from the command; the next check is due
@@ -787,11 +814,17 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       forward_kinematics(model_, *robot_, q_new_);
       center_of_mass(model_, *robot_);
     }
-    data_.collision = false;
+    data_.collision = data_.chains_held = false;
     if (ok && collision_ && s_.collision_check && coll_data_) {
       if (in_collision(*collision_, *coll_data_, model_, *at_new)) {
         data_.collision = true;
         ok = false;
+        // walking, a held command leaves the legs behind the gait and the robot froze mid-step (a box creeping in
+        // the grip brought the forearm onto the chest: walk-to-grasp seed 7 trial 82); standing, holding is safe
+        if (data_.locomotion == Locomotion::Walk && s_.collision_hold_chains && hold_colliding_chains()) {
+          ok = data_.chains_held = true;
+          at_new = robot_.get();
+        }
       }
     }
     if (ok) q_cmd_ = q_new_;
@@ -842,6 +875,7 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
       out_.position = out_.position.cwiseMax(model_.lower_limits).cwiseMin(model_.upper_limits);
     }
     out_.status = data_.ik_failed ? CommandStatus::kIkFailed
+                  : data_.chains_held ? CommandStatus::kChainsHeld
                   : data_.collision ? CommandStatus::kCollision
                                     : CommandStatus::kTracking;
     lap(kCommand);
@@ -923,6 +957,7 @@ const std::vector<SettingField>& setting_fields() {
       flag("auto_grasp", [](S& s) { return &s.auto_grasp; }),
       flag("auto_lift", [](S& s) { return &s.auto_lift; }),
       flag("collision_check", [](S& s) { return &s.collision_check; }),
+      flag("collision_hold_chains", [](S& s) { return &s.collision_hold_chains; }),
       vec3("box_size", [](S& s) { return &s.box.size; }, 0.0, 10.0, open, "[m]"),
       num("approach_offset", [](S& s) { return &s.box.approach_offset; }, 0.0, 1.0, closed, "[m]"),
       num("hand_drop", [](S& s) { return &s.box.hand_drop; }, -0.5, 0.5, closed, "[m]"),

@@ -40,6 +40,9 @@ class GraspControllerSettings:
     """lift after grasp_time of squeezing; False: wait for request_lift() (True)"""
     collision_check: bool
     """self-collision check of every command; needs the CollisionModel (True)"""
+    collision_hold_chains: bool
+    """walking, a result in collision: the joints between each colliding pair's bodies go back to the last
+    command's and the rest (the legs) is taken; False: the whole command is held (True)"""
     box_size: NDArray[np.float64]
     """edge lengths of the grasped box [m]"""
     approach_offset: float
@@ -257,7 +260,8 @@ class JointCommand:
         """joint targets (njoints, model order) [rad], never NaN (a copy)"""
     @property
     def status(self) -> str:
-        """tracking (the IK's new posture), ik_failed, collision or error (the last safe command kept)"""
+        """tracking (the IK's new posture), ik_failed, collision or error (the last safe command kept), chains_held
+        (walking, in self-collision: the colliding chains kept, the rest the IK's; collision_hold_chains)"""
     @property
     def held(self) -> bool:
         """True when the last safe command was kept"""
@@ -409,7 +413,7 @@ class GraspController:
         """(9,) [s] the last tick's duration, then its stages': validate, estimate, feasibility,
         supervise, behaviours, ik, gate, command (info()'s seconds and stage_seconds, no dict built)"""
     def info(self) -> dict[str, Any]:
-        """ControllerData of the last tick: phase, locomotion, reachable, collision, ik_failed, tau_x,
+        """ControllerData of the last tick: phase, locomotion, reachable, collision, chains_held (walking: only the colliding chains kept), ik_failed, tau_x,
         tau_x_dot, tau_q, desired_hand_pos, grasp_points, hand_target, commanded_hand_pos,
         desired_force, measured_force ((2, 3), rows left/right), hand_orientation_error (2,), forward,
         com, com_margin, measured_com, measured_com_margin, estimated_base_pos, estimated_base_quat,

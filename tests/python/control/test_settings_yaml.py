@@ -11,7 +11,7 @@ from dshumanoid._core.control import GraspController, GraspControllerSettings
 ROOT = Path(__file__).resolve().parents[3]
 ATTRS = ("dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
          "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
-         "release_time", "auto_grasp", "auto_lift", "collision_check",
+         "release_time", "auto_grasp", "auto_lift", "collision_check", "collision_hold_chains",
          "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
          "hold_deadband", "max_pull", "pull_time", "follow_lag", "max_speed", "max_bow", "servo_stiffness", "slip_distance", "slip_gain", "max_squeeze", "slip_angle", "lost_distance",
          "lost_angle", "place_speed", "place_depth", "place_share", "place_reach", "place_level_rate", "servo_damping", "step_time", "swing_height", "sideways_lift", "com_lead", "trunk_tilt_gain", "swing_level_gain", "footstep_feedback", "max_footstep_adjustment",

@@ -98,6 +98,24 @@ def test_the_footstep_feedback_keeps_the_robot_upright_after_a_7_5_Ns_push():
     assert on["max_tilt_rad"] < 0.75 * off["max_tilt_rad"], (on["max_tilt_rad"], off["max_tilt_rad"])
 
 
+@functools.lru_cache(maxsize=None)
+def pushed_into_a_self_collision(**settings):
+    # a 10 N.s push to the right at 5.0 s while stepping in place: the IK's result meets a self-collision
+    return walk.run(10.0, commands=IN_PLACE, pushes=((5.0, (0.0, -100.0, 0.0), 0.1),), **settings)
+
+
+def test_a_10_Ns_push_into_a_self_collision_is_survived_holding_only_the_colliding_chain():
+    log, m = pushed_into_a_self_collision()
+    assert "chains_held" in log.status, "no self-collision met: the case does not test the hold"
+    assert not m["fell"] and m["duration_s"] >= 10.0 - 1e-6, m
+
+
+def test_holding_the_whole_command_at_a_self_collision_while_walking_falls():
+    # the behaviour broken: collision_hold_chains False, the whole command held (the legs too) while it collides
+    log, m = pushed_into_a_self_collision(collision_hold_chains=False)
+    assert "collision" in log.status and "chains_held" not in log.status and m["fell"], m
+
+
 TURN = ((0.5, (0.0, 0.0, 0.0)), (2.0, (0.0, 0.0, 1.0)), (10.0, None))
 MIN_TURN_RAD = 6.0  # 8 s at 1 rad/s less the approach (2 1/s) and plus the decay: 8.3 rad measured
 

@@ -83,6 +83,7 @@ struct GraspControllerSettings {
   bool auto_grasp = true;            // grasp whenever reachable (else wait for request_grasp())
   bool auto_lift = true;             // lift after grasp_time (else wait for request_lift())
   bool collision_check = true;       // self-collision check of every command (needs a model)
+  bool collision_hold_chains = true;  // walking, a result in collision: only the joints between the colliding bodies held
 };
 
 /// GraspControllerSettings from YAML: one flat mapping whose keys are the Python attribute names
@@ -102,6 +103,7 @@ struct GraspControllerSettings {
 ///   auto_grasp: true
 ///   auto_lift: true
 ///   collision_check: true
+///   collision_hold_chains: true     # walking, a result in collision: hold only the colliding chains (false: all)
 ///   box_size: [0.1, 0.1, 0.1]       # box edge lengths [m]
 ///   approach_offset: 0.05           # [m]
 ///   closing_rate: 5.0               # [1/s]
@@ -197,6 +199,8 @@ enum class CommandStatus : int {
   kIkFailed,      // the IK failed or broke a hard task: the last safe command is kept
   kCollision,     // the IK's posture was in self-collision: the last safe command is kept
   kError,         // an internal failure (ControllerData::error): the last safe command is kept
+  kChainsHeld,    // walking, the IK's posture was in self-collision: the joints between the colliding bodies
+                  // kept their last command, the rest (the legs) is the IK's (collision_hold_chains)
 };
 const char* to_string(CommandStatus status);
 
@@ -205,7 +209,8 @@ struct JointCommand {
   double time = 0.0;                               // of the sensors it answers [s]
   Eigen::VectorXd position;  // joint targets (njoints, model order) [rad], never NaN: the IK's plus the sag feed-forward
   CommandStatus status = CommandStatus::kTracking;
-  bool held() const { return status != CommandStatus::kTracking; }  // the last safe command was kept
+  // the last safe command was kept (chains_held: part of it)
+  bool held() const { return status != CommandStatus::kTracking && status != CommandStatus::kChainsHeld; }
 };
 
 /// Stages of a tick, in order (ControllerData::stage_seconds).
@@ -269,6 +274,7 @@ struct ControllerData {
   // 6 IK, 7 gate
   bool ik_failed = false;                          // the IK failed or broke hard tasks (command kept)
   bool collision = false;                          // the IK result was in self-collision (command kept)
+  bool chains_held = false;                        // ... walking: only the colliding chains kept (collision_hold_chains)
   // 8 command
   std::array<Pose, 2> commanded_hand;              // hands at the command (FK)
   Eigen::Vector3d com = Eigen::Vector3d::Zero();   // of the command [m]
@@ -360,6 +366,7 @@ class GraspController {
   void walk_task_targets(const WalkOutput& w);
   void locomotion_frame_hands();
   void feasibility_targets_from_stand();
+  bool hold_colliding_chains();
   void relocalise(const WalkOutput& w);  // at a stop: the controller world's correction to the measured feet  // a world pose in the stance the robot started in
   void apply_walk_command();  // walk_command.cpp
   void update_arm_admittance();  // walk_command.cpp: guided walking's yielding hands
