@@ -217,8 +217,6 @@ struct JointCommand {
 enum Stage : int { kValidate = 0, kEstimate, kFeasibility, kSupervise, kBehaviours, kIk, kGate, kCommand, kStageCount };
 const char* to_string(Stage stage);
 
-/// The controller's per-tick data (controller world unless said), field by field with the stage
-/// that writes it, as MuJoCo's mjData.
 /// Reachability while carrying: a failed check lets go of a held object only once the failures have
 /// lasted miss_time (the first checks after a stop read the new stance unbalanced for one check, and a
 /// held box was let go: walk-to-grasp campaign seed 7, trial 71); with the hands free, at once.
@@ -236,6 +234,8 @@ struct CarryReachLatch {
   }
 };
 
+/// The controller's per-tick data (controller world unless said), field by field with the stage
+/// that writes it, as MuJoCo's mjData.
 struct ControllerData {
   // 1 validate
   double time = 0.0;                               // of the sensors [s]
