@@ -293,15 +293,8 @@ class Mission:
                     self.since = t
                     self._approach(t, box_x, box_q, com)
             elif loco == "walk" and moved and self.walking_to:
-                com = np.asarray(i["measured_com"])[:2]
-                if np.linalg.norm(box_x[:2] - com) < NEAR_TABLE_M and not self.backed:
-                    # moved near the robot at the table: stop, then step back and plan again (standing, above);
-                    # walking on to the new stance, the stepping hand dragged the box off the table (trial 45)
-                    c.request_stop()
-                    self.walking_to, self.pending = False, []
-                    return
                 self.planned_for = sensed.copy()
-                self._approach(t, box_x, box_q, com)   # a new target while walking
+                self._approach(t, box_x, box_q, np.asarray(i["measured_com"])[:2])   # a new target while walking
             self._arrived(t, i)               # there: the reach check decides from here
         elif self.state == "pick":
             if phase == "hold" and t - self.since > 1.0:

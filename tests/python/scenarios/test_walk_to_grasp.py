@@ -175,34 +175,6 @@ def test_a_box_moved_along_its_table_is_approached_from_in_front_of_the_table():
     assert [h for _, h in legs] == [pytest.approx(0.0), pytest.approx(0.0)]   # both facing the table
 
 
-def _walking_to_a_box_moved_to(box_xy, com_xy):
-    """A mission walking to its stance for the box at (0.8, 0), the box then sensed at box_xy with the CoM at com_xy:
-    (controller, mission) after that tick."""
-    ctrl = _FakeController()
-    ctrl.stops = 0
-    ctrl.request_stop = lambda: setattr(ctrl, "stops", ctrl.stops + 1)
-    mission = wtg.Mission(ctrl, STRAIGHT, reach_com_m=0.3)
-    quat = np.array([1.0, 0.0, 0.0, 0.0])
-    mission._enter(0.0, "to_pick")
-    mission.planned_for, mission.tries = np.array([0.8, 0.0]), 1
-    mission._approach(0.0, np.array([0.8, 0.0, 0.8]), quat, np.zeros(2))
-    ctrl.com = np.array([*com_xy, 0.0])
-    i = {**ctrl.info(), "phase": "idle", "locomotion": "walk", "reachable": False,
-         "object": {"pos": np.array([*box_xy, 0.8]), "quat": quat}}
-    mission.update(1.0, i)
-    return ctrl, mission
-
-
-def test_a_box_moved_near_the_walking_robot_stops_it_to_step_back_first():
-    # trial 45: a person slid the box into the walking robot's way at the table; walked on to the new stance, the
-    # stepping hand dragged it off the table. Near (within NEAR_TABLE_M of the CoM) the robot stops instead
-    ctrl, mission = _walking_to_a_box_moved_to((0.6, 0.25), (0.3, 0.0))
-    assert ctrl.stops == 1 and not mission.walking_to and len(ctrl.walks) == 1, (ctrl.stops, ctrl.walks)
-    # far from the robot, a moved box is walked to at once, as before
-    ctrl, mission = _walking_to_a_box_moved_to((1.4, 0.3), (0.0, 0.0))
-    assert ctrl.stops == 0 and mission.walking_to and len(ctrl.walks) == 2, (ctrl.stops, ctrl.walks)
-
-
 def test_with_the_box_it_stops_and_turns_in_place_toward_the_drop_table_behind_it():
     # walked backward, sideways and turning at once toward a drop table behind it, the robot fell carrying the box
     ctrl = _FakeController()
