@@ -588,7 +588,7 @@ void bind_control(py::module_& m) {
       }, py::arg("at") = py::none(),
           "Set the held object down: from hold (standing) the hands go down at settings.place_speed until a\n"
           "support carries settings.place_share of the load they held (or settings.place_depth), then release.\n"
-          "at: (2,) x, y [m] in the sensors' world (as ControllerInput.object_pos): first the object moves level\n"
+          "at: (2,) x, y [m] in the sensors' world (as RobotSensors.object_pos): first the object moves level\n"
           "toward it, at most settings.place_reach. ValueError when not finite. Cleared on entering release or idle.")
       .def("request_walk", [](GraspController& c, double vx, double vy, double yaw_rate) {
         check_not_in_use(&c, "GraspController");

@@ -358,7 +358,7 @@ class GraspController:
     def request_place(self, at: NDArray[np.float64] | None = None) -> None:
         """Set the held object down: from hold (standing) the hands go down at settings.place_speed until a
         support carries settings.place_share of the load they held (or settings.place_depth), then release.
-        at: (2,) x, y [m] in the sensors' world (as ControllerInput.object_pos): first the object moves level
+        at: (2,) x, y [m] in the sensors' world (as RobotSensors.object_pos): first the object moves level
         toward it, at most settings.place_reach. ValueError when not finite. Cleared on entering release or
         idle."""
     def request_walk(self, vx: float, vy: float = 0.0, yaw_rate: float = 0.0) -> None:
