@@ -47,7 +47,7 @@ namespace {
 
 // a walking IK step whose hard tasks are this close to their targets is taken [m or rad]
 constexpr double kWalkRecovery = 0.05;
-constexpr int kCollisionHoldRounds = 3;  // hold_colliding_chains
+constexpr int kCollisionHoldRounds = 2;  // hold_colliding_chains: holds, each followed by a check
 
 using Controller = GraspController;
 // Wrist F/T bias: re-taken while idle with the hands this close to standing (tau_x), low-passed
@@ -569,26 +569,26 @@ void GraspController::relocalise(const WalkOutput& w) {
   data_.relocalised = Eigen::Vector3d(shift.x(), shift.y(), dyaw);
 }
 
-// The IK's result in collision while walking: the joints between the bodies of each colliding pair (up to
-// their common ancestor) go back to the last command's, which was collision-free, so that pair's relative
-// pose is the last command's again; the rest (the walking legs) is taken. A few rounds (holding one chain may
-// bring another pair into contact); true when the result is then collision-free (kinematics in robot_).
-bool GraspController::hold_colliding_chains() {
+// The IK's result (kinematics in at_result) in collision while walking: the joints between the bodies of each
+// colliding pair (up to their common ancestor) go back to the last command's, which was collision-free, so that
+// pair's relative pose is the last command's again; the rest (the walking legs) is taken. A few rounds (holding
+// one chain may bring another pair into contact); true when the result is then collision-free (kinematics in robot_).
+bool GraspController::hold_colliding_chains(const RobotData& at_result) {
+  collision_pairs(*collision_, *coll_data_, model_, at_result);
   for (int round = 0; round < kCollisionHoldRounds; ++round) {
-    forward_kinematics(model_, *robot_, q_new_);
-    if (collision_pairs(*collision_, *coll_data_, model_, *robot_) == 0) {
-      center_of_mass(model_, *robot_);
-      return true;
-    }
     for (const auto& [a0, b0] : coll_data_->colliding) {
       int a = a0, b = b0;
-      while (a != b) {  // topological order: the deeper body steps up to its parent
+      while (a != b) {  // topological order (parent < child): the deeper body steps up to its parent
         int& deeper = a > b ? a : b;
         const int j = model_.body_joint[deeper];
         if (j >= 0) q_new_[7 + j] = q_cmd_[7 + j];
         deeper = model_.body_parent[deeper];
-        if (deeper < 0) break;
       }
+    }
+    forward_kinematics(model_, *robot_, q_new_);
+    if (collision_pairs(*collision_, *coll_data_, model_, *robot_) == 0) {
+      center_of_mass(model_, *robot_);
+      return true;
     }
   }
   return false;
@@ -821,7 +821,7 @@ const JointCommand& GraspController::step(const RobotSensors& in) {
         ok = false;
         // walking, a held command leaves the legs behind the gait and the robot froze mid-step (a box creeping in
         // the grip brought the forearm onto the chest: walk-to-grasp seed 7 trial 82); standing, holding is safe
-        if (data_.locomotion == Locomotion::Walk && s_.collision_hold_chains && hold_colliding_chains()) {
+        if (data_.locomotion == Locomotion::Walk && s_.collision_hold_chains && hold_colliding_chains(*at_new)) {
           ok = data_.chains_held = true;
           at_new = robot_.get();
         }

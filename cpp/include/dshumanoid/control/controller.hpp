@@ -366,7 +366,7 @@ class GraspController {
   void walk_task_targets(const WalkOutput& w);
   void locomotion_frame_hands();
   void feasibility_targets_from_stand();
-  bool hold_colliding_chains();
+  bool hold_colliding_chains(const RobotData& at_result);
   void relocalise(const WalkOutput& w);  // at a stop: the controller world's correction to the measured feet  // a world pose in the stance the robot started in
   void apply_walk_command();  // walk_command.cpp
   void update_arm_admittance();  // walk_command.cpp: guided walking's yielding hands

@@ -230,26 +230,27 @@ const GraspBehaviourOutput& GraspBehaviour::update(Manipulation mode, double t, 
         if (n > 1e-9) out_.place_level = std::atan2(n, up.z()) / n * axis;
       }
     }
-    const bool ready = !out_.placed;
-    const double angle = out_.place_level.norm(), to_turn = angle - place_turned_;
-    if (ready && to_turn > 1e-9) {  // turned back at place_level_rate, about the hold pose
-      const double a = std::min(to_turn, s_.hold.place_level_rate * dt);
-      const Eigen::Vector3d u = out_.place_level / angle;
-      hold_pose_.q = quat_normalize(quat_multiply(quat_exp(0.5 * a * u), hold_pose_.q));
-      place_turned_ += a;
-      target_twist.w = (to_turn > a ? s_.hold.place_level_rate : 0.0) * u;
-    }
-    Eigen::Vector3d level(place_goal_.x() - hold_pose_.x.x(), place_goal_.y() - hold_pose_.x.y(), 0.0);
-    const double to_go = level.norm(), level_step = s_.hold.place_speed * dt;
-    if (ready && to_go > 1e-9) {  // level first: lowered while moving, the box would be dragged on the support
-      const double a = std::min(to_go, level_step);
-      hold_pose_.x += (a / to_go) * level;
-      target_twist.v = (to_go > level_step ? s_.hold.place_speed / to_go : 0.0) * level;
-    } else if (ready && to_turn <= 1e-9) {
-      const double step = std::min(s_.hold.place_speed * dt, s_.hold.place_depth - out_.place_descent);
-      hold_pose_.x.z() -= step;
-      out_.place_descent = place_start_z_ - hold_pose_.x.z();
-      target_twist.v.z() = -s_.hold.place_speed;
+    if (!out_.placed) {
+      const double angle = out_.place_level.norm(), to_turn = angle - place_turned_;
+      if (to_turn > 1e-9) {  // turned back at place_level_rate, about the hold pose
+        const double a = std::min(to_turn, s_.hold.place_level_rate * dt);
+        const Eigen::Vector3d u = out_.place_level / angle;
+        hold_pose_.q = quat_normalize(quat_multiply(quat_exp(0.5 * a * u), hold_pose_.q));
+        place_turned_ += a;
+        target_twist.w = (to_turn > a ? s_.hold.place_level_rate : 0.0) * u;
+      }
+      Eigen::Vector3d level(place_goal_.x() - hold_pose_.x.x(), place_goal_.y() - hold_pose_.x.y(), 0.0);
+      const double to_go = level.norm(), level_step = s_.hold.place_speed * dt;
+      if (to_go > 1e-9) {  // level first: lowered while moving, the box would be dragged on the support
+        const double a = std::min(to_go, level_step);
+        hold_pose_.x += (a / to_go) * level;
+        target_twist.v = (to_go > level_step ? s_.hold.place_speed / to_go : 0.0) * level;
+      } else if (to_turn <= 1e-9) {  // then down
+        const double step = std::min(s_.hold.place_speed * dt, s_.hold.place_depth - out_.place_descent);
+        hold_pose_.x.z() -= step;
+        out_.place_descent = place_start_z_ - hold_pose_.x.z();
+        target_twist.v.z() = -s_.hold.place_speed;
+      }
     }
     target = hold_pose_;
   }
