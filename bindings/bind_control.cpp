@@ -742,6 +742,7 @@ void bind_control(py::module_& m) {
             d["grasp_failed"] = i.grasp_failed;
             d["handed_over"] = i.handed_over;
             d["set_down"] = i.set_down;
+            d["release_reason"] = to_string(i.release_reason);
             d["relocalised"] = arr(i.relocalised);
             d["settled_for"] = i.settled_for;
             d["commanded_bow"] = i.commanded_bow;

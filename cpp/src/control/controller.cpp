@@ -32,6 +32,20 @@ const char* to_string(Stage stage) {
   return "unknown";
 }
 
+const char* to_string(ReleaseReason reason) {
+  switch (reason) {
+    case ReleaseReason::kNone: return "";
+    case ReleaseReason::kSetDown: return "set_down";
+    case ReleaseReason::kRequested: return "requested";
+    case ReleaseReason::kUnreachable: return "unreachable";
+    case ReleaseReason::kObjectLost: return "object_lost";
+    case ReleaseReason::kObjectTaken: return "object_taken";
+    case ReleaseReason::kLedTooFar: return "led_too_far";
+    case ReleaseReason::kHoldLag: return "hold_lag";
+  }
+  return "unknown";
+}
+
 const char* to_string(CommandStatus status) {
   switch (status) {
     case CommandStatus::kTracking: return "tracking";
@@ -459,10 +473,12 @@ void GraspController::on_transition(int region, int from, int to) {
   data_.manipulation = static_cast<Manipulation>(to);
   data_.manipulation_since = data_.time;
   if (to == kApproach) {
+    data_.release_reason = ReleaseReason::kNone;
     data_.grasp_requested = false;
     data_.approach_stalled = 0.0;
     approach_best_ = std::numeric_limits<double>::infinity();
   }
+  if (to == kRelease) data_.release_reason = release_reason(set_down);
   if (to == kRelease && data_.grasp.object_lost) data_.grasp_failed = true;
   // let go while holding, unasked: taken (pulled, led, out of reach) or not holdable (slipped out, the
   // hands could not follow it); either way no auto re-grasp (it reached for a box the person now held)
@@ -480,6 +496,17 @@ void GraspController::on_transition(int region, int from, int to) {
     grasp_->set_place_point(data_.place_at_given ? &at : nullptr);
   }
   grasp_->enter(data_.manipulation, data_.time);
+}
+
+// Which of the guards into Release held (the last tick's data, as the supervisor read them), in the guards' order.
+ReleaseReason GraspController::release_reason(bool set_down) const {
+  if (set_down) return ReleaseReason::kSetDown;
+  if (data_.release_requested) return ReleaseReason::kRequested;
+  if (!data_.reachable) return ReleaseReason::kUnreachable;
+  if (data_.grasp.object_lost) return ReleaseReason::kObjectLost;
+  if (data_.grasp.object_taken) return ReleaseReason::kObjectTaken;
+  if (led_too_far(*this)) return ReleaseReason::kLedTooFar;
+  return ReleaseReason::kHoldLag;
 }
 
 // The Stand behaviour: both feet hard at their standing targets, CoM x/y hard at the standing

@@ -422,7 +422,9 @@ class GraspController:
         Hold: external_force (the pull on the object beyond its load [N], Hold), slip (the object's motion
         relative to the measured hands since the grip [m]), slip_angle (its rotation in the grip [rad]),
         squeeze_limit (F_d's magnitude now [N]), lift_progress (0-1: the lift waits while a raised squeeze builds up), object_lost, object_taken (pulled beyond max_pull for pull_time), place_descent (how far place went down [m]), placed (set down on a support); place_shift (3,) (the level move toward request_place's point, clipped at place_reach [m]); place_level (3,) (the object's tilt Place turns back, a world rotation vector [rad]); place_requested (a request_place not yet taken or cleared); set_down (placed since the last request_grasp: auto_grasp waits for it); relocalised (3,) (the last stop's correction of the controller world to the measured feet: x, y [m], yaw [rad]); settled_for (how long the measured CoM has moved slower than 0.03 m/s: a walk starts after 0.3 s of it [s]); commanded_bow (the command's forward pitch of the pelvis from standing [rad]);
-        grasp_failed (the object slipped out and was released: auto_grasp waits for request_grasp()); seconds (the tick [s]), stage_seconds ({stage: [s]},
+        grasp_failed (the object slipped out and was released: auto_grasp waits for request_grasp()); release_reason (why the hands
+        last let go: '' before a release and from each Approach, 'set_down', 'requested', 'unreachable', 'object_lost',
+        'object_taken', 'led_too_far' or 'hold_lag'); seconds (the tick [s]), stage_seconds ({stage: [s]},
         each on its own clock), error."""
 
 

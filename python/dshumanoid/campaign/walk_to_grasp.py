@@ -6,7 +6,8 @@ once, at 2-20 s. Parameters (one Parquet column each): distance, bearing, drop_d
 0.1 m of the drop point, out of the hands, no fall), failure_mode, fell, picked, grasped_s (the time to grasp,
 reported against distance), placed, place_error_m, place_depth_m (beyond the drop point, into the drop table),
 box_dropped, max_tilt_rad, stance_plans (the walks to a stance: more than one after a move), mission_state,
-real_time_factor. Each trial runs at most TRIAL_S simulated seconds.
+release_reasons (why the controller let go, each release in order, comma-separated: "set_down" for a good trial;
+its own account, not read for success), real_time_factor. Each trial runs at most TRIAL_S simulated seconds.
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from .runner import Campaign
 
 METRICS = ("success", "failure_mode", "fell", "picked", "grasped_s", "placed", "place_error_m", "place_depth_m",
            "set_down", "box_dropped", "box_touches_robot_at_end", "max_tilt_rad", "max_box_tilt_rad", "stance_plans",
-           "mission_state", "duration_s", "real_time_factor")
+           "mission_state", "release_reasons", "duration_s", "real_time_factor")
 TIMING = ("real_time_factor",)
 TRIAL_S = 120.0   # simulated seconds per trial: a 2.5 m walk, a 1 m move, two turns in place and a 3 m carry at 0.12 m/s
 

@@ -376,3 +376,29 @@ def test_guided_walking_arms_yield_to_the_wrist_force_and_settle_back(setup):
         t += 0.005
         c.step({**sensors(model, q0, t)})
     assert np.linalg.norm(c.info()["arm_offset"], axis=1).max() < 1e-5
+
+
+@pytest.mark.parametrize("how, reason", [("request_release", "requested"), ("box_out_of_reach", "unreachable")])
+def test_release_reason_names_the_guard_that_let_go(setup, how, reason):
+    """info()["release_reason"]: '' until the hands let go, then the guard that moved Grasp to Release; a new
+    Approach clears it. The robot follows its command exactly (no simulator)."""
+    model, q0, _ = setup
+    c = make(setup)
+    q, obj = q0.copy(), np.array([0.31, 0.0, 0.55])
+    phases = []
+    for k in range(1500):
+        c.step(sensors(model, q, 0.005 * k, obj=obj))
+        q[7:] = np.asarray(c.command)[7:]
+        if not phases or phases[-1] != c.phase:
+            phases.append(c.phase)
+            if c.phase in ("approach", "grasp"):
+                assert c.info()["release_reason"] == "", (c.phase, c.info()["release_reason"])
+        if c.phase == "grasp" and "release" not in phases:
+            if how == "request_release":
+                c.request_release()
+            else:
+                obj = np.array([1.5, 0.0, 0.55])   # taken out of reach
+        if c.phase == "release":
+            break
+    assert phases[-3:] == ["approach", "grasp", "release"], phases
+    assert c.info()["release_reason"] == reason

@@ -66,6 +66,8 @@ def test_carries_the_box_to_the_drop_table_and_sets_it_down():
     k = np.flatnonzero(off)
     assert len(k) and np.linalg.norm(base[k[-1], :2] - base[k[0], :2]) >= 0.5, "not carried 0.5 m"
     assert [s for _, s in m["mission_events"]][-1] == "done", m["mission_events"]
+    # the controller's own account: it let go once, on the drop table's support
+    assert m["release_reasons"] == "set_down", m["releases"]
 
 
 def test_without_setting_it_down_the_box_stays_in_the_hands():

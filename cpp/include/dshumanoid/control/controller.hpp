@@ -204,6 +204,19 @@ enum class CommandStatus : int {
 };
 const char* to_string(CommandStatus status);
 
+/// Why the hands last let go (Release entered; kNone until the first release, and again from each Approach).
+enum class ReleaseReason : int {
+  kNone = 0,
+  kSetDown,        // Place: a support carries the object
+  kRequested,      // request_release()
+  kUnreachable,    // the reach check failed (carrying: for longer than CarryReachLatch allows)
+  kObjectLost,     // it slipped out of the grip (GraspBehaviourOutput::object_lost)
+  kObjectTaken,    // pulled or pushed beyond max_pull for pull_time (object_taken)
+  kLedTooFar,      // led so far the pelvis bowed beyond max_bow
+  kHoldLag,        // the commanded hands fell behind their targets by more than 2 x approach_tolerance
+};
+const char* to_string(ReleaseReason reason);
+
 /// One tick's output: joint position targets for the robot's position controllers.
 struct JointCommand {
   double time = 0.0;                               // of the sensors it answers [s]
@@ -263,6 +276,7 @@ struct ControllerData {
   bool grasp_failed = false;  // the object slipped out, or the hands could not follow it (released); auto_grasp waits for request_grasp()
   bool handed_over = false;   // a person took the held object (pulled, led so the robot bowed, out of reach); as grasp_failed
   bool set_down = false;      // the object was placed (request_place); as grasp_failed
+  ReleaseReason release_reason = ReleaseReason::kNone;  // why the hands last let go (Release entered)
   bool walk_requested = false;  // request_walk() since the last stop (taken in Stand x Idle)
   double settled_for = 0.0;     // how long the measured CoM has moved slower than kSettledSpeed (a walk waits) [s]
   Eigen::Vector3d relocalised = Eigen::Vector3d::Zero();  // the last stop's world correction (x, y [m], yaw [rad])
@@ -361,6 +375,7 @@ class GraspController {
 
  private:
   void on_transition(int region, int from, int to);
+  ReleaseReason release_reason(bool set_down) const;  // which guard into Release held (on_transition)
   void update_sag_feedforward(const RobotData& at, const std::array<bool, 2>& contact);
   void stand_task_targets();
   void walk_task_targets(const WalkOutput& w);
