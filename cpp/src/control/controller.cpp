@@ -101,10 +101,11 @@ bool hands_at_grasp_points(const Controller& c) {
 bool squeezed_long_enough(const Controller& c) {
   return c.manipulation_time() >= c.settings().grasp_time && (c.settings().auto_lift || c.data().lift_requested);
 }
+// the commanded hands too far behind the hold's targets to be holding the object
+bool hands_left_behind(const Controller& c) { return c.hold_lag() > 2.0 * c.settings().approach_tolerance; }
 // the IK cannot follow the object any more (e.g. a person takes it away): let go
 bool cannot_hold(const Controller& c) {
-  return lost_or_released(c) || c.data().grasp.object_lost || c.data().grasp.object_taken ||
-         c.hold_lag() > 2.0 * c.settings().approach_tolerance;
+  return lost_or_released(c) || c.data().grasp.object_lost || c.data().grasp.object_taken || hands_left_behind(c);
 }
 // a person leads the held object so far that the robot bows after it: the person takes it
 bool led_too_far(const Controller& c) {
@@ -470,6 +471,8 @@ void GraspController::on_transition(int region, int from, int to) {
   if (region != kManipulation) return;
   const bool was_holding = carrying(data_.manipulation);
   const bool set_down = from == kPlace && data_.grasp.placed;
+  // read before the state changes: the guards saw the state being left (hold_lag's targets depend on it)
+  if (to == kRelease) data_.release_reason = release_reason(set_down);
   data_.manipulation = static_cast<Manipulation>(to);
   data_.manipulation_since = data_.time;
   if (to == kApproach) {
@@ -478,7 +481,6 @@ void GraspController::on_transition(int region, int from, int to) {
     data_.approach_stalled = 0.0;
     approach_best_ = std::numeric_limits<double>::infinity();
   }
-  if (to == kRelease) data_.release_reason = release_reason(set_down);
   if (to == kRelease && data_.grasp.object_lost) data_.grasp_failed = true;
   // let go while holding, unasked: taken (pulled, led, out of reach) or not holdable (slipped out, the
   // hands could not follow it); either way no auto re-grasp (it reached for a box the person now held)
@@ -498,15 +500,16 @@ void GraspController::on_transition(int region, int from, int to) {
   grasp_->enter(data_.manipulation, data_.time);
 }
 
-// Which of the guards into Release held (the last tick's data, as the supervisor read them), in the guards' order.
+// Which of the guards into Release held (the last tick's data, as the supervisor read them), in the order of the
+// table's rows and of the terms of cannot_hold: the first that holds is the one the supervisor took.
 ReleaseReason GraspController::release_reason(bool set_down) const {
   if (set_down) return ReleaseReason::kSetDown;
   if (data_.release_requested) return ReleaseReason::kRequested;
   if (!data_.reachable) return ReleaseReason::kUnreachable;
   if (data_.grasp.object_lost) return ReleaseReason::kObjectLost;
   if (data_.grasp.object_taken) return ReleaseReason::kObjectTaken;
-  if (led_too_far(*this)) return ReleaseReason::kLedTooFar;
-  return ReleaseReason::kHoldLag;
+  if (hands_left_behind(*this)) return ReleaseReason::kHoldLag;
+  return ReleaseReason::kLedTooFar;
 }
 
 // The Stand behaviour: both feet hard at their standing targets, CoM x/y hard at the standing

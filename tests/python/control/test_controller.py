@@ -402,3 +402,10 @@ def test_release_reason_names_the_guard_that_let_go(setup, how, reason):
             break
     assert phases[-3:] == ["approach", "grasp", "release"], phases
     assert c.info()["release_reason"] == reason
+    if how == "request_release":   # the box still in reach: auto_grasp reaches again, and Approach clears the reason
+        for k in range(k + 1, k + 400):
+            c.step(sensors(model, q, 0.005 * k, obj=obj))
+            q[7:] = np.asarray(c.command)[7:]
+            if c.phase == "approach":
+                break
+        assert c.phase == "approach" and c.info()["release_reason"] == "", (c.phase, c.info()["release_reason"])
