@@ -61,10 +61,12 @@ HANDS_CLEAR = (0.2, 4.0)  # ... once both hands are this far from the box's cent
 WALK_TO = dict(gain=0.5, heading_gain=1.0, heading_tolerance=0.08, max_speed=0.12)
 # sideways at most 0.05 m/s (as guided walking): the walk-DS's sideways share at the walk's 0.15 m/s limit, with a
 # 0.5 rad/s turn and the box in the hands, tipped the robot over (sideways 0.15 m/s fell alone then: docs/walking.md);
-# turns at most 0.3 rad/s: at 0.5 rad/s the test's carry fell in its turn (with the slip check on the sensors' base);
+# turns at most 0.2 rad/s: at 0.5 rad/s the test's carry fell in its turn (with the slip check on the sensors' base);
+# at 0.3 rad/s, turning in place with the box toward a drop table behind, the base tilt grew after ~6 s and the robot
+# fell (campaign seed 8, trial 15): 71 of 100 trials (seed 8) at 0.3 rad/s, 18 fell; 83 at 0.2, 11 fell;
 # the walk's tilt answers off (com_lead, trunk_tilt_gain, swing_level_gain: docs/walking.md, "The body's tilt
 # answered"): campaign seed 7, 40 trials: 21 of 40 with them, 25-27 with them off while carrying, 31 without
-SETTINGS = dict(walk_velocity_rate=(2.0, 2.0, 2.0), walk_speed_limits=(0.15, 0.05, 0.3), com_lead=0.0, trunk_tilt_gain=0.0,
+SETTINGS = dict(walk_velocity_rate=(2.0, 2.0, 2.0), walk_speed_limits=(0.15, 0.05, 0.2), com_lead=0.0, trunk_tilt_gain=0.0,
                 swing_level_gain=0.0)
 DEMO_S = 70.0
 

@@ -89,10 +89,13 @@ def campaign_trial(trial: int, **settings):
 SHORT_STOP = 14
 # trial 32: the carry's jolts leave the box tilted 0.72 rad in the grip at the drop table
 TILTED_IN_THE_GRIP = 32
+# both at the turn limit they were found with: at the scenario's 0.2 rad/s (session 20) trial 14 stops elsewhere and
+# trial 32 reaches the drop table after the tests' 100 s
+FOUND_AT = dict(walk_speed_limits=(0.15, 0.05, 0.3))
 
 
 def test_a_walk_stopped_short_of_the_drop_point_sets_the_box_down_on_it():
-    log, m = campaign_trial(SHORT_STOP)
+    log, m = campaign_trial(SHORT_STOP, **FOUND_AT)
     assert m["success"], m
     assert m["place_error_m"] <= 0.04, f"{m['place_error_m']:.3f} m from the drop point (MuJoCo)"
     assert m["max_box_tilt_rad"] < 0.5 and not m["box_dropped"], m
@@ -100,12 +103,12 @@ def test_a_walk_stopped_short_of_the_drop_point_sets_the_box_down_on_it():
 
 def test_set_down_straight_below_where_the_walk_stopped_the_box_is_left_on_the_tables_edge():
     # the behaviour broken: place_reach 0, so Place goes straight down where the walk left the box
-    log, m = campaign_trial(SHORT_STOP, place_reach=0.0)
+    log, m = campaign_trial(SHORT_STOP, place_reach=0.0, **FOUND_AT)
     assert not m["success"] and m["failure_mode"] in ("dropped", "not_placed", "missed_drop"), m
 
 
 def test_a_box_tilted_in_the_grip_is_turned_level_and_set_down():
-    log, m = campaign_trial(TILTED_IN_THE_GRIP)
+    log, m = campaign_trial(TILTED_IN_THE_GRIP, **FOUND_AT)
     assert m["success"], m
     # turned back: as the drop table first carries half its weight in Place, the box tilted less than half as much
     # as when Place began (0.72 rad; measured 0.29: it tilts again in the descent); its low edge had rested on the
@@ -121,7 +124,7 @@ def test_a_box_tilted_in_the_grip_is_turned_level_and_set_down():
 
 def test_set_down_tilted_the_box_lands_on_its_edge_and_falls():
     # the behaviour broken: place_level_rate 0, so Place lowers the box as tilted as the carry left it
-    log, m = campaign_trial(TILTED_IN_THE_GRIP, place_level_rate=0.0)
+    log, m = campaign_trial(TILTED_IN_THE_GRIP, place_level_rate=0.0, **FOUND_AT)
     assert not m["success"] and m["box_dropped"], m
 
 
