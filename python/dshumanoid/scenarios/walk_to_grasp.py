@@ -63,7 +63,8 @@ WALK_TO = dict(gain=0.5, heading_gain=1.0, heading_tolerance=0.08, max_speed=0.1
 # 0.5 rad/s turn and the box in the hands, tipped the robot over (sideways 0.15 m/s fell alone then: docs/walking.md);
 # turns at most 0.2 rad/s: at 0.5 rad/s the test's carry fell in its turn (with the slip check on the sensors' base);
 # at 0.3 rad/s, turning in place with the box toward a drop table behind, the base tilt grew after ~6 s and the robot
-# fell (campaign seed 8, trial 15): 71 of 100 trials (seed 8) at 0.3 rad/s, 18 fell; 83 at 0.2, 11 fell;
+# fell (campaign seed 8, trial 15): 71 of 100 trials (seed 8) at 0.3 rad/s, 18 fell; 83 at 0.2, 11 fell (seed 7,
+# on which 0.3 was tuned: 56 of the first 62 at 0.3, 46 at 0.2);
 # the walk's tilt answers off (com_lead, trunk_tilt_gain, swing_level_gain: docs/walking.md, "The body's tilt
 # answered"): campaign seed 7, 40 trials: 21 of 40 with them, 25-27 with them off while carrying, 31 without
 SETTINGS = dict(walk_velocity_rate=(2.0, 2.0, 2.0), walk_speed_limits=(0.15, 0.05, 0.2), com_lead=0.0, trunk_tilt_gain=0.0,
