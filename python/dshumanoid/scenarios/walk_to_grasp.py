@@ -400,7 +400,7 @@ def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | 
     log = Log()
     mission: list[Mission] = []
     wall0 = time.perf_counter()
-    state = {"fell": False, "done_at": None, "diverged": False, "releases": [], "phase": None}
+    state = {"fell": False, "done_at": None, "diverged": False, "releases": []}
 
     def on_tick(w):
         t = w.time
@@ -409,9 +409,8 @@ def run(layout: Layout | None = None, *, duration: float = DEMO_S, video: str | 
         m = mission[0]
         i = ctrl.info()
         m.update(t, i)
-        if i["phase"] == "release" and state["phase"] != "release":   # the controller's own account of a let-go
+        if i["phase"] == "release" and (not log.phase or log.phase[-1] != "release"):   # the controller's account
             state["releases"].append((float(t), str(i["release_reason"])))
-        state["phase"] = i["phase"]
         bx = w.object_pose(BOX)[0]
         log.t.append(t)
         log.box.append(np.array(bx))
@@ -515,8 +514,8 @@ def compute_metrics(log: Log, layout: Layout, mission, state, wall: float) -> di
         "mission_state": mission.state if mission else None,
         "stance_plans": mission.tries if mission else 0,
         # why the controller let go each time (its info()["release_reason"]): diagnostics, not success
-        "releases": [(float(a), b) for a, b in state.get("releases", [])],
-        "release_reasons": ",".join(b for _, b in state.get("releases", [])),
+        "releases": [(float(a), b) for a, b in state["releases"]],
+        "release_reasons": ",".join(b for _, b in state["releases"]),
         "duration_s": float(t[-1]) if len(t) else 0.0,
         "wall_s": wall, "real_time_factor": (float(t[-1]) / wall) if len(t) and wall > 0 else math.nan,
     }
