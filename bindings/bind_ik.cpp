@@ -340,20 +340,23 @@ void bind_ik(py::module_& m) {
   m.def(
       "solve_qp",
       [](const Eigen::MatrixXd& H, const Eigen::VectorXd& g, std::optional<Eigen::MatrixXd> A, std::optional<Eigen::VectorXd> b,
-         std::optional<Eigen::VectorXd> lower, std::optional<Eigen::VectorXd> upper, std::optional<std::vector<int>> warm_start) {
+         std::optional<Eigen::VectorXd> lower, std::optional<Eigen::VectorXd> upper, std::optional<std::vector<int>> warm_start,
+         std::optional<Eigen::MatrixXd> C, std::optional<Eigen::VectorXd> d) {
         const Eigen::Index n = g.size();
         const Eigen::MatrixXd A_ = A ? *A : Eigen::MatrixXd(0, n);
         const Eigen::VectorXd b_ = b ? *b : Eigen::VectorXd(0);
+        const Eigen::MatrixXd C_ = C ? *C : Eigen::MatrixXd(0, n);
+        const Eigen::VectorXd d_ = d ? *d : Eigen::VectorXd(0);
         const double inf = std::numeric_limits<double>::infinity();
         const Eigen::VectorXd lo = lower ? *lower : Eigen::VectorXd::Constant(n, -inf);
         const Eigen::VectorXd hi = upper ? *upper : Eigen::VectorXd::Constant(n, inf);
         if (n < 1) throw std::invalid_argument("solve_qp: g must have at least one entry");
-        QpWorkspace w(static_cast<int>(n), static_cast<int>(A_.rows()));
+        QpWorkspace w(static_cast<int>(n), static_cast<int>(A_.rows()), static_cast<int>(C_.rows()));
         Eigen::VectorXd x(n);
         QpStatus status;
         {
           py::gil_scoped_release release;  // every argument is a C++ copy by now
-          status = solve_qp(H, g, A_, b_, lo, hi, w, x, warm_start ? &*warm_start : nullptr);
+          status = solve_qp(H, g, A_, b_, C_, d_, lo, hi, w, x, warm_start ? &*warm_start : nullptr);
         }
         py::dict out;
         out["x"] = x;
@@ -365,13 +368,13 @@ void bind_ik(py::module_& m) {
         return out;
       },
       py::arg("H"), py::arg("g"), py::arg("A") = py::none(), py::arg("b") = py::none(), py::arg("lower") = py::none(),
-      py::arg("upper") = py::none(), py::arg("warm_start") = py::none(),
-      "min 1/2 x'Hx + g'x s.t. A x = b, lower <= x <= upper (Goldfarb-Idnani dual active set, after a\n"
+      py::arg("upper") = py::none(), py::arg("warm_start") = py::none(), py::arg("C") = py::none(), py::arg("d") = py::none(),
+      "min 1/2 x'Hx + g'x s.t. A x = b, C x >= d, lower <= x <= upper (Goldfarb-Idnani dual active set, after a\n"
       "KKT-verified primal-dual active-set pass when warm_start, a previous 'active' list, is given). Returns a dict:\n"
       "x (n,), status ('optimal', 'infeasible', 'max_iterations', 'not_convex': H not positive definite on the null\n"
       "space of A, 'numerical_error': the result overflowed), active (constraint ids: equality rows 0..m-1, lower\n"
-      "bound of x_i m+2i, upper m+2i+1), iterations, objective. On any status but 'optimal' x is NaN, active empty\n"
-      "and objective inf (infeasible) or NaN. ValueError on sizes, non-finite H/g/A/b, an H not symmetric\n"
+      "bound of x_i m+2i, upper m+2i+1, inequality row j m+2n+j), iterations, objective. On any status but 'optimal' x is NaN, active empty\n"
+      "and objective inf (infeasible) or NaN. ValueError on sizes, non-finite H/g/A/b/C/d, an H not symmetric\n"
       "(relative tolerance 1e-10) and bounds with lower > upper, lower = +inf or upper = -inf. Releases the GIL.");
 
   py::class_<ForceTrackingState>(m, "ForceTrackingState", "g(t), accumulated offsets and desired forces of both hands.")

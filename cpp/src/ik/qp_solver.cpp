@@ -107,12 +107,13 @@ const char* to_string(QpStatus status) {
   return "unknown";
 }
 
-QpWorkspace::QpWorkspace(int n, int m_max)
-    : n_(n), m_max_(m_max), row_count_(n), order_(n), position_(n), bucket_(std::max(0, m_max) + 2), A_o_(std::max(1, m_max), n), g_o_(n),
+QpWorkspace::QpWorkspace(int n, int m_max, int p_max)
+    : n_(n), m_max_(m_max), p_max_(p_max), row_count_(n), order_(n), position_(n), bucket_(std::max(0, m_max) + 2),
+      A_o_(std::max(1, m_max), n), C_o_(std::max(1, p_max), n), g_o_(n),
       lower_o_(n), upper_o_(n), x_o_(n), L_(n, n), U_(n, n), H_aug_(n, n), Y_eq_(n, std::max(1, m_max)), S_eq_(std::max(1, m_max), std::max(1, m_max)),
       K_(n, n), T_(std::max(1, m_max), n), G_(n, n), u0_(n), x_e_(n), v_(n), nu_(n), lambda_(std::max(1, m_max)),
-      bound_state_(n, 0), k_ready_(n, 0), J_(n, n), R_(n, n), d_(n), z_(n), r_(n), u_(n), is_active_(2 * n, 0) {
-  if (n < 1 || m_max < 0) throw std::invalid_argument("QpWorkspace: need n >= 1 and m_max >= 0");
+      bound_state_(n, 0), k_ready_(n, 0), J_(n, n), R_(n, n), d_(n), z_(n), r_(n), u_(n), is_active_(2 * n + std::max(0, p_max), 0) {
+  if (n < 1 || m_max < 0 || p_max < 0) throw std::invalid_argument("QpWorkspace: need n >= 1, m_max >= 0 and p_max >= 0");
   bounds_.reserve(n);
   active.reserve(n);
   warm_.reserve(2 * n);
@@ -369,15 +370,25 @@ bool solve_with_bound_guess(const Eigen::Ref<const Eigen::MatrixXd>& A, const Ei
 // The two passes on a problem whose variables are already ordered and whose Hessian is
 // factored into w.L_ (see solve_qp).
 QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eigen::Ref<const Eigen::MatrixXd>& A,
-                          const Eigen::Ref<const Eigen::VectorXd>& b, const Eigen::Ref<const Eigen::VectorXd>& lower,
+                          const Eigen::Ref<const Eigen::VectorXd>& b, const Eigen::Ref<const Eigen::MatrixXd>& C,
+                          const Eigen::Ref<const Eigen::VectorXd>& d_in, const Eigen::Ref<const Eigen::VectorXd>& lower,
                           const Eigen::Ref<const Eigen::VectorXd>& upper, QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x,
                           const std::vector<int>* warm_start) {
   const int n = w.n_;
   const int m = static_cast<int>(A.rows());
+  const int p_rows = static_cast<int>(C.rows());
+  // Constraint c >= 2n is inequality row c - 2n (C x >= d); below, bound c / 2 (side c % 2).
+  auto row_slack = [&](int j) { return C.row(j).dot(x) - d_in(j); };
+  auto inequalities_hold = [&] {
+    for (int j = 0; j < p_rows; ++j)
+      if (row_slack(j) < -kFeasTol * (1.0 + std::abs(d_in(j)))) return false;
+    return true;
+  };
   // Guess the bound set first (the warm start's, else none, then the violated ones): in an IK
   // loop it is usually right, and the dual method below remains the exact fallback (and the
   // only pass for more equality rows than variables, some of which must then be dependent).
-  w.solved_by_guess = m <= n && solve_with_bound_guess(A, b, g, lower, upper, w, x, warm_start);
+  // The guess ignores the inequality rows; where they all hold it is their minimiser too.
+  w.solved_by_guess = m <= n && solve_with_bound_guess(A, b, g, lower, upper, w, x, warm_start) && inequalities_hold();
   if (w.solved_by_guess) return QpStatus::Optimal;
 
   Eigen::MatrixXd& J = w.J_;
@@ -427,14 +438,19 @@ QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eige
   }
   const int q_eq = q;
 
-  // Bound constraint c = m + 2 i + side: normal s e_i with s = +1 (lower) or -1 (upper).
+  // Bound constraint c = m + 2 i + side: normal s e_i with s = +1 (lower) or -1 (upper);
+  // inequality row j: c = m + 2 n + j, normal C.row(j).
   auto slack = [&](int i, int side) { return side == 0 ? x(i) - lower(i) : upper(i) - x(i); };
+  auto slack_of = [&](int p) { return p < 2 * n ? slack(p / 2, p % 2) : row_slack(p - 2 * n); };
+  auto scale_of = [&](int p) {
+    return 1.0 + std::abs(p < 2 * n ? (p % 2 == 0 ? lower(p / 2) : upper(p / 2)) : d_in(p - 2 * n));
+  };
   w.warm_.clear();
   if (warm_start)
     for (int c : *warm_start)
       if (c >= m && c < m + 2 * n) w.warm_.push_back(c - m);
 
-  const int max_iterations = 10 * (n + m) + 10;
+  const int max_iterations = 10 * (n + m + p_rows) + 10;
   while (true) {
     if (++w.iterations > max_iterations) return QpStatus::MaxIterations;
     // Most violated inactive bound, preferring the warm-start ones.
@@ -456,12 +472,19 @@ QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eige
         }
       }
     }
+    for (int j = 0; j < p_rows; ++j) {
+      if (w.is_active_[2 * n + j]) continue;
+      const double s = row_slack(j);
+      if (s < s_p * (1.0 + std::abs(d_in(j)))) s_p = s, p = 2 * n + j;
+    }
     if (p < 0) break;  // all constraints hold: optimal
-    const int ip = p / 2;
+    const bool bound = p < 2 * n;
+    const int ip = bound ? p / 2 : p - 2 * n;
     const double sign = p % 2 == 0 ? 1.0 : -1.0;
     double u_plus = 0.0;
     while (true) {
-      d = sign * J.row(ip).transpose();
+      if (bound) d = sign * J.row(ip).transpose();
+      else d.noalias() = J.transpose() * C.row(ip).transpose();
       compute_step(q);
       // Partial (dual) step: the first active bound whose multiplier would reach zero.
       double t1 = kInf;
@@ -469,7 +492,7 @@ QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eige
       for (int k = q_eq; k < q; ++k) {
         if (r(k) > 0.0 && u(k) / r(k) < t1) t1 = u(k) / r(k), l = k;
       }
-      const double zn = sign * z(ip);
+      const double zn = bound ? sign * z(ip) : z.dot(C.row(ip));
       const double t2 = std::abs(zn) > kEps ? -s_p / zn : kInf;
       const double t = std::min(t1, t2);
       if (std::isinf(t)) return QpStatus::Infeasible;
@@ -493,8 +516,8 @@ QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eige
       }
       w.is_active_[active[l] - m] = 0;  // partial step: drop l, retry p
       delete_constraint(R, J, active, u, q, l);
-      s_p = slack(ip, p % 2);
-      if (s_p >= -kFeasTol * (1.0 + std::abs(p % 2 == 0 ? lower(ip) : upper(ip)))) break;
+      s_p = slack_of(p);
+      if (s_p >= -kFeasTol * scale_of(p)) break;
     }
   }
   active.resize(q);
@@ -502,7 +525,7 @@ QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eige
   // minimum (which is far outside the bounds when H is small against g).
   for (int k = q_eq; k < q; ++k) {
     const int c = active[k] - m;
-    x(c / 2) = c % 2 == 0 ? lower(c / 2) : upper(c / 2);
+    if (c < 2 * n) x(c / 2) = c % 2 == 0 ? lower(c / 2) : upper(c / 2);
   }
   w.multipliers.head(q) = u.head(q);
   w.objective = f;
@@ -511,6 +534,7 @@ QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eige
 
 QpStatus solve_qp_impl(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
                        const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                       const Eigen::Ref<const Eigen::MatrixXd>& C, const Eigen::Ref<const Eigen::VectorXd>& d,
                        const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
                        QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start,
                        bool check_symmetry) {
@@ -525,10 +549,17 @@ QpStatus solve_qp_impl(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::
     throw std::invalid_argument("solve_qp: A must be m x n and b (m) with m <= m_max = " + std::to_string(w.m_max_) +
                                 ", got A " + std::to_string(m) + " x " + std::to_string(A.cols()) + ", b " +
                                 std::to_string(b.size()) + " (n = " + std::to_string(n) + ")");
+  const int p = static_cast<int>(C.rows());
+  if (p > w.p_max_ || (p > 0 && C.cols() != n) || d.size() != p)
+    throw std::invalid_argument("solve_qp: C must be p x n and d (p) with p <= p_max = " + std::to_string(w.p_max_) +
+                                ", got C " + std::to_string(p) + " x " + std::to_string(C.cols()) + ", d " +
+                                std::to_string(d.size()) + " (n = " + std::to_string(n) + ")");
   if (!all_finite(H)) throw_not_finite(H, "H", true);
   if (!all_finite(g)) throw_not_finite(g, "g", false);
   if (!all_finite(A)) throw_not_finite(A, "A", true);
   if (!all_finite(b)) throw_not_finite(b, "b", false);
+  if (p > 0 && !all_finite(C)) throw_not_finite(C, "C", true);
+  if (p > 0 && !all_finite(d)) throw_not_finite(d, "d", false);
   for (int i = 0; i < n; ++i)
     if (!(lower(i) <= upper(i)) || lower(i) == kInf || upper(i) == -kInf)
       throw std::invalid_argument("solve_qp: bounds of variable " + std::to_string(i) + " are invalid: lower = " +
@@ -583,6 +614,7 @@ QpStatus solve_qp_impl(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::
     w.lower_o_(c) = lower(oc);
     w.upper_o_(c) = upper(oc);
     for (int k = 0; k < m; ++k) w.A_o_(k, c) = A(k, oc);
+    for (int k = 0; k < p; ++k) w.C_o_(k, c) = C(k, oc);
   }
   const std::vector<int>* warm = nullptr;
   if (warm_start) {
@@ -591,11 +623,12 @@ QpStatus solve_qp_impl(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::
       if (c >= m && c < m + 2 * n) w.warm_o_.push_back(m + 2 * w.position_[(c - m) / 2] + (c - m) % 2);
     warm = &w.warm_o_;
   }
-  const QpStatus status = solve_qp_ordered(w.g_o_, w.A_o_.topRows(m), b, w.lower_o_, w.upper_o_, w, w.x_o_, warm);
+  const QpStatus status =
+      solve_qp_ordered(w.g_o_, w.A_o_.topRows(m), b, w.C_o_.topRows(p), d, w.lower_o_, w.upper_o_, w, w.x_o_, warm);
   if (status != QpStatus::Optimal) return no_solution(status);
   for (int i = 0; i < n; ++i) x(w.order_[i]) = w.x_o_(i);
   for (int& c : w.active)
-    if (c >= m) c = m + 2 * w.order_[(c - m) / 2] + (c - m) % 2;
+    if (c >= m && c < m + 2 * n) c = m + 2 * w.order_[(c - m) / 2] + (c - m) % 2;
   if (rho != 0.0) {  // the passes saw H + rho A'A: the objective of H itself
     w.v_.noalias() = H * x;
     w.objective = 0.5 * x.dot(w.v_) + g.dot(x);
@@ -604,18 +637,40 @@ QpStatus solve_qp_impl(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::
   return QpStatus::Optimal;
 }
 
+namespace {
+// No inequality rows, without allocating: a map of no entries.
+Eigen::Map<const Eigen::MatrixXd> no_rows(Eigen::Index n) { return Eigen::Map<const Eigen::MatrixXd>(nullptr, 0, n); }
+Eigen::Map<const Eigen::VectorXd> no_entries() { return Eigen::Map<const Eigen::VectorXd>(nullptr, 0); }
+}  // namespace
+
 QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
                   const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
                   const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
                   QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
-  return solve_qp_impl(H, g, A, b, lower, upper, w, x, warm_start, true);
+  return solve_qp_impl(H, g, A, b, no_rows(g.size()), no_entries(), lower, upper, w, x, warm_start, true);
 }
 
 QpStatus solve_qp_symmetric(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
                             const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
                             const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
                             QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
-  return solve_qp_impl(H, g, A, b, lower, upper, w, x, warm_start, false);
+  return solve_qp_impl(H, g, A, b, no_rows(g.size()), no_entries(), lower, upper, w, x, warm_start, false);
+}
+
+QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                  const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                  const Eigen::Ref<const Eigen::MatrixXd>& C, const Eigen::Ref<const Eigen::VectorXd>& d,
+                  const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
+                  QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
+  return solve_qp_impl(H, g, A, b, C, d, lower, upper, w, x, warm_start, true);
+}
+
+QpStatus solve_qp_symmetric(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                            const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                            const Eigen::Ref<const Eigen::MatrixXd>& C, const Eigen::Ref<const Eigen::VectorXd>& d,
+                            const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
+                            QpWorkspace& w, Eigen::Ref<Eigen::VectorXd> x, const std::vector<int>* warm_start) {
+  return solve_qp_impl(H, g, A, b, C, d, lower, upper, w, x, warm_start, false);
 }
 
 }  // namespace dshumanoid

@@ -9,10 +9,12 @@ from .model import RobotModel
 
 def solve_qp(H: ArrayLike, g: ArrayLike, A: ArrayLike | None = None, b: ArrayLike | None = None,
              lower: ArrayLike | None = None, upper: ArrayLike | None = None,
-             warm_start: Sequence[int] | None = None) -> dict[str, Any]:
-    """min 1/2 x'Hx + g'x s.t. A x = b, lower <= x <= upper: x, status, active, iterations, objective.
+             warm_start: Sequence[int] | None = None, C: ArrayLike | None = None,
+             d: ArrayLike | None = None) -> dict[str, Any]:
+    """min 1/2 x'Hx + g'x s.t. A x = b, C x >= d, lower <= x <= upper: x, status, active, iterations,
+    objective. active ids: equality rows 0..m-1, bounds m+2i (lower) and m+2i+1 (upper), rows of C m+2n+j.
 
-    ValueError (naming the entry) for a non-symmetric or non-finite H, non-finite g, A or b, and
+    ValueError (naming the entry) for a non-symmetric or non-finite H, non-finite g, A, b, C or d, and
     bounds that are unordered, NaN or infinite the wrong way. status: 'optimal', 'infeasible',
     'not_convex' (H not positive definite on the null space of A), 'max_iterations',
     'numerical_error' (the result overflowed); on any status but 'optimal' x is NaN, active empty

@@ -205,3 +205,69 @@ def test_every_optimal_x_is_finite_and_within_its_bounds():
             assert np.all(r["x"] >= lo - 1e-9) and np.all(r["x"] <= hi + 1e-9)
         else:
             assert np.isnan(r["x"]).all()
+
+
+def reference_with_inequalities(H, g, A, b, C, d, lo, hi):
+    """quadprog with the inequality rows C x >= d beside the bounds."""
+    finite_lo, finite_hi = np.isfinite(lo), np.isfinite(hi)
+    n = len(g)
+    M = np.hstack([A.T, C.T, np.eye(n)[:, finite_lo], -np.eye(n)[:, finite_hi]])
+    c = np.concatenate([b, d, lo[finite_lo], -hi[finite_hi]])
+    return quadprog.solve_qp(H, -g, M, c, len(b))[0]
+
+
+def test_random_qps_with_inequality_rows_match_quadprog():
+    rng = np.random.default_rng(11)
+    optimal = infeasible = rows_active = 0
+    for _ in range(1500):
+        H, g, A, b, lo, hi = random_qp(rng)
+        n = len(g)
+        p = int(rng.integers(1, 12))
+        C, d = rng.normal(size=(p, n)), 0.5 * rng.normal(size=p)
+        ours = solve_qp(H, g, A, b, lo, hi, C=C, d=d)
+        try:
+            x_ref = reference_with_inequalities(H, g, A, b, C, d, lo, hi)
+        except ValueError:  # quadprog: "constraints are inconsistent, no solution"
+            assert ours["status"] == "infeasible"
+            infeasible += 1
+            continue
+        assert ours["status"] == "optimal"
+        np.testing.assert_allclose(ours["x"], x_ref, atol=1e-6)
+        assert np.all(C @ ours["x"] >= d - 1e-9)
+        m = len(b)
+        active_rows = [c - m - 2 * n for c in ours["active"] if c >= m + 2 * n]
+        np.testing.assert_allclose(C[active_rows] @ ours["x"], d[active_rows], atol=1e-9)
+        rows_active += bool(active_rows)
+        optimal += 1
+    assert optimal > 500 and infeasible > 10 and rows_active > 300  # every branch exercised
+
+
+def test_a_warm_start_that_breaks_an_inequality_row_falls_back_to_the_dual_method():
+    """The bound guess ignores the rows: where its minimiser breaks one, the whole QP is solved."""
+    H, g = np.eye(2), np.array([-1.0, -1.0])  # unconstrained minimum (1, 1)
+    C, d = np.array([[-1.0, -1.0]]), np.array([-1.0])  # x0 + x1 <= 1
+    lo, hi = np.full(2, -5.0), np.full(2, 5.0)
+    warm = solve_qp(H, g, lower=lo, upper=hi, C=C, d=d, warm_start=[])
+    assert warm["status"] == "optimal" and not warm["solved_by_guess"]
+    np.testing.assert_allclose(warm["x"], [0.5, 0.5], atol=1e-12)
+    assert warm["active"] == [4]  # m + 2 n + 0
+    free = solve_qp(H, g, lower=lo, upper=hi, C=C, d=d - 10.0, warm_start=[])  # x0 + x1 <= 11
+    assert free["solved_by_guess"]  # the row holds at the guess: taken as it is
+    np.testing.assert_allclose(free["x"], [1.0, 1.0], atol=1e-12)
+
+
+def test_inequality_rows_that_no_x_can_meet_are_infeasible():
+    C, d = np.array([[1.0], [-1.0]]), np.array([1.0, 0.0])  # x >= 1 and x <= 0
+    out = solve_qp(np.eye(1), np.zeros(1), C=C, d=d)
+    assert out["status"] == "infeasible" and np.isnan(out["x"]).all()
+
+
+@pytest.mark.parametrize("C, d, shown", [
+    (np.ones((1, 3)), np.zeros(1), "C must be p x n"),
+    (np.ones((2, 2)), np.zeros(1), "C must be p x n"),
+    (np.array([[1.0, np.nan]]), np.zeros(1), "C[0, 1]"),
+    (np.ones((1, 2)), np.array([np.inf]), "d[0]"),
+])
+def test_bad_inequality_rows_are_refused_naming_them(C, d, shown):
+    with pytest.raises(ValueError, match=shown.replace("[", r"\[")):
+        solve_qp(np.eye(2), np.zeros(2), C=C, d=d)

@@ -1,14 +1,17 @@
 #pragma once
-// Dense strictly convex QP with equalities and variable bounds, solved by the dual active-set
-// method of Goldfarb & Idnani (Math. Programming 27, 1983), written from the paper:
-//   min 1/2 x' H x + g' x   s.t.   A x = b (m rows),   lower <= x <= upper (+-inf disables).
+// Dense strictly convex QP with equalities, general inequalities and variable bounds, solved by
+// the dual active-set method of Goldfarb & Idnani (Math. Programming 27, 1983), written from the paper:
+//   min 1/2 x' H x + g' x   s.t.   A x = b (m rows),   C x >= d (p rows),   lower <= x <= upper
+// (+-inf disables a bound).
 // Why this method: it needs no feasible starting point (it starts at the unconstrained
 // minimum), detects infeasibility, and bounds cost O(n) each since their normals are unit
 // vectors. Before it, a primal-dual pass guesses the bound set (the warm start's, else none,
 // then block principal pivoting, Judice & Pires 1994) and solves each guess in range-space form
 // on the one Cholesky factor of H (a guess costs a gather and a small Cholesky), accepting the
 // result only when the KKT conditions hold, so it is exact; the dual method is the fallback
-// (cycling, degenerate sets: 1 of 60 cold IK QPs). Measured times: docs/benchmarks.md.
+// (cycling, degenerate sets: 1 of 60 cold IK QPs). The guess pass ignores the inequality rows:
+// its result stands when they all hold there (then it is the minimiser with them too), else the
+// dual method solves the whole problem. Measured times: docs/benchmarks.md.
 // An H that is only positive definite on the null space of A is solved as H + rho A'A (the
 // same minimiser on A x = b; rho tried at 1, 1e3, 1e6 times |H| / |A|^2).
 // All memory lives in QpWorkspace; solve() allocates nothing.
@@ -32,12 +35,14 @@ const char* to_string(QpStatus status);
 
 class QpWorkspace {
  public:
-  QpWorkspace(int n, int m_max);
+  /// n variables, at most m_max equality rows and p_max inequality rows.
+  QpWorkspace(int n, int m_max, int p_max = 0);
   int n() const { return n_; }
   int m_max() const { return m_max_; }
+  int p_max() const { return p_max_; }
 
   // Active constraints after a solve: equality rows are 0..m-1, the lower bound of variable i
-  // is m + 2 i and its upper bound m + 2 i + 1.
+  // is m + 2 i and its upper bound m + 2 i + 1, inequality row j is m + 2 n + j.
   std::vector<int> active;
   Eigen::VectorXd multipliers;  // of the active constraints, same order (>= 0 for bounds)
   int iterations = 0;
@@ -47,9 +52,11 @@ class QpWorkspace {
  private:
   friend QpStatus solve_qp_impl(const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                                 const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                                 const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                                 QpWorkspace&, Eigen::Ref<Eigen::VectorXd>, const std::vector<int>*, bool);
   friend QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
+                                   const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
                                    const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                                    const Eigen::Ref<const Eigen::VectorXd>&, QpWorkspace&, Eigen::Ref<Eigen::VectorXd>,
                                    const std::vector<int>*);
@@ -57,11 +64,11 @@ class QpWorkspace {
                                      const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
                                      const Eigen::Ref<const Eigen::VectorXd>&, QpWorkspace&, Eigen::Ref<Eigen::VectorXd>,
                                      const std::vector<int>*);
-  int n_, m_max_;
+  int n_, m_max_, p_max_;
   // the problem with its variables reordered (fewest equality rows first): order_[new] = old;
   // H is not copied (the Cholesky gathers it)
   std::vector<int> row_count_, order_, position_, bucket_, warm_o_;
-  Eigen::MatrixXd A_o_;
+  Eigen::MatrixXd A_o_, C_o_;
   Eigen::VectorXd g_o_, lower_o_, upper_o_, x_o_;
   Eigen::MatrixXd L_;  // H = L L' (lower triangle), shared by both passes
   Eigen::MatrixXd U_;  // L' (upper triangle) for the column-oriented back solves of the guesses
@@ -99,6 +106,23 @@ QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<c
 /// every other check stays.
 QpStatus solve_qp_symmetric(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
                             const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                            const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
+                            QpWorkspace& workspace, Eigen::Ref<Eigen::VectorXd> x,
+                            const std::vector<int>* warm_start = nullptr);
+
+/// The same with general inequality rows C x >= d (p = C.rows() <= workspace.p_max(); C may have
+/// zero rows). Also throws std::invalid_argument on C's or d's sizes and non-finite entries. An
+/// inequality row is active with id m + 2 n + j; a warm start's inequality ids are ignored (the
+/// rows of the next QP need not be the same).
+QpStatus solve_qp(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                  const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                  const Eigen::Ref<const Eigen::MatrixXd>& C, const Eigen::Ref<const Eigen::VectorXd>& d,
+                  const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
+                  QpWorkspace& workspace, Eigen::Ref<Eigen::VectorXd> x,
+                  const std::vector<int>* warm_start = nullptr);
+QpStatus solve_qp_symmetric(const Eigen::Ref<const Eigen::MatrixXd>& H, const Eigen::Ref<const Eigen::VectorXd>& g,
+                            const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigen::Ref<const Eigen::VectorXd>& b,
+                            const Eigen::Ref<const Eigen::MatrixXd>& C, const Eigen::Ref<const Eigen::VectorXd>& d,
                             const Eigen::Ref<const Eigen::VectorXd>& lower, const Eigen::Ref<const Eigen::VectorXd>& upper,
                             QpWorkspace& workspace, Eigen::Ref<Eigen::VectorXd> x,
                             const std::vector<int>* warm_start = nullptr);
