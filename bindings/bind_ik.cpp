@@ -79,6 +79,8 @@ py::dict result_dict(const WholeBodyIk& ik, const IkResult& r, const Eigen::Vect
   out["residuals"] = residuals;
   out["unmet"] = unmet;
   out["active_limits"] = limits;
+  out["collision_rows"] = r.collision_rows;
+  out["collision_rows_dropped"] = r.collision_rows_dropped;
   return out;
 }
 
@@ -177,7 +179,8 @@ void bind_ik(py::module_& m) {
       .def(py::init([](const RobotModel& model, std::optional<std::vector<TaskSpec>> tasks, double damping, double damping_min,
                        int max_iterations, double max_step,
                        double step_tolerance, bool velocity_limits, double dt, std::optional<Eigen::VectorXd> lower_limits,
-                       std::optional<Eigen::VectorXd> upper_limits) {
+                       std::optional<Eigen::VectorXd> upper_limits, const CollisionModel* collision, double collision_distance,
+                       double collision_margin, int collision_rows) {
              IkSettings s;
              s.damping = damping;
              s.damping_min = damping_min;
@@ -188,12 +191,21 @@ void bind_ik(py::module_& m) {
              s.dt = dt;
              if (lower_limits) s.lower_limits = *lower_limits;
              if (upper_limits) s.upper_limits = *upper_limits;
-             return WholeBodyIk(model, tasks ? *tasks : default_humanoid_tasks(), s);
+             s.collision_distance = collision_distance;
+             s.collision_margin = collision_margin;
+             s.collision_rows = collision_rows;
+             return WholeBodyIk(model, tasks ? *tasks : default_humanoid_tasks(), s, collision);
            }),
            py::arg("model"), py::arg("tasks") = py::none(), py::kw_only(), py::arg("damping") = 0.01, py::arg("damping_min") = 1e-6,
            py::arg("max_iterations") = 50, py::arg("max_step") = 0.2, py::arg("step_tolerance") = 1e-10, py::arg("velocity_limits") = false,
            py::arg("dt") = 0.01, py::arg("lower_limits") = py::none(), py::arg("upper_limits") = py::none(),
-           py::keep_alive<1, 2>(), "tasks default to default_humanoid_tasks(); limits (njoints,) default to the model's.")
+           py::arg("collision") = py::none(), py::arg("collision_distance") = 0.0, py::arg("collision_margin") = 0.005,
+           py::arg("collision_rows") = 8, py::keep_alive<1, 2>(), py::keep_alive<1, 13>(),
+           "tasks default to default_humanoid_tasks(); limits (njoints,) default to the model's. collision: a\n"
+           "CollisionModel of the same robot; with collision_distance > 0 [m] each Gauss-Newton step keeps the\n"
+           "collision_rows closest pairs nearer than it at least collision_margin [m] apart (linearised rows of the\n"
+           "QP; left out when they cannot hold with the hard tasks and limits). ValueError on a collision_distance\n"
+           "> 0 without a CollisionModel, a margin outside [0, collision_distance) or collision_rows < 1.")
       .def_property_readonly("tasks", [](const WholeBodyIk& ik) { return ik.tasks(); }, "the TaskSpecs it was built with, in task-index order")
       .def_property_readonly("task_names", [](const WholeBodyIk& ik) {
         std::vector<std::string> names;
@@ -312,7 +324,8 @@ void bind_ik(py::module_& m) {
           },
           py::arg("data"), py::arg("q"),
           "Solve from q (nq,). Returns a dict: q (nq,), status, iterations, qp_iterations, hard_met,\n"
-          "residuals {task: norm [m or rad]}, unmet [tasks], active_limits [joints]. Releases the GIL: threads\n"
+          "residuals {task: norm [m or rad]}, unmet [tasks], active_limits [joints], collision_rows (pair distance\n"
+          "rows in the last step), collision_rows_dropped (they could not hold: left out). Releases the GIL: threads\n"
           "may solve with the same ik at once, each with its own IkData (a shared one raises ValueError).")
       .def(
           "build_qp",
@@ -328,14 +341,17 @@ void bind_ik(py::module_& m) {
             out["b"] = Eigen::VectorXd(data.b.head(data.hard_rows));
             out["lower"] = Eigen::VectorXd(data.lower.head(n));
             out["upper"] = Eigen::VectorXd(data.upper.head(n));
+            out["C"] = Eigen::MatrixXd(data.C.topLeftCorner(data.collision_rows, n));
+            out["d"] = Eigen::VectorXd(data.d.head(data.collision_rows));
             out["base_eliminated"] = data.base_eliminated;
             out["base_task"] = data.base_task;
             return out;
           },
           py::arg("data"), py::arg("q"), py::arg("hard_as_soft") = false,
-          "The QP of one Gauss-Newton step at q: min 1/2 x'H x + g'x s.t. A x = b, lower <= x <= upper, where x is\n"
+          "The QP of one Gauss-Newton step at q: min 1/2 x'H x + g'x s.t. A x = b, C x >= d (the pair distance rows\n"
+          "of collision_distance), lower <= x <= upper, where x is\n"
           "dq (nv,) or, when base_eliminated (a hard frame pose, e.g. a foot, solved exactly for the base velocity),\n"
-          "dq's joint part (njoints,). Returns a dict H, g, A, b, lower, upper, base_eliminated.");
+          "dq's joint part (njoints,). Returns a dict H, g, A, b, C, d, lower, upper, base_eliminated.");
 
   m.def(
       "solve_qp",

@@ -70,9 +70,32 @@ const char* to_string(TaskType type) {
   return "unknown";
 }
 
-WholeBodyIk::WholeBodyIk(const RobotModel& model, std::vector<TaskSpec> tasks, IkSettings settings)
-    : model_(model), id_(g_next_ik_id.fetch_add(1)), tasks_(std::move(tasks)), settings_(std::move(settings)) {
+WholeBodyIk::WholeBodyIk(const RobotModel& model, std::vector<TaskSpec> tasks, IkSettings settings,
+                         const CollisionModel* collision)
+    : model_(model), id_(g_next_ik_id.fetch_add(1)), tasks_(std::move(tasks)), settings_(std::move(settings)),
+      collision_(collision) {
   if (tasks_.empty()) throw std::invalid_argument("WholeBodyIk: no task given");
+  const IkSettings& cs = settings_;
+  if (!std::isfinite(cs.collision_distance) || cs.collision_distance < 0.0)
+    throw std::invalid_argument("IkSettings.collision_distance must be finite and >= 0 [m], got " +
+                                std::to_string(cs.collision_distance));
+  if (cs.collision_distance > 0.0) {
+    if (!collision_)
+      throw std::invalid_argument("IkSettings.collision_distance = " + std::to_string(cs.collision_distance) +
+                                  " > 0 needs a CollisionModel given to the WholeBodyIk");
+    if (!(cs.collision_margin >= 0.0 && cs.collision_margin < cs.collision_distance))
+      throw std::invalid_argument("IkSettings.collision_margin must be in [0, collision_distance = " +
+                                  std::to_string(cs.collision_distance) + ") [m], got " + std::to_string(cs.collision_margin));
+    if (cs.collision_rows < 1)
+      throw std::invalid_argument("IkSettings.collision_rows must be >= 1, got " + std::to_string(cs.collision_rows));
+  }
+  if (collision_) {
+    if (collision_->nbodies != model_.nbodies || collision_->body_names != model_.body_names)
+      throw std::invalid_argument("WholeBodyIk: the CollisionModel was built for another robot ('" +
+                                  collision_->robot_name + "', " + std::to_string(collision_->nbodies) +
+                                  " bodies; the model has " + std::to_string(model_.nbodies) + ")");
+    for (int b = 0; b < model_.nbodies; ++b) body_frames_.push_back(model_.frame_id(model_.body_names[b]));
+  }
   const int nv = model_.nv;
   for (size_t t = 0; t < tasks_.size(); ++t) {
     TaskSpec& task = tasks_[t];
@@ -212,8 +235,9 @@ IkData::IkData(const WholeBodyIk& ik)
       target_velocity(ik.tasks().size(), Eigen::Vector3d::Zero()),
       target_posture(Eigen::VectorXd::Zero(ik.model().njoints)),
       robot(ik.model().create_data()),
-      qp(ik.model().nv, std::max(1, ik.max_hard_rows())),
-      qp_joints(ik.model().njoints, std::max(1, ik.max_hard_rows() - 6)),
+      qp(ik.model().nv, std::max(1, ik.max_hard_rows()), ik.settings().collision_distance > 0.0 ? ik.settings().collision_rows : 0),
+      qp_joints(ik.model().njoints, std::max(1, ik.max_hard_rows() - 6),
+                ik.settings().collision_distance > 0.0 ? ik.settings().collision_rows : 0),
       H(ik.model().nv, ik.model().nv),
       A(std::max(1, ik.max_hard_rows()), ik.model().nv),
       g(ik.model().nv),
@@ -231,7 +255,10 @@ IkData::IkData(const WholeBodyIk& ik)
       J(6, ik.model().nv),
       J_reference(6, ik.model().nv),
       J_task(6, ik.model().nv),
-      J_com(3, ik.model().nv) {
+      J_com(3, ik.model().nv),
+      C(std::max(1, ik.settings().collision_rows), ik.model().nv),
+      d(std::max(1, ik.settings().collision_rows)) {
+  collision = IkCollisionScratch(ik.collision_model());
   for (const TaskSpec& t : ik.tasks()) {
     weight.push_back(t.weight);
     hard.push_back(t.hard);
@@ -538,6 +565,7 @@ void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>
     }
   }
   data.hard_rows = h;
+  collision_rows(data, eliminate, n);
   H.diagonal().array() += data.damping;
   if (eliminate) {
     // The base's damping |dq_b|^2 = |base_offset + base_from_joints dq_j|^2, on the joints it
@@ -563,6 +591,47 @@ void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>
   }
 }
 
+void WholeBodyIk::collision_rows(IkData& data, bool eliminate, int n) const {
+  data.collision_rows = 0;
+  if (!collision_ || !(settings_.collision_distance > 0.0)) return;
+  update_placements(*collision_, *data.collision.data, model_, data.robot);
+  min_distance(*collision_, *data.collision.data, model_, data.robot, settings_.collision_rows);
+  const int nv = model_.nv, nj = model_.njoints;
+  for (const PairDistance& pd : data.collision.data->closest) {
+    if (!(pd.distance < settings_.collision_distance)) break;  // ascending: the rest are further
+    // from a to b: apart, b's witness minus a's; in contact, a's deepest point lies in b's side
+    const Eigen::Vector3d gap = pd.distance >= 0.0 ? Eigen::Vector3d(pd.world_p_b - pd.world_p_a)
+                                                   : Eigen::Vector3d(pd.world_p_a - pd.world_p_b);
+    const double length = gap.norm();
+    if (!(length > 1e-9)) continue;  // touching: no direction to keep them apart along
+    const Eigen::Vector3d dir = gap / length;
+    // d' = n.(v_b(p_b) - v_a(p_a)), v(p) = v_o + w x (p - o) and n.(w x r) = (r x n).w
+    auto a = data.task_row.head(nv);
+    a.setZero();
+    for (int side = 0; side < 2; ++side) {
+      const int body = side == 0 ? pd.body_a : pd.body_b;
+      const int f = body_frames_[body];
+      frame_jacobian(model_, data.robot, f, data.J);
+      const Eigen::Vector3d r = (side == 0 ? pd.world_p_a : pd.world_p_b) - frame_position(model_, data.robot, f);
+      const Eigen::Vector3d rn = r.cross(dir);
+      const double sign = side == 0 ? -1.0 : 1.0;
+      for (int c : model_.jacobian_columns(f))
+        a(c) += sign * (dir.dot(data.J.block<3, 1>(0, c)) + rn.dot(data.J.block<3, 1>(3, c)));
+    }
+    const int k = data.collision_rows;
+    double rhs = settings_.collision_margin - pd.distance;
+    if (eliminate) {  // dq_b = base_offset + base_from_joints dq_j, as for the task rows
+      const Eigen::Matrix<double, 6, 1> a_base = a.head<6>();
+      for (int j = 0; j < nj; ++j) data.C(k, j) = a(6 + j) + a_base.dot(data.base_from_joints.col(j));
+      rhs -= a_base.dot(data.base_offset);
+    } else {
+      data.C.row(k).head(n) = a.head(n);
+    }
+    data.d(k) = rhs;
+    ++data.collision_rows;
+  }
+}
+
 void WholeBodyIk::expand_qp_solution(IkData& data) const {
   const int nj = model_.njoints;
   if (data.base_eliminated) {
@@ -574,9 +643,15 @@ void WholeBodyIk::expand_qp_solution(IkData& data) const {
   }
 }
 
-double WholeBodyIk::merit(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const {
+double WholeBodyIk::merit(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, bool collision) const {
   kinematics_at(data, q);
   double m = 0.0;
+  if (collision) {  // the pair distance rows' violation, weighted as the hard rows'
+    update_placements(*collision_, *data.collision.data, model_, data.robot);
+    min_distance(*collision_, *data.collision.data, model_, data.robot, settings_.collision_rows);
+    for (const PairDistance& pd : data.collision.data->closest)
+      m += kHardPenalty * std::max(0.0, settings_.collision_margin - pd.distance);
+  }
   for (size_t t = 0; t < tasks_.size(); ++t) {
     if (!data.active[t]) continue;
     auto e = data.error.head(rows_[t]);
@@ -630,13 +705,15 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
   IkResult& result = data.result;
   result.iterations = 0;
   result.qp_iterations = 0;
+  result.collision_rows = 0;
+  result.collision_rows_dropped = false;
   data.q = data.q_start;
   bool relaxed = false, converged = false;
   data.damping = settings_.damping;
   double current_merit = merit(data, data.q);
   int stalled = 0;  // consecutive iterations that lowered the merit by (relatively) nothing
   for (int it = 0; it < settings_.max_iterations; ++it) {
-    const double merit_before = current_merit;
+    double merit_before = current_merit;
     build_qp(data, data.q, relaxed);
     int qp_iterations = 0;
     auto solve_once = [&] {
@@ -647,19 +724,31 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
       data.previous_hard_rows = h;
       QpWorkspace& workspace = data.base_eliminated ? data.qp_joints : data.qp;
       // H = J'WJ + damping I is symmetric by construction: the symmetry check is skipped.
+      const int p = data.collision_rows;
       const QpStatus s = solve_qp_symmetric(data.H.topLeftCorner(n, n), data.g.head(n), data.A.topLeftCorner(h, n), data.b.head(h),
-                                            data.lower.head(n), data.upper.head(n), workspace, data.x_qp.head(n),
-                                            &data.previous_active);
+                                            data.C.topLeftCorner(p, n), data.d.head(p), data.lower.head(n), data.upper.head(n),
+                                            workspace, data.x_qp.head(n), &data.previous_active);
       qp_iterations = workspace.iterations;
       if (s == QpStatus::Optimal) data.previous_active = workspace.active;
       return s;
     };
     QpStatus status = solve_once();
+    // Pair distance rows that cannot hold with the hard rows and limits are left out first (the
+    // caller's collision check still sees the result), before the hard tasks are made soft.
+    auto without_collision_rows = [&] {
+      if (status != QpStatus::Infeasible || data.collision_rows == 0) return;
+      data.collision_rows = 0;
+      result.collision_rows_dropped = true;
+      status = solve_once();
+    };
+    without_collision_rows();
     if (status == QpStatus::Infeasible && !relaxed) {
       relaxed = true;  // hard tasks conflict with the limits: best effort with them soft
       build_qp(data, data.q, relaxed);
       status = solve_once();
+      without_collision_rows();
     }
+    result.collision_rows = data.collision_rows;
     result.qp_iterations += qp_iterations;
     ++result.iterations;
     if (status == QpStatus::Optimal) expand_qp_solution(data);
@@ -677,11 +766,15 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
       step = settings_.max_step;
     }
     // Backtracking on the merit along the Gauss-Newton direction; short steps are always taken.
+    // With pair distance rows in the step, the merit counts their violation too (else it would
+    // refuse a step out of a collision that the targets pull into).
+    const bool collision_merit = data.collision_rows > 0;
+    if (collision_merit) merit_before = current_merit = merit(data, data.q, true);
     bool accepted = false;
     for (double alpha = 1.0; alpha >= 0.125; alpha *= 0.5) {
       integrate(model_, data.q, data.dq, alpha, data.q_trial);
       for (int j = 0; j < model_.njoints; ++j) data.q_trial[7 + j] = std::clamp(data.q_trial[7 + j], lower_[j], upper_[j]);
-      const double trial_merit = merit(data, data.q_trial);
+      const double trial_merit = merit(data, data.q_trial, collision_merit);
       if (trial_merit <= current_merit || alpha * step < kAlwaysAcceptStep) {
         current_merit = trial_merit;
         accepted = true;
@@ -689,7 +782,7 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
       }
     }
     data.q = data.q_trial;  // the shortest trial when none lowered the merit
-    if (!accepted) current_merit = merit(data, data.q);
+    if (!accepted) current_merit = merit(data, data.q, collision_merit);
     data.damping = accepted ? std::max(settings_.damping_min, data.damping * 0.3) : std::min(1e6, data.damping * 10.0);
     if (step < settings_.step_tolerance) {
       converged = true;

@@ -5,6 +5,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .collision import CollisionModel
 from .model import RobotModel
 
 def solve_qp(H: ArrayLike, g: ArrayLike, A: ArrayLike | None = None, b: ArrayLike | None = None,
@@ -68,7 +69,12 @@ class WholeBodyIk:
     def __init__(self, model: RobotModel, tasks: Sequence[TaskSpec] | None = None, *, damping: float = 0.01,
                  damping_min: float = 1e-6, max_iterations: int = 50, max_step: float = 0.2,
                  step_tolerance: float = 1e-10, velocity_limits: bool = False, dt: float = 0.01,
-                 lower_limits: ArrayLike | None = None, upper_limits: ArrayLike | None = None) -> None: ...
+                 lower_limits: ArrayLike | None = None, upper_limits: ArrayLike | None = None,
+                 collision: CollisionModel | None = None, collision_distance: float = 0.0,
+                 collision_margin: float = 0.005, collision_rows: int = 8) -> None:
+        """collision: a CollisionModel of the same robot; with collision_distance > 0 [m] each Gauss-Newton
+        step keeps the collision_rows closest pairs nearer than it at least collision_margin [m] apart
+        (linearised QP rows, left out when they cannot hold with the hard tasks and limits)."""
     tasks: list[TaskSpec]
     """the TaskSpecs it was built with, in task-index order"""
     task_names: list[str]

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "dshumanoid/ik/whole_body_ik.hpp"
+#include "dshumanoid/model/kinematics.hpp"
 #include "support/icub_posture.hpp"
 #include "support/allocation_counter.hpp"
 
@@ -86,4 +87,41 @@ TEST(IkNoAllocation, ContactSwitchesAllocateNothing) {
   }
   EXPECT_EQ(bases, 4) << "the base is solved from the hard foot in each phase";
   EXPECT_EQ(allocations, 0) << "allocations in four contact switches and solves";
+}
+
+// With pair distance rows (collision_distance): the hands sent to one point stop collision_margin
+// apart, and a solve with the rows in its QPs allocates nothing after the first.
+TEST(IkNoAllocation, CollisionRowsAllocateNothingAndKeepTheHandsApart) {
+  const RobotModel& model = dsh_test::icub_model();
+  const Eigen::VectorXd standing = dsh_test::icub_standing_posture(model);
+  CollisionSettings cs;
+  cs.samples = 300;  // the pair filter's sampling: fewer samples only keep more pairs
+  const CollisionModel cmodel = CollisionModel::build(model, cs);
+  IkSettings s;
+  s.collision_distance = 0.03;
+  s.collision_margin = 0.005;
+  WholeBodyIk ik(model, default_humanoid_tasks(), s, &cmodel);
+  IkData data = ik.create_data();
+  ik.set_targets_from_configuration(data, standing);
+  const int left = ik.task_id("left_hand"), right = ik.task_id("right_hand");
+  const Eigen::Vector3d mid = 0.5 * (data.target_position[left] + data.target_position[right]);
+  ik.set_position_target(data, left, mid);
+  ik.set_position_target(data, right, mid);
+  Eigen::VectorXd out(model.nq);
+  ik.solve(data, standing, out);
+  long allocations = 0;
+  int rows = 0;
+  {
+    AllocationWindow window;
+    const IkResult& r = ik.solve(data, standing, out);
+    window.stop();
+    allocations = window.total();
+    rows = r.collision_rows;
+  }
+  EXPECT_GE(rows, 1);
+  EXPECT_EQ(allocations, 0) << "allocations in one IK solve with collision rows";
+  RobotData rd = model.create_data();
+  forward_kinematics(model, rd, out);
+  CollisionData cd = cmodel.create_data();
+  EXPECT_GE(min_distance(cmodel, cd, model, rd, 1), 0.005 - 5e-4);
 }

@@ -7,9 +7,11 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "dshumanoid/collision/self_collision.hpp"
 #include "dshumanoid/ik/qp_solver.hpp"
 #include "dshumanoid/math/quaternion.hpp"
 #include "dshumanoid/model/robot_model.hpp"
@@ -61,6 +63,14 @@ struct IkSettings {
   double dt = 0.01;                // control period [s]: velocity limits, CoM velocity tasks
   Eigen::VectorXd lower_limits;    // joint limits used by the IK (empty: the model's)
   Eigen::VectorXd upper_limits;
+  // Self-collision as constraints (the WholeBodyIk needs a CollisionModel): at every Gauss-Newton
+  // step, each of the collision_rows closest checked body pairs nearer than collision_distance
+  // gets the linearised row  d + n'(J_b(p_b) - J_a(p_a)) dq >= collision_margin  (d the signed
+  // distance, p the witness points, n the unit direction from body a to body b), so the step
+  // keeps the pair apart instead of being refused after it. 0: off.
+  double collision_distance = 0.0;  // [m]
+  double collision_margin = 0.005;   // [m], < collision_distance
+  int collision_rows = 8;            // at most this many pairs per step
 };
 
 /// Converged: the step vanished and every active task is within its tolerance; Stationary: the
@@ -78,9 +88,28 @@ struct IkResult {
   Eigen::VectorXd residuals;        // per task: norm of the final error [m, rad]
   std::vector<int> unmet_tasks;     // residual above the task's tolerance
   std::vector<int> active_limits;   // joints (index into joint_names) at a limit at the end
+  int collision_rows = 0;           // pair distance rows in the last step's QP (collision_distance)
+  bool collision_rows_dropped = false;  // they could not all hold (with the hard rows and limits): left out
 };
 
 class WholeBodyIk;
+
+/// The collision scratch of one IK user: work memory (buffers, warm starts), so a copy of the
+/// IkData gets fresh scratch of the same CollisionModel rather than a shared one.
+struct IkCollisionScratch {
+  const CollisionModel* model = nullptr;
+  std::unique_ptr<CollisionData> data;
+  IkCollisionScratch() = default;
+  explicit IkCollisionScratch(const CollisionModel* m)
+      : model(m), data(m ? std::make_unique<CollisionData>(*m) : nullptr) {}
+  IkCollisionScratch(const IkCollisionScratch& other) : IkCollisionScratch(other.model) {}
+  IkCollisionScratch& operator=(const IkCollisionScratch& other) {
+    if (this != &other) *this = IkCollisionScratch(other.model);
+    return *this;
+  }
+  IkCollisionScratch(IkCollisionScratch&&) noexcept = default;
+  IkCollisionScratch& operator=(IkCollisionScratch&&) noexcept = default;
+};
 
 /// The runtime task set (targets, weights, hard/soft and active flags, set per tick through
 /// WholeBodyIk's setters, which validate) and all work memory of one IK user (e.g. one robot,
@@ -126,6 +155,11 @@ class IkData {
   Eigen::Matrix<double, 6, Eigen::Dynamic> J, J_reference;    // frame Jacobians (6 x nv)
   Eigen::Matrix<double, 6, Eigen::Dynamic> J_task;            // rows of one task (6 x nv)
   Eigen::Matrix<double, 3, Eigen::Dynamic> J_com;
+  // collision rows of the last build_qp: C (collision_rows x qp_variables) x >= d
+  IkCollisionScratch collision;  // when the IK has a CollisionModel
+  Eigen::MatrixXd C;
+  Eigen::VectorXd d;
+  int collision_rows = 0;
   std::vector<int> previous_active;
   int previous_base_task = -2, previous_hard_rows = -1;  // previous_active indexes that QP's constraints
   int hard_rows = 0;
@@ -137,9 +171,15 @@ class WholeBodyIk {
  public:
   /// Validates the tasks against the model (unknown frame, weight/hard sizes, negative weight):
   /// std::invalid_argument naming the task and field.
-  WholeBodyIk(const RobotModel& model, std::vector<TaskSpec> tasks, IkSettings settings = {});
+  /// With a CollisionModel (built from the same robot; it must outlive the IK) the settings'
+  /// collision_distance > 0 turns its pairs into constraints; std::invalid_argument on a
+  /// collision_distance > 0 without one, collision_margin outside [0, collision_distance),
+  /// collision_rows < 1, or a CollisionModel of another robot.
+  WholeBodyIk(const RobotModel& model, std::vector<TaskSpec> tasks, IkSettings settings = {},
+              const CollisionModel* collision = nullptr);
 
   const RobotModel& model() const { return model_; }
+  const CollisionModel* collision_model() const { return collision_; }
   /// Unique per constructed IK (copies share it: their data is interchangeable).
   uint64_t id() const { return id_; }
   /// std::invalid_argument unless data was created by this IK (or a copy of it).
@@ -198,6 +238,10 @@ class WholeBodyIk {
   std::vector<TaskSpec> tasks_;
   IkSettings settings_;
   std::vector<int> rows_, frames_, reference_frames_;
+  const CollisionModel* collision_ = nullptr;
+  std::vector<int> body_frames_;  // a frame at each body's origin (its root link), for the collision rows
+  // The collision rows at q (after kinematics_at) into data.C / d, in the QP variables of build_qp.
+  void collision_rows(IkData& data, bool eliminate, int n) const;
   int max_hard_rows_ = 0;
   std::vector<std::vector<int>> columns_;            // per task: velocity columns its rows touch (sorted)
   std::vector<std::vector<int>> base_task_joints_;   // per frame pose task b: joints it moves
@@ -210,8 +254,9 @@ class WholeBodyIk {
   // Fills the error e (rows_[t]) of task t; with J_rows also its Jacobian rows into data.J_task.
   void task_error(IkData& data, int t, Eigen::Ref<Eigen::VectorXd> e, bool J_rows) const;
   void residuals(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, IkResult& result) const;
-  // Soft energy sum w e^2 plus 10 * |hard errors|_1 at q (runs FK).
-  double merit(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  // Soft energy sum w e^2 plus 10 * |hard errors|_1 at q (runs FK); with collision, plus 10 times
+  // how far each of the collision_rows closest pairs is inside collision_margin.
+  double merit(IkData& data, const Eigen::Ref<const Eigen::VectorXd>& q, bool collision = false) const;
   // data.dq (nv) from the QP solution data.x_qp of the last build_qp.
   void expand_qp_solution(IkData& data) const;
 };
