@@ -260,8 +260,9 @@ void bind_collision(py::module_& m) {
       "Every colliding checked body pair [(name_a, name_b)], in the order of CollisionModel.pairs.");
   m.def(
       "min_distance",
-      [](const CollisionModel& c, CollisionData& cd, const RobotModel& r, const RobotData& rd, int n) {
-        min_distance(c, cd, r, rd, n);
+      [](const CollisionModel& c, CollisionData& cd, const RobotModel& r, const RobotData& rd, int n, double max_distance) {
+        if (std::isnan(max_distance)) throw std::invalid_argument("min_distance: max_distance must not be NaN");
+        min_distance(c, cd, r, rd, n, max_distance);
         std::vector<NamedPairDistance> out;
         out.reserve(cd.closest.size());
         for (const auto& d : cd.closest)
@@ -269,7 +270,9 @@ void bind_collision(py::module_& m) {
         return out;
       },
       py::arg("cmodel"), py::arg("cdata"), py::arg("model"), py::arg("data"), py::arg("n") = 1,
-      "The n closest checked body pairs (n <= 0: all), ascending by distance, as [PairDistance] (body_a, body_b,\n"
+      py::arg("max_distance") = std::numeric_limits<double>::infinity(),
+      "The n closest checked body pairs (n <= 0: all) nearer than max_distance [m] (default: any), ascending by\n"
+      "distance, as [PairDistance] (body_a, body_b,\n"
       "distance [m], point_a (3,), point_b (3,): witness points in world coordinates). distance < 0 in collision (minus the penetration\n"
       "depth along MPR's normal; the points are then the deepest points of each body inside the other), 0 when\n"
       "touching.");

@@ -262,6 +262,10 @@ void bind_control(py::module_& m) {
       .def_readwrite("collision_hold_chains", &GraspControllerSettings::collision_hold_chains,
                      "walking, a result in collision: the joints between each colliding pair's bodies go back to the\n"
                      "last command's and the rest (the legs) is taken; False: the whole command is held (True)")
+      .def_readwrite("ik_collision_distance", &GraspControllerSettings::ik_collision_distance,
+                     "control IK, with a collision model: pairs nearer than this are kept apart by QP rows [m] (0: off) (0.0)")
+      .def_readwrite("ik_collision_margin", &GraspControllerSettings::ik_collision_margin,
+                     "control IK: ... at least this far apart [m], below ik_collision_distance (0.005)")
       .def_property(
           "box_size", [](const GraspControllerSettings& s) { return Eigen::Vector3d(s.box.size); },
           [](GraspControllerSettings& s, const Eigen::Vector3d& v) { s.box.size = v; }, "[m]")
@@ -371,7 +375,8 @@ void bind_control(py::module_& m) {
   dshumanoid_bindings::def_pickle_by_attributes(
       grasp_settings, {"dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
                        "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
-                       "release_time", "auto_grasp", "auto_lift", "collision_check", "collision_hold_chains", "box_size", "approach_offset", "hand_drop",
+                       "release_time", "auto_grasp", "auto_lift", "collision_check", "collision_hold_chains", "ik_collision_distance",
+                       "ik_collision_margin", "box_size", "approach_offset", "hand_drop",
                        "support_clearance",
                        "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
                        "hold_deadband", "max_pull", "pull_time", "follow_lag", "max_speed", "max_bow", "slip_distance", "slip_gain", "max_squeeze", "slip_angle",

@@ -34,7 +34,7 @@ def changed_instances():
     for name, value in dict(dt=0.002, ik_iterations=3, feasibility_iterations=4, check_period=0.05, reach_tolerance=0.03,
                             reach_orientation_tolerance=0.4, approach_tolerance=0.04, grasp_time=1.5, lift_height=0.2,
                             lift_duration=3.0, release_time=0.5, auto_grasp=False, auto_lift=False,
-                            collision_check=False, collision_hold_chains=False, box_size=np.array([0.1, 0.3, 0.2]), approach_offset=0.07,
+                            collision_check=False, collision_hold_chains=False, ik_collision_distance=0.03, ik_collision_margin=0.01, box_size=np.array([0.1, 0.3, 0.2]), approach_offset=0.07,
                             hand_drop=0.03, support_clearance=0.02, closing_rate=4.0, sync_rate=3.0, F_max=12.0, k_F=0.004, k_G=1.5, max_offset=0.1,
                             hold_admittance=0.01, hold_deadband=2.0, max_pull=20.0, pull_time=0.2, follow_lag=0.03, max_speed=0.2, max_bow=0.3, servo_stiffness=250.0, slip_distance=0.02, slip_gain=1.5,
                             max_squeeze=30.0, slip_angle=0.1, lost_distance=0.06, lost_angle=0.4, place_speed=0.04, place_depth=0.2, place_share=0.6, place_reach=0.05, place_level_rate=0.3,

@@ -905,7 +905,7 @@ int collision_pairs(const CollisionModel& model, CollisionData& data, const Robo
 }
 
 double min_distance(const CollisionModel& model, CollisionData& data, const RobotModel& robot,
-                    const RobotData& robot_data, int n) {
+                    const RobotData& robot_data, int n, double max_distance) {
   update_placements(model, data, robot, robot_data);
   data.closest.clear();
   const int np = model.num_pairs();
@@ -919,10 +919,13 @@ double min_distance(const CollisionModel& model, CollisionData& data, const Robo
     data.pair_best[p].body_b = model.pairs[p].second;
     data.pair_best[p].distance = kInf;
   }
+  // Object pairs whose bounding spheres are max_distance apart or more cannot be listed: left out.
+  const bool capped = max_distance < kInf;
+  int candidates = 0;
   for (int k = 0; k < nop; ++k) {
     const auto& op = model.object_pairs[k];
     data.lower_bound[k] = sphere_gap(model, data, op.a, op.b);
-    data.order[k] = k;
+    if (!capped || data.lower_bound[k] < max_distance) data.order[candidates++] = k;
   }
   auto update = [&](int k) {
     const auto& op = model.object_pairs[k];
@@ -939,20 +942,21 @@ double min_distance(const CollisionModel& model, CollisionData& data, const Robo
   auto by_distance = [](const PairDistance& x, const PairDistance& y) {
     return x.distance < y.distance || (x.distance == y.distance && x.pair < y.pair);
   };
-  if (want == np) {
+  if (want == np && !capped) {
     for (int k = 0; k < nop; ++k) update(k);
     data.closest.assign(data.pair_best.begin(), data.pair_best.end());  // capacity reserved: no allocation
     std::sort(data.closest.begin(), data.closest.end(), by_distance);
     return data.closest.front().distance;
   }
   // Ascending lower bounds; data.closest is kept sorted and holds at most `want` body pairs.
-  std::sort(data.order.begin(), data.order.end(),
+  std::sort(data.order.begin(), data.order.begin() + candidates,
             [&](int x, int y) { return data.lower_bound[x] < data.lower_bound[y]; });
-  for (int k = 0; k < nop; ++k) {
+  for (int k = 0; k < candidates; ++k) {
     const int i = data.order[k];
     if (static_cast<int>(data.closest.size()) == want && data.lower_bound[i] > data.closest.back().distance) break;
     const int p = update(i);
     const PairDistance& best = data.pair_best[p];
+    if (!(best.distance < max_distance)) continue;
     // Already listed: refresh it; otherwise insert when it beats the last one.
     auto it = std::find_if(data.closest.begin(), data.closest.end(), [&](const PairDistance& c) { return c.pair == p; });
     if (it != data.closest.end()) {
@@ -966,7 +970,7 @@ double min_distance(const CollisionModel& model, CollisionData& data, const Robo
     }
     std::sort(data.closest.begin(), data.closest.end(), by_distance);  // at most `want` entries
   }
-  return data.closest.front().distance;
+  return data.closest.empty() ? kInf : data.closest.front().distance;
 }
 
 PairDistance object_distance(const CollisionModel& model, CollisionData& data, int a, int b) {

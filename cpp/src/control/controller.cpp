@@ -162,10 +162,12 @@ void check_vec(const Eigen::Vector3d& v, const std::string& name) {
   if (!v.allFinite()) throw std::invalid_argument("GraspController.step: " + name + " must be finite");
 }
 
-IkSettings ik_settings(int iterations, double step_tolerance) {
+IkSettings ik_settings(int iterations, double step_tolerance, double collision_distance = 0.0, double collision_margin = 0.0) {
   IkSettings s;
   s.max_iterations = std::max(1, iterations);
   s.step_tolerance = step_tolerance;
+  s.collision_distance = collision_distance;
+  s.collision_margin = collision_margin;
   return s;
 }
 
@@ -224,7 +226,11 @@ GraspController::GraspController(const RobotModel& model, const CollisionModel* 
   // A tick stops iterating once a step is below these: 1e-6 rad for the command (sub-encoder), 1e-4
   // for the reachability posture (its question is answered at cm); warm-started near the
   // solution, a tick then costs one Gauss-Newton iteration.
-  ik_ = std::make_unique<WholeBodyIk>(model_, tasks, ik_settings(s_.ik_iterations, 1e-6));
+  const bool ik_collision = collision_ && s_.ik_collision_distance > 0.0;
+  ik_ = std::make_unique<WholeBodyIk>(
+      model_, tasks,
+      ik_settings(s_.ik_iterations, 1e-6, ik_collision ? s_.ik_collision_distance : 0.0, s_.ik_collision_margin),
+      ik_collision ? collision_ : nullptr);
   feas_ik_ = std::make_unique<WholeBodyIk>(model_, tasks, ik_settings(s_.feasibility_iterations, 1e-4));
   ik_data_ = std::make_unique<IkData>(*ik_);
   ik_->set_targets_from_configuration(*ik_data_, q_standing_);
@@ -988,6 +994,8 @@ const std::vector<SettingField>& setting_fields() {
       flag("auto_lift", [](S& s) { return &s.auto_lift; }),
       flag("collision_check", [](S& s) { return &s.collision_check; }),
       flag("collision_hold_chains", [](S& s) { return &s.collision_hold_chains; }),
+      num("ik_collision_distance", [](S& s) { return &s.ik_collision_distance; }, 0.0, 1.0, closed, "[m]"),
+      num("ik_collision_margin", [](S& s) { return &s.ik_collision_margin; }, 0.0, 1.0, closed, "[m]"),
       vec3("box_size", [](S& s) { return &s.box.size; }, 0.0, 10.0, open, "[m]"),
       num("approach_offset", [](S& s) { return &s.box.approach_offset; }, 0.0, 1.0, closed, "[m]"),
       num("hand_drop", [](S& s) { return &s.box.hand_drop; }, -0.5, 0.5, closed, "[m]"),
@@ -1131,6 +1139,9 @@ void validate_grasp_settings(const GraspControllerSettings& settings) {
       case SettingField::Kind::Bool: break;
     }
   }
+  if (s.ik_collision_distance > 0.0 && !(s.ik_collision_margin < s.ik_collision_distance))
+    throw std::invalid_argument("ik_collision_margin must be below ik_collision_distance = " +
+                                std::to_string(s.ik_collision_distance) + " [m], got " + std::to_string(s.ik_collision_margin));
 }
 
 GraspControllerSettings grasp_settings_from_yaml(const std::string& yaml_text, const GraspControllerSettings& base) {

@@ -594,8 +594,7 @@ void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>
 void WholeBodyIk::collision_rows(IkData& data, bool eliminate, int n) const {
   data.collision_rows = 0;
   if (!collision_ || !(settings_.collision_distance > 0.0)) return;
-  update_placements(*collision_, *data.collision.data, model_, data.robot);
-  min_distance(*collision_, *data.collision.data, model_, data.robot, settings_.collision_rows);
+  min_distance(*collision_, *data.collision.data, model_, data.robot, settings_.collision_rows, settings_.collision_distance);
   const int nv = model_.nv, nj = model_.njoints;
   for (const PairDistance& pd : data.collision.data->closest) {
     if (!(pd.distance < settings_.collision_distance)) break;  // ascending: the rest are further
@@ -647,8 +646,7 @@ double WholeBodyIk::merit(IkData& data, const Eigen::Ref<const Eigen::VectorXd>&
   kinematics_at(data, q);
   double m = 0.0;
   if (collision) {  // the pair distance rows' violation, weighted as the hard rows'
-    update_placements(*collision_, *data.collision.data, model_, data.robot);
-    min_distance(*collision_, *data.collision.data, model_, data.robot, settings_.collision_rows);
+    min_distance(*collision_, *data.collision.data, model_, data.robot, settings_.collision_rows, settings_.collision_margin);
     for (const PairDistance& pd : data.collision.data->closest)
       m += kHardPenalty * std::max(0.0, settings_.collision_margin - pd.distance);
   }

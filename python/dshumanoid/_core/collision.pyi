@@ -78,8 +78,9 @@ def in_collision(cmodel: CollisionModel, cdata: CollisionData, model: RobotModel
 def collision_pairs(cmodel: CollisionModel, cdata: CollisionData, model: RobotModel,
                     data: RobotData) -> list[tuple[str, str]]: ...
 def min_distance(cmodel: CollisionModel, cdata: CollisionData, model: RobotModel, data: RobotData,
-                 n: int = 1) -> list[PairDistance]:
-    """The n closest checked body pairs (n <= 0: all), ascending by distance."""
+                 n: int = 1, max_distance: float = ...) -> list[PairDistance]:
+    """The n closest checked body pairs (n <= 0: all) nearer than max_distance [m] (default: any), ascending
+    by distance; pairs whose bounding spheres are max_distance apart are not computed."""
 def time_self_collision(cmodel: CollisionModel, model: RobotModel, configurations: ArrayLike, repeats: int = 20,
                         n: int = 1) -> dict[str, Any]:
     """Per configuration: fk_us, in_collision_us, min_distance_us, fcl_in_collision_us; colliding, fcl_colliding,

@@ -11,7 +11,8 @@ from dshumanoid._core.control import GraspController, GraspControllerSettings
 ROOT = Path(__file__).resolve().parents[3]
 ATTRS = ("dt", "ik_iterations", "feasibility_iterations", "check_period", "reach_tolerance",
          "reach_orientation_tolerance", "approach_tolerance", "grasp_time", "lift_height", "lift_duration",
-         "release_time", "auto_grasp", "auto_lift", "collision_check", "collision_hold_chains",
+         "release_time", "auto_grasp", "auto_lift", "collision_check", "collision_hold_chains", "ik_collision_distance",
+         "ik_collision_margin",
          "approach_offset", "closing_rate", "sync_rate", "F_max", "k_F", "k_G", "max_offset", "hold_admittance",
          "hold_deadband", "max_pull", "pull_time", "follow_lag", "max_speed", "max_bow", "servo_stiffness", "slip_distance", "slip_gain", "max_squeeze", "slip_angle", "lost_distance",
          "lost_angle", "place_speed", "place_depth", "place_share", "place_reach", "place_level_rate", "servo_damping", "step_time", "swing_height", "sideways_lift", "com_lead", "trunk_tilt_gain", "swing_level_gain", "footstep_feedback", "max_footstep_adjustment",
@@ -154,3 +155,10 @@ def test_loaded_settings_drive_the_controller(icub, tmp_path):
     bad.dt = -1.0  # set as an attribute: the controller runs the same range check as the loader
     with pytest.raises(ValueError, match=r"dt must be in \(0, 1\] \[s\], got -1"):
         GraspController(icub, q0, models.foot_patches(icub), None, bad)
+
+
+def test_an_ik_collision_margin_not_below_the_distance_is_refused_naming_both():
+    with pytest.raises(ValueError, match=r"ik_collision_margin must be below ik_collision_distance = 0\.02"):
+        GraspControllerSettings.from_yaml_string("ik_collision_distance: 0.02\nik_collision_margin: 0.02\n")
+    s = GraspControllerSettings.from_yaml_string("ik_collision_distance: 0.02\nik_collision_margin: 0.004\n")
+    assert (s.ik_collision_distance, s.ik_collision_margin) == (0.02, 0.004)

@@ -118,3 +118,19 @@ def test_bad_collision_settings_are_refused_naming_them(setup, kw, shown):
         kw = {**kw, "collision": cmodel}
     with pytest.raises(ValueError, match=shown):
         dsh.ik.WholeBodyIk(model, **kw)
+
+
+def test_min_distance_capped_lists_exactly_the_pairs_nearer_than_the_cap(setup):
+    model, q0, cmodel, hands = setup
+    _, _, near = hands_together(model, q0, cmodel, hands, 0.0, gap=0.17)
+    d = model.create_data()
+    dsh.forward_kinematics(model, d, near["q"])
+    every = min_distance(cmodel, cmodel.create_data(), model, d, 0)
+    for cap in (0.0, 0.017, 0.035):
+        for n in (0, 2):
+            capped = min_distance(cmodel, cmodel.create_data(), model, d, n, max_distance=cap)
+            want = [(p.body_a, p.body_b) for p in every if p.distance < cap]
+            assert [(p.body_a, p.body_b) for p in capped] == (want[:n] if n else want), (cap, n)
+            for p, q in zip(capped, every):
+                assert p.distance == pytest.approx(q.distance, abs=1e-12)
+    assert any(0.0 < p.distance < 0.017 for p in every) and any(0.017 < p.distance < 0.035 for p in every)

@@ -116,6 +116,15 @@ def test_holding_the_whole_command_at_a_self_collision_while_walking_falls():
     assert "collision" in log.status and "chains_held" not in log.status and m["fell"], m
 
 
+def test_with_collision_rows_in_the_ik_the_push_is_survived_without_any_hold():
+    # ik_collision_distance: the IK keeps the pairs 5 mm apart itself, so no tick's command meets a collision
+    # and the whole-command hold (collision_hold_chains False), which falls without the rows (the test above),
+    # is never needed
+    log, m = pushed_into_a_self_collision(ik_collision_distance=0.02, collision_hold_chains=False)
+    assert set(log.status) == {"tracking"}, sorted(set(log.status))
+    assert not m["fell"] and m["duration_s"] >= 10.0 - 1e-6, m
+
+
 TURN = ((0.5, (0.0, 0.0, 0.0)), (2.0, (0.0, 0.0, 1.0)), (10.0, None))
 MIN_TURN_RAD = 6.0  # 8 s at 1 rad/s less the approach (2 1/s) and plus the decay: 8.3 rad measured
 

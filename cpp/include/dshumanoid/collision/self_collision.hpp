@@ -42,6 +42,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -204,8 +205,11 @@ int collision_pairs(const CollisionModel& model, CollisionData& data, const Robo
 /// Fills data.closest with the n closest checked body pairs (n <= 0 or > num_pairs: all),
 /// ascending by distance, with witness points; returns the smallest distance (+inf when there is
 /// no pair). Bounding spheres give lower bounds that skip pairs that cannot be among the n.
+/// With max_distance [m] finite, only pairs nearer than it are listed (maybe none: +inf), and
+/// pairs whose bounding spheres are that far apart are not computed at all (the IK's rows).
 double min_distance(const CollisionModel& model, CollisionData& data, const RobotModel& robot,
-                    const RobotData& robot_data, int n = 1);
+                    const RobotData& robot_data, int n = 1,
+                    double max_distance = std::numeric_limits<double>::infinity());
 
 /// Distance between two collision objects at the placements in data (negative in collision),
 /// with witness points in world coordinates. For tests and tools.

@@ -84,6 +84,11 @@ struct GraspControllerSettings {
   bool auto_lift = true;             // lift after grasp_time (else wait for request_lift())
   bool collision_check = true;       // self-collision check of every command (needs a model)
   bool collision_hold_chains = true;  // walking, a result in collision: only the joints between the colliding bodies held
+  // Self-collision in the control IK itself (needs a collision model): each step keeps the pairs
+  // nearer than ik_collision_distance at least ik_collision_margin apart (IkSettings), so a task
+  // that pulls a body into another stops at the margin instead of the whole command being held.
+  double ik_collision_distance = 0.0;  // [m] (0: off)
+  double ik_collision_margin = 0.005;  // [m], below ik_collision_distance
 };
 
 /// GraspControllerSettings from YAML: one flat mapping whose keys are the Python attribute names
@@ -104,6 +109,8 @@ struct GraspControllerSettings {
 ///   auto_lift: true
 ///   collision_check: true
 ///   collision_hold_chains: true     # walking, a result in collision: hold only the colliding chains (false: all)
+///   ik_collision_distance: 0.0      # control IK: pairs nearer than this kept apart as QP rows [m] (0: off)
+///   ik_collision_margin: 0.005      # ... at least this far [m]
 ///   box_size: [0.1, 0.1, 0.1]       # box edge lengths [m]
 ///   approach_offset: 0.05           # [m]
 ///   closing_rate: 5.0               # [1/s]
