@@ -53,6 +53,17 @@ struct CollisionModel::Impl {
 
 struct CollisionData::Impl {
   std::vector<int> last_vertex;  // warm start of each convex object's support walk
+  // Per object pair, the last distance computed and both objects' placements then: a distance is
+  // 1-Lipschitz in each object's motion, so it is at least that distance less how far any point of
+  // either object moved since (|centre shift| + chord of the rotation x radius): a lower bound
+  // tighter than the bounding spheres' for pairs that were far apart and moved little.
+  struct PairMemory {
+    bool valid = false;
+    double distance = 0.0;  // [m]
+    Eigen::Vector3d centre_a, centre_b;
+    Eigen::Matrix3d R_a, R_b;
+  };
+  std::vector<PairMemory> pair_memory;
 };
 
 namespace {
@@ -379,6 +390,14 @@ double sphere_gap(const CollisionModel& model, const CollisionData& data, int a,
   return (data.world_centre[a] - data.world_centre[b]).norm() - model.objects[a].radius - model.objects[b].radius;
 }
 
+// How far any point of object o moved from (centre, R) to its placement in data [m]: the centre's
+// shift plus the rotation's chord |R_rel - I| = sqrt(3 - tr(R_rel)) times the bounding radius.
+double object_motion(const CollisionModel& model, const CollisionData& data, int o, const Eigen::Vector3d& centre,
+                     const Eigen::Matrix3d& R) {
+  const double trace = data.world_T_shape[o].linear().cwiseProduct(R).sum();  // tr(R_now R')
+  return (data.world_centre[o] - centre).norm() + std::sqrt(std::max(0.0, 3.0 - trace)) * model.objects[o].radius;
+}
+
 void place(const CollisionModel& model, CollisionData& data, const RobotData& rd) {
   for (size_t o = 0; o < model.objects.size(); ++o) {
     const auto& obj = model.objects[o];
@@ -549,6 +568,7 @@ CollisionData::CollisionData(const CollisionModel& model)
       pair_seen(model.pairs.size(), 0),
       impl(std::make_unique<Impl>()) {
   impl->last_vertex.assign(model.objects.size(), 0);
+  impl->pair_memory.resize(model.object_pairs.size());
   colliding.reserve(model.pairs.size());
   closest.reserve(model.pairs.size());
 }
@@ -922,15 +942,28 @@ double min_distance(const CollisionModel& model, CollisionData& data, const Robo
   // Object pairs whose bounding spheres are max_distance apart or more cannot be listed: left out.
   const bool capped = max_distance < kInf;
   int candidates = 0;
+  auto& memory = data.impl->pair_memory;
   for (int k = 0; k < nop; ++k) {
     const auto& op = model.object_pairs[k];
-    data.lower_bound[k] = sphere_gap(model, data, op.a, op.b);
-    if (!capped || data.lower_bound[k] < max_distance) data.order[candidates++] = k;
+    double bound = sphere_gap(model, data, op.a, op.b);
+    const auto& mem = memory[k];
+    if (mem.valid && mem.distance > bound)
+      bound = std::max(bound, mem.distance - object_motion(model, data, op.a, mem.centre_a, mem.R_a) -
+                                  object_motion(model, data, op.b, mem.centre_b, mem.R_b));
+    data.lower_bound[k] = bound;
+    if (!capped || bound < max_distance) data.order[candidates++] = k;
   }
   auto update = [&](int k) {
     const auto& op = model.object_pairs[k];
     PairDistance d;
     nar.distance(op.a, op.b, d, data.lower_bound[k] <= 0);
+    auto& mem = memory[k];
+    mem.valid = d.distance > 0.0;  // GJK's separations are exact; MPR's depths are not distances
+    mem.distance = d.distance;
+    mem.centre_a = data.world_centre[op.a];
+    mem.centre_b = data.world_centre[op.b];
+    mem.R_a = data.world_T_shape[op.a].linear();
+    mem.R_b = data.world_T_shape[op.b].linear();
     PairDistance& best = data.pair_best[op.pair];
     if (d.distance < best.distance) {
       best.distance = d.distance;

@@ -593,6 +593,7 @@ void WholeBodyIk::build_qp(IkData& data, const Eigen::Ref<const Eigen::VectorXd>
 
 void WholeBodyIk::collision_rows(IkData& data, bool eliminate, int n) const {
   data.collision_rows = 0;
+  data.collision_inside_margin = false;
   if (!collision_ || !(settings_.collision_distance > 0.0)) return;
   min_distance(*collision_, *data.collision.data, model_, data.robot, settings_.collision_rows, settings_.collision_distance);
   const int nv = model_.nv, nj = model_.njoints;
@@ -628,6 +629,7 @@ void WholeBodyIk::collision_rows(IkData& data, bool eliminate, int n) const {
     }
     data.d(k) = rhs;
     ++data.collision_rows;
+    data.collision_inside_margin = data.collision_inside_margin || pd.distance < settings_.collision_margin;
   }
 }
 
@@ -764,9 +766,10 @@ const IkResult& WholeBodyIk::solve(IkData& data, const Eigen::Ref<const Eigen::V
       step = settings_.max_step;
     }
     // Backtracking on the merit along the Gauss-Newton direction; short steps are always taken.
-    // With pair distance rows in the step, the merit counts their violation too (else it would
-    // refuse a step out of a collision that the targets pull into).
-    const bool collision_merit = data.collision_rows > 0;
+    // With a row's pair inside the margin at the start, the merit counts the rows' violation too
+    // (else it would refuse a step out of a collision that the targets pull into). Rows that all
+    // hold at the start hold along the whole (linearised) step: the plain merit serves.
+    const bool collision_merit = data.collision_rows > 0 && data.collision_inside_margin;
     if (collision_merit) merit_before = current_merit = merit(data, data.q, true);
     bool accepted = false;
     for (double alpha = 1.0; alpha >= 0.125; alpha *= 0.5) {

@@ -296,3 +296,24 @@ def test_bench_collision_runs():
     assert r["agreement_in_collision"] == 1.0
     assert r["ratio_cpp_in_collision_vs_fcl_cpp"] > 0
     assert "in_collision" in bench.format_table(r)
+
+
+def test_min_distance_reusing_its_data_along_a_motion_lists_what_fresh_data_lists(icub, cmodel):
+    """The data remembers each object pair's last distance and skips pairs that cannot have come
+    within the query since (the distance less how far the objects moved): results stay exact."""
+    rng = np.random.default_rng(5)
+    q = models.standing_configuration(icub)
+    reused = cmodel.create_data()
+    d = icub.create_data()
+    arms = [7 + i for i, n in enumerate(icub.joint_names) if "shoulder" in n or "elbow" in n or "torso" in n]
+    velocity = np.zeros(icub.nq)
+    for step in range(150):
+        velocity[arms] = 0.9 * velocity[arms] + 0.02 * rng.normal(size=len(arms))  # a smooth wander [rad/step]
+        q = q + velocity
+        q[7:] = np.clip(q[7:], icub.lower_limits, icub.upper_limits)
+        forward_kinematics(icub, d, q)
+        for n, cap in ((8, 0.03), (3, np.inf)):
+            got = C.min_distance(cmodel, reused, icub, d, n, max_distance=cap)
+            want = C.min_distance(cmodel, cmodel.create_data(), icub, d, n, max_distance=cap)
+            assert [(p.body_a, p.body_b) for p in got] == [(p.body_a, p.body_b) for p in want], step
+            np.testing.assert_allclose([p.distance for p in got], [p.distance for p in want], atol=1e-9)

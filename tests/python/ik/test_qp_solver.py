@@ -7,12 +7,15 @@ from dshumanoid._core.ik import solve_qp
 quadprog = pytest.importorskip("quadprog", reason="quadprog (PyPI) is a test dependency: install .[test]")
 
 
-def reference(H, g, A, b, lo, hi):
-    """quadprog: min 1/2 x'Gx - a'x s.t. C'x >= b with the first meq columns equalities."""
+def reference(H, g, A, b, lo, hi, C_rows=None, d_rows=None):
+    """quadprog: min 1/2 x'Gx - a'x s.t. C'x >= b with the first meq columns equalities (and the rows
+    C_rows x >= d_rows when given)."""
     finite_lo, finite_hi = np.isfinite(lo), np.isfinite(hi)
     n = len(g)
-    C = np.hstack([A.T, np.eye(n)[:, finite_lo], -np.eye(n)[:, finite_hi]])
-    c = np.concatenate([b, lo[finite_lo], -hi[finite_hi]])
+    C_rows = np.zeros((0, n)) if C_rows is None else C_rows
+    d_rows = np.zeros(0) if d_rows is None else d_rows
+    C = np.hstack([A.T, C_rows.T, np.eye(n)[:, finite_lo], -np.eye(n)[:, finite_hi]])
+    c = np.concatenate([b, d_rows, lo[finite_lo], -hi[finite_hi]])
     if C.shape[1] == 0:
         return np.linalg.solve(H, -g)
     return quadprog.solve_qp(H, -g, C, c, len(b))[0]
@@ -207,15 +210,6 @@ def test_every_optimal_x_is_finite_and_within_its_bounds():
             assert np.isnan(r["x"]).all()
 
 
-def reference_with_inequalities(H, g, A, b, C, d, lo, hi):
-    """quadprog with the inequality rows C x >= d beside the bounds."""
-    finite_lo, finite_hi = np.isfinite(lo), np.isfinite(hi)
-    n = len(g)
-    M = np.hstack([A.T, C.T, np.eye(n)[:, finite_lo], -np.eye(n)[:, finite_hi]])
-    c = np.concatenate([b, d, lo[finite_lo], -hi[finite_hi]])
-    return quadprog.solve_qp(H, -g, M, c, len(b))[0]
-
-
 def test_random_qps_with_inequality_rows_match_quadprog():
     rng = np.random.default_rng(11)
     optimal = infeasible = rows_active = 0
@@ -226,7 +220,7 @@ def test_random_qps_with_inequality_rows_match_quadprog():
         C, d = rng.normal(size=(p, n)), 0.5 * rng.normal(size=p)
         ours = solve_qp(H, g, A, b, lo, hi, C=C, d=d)
         try:
-            x_ref = reference_with_inequalities(H, g, A, b, C, d, lo, hi)
+            x_ref = reference(H, g, A, b, lo, hi, C, d)
         except ValueError:  # quadprog: "constraints are inconsistent, no solution"
             assert ours["status"] == "infeasible"
             infeasible += 1

@@ -160,6 +160,7 @@ class IkData {
   Eigen::MatrixXd C;
   Eigen::VectorXd d;
   int collision_rows = 0;
+  bool collision_inside_margin = false;  // a row's pair was nearer than collision_margin at q
   std::vector<int> previous_active;
   int previous_base_task = -2, previous_hard_rows = -1;  // previous_active indexes that QP's constraints
   int hard_rows = 0;
