@@ -263,7 +263,7 @@ void bind_control(py::module_& m) {
                      "walking, a result in collision: the joints between each colliding pair's bodies go back to the\n"
                      "last command's and the rest (the legs) is taken; False: the whole command is held (True)")
       .def_readwrite("ik_collision_distance", &GraspControllerSettings::ik_collision_distance,
-                     "control IK, with a collision model: pairs nearer than this are kept apart by QP rows [m] (0: off) (0.0)")
+                     "control IK, with a collision model: pairs nearer than this are kept apart by QP rows [m] (0: off) (0.02)")
       .def_readwrite("ik_collision_margin", &GraspControllerSettings::ik_collision_margin,
                      "control IK: ... at least this far apart [m], below ik_collision_distance (0.005)")
       .def_property(

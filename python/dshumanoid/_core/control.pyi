@@ -44,7 +44,7 @@ class GraspControllerSettings:
     """walking, a result in collision: the joints between each colliding pair's bodies go back to the last
     command's and the rest (the legs) is taken; False: the whole command is held (True)"""
     ik_collision_distance: float
-    """control IK, with a collision model: pairs nearer than this are kept apart by QP rows [m] (0: off) (0.0)"""
+    """control IK, with a collision model: pairs nearer than this are kept apart by QP rows [m] (0: off) (0.02)"""
     ik_collision_margin: float
     """control IK: ... at least this far apart [m], below ik_collision_distance (0.005)"""
     box_size: NDArray[np.float64]

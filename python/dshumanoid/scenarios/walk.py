@@ -49,6 +49,7 @@ class Log:
     com: list = field(default_factory=list)           # simulated CoM [m]
     contact: list = field(default_factory=list)       # (left, right) feet on the floor (MuJoCo)
     foot_force: list = field(default_factory=list)    # (left, right) floor normal force [N]
+    foot_z: list = field(default_factory=list)        # (left, right) height of each foot body's origin, MuJoCo [m]
     walk_state: list = field(default_factory=list)    # the controller's, for the plots only
     stance: list = field(default_factory=list)
     adjustment: list = field(default_factory=list)    # footstep feedback K e applied [m]
@@ -68,6 +69,12 @@ class FootContacts:
         self.floor = m.geom("floor").id
         self.feet = [{m.body(b).id for b in (f"{s}_foot", f"{s}_ankle_2") if _has_body(m, b)} for s in ("l", "r")]
         self._f6 = np.zeros(6)
+        # the foot body whose origin's height says how far the foot is lifted
+        self.foot_body = [next(m.body(b).id for b in (f"{s}_foot", f"{s}_ankle_2") if _has_body(m, b)) for s in ("l", "r")]
+
+    def heights(self) -> np.ndarray:
+        """(left, right) height of each foot body's origin [m] (MuJoCo)."""
+        return np.array([self.d.xpos[b][2] for b in self.foot_body])
 
     def read(self) -> np.ndarray:
         import mujoco
@@ -151,6 +158,7 @@ def run(duration: float = 10.0, *, commands: Sequence = ((0.5, (0.0, 0.0, 0.0)),
         log.heading.append(math.atan2(f_dir[1], f_dir[0]))
         log.com.append(backend.robot_com())
         log.foot_force.append(f)
+        log.foot_z.append(feet.heights())
         log.contact.append(f > CONTACT_N)
         log.walk_state.append(info["walk_state"])
         log.stance.append(info["stance"])
@@ -234,6 +242,8 @@ def compute_metrics(log: Log, duration: float, wall: float, commands: Sequence =
         "turned_rad": float(np.sum(np.angle(np.exp(1j * np.diff(np.asarray(log.heading)))))) if len(t) > 1 else 0.0,
         "left_single_support_s": float(np.sum(contact[:, 0] & ~contact[:, 1]) * dt),
         "right_single_support_s": float(np.sum(contact[:, 1] & ~contact[:, 0]) * dt),
+        # how far each foot rose above where it started (MuJoCo's foot bodies) [m]
+        "foot_lift_m": (np.asarray(log.foot_z).max(axis=0) - np.asarray(log.foot_z)[0]).tolist() if len(t) else [0.0, 0.0],
         "mean_speed_mps": speed_error(log, commands)[0],
         "rms_speed_error_mps": speed_error(log, commands)[1],
         "held_ticks": int(sum(s != "tracking" for s in log.status)),

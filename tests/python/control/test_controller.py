@@ -175,12 +175,23 @@ def test_refused_commands_leave_no_hand_target_jump(setup):
     kept command (re-synced), so the next target is within a centimetre of it and the command does
     not jump when it moves again (before, open loop: 8.7 cm and 5.9 cm)."""
     model, q0, _ = setup
-    c = make(setup)
+    c = make(setup, ik_collision_distance=0.0)  # the IK's own collision rows off: the gate is their fallback
     refused, gap, jump = refused_command_run(c, model, q0)
     assert refused > 50, refused        # the gate did refuse (the test can tell)
     assert gap < 0.01, gap              # [m] kept command -> next hand target
     assert jump < 0.01, jump            # [m] one tick of the commanded hands after a refusal
     assert c.phase in ("release", "idle") and c.info()["tau_x"] < 0.5
+
+
+def test_with_collision_rows_in_the_ik_the_squeezing_hands_are_never_refused(setup):
+    """The same squeeze with the IK's collision rows (the default ik_collision_distance): the hands stop at the
+    margin instead of going into each other, so the gate has nothing to refuse (the test above: > 50 ticks)."""
+    model, q0, _ = setup
+    c = make(setup)
+    assert c.settings.ik_collision_distance > 0.0
+    refused, _, jump = refused_command_run(c, model, q0)
+    assert refused == 0, refused
+    assert jump < 0.01, jump
 
 
 def test_object_angular_velocity_is_optional(setup):

@@ -30,9 +30,12 @@ def test_stepping_in_place_10_s_without_falling():
     assert m["distance_m"] < 0.1, f"stepping in place drifted {m['distance_m']:.3f} m"
 
 
-def test_without_the_lift_stepping_in_place_does_not_alternate_the_feet():
-    # the behaviour broken: swing_height 0, the feet are never lifted; the check above must say so
-    log, m = stepping_in_place(swing_height=0.0)
+def test_standing_without_stepping_fails_the_stepping_check():
+    # the behaviour broken: no walk requested, the robot stands; the check above must say so. (swing_height 0
+    # no longer breaks it: with the IK's collision rows the sway alone unloads and lifts each foot 3.5-4 cm in
+    # turn, 22 steps in 10 s, measured; without the rows that run fell at ~6 s, which is what failed the check)
+    log, m = walk.run(10.5, commands=())
+    assert not m["fell"], m
     assert m["steps"] < MIN_STEPS_10_S or min(m["left_single_support_s"], m["right_single_support_s"]) < \
         MIN_SINGLE_SUPPORT_S, m
 
@@ -105,21 +108,22 @@ def pushed_into_a_self_collision(**settings):
 
 
 def test_a_10_Ns_push_into_a_self_collision_is_survived_holding_only_the_colliding_chain():
-    log, m = pushed_into_a_self_collision()
+    # the IK's own collision rows off (ik_collision_distance 0): the hold is the fallback behind them
+    log, m = pushed_into_a_self_collision(ik_collision_distance=0.0)
     assert "chains_held" in log.status, "no self-collision met: the case does not test the hold"
     assert not m["fell"] and m["duration_s"] >= 10.0 - 1e-6, m
 
 
 def test_holding_the_whole_command_at_a_self_collision_while_walking_falls():
     # the behaviour broken: collision_hold_chains False, the whole command held (the legs too) while it collides
-    log, m = pushed_into_a_self_collision(collision_hold_chains=False)
+    log, m = pushed_into_a_self_collision(collision_hold_chains=False, ik_collision_distance=0.0)
     assert "collision" in log.status and "chains_held" not in log.status and m["fell"], m
 
 
 def test_with_collision_rows_in_the_ik_the_push_is_survived_without_any_hold():
-    # ik_collision_distance: the IK keeps the pairs 5 mm apart itself, so no tick's command meets a collision
-    # and the whole-command hold (collision_hold_chains False), which falls without the rows (the test above),
-    # is never needed
+    # ik_collision_distance (the default 0.02 m): the IK keeps the pairs 5 mm apart itself, so no tick's command
+    # meets a collision and the whole-command hold (collision_hold_chains False), which falls without the rows
+    # (the test above), is never needed
     log, m = pushed_into_a_self_collision(ik_collision_distance=0.02, collision_hold_chains=False)
     assert set(log.status) == {"tracking"}, sorted(set(log.status))
     assert not m["fell"] and m["duration_s"] >= 10.0 - 1e-6, m

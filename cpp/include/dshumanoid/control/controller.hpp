@@ -87,7 +87,7 @@ struct GraspControllerSettings {
   // Self-collision in the control IK itself (needs a collision model): each step keeps the pairs
   // nearer than ik_collision_distance at least ik_collision_margin apart (IkSettings), so a task
   // that pulls a body into another stops at the margin instead of the whole command being held.
-  double ik_collision_distance = 0.0;  // [m] (0: off)
+  double ik_collision_distance = 0.02;  // [m] (0: off)
   double ik_collision_margin = 0.005;  // [m], below ik_collision_distance
 };
 
@@ -109,7 +109,7 @@ struct GraspControllerSettings {
 ///   auto_lift: true
 ///   collision_check: true
 ///   collision_hold_chains: true     # walking, a result in collision: hold only the colliding chains (false: all)
-///   ik_collision_distance: 0.0      # control IK: pairs nearer than this kept apart as QP rows [m] (0: off)
+///   ik_collision_distance: 0.02     # control IK: pairs nearer than this kept apart as QP rows [m] (0: off)
 ///   ik_collision_margin: 0.005      # ... at least this far [m]
 ///   box_size: [0.1, 0.1, 0.1]       # box edge lengths [m]
 ///   approach_offset: 0.05           # [m]
