@@ -21,6 +21,20 @@ def reference(H, g, A, b, lo, hi, C_rows=None, d_rows=None):
     return quadprog.solve_qp(H, -g, C, c, len(b))[0]
 
 
+def ours_and_reference(H, g, A, b, lo, hi, C=None, d=None):
+    """Our solve, checked against quadprog's x: optimal and equal, or infeasible where quadprog finds the
+    constraints inconsistent (then the second value is None)."""
+    ours = solve_qp(H, g, A, b, lo, hi) if C is None else solve_qp(H, g, A, b, lo, hi, C=C, d=d)
+    try:
+        x_ref = reference(H, g, A, b, lo, hi, C, d)
+    except ValueError:  # quadprog: "constraints are inconsistent, no solution"
+        assert ours["status"] == "infeasible"
+        return ours, None
+    assert ours["status"] == "optimal"
+    np.testing.assert_allclose(ours["x"], x_ref, atol=1e-6)
+    return ours, x_ref
+
+
 def random_qp(rng):
     n = int(rng.integers(2, 40))
     m = int(rng.integers(0, min(n, 15) + 1))
@@ -39,15 +53,10 @@ def test_random_qps_match_quadprog():
     optimal = infeasible = 0
     for _ in range(2000):
         H, g, A, b, lo, hi = random_qp(rng)
-        ours = solve_qp(H, g, A, b, lo, hi)
-        try:
-            x_ref = reference(H, g, A, b, lo, hi)
-        except ValueError:  # quadprog: "constraints are inconsistent, no solution"
-            assert ours["status"] == "infeasible"
+        ours, x_ref = ours_and_reference(H, g, A, b, lo, hi)
+        if x_ref is None:
             infeasible += 1
             continue
-        assert ours["status"] == "optimal"
-        np.testing.assert_allclose(ours["x"], x_ref, atol=1e-6)
         assert np.all(ours["x"] >= lo - 1e-9) and np.all(ours["x"] <= hi + 1e-9)
         if len(b):
             np.testing.assert_allclose(A @ ours["x"], b, atol=1e-9)
@@ -218,15 +227,10 @@ def test_random_qps_with_inequality_rows_match_quadprog():
         n = len(g)
         p = int(rng.integers(1, 12))
         C, d = rng.normal(size=(p, n)), 0.5 * rng.normal(size=p)
-        ours = solve_qp(H, g, A, b, lo, hi, C=C, d=d)
-        try:
-            x_ref = reference(H, g, A, b, lo, hi, C, d)
-        except ValueError:  # quadprog: "constraints are inconsistent, no solution"
-            assert ours["status"] == "infeasible"
+        ours, x_ref = ours_and_reference(H, g, A, b, lo, hi, C, d)
+        if x_ref is None:
             infeasible += 1
             continue
-        assert ours["status"] == "optimal"
-        np.testing.assert_allclose(ours["x"], x_ref, atol=1e-6)
         assert np.all(C @ ours["x"] >= d - 1e-9)
         m = len(b)
         active_rows = [c - m - 2 * n for c in ours["active"] if c >= m + 2 * n]
