@@ -453,7 +453,7 @@ QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eige
   const int max_iterations = 10 * (n + m + p_rows) + 10;
   while (true) {
     if (++w.iterations > max_iterations) return QpStatus::MaxIterations;
-    // Most violated inactive bound, preferring the warm-start ones.
+    // Most violated inactive constraint: the warm-start bounds first, else any bound; a row more violated wins.
     int p = -1;
     double s_p = -kFeasTol;
     for (int c : w.warm_) {
@@ -486,7 +486,7 @@ QpStatus solve_qp_ordered(const Eigen::Ref<const Eigen::VectorXd>& g, const Eige
       if (bound) d = sign * J.row(ip).transpose();
       else d.noalias() = J.transpose() * C.row(ip).transpose();
       compute_step(q);
-      // Partial (dual) step: the first active bound whose multiplier would reach zero.
+      // Partial (dual) step: the first active bound or row whose multiplier would reach zero.
       double t1 = kInf;
       int l = -1;
       for (int k = q_eq; k < q; ++k) {
