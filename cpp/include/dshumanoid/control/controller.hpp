@@ -17,7 +17,8 @@
 //                 (behaviours/walk.hpp: stance foot hard, swing foot soft, CoM on the 3LP gait,
 //                 footstep feedback), and the grasp behaviour (virtual object, grasp points,
 //                 grasp-DS, force tracking) write the IK's runtime task set;
-//   6 IK          settings.ik_iterations Gauss-Newton steps from the previous command;
+//   6 IK          settings.ik_iterations Gauss-Newton steps from the previous command, the pairs
+//                 nearer than ik_collision_distance kept apart as QP rows;
 //   7 gate        self-collision of the result; on a collision, an IK failure or a broken hard
 //                 task the previous command is kept and the grasp-DS re-synced with its hands;
 //   8 command     joint targets; the command's hands, CoM and support margins for the record.
